@@ -1,0 +1,38 @@
+#include "core/camera.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace gf {
+
+std::string PinholeCamera::Check() const {
+  if (width <= 0 || height <= 0) return "image size must be positive";
+  if (!(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy)))
+    return "intrinsics are not finite";
+  if (fx <= 0 || fy <= 0) return "focal lengths must be positive";
+  return {};
+}
+
+nlohmann::json CameraToJson(const PinholeCamera& c) {
+  return {{"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}, {"width", c.width},
+          {"height", c.height}};
+}
+
+PinholeCamera CameraFromJson(const nlohmann::json& j) {
+  PinholeCamera c;
+  try {
+    c.fx = j.at("fx").get<double>();
+    c.fy = j.at("fy").get<double>();
+    c.cx = j.at("cx").get<double>();
+    c.cy = j.at("cy").get<double>();
+    c.width = j.at("width").get<int>();
+    c.height = j.at("height").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(std::string("bad intrinsics: ") + e.what());
+  }
+  if (auto why = c.Check(); !why.empty()) throw std::invalid_argument("bad intrinsics: " + why);
+  return c;
+}
+
+}  // namespace gf

@@ -1,0 +1,215 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/camera.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/options.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/transform.h"
+
+namespace fs = std::filesystem;
+using namespace gf;
+
+namespace {
+
+fs::path TempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("gf_core_test_" + name + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+struct Inner {
+  double radius_m = 0.5;
+  void Serialize(OptionsVisitor* v) { v->Visit("radius_m", &radius_m, "radius (m)"); }
+};
+struct Opts {
+  int count = 3;
+  bool flag = false;
+  std::string name = "box";
+  Eigen::Vector3d point{1, 2, 3};
+  std::vector<double> list{0.1, 0.2};
+  Inner inner;
+  void Serialize(OptionsVisitor* v) {
+    v->Visit("count", &count, "how many");
+    v->Visit("flag", &flag, "a flag");
+    v->Visit("name", &name, "a name");
+    v->Visit("point", &point, "a point");
+    v->Visit("list", &list, "a list");
+    v->Visit("inner", &inner, "nested");
+  }
+};
+
+}  // namespace
+
+TEST(Transform, JsonRoundTripIsRowMajor) {
+  Eigen::Isometry3d T = RotZ(0.3);
+  T.translation() = Eigen::Vector3d(1, 2, 3);
+  const nlohmann::json j = TransformToJson(T);
+  EXPECT_DOUBLE_EQ(j[0][3].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j[1][3].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(j[0][1].get<double>(), -std::sin(0.3));
+  EXPECT_TRUE(TransformFromJson(j).isApprox(T, 1e-15));
+}
+
+TEST(Transform, RejectsNonRigidAndNaN) {
+  nlohmann::json j = TransformToJson(Eigen::Isometry3d::Identity());
+  j[0][0] = 2.0;
+  EXPECT_THROW(TransformFromJson(j), std::invalid_argument);
+  j = TransformToJson(Eigen::Isometry3d::Identity());
+  j[1][3] = std::nan("");
+  EXPECT_THROW(TransformFromJson(j), std::invalid_argument);
+  j = TransformToJson(Eigen::Isometry3d::Identity());
+  j[2][2] = -1.0;  // reflection
+  EXPECT_THROW(TransformFromJson(j), std::invalid_argument);
+  EXPECT_THROW(TransformFromJson(nlohmann::json::array({1, 2, 3})), std::invalid_argument);
+}
+
+TEST(Transform, NearestRigidProjectsOntoSO3) {
+  Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  Eigen::Matrix3d noisy = R + 0.01 * Eigen::Matrix3d::Ones();
+  Eigen::Isometry3d T = NearestRigid(noisy, Eigen::Vector3d::Zero());
+  EXPECT_TRUE(IsRigid(T.matrix(), 1e-9));
+  EXPECT_LT(RotationAngle(T.linear(), R), 0.02);
+  EXPECT_NEAR(NearestRigid(-Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()).linear().determinant(), 1.0, 1e-12);
+}
+
+TEST(Transform, LookAtPointsZAtTarget) {
+  const Eigen::Isometry3d T_w_c = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
+  const Eigen::Vector3d p_c = T_w_c.inverse() * Eigen::Vector3d(0, 0, 0.05);
+  EXPECT_NEAR(p_c.x(), 0, 1e-12);
+  EXPECT_NEAR(p_c.y(), 0, 1e-12);
+  EXPECT_GT(p_c.z(), 0);
+  // World up appears up in the image (negative y).
+  const Eigen::Vector3d up_c = T_w_c.inverse() * Eigen::Vector3d(0, 0, 0.15);
+  EXPECT_LT(up_c.y(), 0);
+}
+
+TEST(Camera, ProjectBackprojectRoundTrip) {
+  PinholeCamera cam;
+  const Eigen::Vector3d p(0.1, -0.05, 0.6);
+  const Eigen::Vector2d uv = cam.Project(p);
+  EXPECT_TRUE(cam.Backproject(uv.x(), uv.y(), p.z()).isApprox(p, 1e-12));
+  EXPECT_TRUE(CameraFromJson(CameraToJson(cam)).K().isApprox(cam.K()));
+  nlohmann::json bad = CameraToJson(cam);
+  bad["fx"] = -1;
+  EXPECT_THROW(CameraFromJson(bad), std::invalid_argument);
+}
+
+TEST(Random, DerivedGeneratorsAreDeterministicAndDistinct) {
+  Rng a(7, {1, 2}), b(7, {1, 2}), c(7, {2, 1}), d(8, {1, 2});
+  const uint64_t x = a.Next();
+  EXPECT_EQ(x, b.Next());
+  EXPECT_NE(x, c.Next());
+  EXPECT_NE(x, d.Next());
+  Rng r(1);
+  double sum = 0, sum2 = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double g = r.Normal();
+    sum += g;
+    sum2 += g * g;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 0.03);
+  EXPECT_NEAR(sum2 / n, 1.0, 0.05);
+}
+
+TEST(AtomicFile, WritesAndLeavesNothingOnFailure) {
+  const fs::path dir = TempDir("atomic");
+  WriteFileAtomic(dir / "a.txt", "hello");
+  std::ifstream in(dir / "a.txt");
+  std::string s;
+  in >> s;
+  EXPECT_EQ(s, "hello");
+  EXPECT_THROW(WriteAtomic(dir / "a.txt",
+                           [](const fs::path& tmp) {
+                             std::ofstream(tmp) << "half";
+                             throw Error("boom");
+                           }),
+               Error);
+  std::ifstream again(dir / "a.txt");
+  again >> s;
+  EXPECT_EQ(s, "hello");  // the earlier output survives
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+}
+
+TEST(AtomicFile, StagingDirReplacesOnlyOnCommit) {
+  const fs::path dir = TempDir("staging");
+  WriteFileAtomic(dir / "out" / "old.txt", "old");
+  {
+    StagingDir s(dir / "out");
+    WriteFileAtomic(s.path() / "new.txt", "new");
+  }  // not committed
+  EXPECT_TRUE(fs::exists(dir / "out" / "old.txt"));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+  {
+    StagingDir s(dir / "out");
+    WriteFileAtomic(s.path() / "new.txt", "new");
+    s.Commit();
+  }
+  EXPECT_TRUE(fs::exists(dir / "out" / "new.txt"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "old.txt"));
+}
+
+TEST(Options, YamlRoundTripAndStrictKeys) {
+  Opts o;
+  o.count = 9;
+  o.inner.radius_m = 0.25;
+  o.point = {4, 5, 6};
+  const std::string yaml = OptionsToYaml(o);
+  Opts back;
+  ReadOptionsYamlText(yaml, "test", &back);
+  EXPECT_EQ(back.count, 9);
+  EXPECT_DOUBLE_EQ(back.inner.radius_m, 0.25);
+  EXPECT_TRUE(back.point.isApprox(Eigen::Vector3d(4, 5, 6)));
+
+  Opts x;
+  EXPECT_THROW(ReadOptionsYamlText("cuont: 3\n", "f.yaml", &x), InputError);
+  EXPECT_THROW(ReadOptionsYamlText("inner: {raduis_m: 3}\n", "f.yaml", &x), InputError);
+  EXPECT_THROW(ReadOptionsYamlText("count: many\n", "f.yaml", &x), InputError);
+  EXPECT_THROW(ReadOptionsYamlText("point: [1, 2]\n", "f.yaml", &x), InputError);
+  try {
+    ReadOptionsYamlText("cuont: 3\n", "f.yaml", &x);
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("f.yaml: unknown option 'cuont'"), std::string::npos);
+  }
+}
+
+TEST(Options, OverridesAndDescribe) {
+  Opts o;
+  ApplyOptionOverrides({{"count", "12"}, {"inner.radius_m", "0.1"}, {"flag", "true"}}, &o);
+  EXPECT_EQ(o.count, 12);
+  EXPECT_TRUE(o.flag);
+  EXPECT_DOUBLE_EQ(o.inner.radius_m, 0.1);
+  EXPECT_THROW(ApplyOptionOverrides({{"nope", "1"}}, &o), UsageError);
+  const auto infos = DescribeOptions(Opts{});
+  ASSERT_EQ(infos.size(), 6u);
+  EXPECT_EQ(infos[5].key, "inner.radius_m");
+  EXPECT_EQ(infos[0].value, "3");
+}
+
+TEST(Parallel, CoversEveryIndexAndRethrows) {
+  std::vector<int> hit(1000, 0);
+  ParallelFor(hit.size(), 2, [&](size_t i) { hit[i] += 1; });
+  for (int h : hit) EXPECT_EQ(h, 1);
+  EXPECT_THROW(ParallelFor(10, 2, [](size_t i) { if (i == 5) throw WorkError("x"); }), WorkError);
+}
+
+TEST(JsonIo, ErrorsNameTheFile) {
+  const fs::path dir = TempDir("json");
+  WriteFileAtomic(dir / "bad.json", "{ not json");
+  try {
+    ReadJsonFile(dir / "bad.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir / "bad.json");
+    EXPECT_EQ(e.exit_code(), 3);
+  }
+  EXPECT_THROW(ReadJsonFile(dir / "missing.json"), InputError);
+}

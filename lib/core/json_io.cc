@@ -1,0 +1,26 @@
+#include "core/json_io.h"
+
+#include <fstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace gf {
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file, "cannot open file");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    std::string what = e.what();
+    if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    throw InputError(file, "not valid JSON: " + what);
+  }
+}
+
+void WriteJsonFile(const std::filesystem::path& file, const nlohmann::json& j) {
+  WriteFileAtomic(file, j.dump(1) + "\n");
+}
+
+}  // namespace gf

@@ -1,0 +1,93 @@
+#include "gripper/gripper.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+
+#ifndef GF_CONFIG_DIR
+#define GF_CONFIG_DIR "configs"
+#endif
+
+namespace gf {
+
+void GripperModel::Serialize(OptionsVisitor* v) {
+  v->Visit("name", &name, "gripper name");
+  v->Visit("stroke_min_m", &stroke_min_m, "smallest distance between the pads' inner faces (m)");
+  v->Visit("stroke_max_m", &stroke_max_m, "largest distance between the pads' inner faces (m)");
+  v->Visit("force_min_n", &force_min_n, "smallest grip force (N)");
+  v->Visit("force_max_n", &force_max_n, "largest grip force (N)");
+  v->Visit("force_default_n", &force_default_n, "grip force used unless told otherwise (N)");
+  v->Visit("friction", &friction, "Coulomb friction coefficient of the pads, > 0");
+  v->Visit("pad_width_m", &pad_width_m, "pad extent along the tool x axis (m)");
+  v->Visit("pad_length_m", &pad_length_m, "pad extent along the approach axis z (m)");
+  v->Visit("pad_thickness_m", &pad_thickness_m, "pad extent along the closing axis y (m)");
+  v->Visit("finger_length_m", &finger_length_m, "finger link from pad to palm along z (m)");
+  v->Visit("finger_thickness_m", &finger_thickness_m, "finger link extent along y (m)");
+  v->Visit("palm_size_m", &palm_size_m, "palm box extents [x, y, z] (m), behind the fingers");
+  v->Visit("collision_margin_m", &collision_margin_m, "Bullet convex margin for gripper shapes (m)");
+  v->Visit("visual_mesh", &visual_mesh, "optional CAD mesh for visualisation (relative to the file)");
+}
+
+std::string GripperModel::Check() const {
+  auto positive = [](double x) { return std::isfinite(x) && x > 0; };
+  if (!(stroke_min_m >= 0 && stroke_max_m > stroke_min_m)) return "stroke must satisfy 0 <= min < max";
+  if (!(force_min_n > 0 && force_max_n >= force_min_n)) return "force range must satisfy 0 < min <= max";
+  if (force_default_n < force_min_n || force_default_n > force_max_n)
+    return "force_default_n must lie within the force range";
+  if (!positive(friction)) return "friction must be positive";
+  if (!positive(pad_width_m) || !positive(pad_length_m) || !positive(pad_thickness_m))
+    return "pad sizes must be positive";
+  if (!positive(finger_length_m) || !positive(finger_thickness_m)) return "finger sizes must be positive";
+  if (!(palm_size_m.array() > 0).all()) return "palm sizes must be positive";
+  if (!(collision_margin_m >= 0 && collision_margin_m < 0.01))
+    return "collision_margin_m must be in [0, 0.01)";
+  return {};
+}
+
+std::vector<GripperBox> GripperBoxes(const GripperModel& g, double opening_m) {
+  const double w = std::clamp(opening_m, g.stroke_min_m, g.stroke_max_m);
+  std::vector<GripperBox> boxes;
+  const double pad_back_z = -0.5 * g.pad_length_m;
+  const double palm_front_z = pad_back_z - g.finger_length_m;
+  for (int side : {-1, +1}) {
+    GripperBox pad{GripperBox::Part::kPad, side};
+    pad.half_extents_m = 0.5 * Eigen::Vector3d(g.pad_width_m, g.pad_thickness_m, g.pad_length_m);
+    pad.T_grasp_box.translation() = Eigen::Vector3d(0, side * (0.5 * w + 0.5 * g.pad_thickness_m), 0);
+    boxes.push_back(pad);
+    // The finger link runs from the pad's back end to the palm, behind the pad's outer face.
+    GripperBox finger{GripperBox::Part::kFinger, side};
+    finger.half_extents_m = 0.5 * Eigen::Vector3d(g.pad_width_m, g.finger_thickness_m, g.finger_length_m);
+    finger.T_grasp_box.translation() =
+        Eigen::Vector3d(0, side * (0.5 * w + g.pad_thickness_m + 0.5 * g.finger_thickness_m),
+                        pad_back_z - 0.5 * g.finger_length_m);
+    boxes.push_back(finger);
+  }
+  GripperBox palm{GripperBox::Part::kPalm, 0};
+  palm.half_extents_m = 0.5 * g.palm_size_m;
+  palm.T_grasp_box.translation() = Eigen::Vector3d(0, 0, palm_front_z - 0.5 * g.palm_size_m.z());
+  boxes.push_back(palm);
+  return boxes;
+}
+
+GripperModel LoadGripper(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such gripper file");
+  GripperModel g;
+  ReadOptionsYaml(file, &g);
+  if (auto why = g.Check(); !why.empty()) throw InputError(file, why);
+  return g;
+}
+
+fs::path FindGripperFile(const std::string& name_or_path) {
+  const fs::path p(name_or_path);
+  std::error_code ec;
+  if (fs::is_regular_file(p, ec)) return p;
+  const fs::path in_configs = fs::path(GF_CONFIG_DIR) / "grippers" / (name_or_path + ".yaml");
+  if (fs::is_regular_file(in_configs, ec)) return in_configs;
+  throw InputError(p, "no gripper file (nor " + in_configs.string() + ")");
+}
+
+}  // namespace gf

@@ -1,0 +1,137 @@
+#include "io/capture.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/transform.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+
+const CaptureCamera& Capture::camera(const std::string& id) const {
+  for (const auto& c : cameras)
+    if (c.id == id) return c;
+  throw InputError(dir / "capture.json", "no camera '" + id + "'");
+}
+
+Eigen::Isometry3d Capture::T_cam_obj(const CaptureFrame& frame) const {
+  return camera(frame.camera).T_table_cam.inverse() * RotZ(frame.turntable_deg * M_PI / 180.0) *
+         T_table_obj;
+}
+
+Capture ReadCapture(const fs::path& dir_or_file) {
+  const fs::path file = fs::is_directory(dir_or_file) ? dir_or_file / "capture.json" : dir_or_file;
+  const nlohmann::json j = ReadJsonFile(file);
+  Capture c;
+  c.dir = file.parent_path();
+  WithJsonErrors(file, [&] {
+    if (!j.is_object()) throw std::invalid_argument("capture.json must be a JSON object");
+    c.depth_scale = j.value("depth_scale", 0.001);
+    if (!(c.depth_scale > 0) || !std::isfinite(c.depth_scale))
+      throw std::invalid_argument("depth_scale must be a positive number");
+    if (j.contains("T_table_obj")) {
+      try {
+        c.T_table_obj = TransformFromJson(j["T_table_obj"]);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("T_table_obj: ") + e.what());
+      }
+    }
+    for (const auto& jc : j.at("cameras")) {
+      CaptureCamera cam;
+      cam.id = jc.at("id").get<std::string>();
+      try {
+        cam.intrinsics = CameraFromJson(jc);
+        cam.T_table_cam = TransformFromJson(jc.at("T_table_cam"));
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("camera '" + cam.id + "': " + e.what());
+      }
+      for (const auto& other : c.cameras)
+        if (other.id == cam.id) throw std::invalid_argument("camera '" + cam.id + "' listed twice");
+      c.cameras.push_back(cam);
+    }
+    if (c.cameras.empty()) throw std::invalid_argument("no cameras");
+    for (const auto& jf : j.at("frames")) {
+      CaptureFrame f;
+      f.camera = jf.at("camera").get<std::string>();
+      f.turntable_deg = jf.at("turntable_deg").get<double>();
+      if (!std::isfinite(f.turntable_deg)) throw std::invalid_argument("non-finite turntable_deg");
+      f.rgb = jf.value("rgb", "");
+      f.depth = jf.at("depth").get<std::string>();
+      f.mask = jf.value("mask", "");
+      bool known = false;
+      for (const auto& cam : c.cameras) known = known || cam.id == f.camera;
+      if (!known) throw std::invalid_argument("frame refers to unknown camera '" + f.camera + "'");
+      c.frames.push_back(f);
+    }
+    if (c.frames.empty()) throw std::invalid_argument("no frames");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (it.key() != "depth_scale" && it.key() != "T_table_obj" && it.key() != "cameras" &&
+          it.key() != "frames")
+        c.extra[it.key()] = it.value();
+    }
+  });
+  return c;
+}
+
+nlohmann::json CaptureToJson(const Capture& c) {
+  nlohmann::json j = c.extra;
+  j["depth_scale"] = c.depth_scale;
+  j["T_table_obj"] = TransformToJson(c.T_table_obj);
+  j["cameras"] = nlohmann::json::array();
+  for (const auto& cam : c.cameras) {
+    nlohmann::json jc = CameraToJson(cam.intrinsics);
+    jc["id"] = cam.id;
+    jc["T_table_cam"] = TransformToJson(cam.T_table_cam);
+    j["cameras"].push_back(jc);
+  }
+  j["frames"] = nlohmann::json::array();
+  for (const auto& f : c.frames) {
+    nlohmann::json jf = {{"camera", f.camera}, {"turntable_deg", f.turntable_deg}, {"depth", f.depth}};
+    if (!f.rgb.empty()) jf["rgb"] = f.rgb;
+    if (!f.mask.empty()) jf["mask"] = f.mask;
+    j["frames"].push_back(jf);
+  }
+  return j;
+}
+
+void WriteCapture(const Capture& capture) {
+  WriteJsonFile(capture.dir / "capture.json", CaptureToJson(capture));
+}
+
+namespace {
+cv::Mat ReadImage(const fs::path& file, int flags, int type, const char* what, const PinholeCamera& cam) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file, std::string("missing ") + what + " image");
+  cv::Mat m = cv::imread(file.string(), flags);
+  if (m.empty()) throw InputError(file, std::string("unreadable ") + what + " image");
+  if (m.type() != type) throw InputError(file, std::string(what) + " image has the wrong pixel type");
+  if (m.cols != cam.width || m.rows != cam.height)
+    throw InputError(file, std::string(what) + " image is " + std::to_string(m.cols) + "x" +
+                               std::to_string(m.rows) + " but the camera is " + std::to_string(cam.width) +
+                               "x" + std::to_string(cam.height));
+  return m;
+}
+}  // namespace
+
+cv::Mat ReadDepthImage(const fs::path& file, const PinholeCamera& camera) {
+  return ReadImage(file, cv::IMREAD_ANYDEPTH, CV_16U, "16-bit depth", camera);
+}
+cv::Mat ReadMaskImage(const fs::path& file, const PinholeCamera& camera) {
+  return ReadImage(file, cv::IMREAD_GRAYSCALE, CV_8U, "mask", camera);
+}
+cv::Mat ReadColorImage(const fs::path& file, const PinholeCamera& camera) {
+  return ReadImage(file, cv::IMREAD_COLOR, CV_8UC3, "colour", camera);
+}
+
+void WritePng(const fs::path& file, const cv::Mat& image) {
+  WriteAtomic(file, [&](const fs::path& tmp) {
+    // Fast zlib level: captures are large and written often; files stay lossless.
+    if (!cv::imwrite(tmp.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+      throw Error(file.string() + ": cannot write PNG");
+  });
+}
+
+}  // namespace gf

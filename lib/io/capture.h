@@ -1,0 +1,65 @@
+// The turntable capture format (DESIGN.md, docs/formats.md): capture/capture.json plus rgb/, depth/
+// and mask/ PNGs. Readers validate everything a later stage relies on, so a bad capture fails at load
+// with the file and the reason.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+
+namespace gf {
+
+struct CaptureCamera {
+  std::string id;
+  PinholeCamera intrinsics;
+  Eigen::Isometry3d T_table_cam = Eigen::Isometry3d::Identity();
+};
+
+struct CaptureFrame {
+  std::string camera;  ///< CaptureCamera::id
+  double turntable_deg = 0;
+  std::string rgb, depth, mask;  ///< paths relative to capture.json; mask may be empty
+};
+
+struct Capture {
+  std::filesystem::path dir;  ///< folder holding capture.json (not serialised)
+  double depth_scale = 0.001;  ///< metres per depth unit
+  Eigen::Isometry3d T_table_obj = Eigen::Isometry3d::Identity();
+  std::vector<CaptureCamera> cameras;
+  std::vector<CaptureFrame> frames;
+  /// Keys this version does not interpret (rig description, truth...), kept on rewrite.
+  nlohmann::json extra = nlohmann::json::object();
+
+  const CaptureCamera& camera(const std::string& id) const;
+  /// T_cam_obj = inverse(T_table_cam) * Rz(theta) * T_table_obj (DESIGN.md).
+  Eigen::Isometry3d T_cam_obj(const CaptureFrame& frame) const;
+  std::filesystem::path path_of(const std::string& relative) const { return dir / relative; }
+};
+
+/// Reads `<dir>/capture.json` (or the file itself when given one). @throws InputError when missing,
+/// malformed, with non-rigid or NaN camera poses, bad intrinsics, unknown cameras in frames, or an
+/// invalid depth_scale.
+Capture ReadCapture(const std::filesystem::path& dir_or_file);
+
+/// The JSON of `capture` (DESIGN.md layout).
+nlohmann::json CaptureToJson(const Capture& capture);
+
+/// Writes `<capture.dir>/capture.json` atomically.
+void WriteCapture(const Capture& capture);
+
+/// Reads a 16-bit depth PNG as CV_16U, checking its size against the camera. @throws InputError.
+cv::Mat ReadDepthImage(const std::filesystem::path& file, const PinholeCamera& camera);
+/// Reads an 8-bit mask (CV_8U, 255 = object) of the camera's size. @throws InputError.
+cv::Mat ReadMaskImage(const std::filesystem::path& file, const PinholeCamera& camera);
+/// Reads an 8-bit colour image (CV_8UC3, BGR) of the camera's size. @throws InputError.
+cv::Mat ReadColorImage(const std::filesystem::path& file, const PinholeCamera& camera);
+
+/// Writes a PNG atomically. @throws Error when OpenCV cannot encode it.
+void WritePng(const std::filesystem::path& file, const cv::Mat& image);
+
+}  // namespace gf

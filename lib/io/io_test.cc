@@ -1,0 +1,144 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "core/transform.h"
+#include "io/capture.h"
+#include "io/mesh_io.h"
+
+namespace fs = std::filesystem;
+using namespace gf;
+
+namespace {
+
+fs::path TempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("gf_io_test_" + name + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void WriteText(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+
+// A 10 x 20 x 30 cm box, y-up, in centimetres, as a triangle soup (every triangle its own vertices),
+// lying on y = 0.
+std::string CubeSoupObjCmYUp() {
+  const double sx = 10, sy = 30, sz = 20;  // y is up: height 30
+  std::vector<Eigen::Vector3d> c;
+  for (int i = 0; i < 8; ++i)
+    c.emplace_back((i & 1 ? 0.5 : -0.5) * sx, (i & 2 ? 1.0 : 0.0) * sy, (i & 4 ? 0.5 : -0.5) * sz);
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  std::ostringstream s;
+  int n = 0;
+  for (auto& q : quads) {
+    for (int t = 0; t < 2; ++t) {
+      const int idx[3] = {q[0], q[1 + t], q[2 + t]};
+      for (int k : idx) s << "v " << c[k].x() << " " << c[k].y() << " " << c[k].z() << "\n";
+      s << "f " << n + 1 << " " << n + 2 << " " << n + 3 << "\n";
+      n += 3;
+    }
+  }
+  return s.str();
+}
+
+}  // namespace
+
+TEST(MeshIo, TriangleSoupInCentimetresYUp) {
+  const fs::path dir = TempDir("soup");
+  WriteText(dir / "box.obj", CubeSoupObjCmYUp());
+  MeshLoadOptions o;
+  o.scale = 0.01;
+  o.up = "y";
+  const TriMesh m = LoadMesh(dir / "box.obj", o);
+  EXPECT_EQ(m.num_faces(), 12);
+  EXPECT_EQ(m.num_vertices(), 8);  // soup vertices merged
+  const Eigen::AlignedBox3d b = m.Bounds();
+  EXPECT_NEAR(b.sizes().x(), 0.10, 1e-6);
+  EXPECT_NEAR(b.sizes().y(), 0.20, 1e-6);
+  EXPECT_NEAR(b.sizes().z(), 0.30, 1e-6);  // y-up height became z
+  EXPECT_NEAR(b.min().z(), 0.0, 1e-6);
+  EXPECT_NEAR(std::abs(m.SignedVolume()), 0.1 * 0.2 * 0.3, 1e-7);
+
+  SaveMesh(dir / "out.ply", m);
+  const TriMesh back = LoadMesh(dir / "out.ply");
+  EXPECT_EQ(back.num_faces(), 12);
+  EXPECT_NEAR(back.SignedVolume(), m.SignedVolume(), 1e-7);
+}
+
+TEST(MeshIo, BadMeshesAreInputErrorsNamingTheFile) {
+  const fs::path dir = TempDir("bad");
+  WriteText(dir / "empty.obj", "");
+  WriteText(dir / "text.stl", "this is not a mesh at all, just words\n");
+  WriteText(dir / "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
+  WriteText(dir / "inf.obj", "v 0 0 0\nv inf 0 0\nv 0 1 0\nf 1 2 3\n");
+  WriteText(dir / "degenerate.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n");
+  WriteText(dir / "points.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\n");
+  WriteText(dir / "truncated.ply",
+            "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\n"
+            "property float y\nproperty float z\nelement face 50\nproperty list uchar int vertex_indices\n"
+            "end_header\n\x01\x02\x03");
+  for (const char* name : {"empty.obj", "text.stl", "nan.obj", "inf.obj", "degenerate.obj", "points.obj",
+                           "truncated.ply", "missing.obj"}) {
+    try {
+      LoadMesh(dir / name);
+      ADD_FAILURE() << name << " loaded";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.exit_code(), 3);
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Capture, RoundTripAndPoseComposition) {
+  const fs::path dir = TempDir("capture");
+  Capture c;
+  c.dir = dir;
+  CaptureCamera cam;
+  cam.id = "cam0";
+  cam.T_table_cam = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
+  c.cameras.push_back(cam);
+  c.frames.push_back({"cam0", 90.0, "rgb/cam0_000.png", "depth/cam0_000.png", ""});
+  c.extra["rig"] = "test";
+  WriteCapture(c);
+  const Capture back = ReadCapture(dir);
+  ASSERT_EQ(back.frames.size(), 1u);
+  EXPECT_EQ(back.extra["rig"], "test");
+  const Eigen::Isometry3d T_cam_obj = back.T_cam_obj(back.frames[0]);
+  // An object point on +x at angle 0 is on +y after the table turns 90 degrees.
+  const Eigen::Vector3d p_table = cam.T_table_cam * (T_cam_obj * Eigen::Vector3d(0.1, 0, 0));
+  EXPECT_TRUE(p_table.isApprox(Eigen::Vector3d(0, 0.1, 0), 1e-9));
+}
+
+TEST(Capture, RejectsNonRigidPoseAndUnknownCamera) {
+  const fs::path dir = TempDir("capture_bad");
+  Capture c;
+  c.dir = dir;
+  c.cameras.push_back({"cam0", {}, Eigen::Isometry3d::Identity()});
+  c.frames.push_back({"cam0", 0.0, "", "depth/x.png", ""});
+  nlohmann::json j = CaptureToJson(c);
+  j["cameras"][0]["T_table_cam"][0][0] = 1.5;
+  WriteText(dir / "capture.json", j.dump());
+  EXPECT_THROW(ReadCapture(dir), InputError);
+  j = CaptureToJson(c);
+  j["cameras"][0]["T_table_cam"][0][3] = nullptr;
+  WriteText(dir / "capture.json", j.dump());
+  EXPECT_THROW(ReadCapture(dir), InputError);
+  j = CaptureToJson(c);
+  j["frames"][0]["camera"] = "nope";
+  WriteText(dir / "capture.json", j.dump());
+  EXPECT_THROW(ReadCapture(dir), InputError);
+}
+
+TEST(Capture, ImageSizeMustMatchCamera) {
+  const fs::path dir = TempDir("images");
+  PinholeCamera cam;
+  WritePng(dir / "d.png", cv::Mat(100, 100, CV_16U, cv::Scalar(500)));
+  EXPECT_THROW(ReadDepthImage(dir / "d.png", cam), InputError);
+  WritePng(dir / "ok.png", cv::Mat(cam.height, cam.width, CV_16U, cv::Scalar(500)));
+  EXPECT_EQ(ReadDepthImage(dir / "ok.png", cam).at<uint16_t>(3, 3), 500);
+  EXPECT_THROW(ReadDepthImage(dir / "missing.png", cam), InputError);
+}

@@ -1,0 +1,170 @@
+#include "io/mesh_io.h"
+
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <cmath>
+#include <fstream>
+#include <memory>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+
+std::string MeshLoadOptions::Check() const {
+  if (!(scale > 0) || !std::isfinite(scale)) return "scale must be a positive number";
+  if (up != "z" && up != "y") return "up must be 'z' or 'y', not '" + up + "'";
+  return {};
+}
+
+namespace {
+
+struct Collected {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> faces;
+  size_t faces_read = 0;
+  size_t degenerate = 0;
+  size_t non_finite = 0;
+};
+
+void CollectNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, Collected* out) {
+  const aiMatrix4x4 transform = parent * node->mTransformation;
+  for (unsigned m = 0; m < node->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
+    const int base = static_cast<int>(out->vertices.size());
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+      const aiVector3D p = transform * mesh->mVertices[v];
+      out->vertices.emplace_back(p.x, p.y, p.z);
+    }
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines carry no surface
+      ++out->faces_read;
+      const Eigen::Vector3i tri(base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]);
+      bool finite = true;
+      for (int k = 0; k < 3; ++k) finite = finite && out->vertices[tri[k]].allFinite();
+      if (!finite) {
+        ++out->non_finite;
+        continue;
+      }
+      const Eigen::Vector3d e1 = out->vertices[tri[1]] - out->vertices[tri[0]];
+      const Eigen::Vector3d e2 = out->vertices[tri[2]] - out->vertices[tri[0]];
+      const double scale2 = std::max({e1.squaredNorm(), e2.squaredNorm(), 1e-300});
+      if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] ||
+          e1.cross(e2).squaredNorm() <= 1e-24 * scale2 * scale2) {
+        ++out->degenerate;
+        continue;
+      }
+      out->faces.push_back(tri);
+    }
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c) CollectNode(scene, node->mChildren[c], transform, out);
+}
+
+}  // namespace
+
+TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadReport* report) {
+  if (auto why = options.Check(); !why.empty()) throw UsageError("mesh options: " + why);
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such mesh file");
+  if (fs::file_size(file, ec) == 0) throw InputError(file, "mesh file is empty");
+
+  Assimp::Importer importer;
+  // Points and lines are dropped at import; only triangles (after triangulation) remain.
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene = importer.ReadFile(
+      file.string(), aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                         aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  if (!scene || !scene->mRootNode) {
+    std::string why = importer.GetErrorString();
+    if (why.empty()) why = "unknown format";
+    throw InputError(file, "not a readable mesh (" + why + ")");
+  }
+  Collected c;
+  CollectNode(scene, scene->mRootNode, aiMatrix4x4(), &c);
+  if (c.faces_read == 0) throw InputError(file, "holds no triangles");
+  if (c.faces.empty()) {
+    if (c.non_finite > 0) throw InputError(file, "every triangle has NaN or infinite vertices");
+    throw InputError(file, "holds only degenerate triangles");
+  }
+  if (c.non_finite > 0)
+    throw InputError(file, std::to_string(c.non_finite) + " triangles have NaN or infinite vertices");
+
+  // Keep only referenced vertices, renumbered.
+  std::vector<int> remap(c.vertices.size(), -1);
+  TriMesh mesh;
+  int used = 0;
+  for (const auto& f : c.faces)
+    for (int k = 0; k < 3; ++k)
+      if (remap[f[k]] < 0) remap[f[k]] = used++;
+  mesh.V.resize(used, 3);
+  mesh.F.resize(static_cast<Eigen::Index>(c.faces.size()), 3);
+  for (size_t i = 0; i < c.vertices.size(); ++i)
+    if (remap[i] >= 0) mesh.V.row(remap[i]) = c.vertices[i].transpose() * options.scale;
+  for (size_t f = 0; f < c.faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = remap[c.faces[f][k]];
+
+  if (options.up == "y") {
+    Eigen::Isometry3d T_z_y = Eigen::Isometry3d::Identity();
+    T_z_y.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    mesh.Transform(T_z_y);
+  }
+  if (options.recenter) {
+    const Eigen::AlignedBox3d box = mesh.Bounds();
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(-box.center().x(), -box.center().y(), -box.min().z());
+    mesh.Transform(T);
+  }
+  if (report) {
+    report->faces_read = c.faces_read;
+    report->degenerate_faces_removed = c.degenerate;
+  }
+  return mesh;
+}
+
+void SaveMesh(const fs::path& file, const TriMesh& mesh) {
+  std::string ext = file.extension().string();
+  for (auto& ch : ext) ch = static_cast<char>(std::tolower(ch));
+  std::string format;
+  if (ext == ".ply") format = "plyb";
+  else if (ext == ".stl") format = "stlb";
+  else if (ext == ".obj") format = "objnomtl";
+  else throw UsageError(file.string() + ": unsupported mesh output format (use .ply, .stl or .obj)");
+
+  aiScene scene;
+  scene.mRootNode = new aiNode();
+  scene.mNumMaterials = 1;
+  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mNumMeshes = 1;
+  auto* m = new aiMesh();
+  scene.mMeshes = new aiMesh*[1]{m};
+  scene.mRootNode->mNumMeshes = 1;
+  scene.mRootNode->mMeshes = new unsigned[1]{0};
+  m->mMaterialIndex = 0;
+  m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  m->mNumVertices = static_cast<unsigned>(mesh.V.rows());
+  m->mVertices = new aiVector3D[m->mNumVertices];
+  for (unsigned i = 0; i < m->mNumVertices; ++i)
+    m->mVertices[i] = aiVector3D(static_cast<ai_real>(mesh.V(i, 0)), static_cast<ai_real>(mesh.V(i, 1)),
+                                 static_cast<ai_real>(mesh.V(i, 2)));
+  m->mNumFaces = static_cast<unsigned>(mesh.F.rows());
+  m->mFaces = new aiFace[m->mNumFaces];
+  for (unsigned f = 0; f < m->mNumFaces; ++f) {
+    m->mFaces[f].mNumIndices = 3;
+    m->mFaces[f].mIndices = new unsigned[3]{static_cast<unsigned>(mesh.F(f, 0)),
+                                            static_cast<unsigned>(mesh.F(f, 1)),
+                                            static_cast<unsigned>(mesh.F(f, 2))};
+  }
+  WriteAtomic(file, [&](const fs::path& tmp) {
+    Assimp::Exporter exporter;
+    if (exporter.Export(&scene, format, tmp.string()) != AI_SUCCESS)
+      throw Error(file.string() + ": cannot write mesh: " + exporter.GetErrorString());
+  });
+}
+
+}  // namespace gf

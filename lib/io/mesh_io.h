@@ -1,0 +1,45 @@
+// Mesh files of any format assimp reads (OBJ, PLY, STL, OFF, DAE, glTF...), with the unit and
+// up-axis conversions users' meshes need. Every stage that takes a mesh loads it through here.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "core/mesh.h"
+#include "core/options.h"
+
+namespace gf {
+
+struct MeshLoadOptions {
+  /// Multiplies every coordinate, e.g. 0.01 for a mesh in centimetres. > 0. Default 1 (metres).
+  double scale = 1.0;
+  /// The file's up axis: "z" (as graspforge) or "y" (most DCC tools); "y" rotates +90 deg about x.
+  std::string up = "z";
+  /// Move the mesh so that it rests on z = 0 centred on the z axis (its bounding box centre in x, y).
+  bool recenter = false;
+
+  void Serialize(OptionsVisitor* v) {
+    v->Visit("scale", &scale, "multiplies coordinates (0.01 for centimetres), > 0");
+    v->Visit("up", &up, "up axis of the file: z or y");
+    v->Visit("recenter", &recenter, "rest the mesh on z = 0, centred on the z axis");
+  }
+  /// Empty when valid, else the reason.
+  std::string Check() const;
+};
+
+struct MeshLoadReport {
+  size_t faces_read = 0;
+  size_t degenerate_faces_removed = 0;
+};
+
+/// Loads every triangle of every mesh in the file (node transforms applied, identical vertices
+/// merged), converts units and axes. @throws InputError naming the file when it cannot be read or
+/// holds no usable triangles (empty, truncated, NaN or infinite vertices, only degenerate faces).
+TriMesh LoadMesh(const std::filesystem::path& file, const MeshLoadOptions& options = {},
+                 MeshLoadReport* report = nullptr);
+
+/// Writes a binary PLY (or any assimp export format picked by the extension: .ply, .stl, .obj),
+/// atomically.
+void SaveMesh(const std::filesystem::path& file, const TriMesh& mesh);
+
+}  // namespace gf

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package that graspforge's build, tests, demo and training need.
+# Idempotent: when everything is present it only checks (well under a second).
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  build-essential cmake ninja-build ccache pkg-config git
+  # libraries (see README: each for what it does best)
+  libeigen3-dev libpcl-dev libcgal-dev libassimp-dev libopencv-dev libbullet-dev libbullet-extras-dev
+  libnlopt-cxx-dev libembree-dev libqhull-dev libtbb-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
+  libyaml-cpp-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # training scripts and reference comparisons
+  python3 python3-numpy python3-yaml
+)
+if [ -n "${GF_EXTRA_PACKAGES:-}" ]; then
+  # shellcheck disable=SC2206
+  PACKAGES+=(${GF_EXTRA_PACKAGES})
+fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}" >&2
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,40 @@
+// `graspforge bench`: benchmarks registered by each stage in tools/bench_<stage>.cc. A benchmark
+// prints its own figures (one "name: value unit" line each) to stdout and returns true when every
+// target it checks is met, so `make bench` shows at a glance what holds.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace gf::cli {
+
+struct BenchContext {
+  std::string work_dir;  ///< scratch folder for inputs and outputs (removed afterwards unless --keep)
+  int threads = 0;
+  bool quick = false;  ///< --quick: smaller sizes, for smoke-testing the benchmarks themselves
+};
+
+struct Benchmark {
+  std::string name;
+  std::string help;
+  std::function<bool(const BenchContext&)> run;
+};
+
+struct RegisterBench {
+  explicit RegisterBench(Benchmark bench);
+};
+const std::vector<Benchmark>& Benchmarks();
+
+/// Prints "  <name>: <value> <unit>  (target <op> <target>: ok|MISSED)" and returns whether met.
+bool ReportFigure(const std::string& name, double value, const std::string& unit, const std::string& op,
+                  double target);
+/// Prints an informational figure with no target.
+void ReportFigure(const std::string& name, double value, const std::string& unit);
+
+}  // namespace gf::cli
+
+#define GF_BENCH_CONCAT2(a, b) a##b
+#define GF_BENCH_CONCAT(a, b) GF_BENCH_CONCAT2(a, b)
+#define GF_REGISTER_BENCH(name, help, fn) \
+  static ::gf::cli::RegisterBench GF_BENCH_CONCAT(gf_bench_, __LINE__)({name, help, fn})
