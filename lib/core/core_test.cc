@@ -8,6 +8,7 @@
 #include "core/camera.h"
 #include "core/error.h"
 #include "core/json_io.h"
+#include "core/mesh.h"
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/random.h"
@@ -212,4 +213,24 @@ TEST(JsonIo, ErrorsNameTheFile) {
     EXPECT_EQ(e.exit_code(), 3);
   }
   EXPECT_THROW(ReadJsonFile(dir / "missing.json"), InputError);
+}
+
+TEST(Mesh, MassPropertiesOfABox) {
+  // A 0.1 x 0.2 x 0.3 box with corner at (1, 2, 3), outward triangles.
+  TriMesh m;
+  m.V.resize(8, 3);
+  for (int i = 0; i < 8; ++i)
+    m.V.row(i) << 1 + (i & 1 ? 0.1 : 0), 2 + (i & 2 ? 0.2 : 0), 3 + (i & 4 ? 0.3 : 0);
+  m.F.resize(12, 3);
+  m.F << 0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4, 2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7,
+      1, 7, 5;
+  const MassProperties mp = ComputeMassProperties(m, 1000.0);
+  EXPECT_NEAR(mp.volume_m3, 0.006, 1e-12);
+  EXPECT_NEAR(mp.mass_kg, 6.0, 1e-9);
+  EXPECT_TRUE(mp.center_of_mass.isApprox(Eigen::Vector3d(1.05, 2.1, 3.15), 1e-12));
+  EXPECT_NEAR(mp.inertia(0, 0), 6.0 / 12 * (0.04 + 0.09), 1e-9);
+  EXPECT_NEAR(mp.inertia(2, 2), 6.0 / 12 * (0.01 + 0.04), 1e-9);
+  EXPECT_NEAR(mp.inertia(0, 1), 0.0, 1e-9);
+  m.F.col(1).swap(m.F.col(2));  // inside out
+  EXPECT_THROW(ComputeMassProperties(m, 1000.0), std::invalid_argument);
 }

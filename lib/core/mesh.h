@@ -22,4 +22,16 @@ struct TriMesh {
   void Transform(const Eigen::Isometry3d& T);
 };
 
+/// Mass properties of a closed, outward-oriented mesh of uniform density (Mirtich / Eberly's
+/// divergence-theorem integrals).
+struct MassProperties {
+  double volume_m3 = 0;
+  double mass_kg = 0;
+  Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();  ///< object frame (m)
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< about the centre of mass, object axes (kg m^2)
+};
+
+/// @throws std::invalid_argument when the mesh encloses no volume (open, inside out or flat).
+MassProperties ComputeMassProperties(const TriMesh& mesh, double density_kg_m3);
+
 }  // namespace gf
