@@ -7,7 +7,9 @@
 
 #include "core/error.h"
 #include "core/transform.h"
+#include "core/json_io.h"
 #include "io/capture.h"
+#include "io/grasp_file.h"
 #include "io/mesh_io.h"
 
 namespace fs = std::filesystem;
@@ -141,4 +143,36 @@ TEST(Capture, ImageSizeMustMatchCamera) {
   WritePng(dir / "ok.png", cv::Mat(cam.height, cam.width, CV_16U, cv::Scalar(500)));
   EXPECT_EQ(ReadDepthImage(dir / "ok.png", cam).at<uint16_t>(3, 3), 500);
   EXPECT_THROW(ReadDepthImage(dir / "missing.png", cam), InputError);
+}
+
+TEST(GraspFile, RoundTripKeepsExtrasAndRejectsBadPoses) {
+  const fs::path dir = TempDir("grasps");
+  GraspFile g;
+  g.gripper = "robotiq_2f85";
+  g.object = "cracker";
+  GraspRecord r;
+  r.T_obj_grasp = RotZ(0.5);
+  r.T_obj_grasp.translation() = Eigen::Vector3d(0, 0, 0.2);
+  r.width_m = 0.06;
+  r.extra["quality"] = {{"epsilon", 0.1}};
+  g.grasps.push_back(r);
+  WriteGraspFile(dir / "grasps.json", g);
+  const GraspFile back = ReadGraspFile(dir / "grasps.json");
+  ASSERT_EQ(back.grasps.size(), 1u);
+  EXPECT_TRUE(back.grasps[0].T_obj_grasp.isApprox(r.T_obj_grasp, 1e-12));
+  EXPECT_DOUBLE_EQ(back.grasps[0].extra["quality"]["epsilon"].get<double>(), 0.1);
+
+  nlohmann::json j = ReadJsonFile(dir / "grasps.json");
+  j["grasps"][0]["T_obj_grasp"][0][0] = 3.0;
+  WriteText(dir / "bad.json", j.dump());
+  try {
+    ReadGraspFile(dir / "bad.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("grasp 0: T_obj_grasp"), std::string::npos) << e.what();
+  }
+
+  ExemplarFile e{"box", "cracker", "robotiq_2f85", r, {}};
+  WriteExemplarFile(dir / "exemplar.json", e);
+  EXPECT_EQ(ReadExemplarFile(dir / "exemplar.json").rule, "box");
 }
