@@ -5,3 +5,6 @@ get_property(GF_STAGE_TARGETS GLOBAL PROPERTY GF_STAGE_TARGETS)
 add_executable(graspforge main.cc cli.cc cmd_bench.cc ${GF_COMMAND_SOURCES})
 target_include_directories(graspforge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspforge PRIVATE CLI11::CLI11 ${GF_STAGE_TARGETS})
+
+graspforge_test(cli_test cli_test.cc)
+add_dependencies(cli_test graspforge)

@@ -1,0 +1,58 @@
+// The command contract (DESIGN.md): --help everywhere, exit 2 for a bad command line.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+
+namespace {
+
+struct RunResult {
+  int code;
+  std::string out;
+};
+
+RunResult Graspforge(const std::string& args) {
+  const std::string cmd = std::string(GF_BINARY_DIR) + "/bin/graspforge " + args + " 2>&1";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
+  std::string out;
+  std::array<char, 4096> buf;
+  while (size_t n = fread(buf.data(), 1, buf.size(), pipe.get())) out.append(buf.data(), n);
+  const int status = pclose(pipe.release());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+}  // namespace
+
+TEST(Cli, HelpListsSubcommandsAndEachHasHelp) {
+  const RunResult help = Graspforge("--help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("bench"), std::string::npos);
+  // Every listed subcommand answers --help with exit 0.
+  const auto start = help.out.find("Subcommands:");
+  ASSERT_NE(start, std::string::npos);
+  std::istringstream lines(help.out.substr(start));
+  std::string line;
+  std::getline(lines, line);
+  int checked = 0;
+  while (std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string name;
+    if (!(words >> name)) continue;
+    const RunResult sub = Graspforge(name + " --help");
+    EXPECT_EQ(sub.code, 0) << name;
+    EXPECT_NE(sub.out.find("Usage"), std::string::npos) << name;
+    ++checked;
+  }
+  EXPECT_GE(checked, 1);
+}
+
+TEST(Cli, BadCommandLineExitsTwo) {
+  EXPECT_EQ(Graspforge("no-such-command").code, 2);
+  EXPECT_EQ(Graspforge("").code, 2);
+  EXPECT_EQ(Graspforge("bench --no-such-flag").code, 2);
+  EXPECT_EQ(Graspforge("bench no-such-benchmark").code, 2);
+}
