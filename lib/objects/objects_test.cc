@@ -1,0 +1,82 @@
+#include "objects/objects.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+
+#include "core/error.h"
+
+namespace gf {
+namespace {
+
+void ExpectWatertight(const TriMesh& mesh, const std::string& what) {
+  const MeshCheck c = CheckMesh(mesh);
+  EXPECT_TRUE(c.closed) << what << ": " << c.boundary_edges << " boundary, " << c.non_manifold_edges
+                        << " non-manifold edges";
+  EXPECT_TRUE(c.oriented) << what;
+  EXPECT_EQ(c.components, 1u) << what;
+  EXPECT_GT(c.volume_m3, 0) << what;
+  EXPECT_GE(mesh.num_faces(), 1000) << what;
+  EXPECT_LE(mesh.num_faces(), 60000) << what;
+  const auto box = mesh.Bounds();
+  EXPECT_NEAR(box.min().z(), 0.0, 1e-6) << what << " rests on z = 0";
+  EXPECT_LT(std::abs(box.center().y()), 0.002) << what << " centred on the z axis";
+}
+
+TEST(Objects, YcbBoxesAreWatertightWithPublishedSizes) {
+  ASSERT_EQ(YcbBoxNames().size(), 5u);
+  for (const auto& name : YcbBoxNames()) {
+    const TriMesh mesh = MakeYcbBox(name);
+    ExpectWatertight(mesh, name);
+    const Eigen::Vector3d size = YcbBoxSize(name);
+    EXPECT_TRUE(mesh.Bounds().sizes().isApprox(size, 1e-9)) << name << ": " << mesh.Bounds().sizes().transpose();
+    EXPECT_LT(std::abs(mesh.Bounds().center().x()), 1e-9);
+    // A box with 3 mm rounded edges: volume of the box less the edge and corner material.
+    const double r = 0.003;
+    const double a = size.x(), b = size.y(), c = size.z();
+    const double expected = a * b * c - (4 - M_PI) * r * r * (a + b + c - 6 * r) - (8 - 4.0 / 3 * M_PI) * r * r * r;
+    EXPECT_NEAR(mesh.SignedVolume(), expected, 0.003 * expected) << name;
+  }
+  EXPECT_NEAR(YcbBoxMassKg("cracker"), 0.411, 1e-12);
+  EXPECT_NEAR(YcbBoxMassKg("potted_meat"), 0.370, 1e-12);
+  EXPECT_THROW(MakeYcbBox("banana"), std::invalid_argument);
+}
+
+TEST(Objects, CylinderIsWatertight) {
+  const TriMesh can = MakeCylinder(0.033, 0.12, 0.002);
+  ExpectWatertight(can, "can");
+  EXPECT_NEAR(can.Bounds().sizes().x(), 0.066, 1e-4);
+  EXPECT_NEAR(can.Bounds().sizes().z(), 0.12, 1e-9);
+  EXPECT_NEAR(can.SignedVolume(), M_PI * 0.033 * 0.033 * 0.12, 0.02 * M_PI * 0.033 * 0.033 * 0.12);
+}
+
+TEST(Objects, DefaultMugIsWatertightWiderThanTheGripperWithACavity) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const TriMesh mug = MakeMug();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ExpectWatertight(mug, "mug");
+  const Eigen::Vector3d size = mug.Bounds().sizes();
+  EXPECT_NEAR(size.y(), 0.090, 0.001) << "body diameter";
+  EXPECT_GT(size.x(), 0.125) << "handle sticks out along +x";
+  EXPECT_NEAR(size.z(), 0.100, 0.0005);
+  // Much less volume than a solid cylinder: the cavity is hollow.
+  const double solid = M_PI * 0.045 * 0.045 * 0.1;
+  EXPECT_LT(mug.SignedVolume(), 0.45 * solid);
+  EXPECT_GT(mug.SignedVolume(), 0.2 * solid);
+  std::printf("mug: %ld faces, %.2f s, volume %.1f cm^3\n", long(mug.num_faces()), s, mug.SignedVolume() * 1e6);
+}
+
+TEST(Objects, ShoeIsWatertightAndOpen) {
+  const TriMesh shoe = MakeShoe();
+  ExpectWatertight(shoe, "shoe");
+  const Eigen::Vector3d size = shoe.Bounds().sizes();
+  EXPECT_NEAR(size.x(), 0.26, 0.002);
+  EXPECT_NEAR(size.y(), 0.095, 0.002);
+  EXPECT_GT(size.z(), 0.10);  // the heel collar, lowered by the rounded top and the mouth
+  EXPECT_LE(size.z(), 0.12 + 1e-4);
+  std::printf("shoe: %ld faces, volume %.1f cm^3\n", long(shoe.num_faces()), shoe.SignedVolume() * 1e6);
+}
+
+}  // namespace
+}  // namespace gf
