@@ -1,0 +1,339 @@
+#include "segment/segment.h"
+
+#include <pcl/ModelCoefficients.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+
+void SegmentOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("plane_search_m", &plane_search_m,
+           "table points are searched within this distance of the calibrated plane (m), > 0");
+  v->Visit("plane_ransac_m", &plane_ransac_m, "RANSAC inlier distance to the table plane (m), > 0");
+  v->Visit("plane_max_tilt_deg", &plane_max_tilt_deg,
+           "largest tilt of the fitted table plane against the calibrated one (deg), (0, 45]");
+  v->Visit("margin_m", &margin_m, "smallest height above the table plane that counts as object (m), >= 0");
+  v->Visit("noise_sigmas", &noise_sigmas,
+           "height threshold in depth-noise sigmas: max(margin_m, noise_sigmas * sigma(z)), >= 0");
+  v->Visit("stereo_subpixel", &stereo_subpixel, "depth noise model: subpixel disparity error, > 0");
+  v->Visit("stereo_baseline_m", &stereo_baseline_m, "depth noise model: stereo baseline (m), > 0");
+  v->Visit("grow_px", &grow_px, "grow the object region by up to this many pixels near the table, >= 0");
+  v->Visit("grow_margin_m", &grow_margin_m, "smallest height above the plane a grown pixel needs (m), >= 0");
+  v->Visit("grow_sigmas", &grow_sigmas, "height a grown pixel needs in noise sigmas, >= 0");
+  v->Visit("workspace_radius_m", &workspace_radius_m, "working volume: cylinder radius about the turntable axis (m), > 0");
+  v->Visit("workspace_height_m", &workspace_height_m, "working volume: cylinder height above the table (m), > 0");
+  v->Visit("min_component_fraction", &min_component_fraction,
+           "drop image components smaller than this fraction of the largest, [0, 1]");
+  v->Visit("min_component_px", &min_component_px, "drop image components with fewer pixels, >= 1");
+  v->Visit("fill_hole_invalid_fraction", &fill_hole_invalid_fraction,
+           "fill enclosed holes when at least this fraction has no depth reading, [0, 1]");
+  v->Visit("max_empty_fraction", &max_empty_fraction,
+           "fail when more than this fraction of frames is empty, [0, 1]");
+}
+
+std::string SegmentOptions::Check() const {
+  auto finite = [](double x) { return std::isfinite(x); };
+  if (!(plane_search_m > 0) || !finite(plane_search_m)) return "plane_search_m must be > 0";
+  if (!(plane_ransac_m > 0) || !finite(plane_ransac_m)) return "plane_ransac_m must be > 0";
+  if (!(plane_max_tilt_deg > 0 && plane_max_tilt_deg <= 45)) return "plane_max_tilt_deg must be in (0, 45]";
+  if (!(margin_m >= 0) || !finite(margin_m)) return "margin_m must be >= 0";
+  if (!(noise_sigmas >= 0) || !finite(noise_sigmas)) return "noise_sigmas must be >= 0";
+  if (!(stereo_subpixel > 0) || !finite(stereo_subpixel)) return "stereo_subpixel must be > 0";
+  if (!(stereo_baseline_m > 0) || !finite(stereo_baseline_m)) return "stereo_baseline_m must be > 0";
+  if (grow_px < 0) return "grow_px must be >= 0";
+  if (!(grow_margin_m >= 0) || !finite(grow_margin_m)) return "grow_margin_m must be >= 0";
+  if (!(grow_sigmas >= 0) || !finite(grow_sigmas)) return "grow_sigmas must be >= 0";
+  if (!(workspace_radius_m > 0) || !finite(workspace_radius_m)) return "workspace_radius_m must be > 0";
+  if (!(workspace_height_m > 0) || !finite(workspace_height_m)) return "workspace_height_m must be > 0";
+  if (!(min_component_fraction >= 0 && min_component_fraction <= 1))
+    return "min_component_fraction must be in [0, 1]";
+  if (min_component_px < 1) return "min_component_px must be >= 1";
+  if (!(fill_hole_invalid_fraction >= 0 && fill_hole_invalid_fraction <= 1))
+    return "fill_hole_invalid_fraction must be in [0, 1]";
+  if (!(max_empty_fraction >= 0 && max_empty_fraction <= 1)) return "max_empty_fraction must be in [0, 1]";
+  return "";
+}
+
+namespace {
+
+// RANSAC on the points near the calibrated plane, constrained to planes within the allowed tilt of
+// the calibrated normal: this is the "seeded" fit, so a large horizontal object face far from z = 0
+// can never be taken for the table.
+TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& seed_points, const SegmentOptions& o) {
+  TablePlane plane;
+  constexpr size_t kMinPoints = 200;
+  if (seed_points.size() < kMinPoints) return plane;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve(seed_points.size());
+  for (const auto& p : seed_points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  pcl::SACSegmentation<pcl::PointXYZ> sac;  // fixed internal seed: deterministic
+  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setAxis(Eigen::Vector3f::UnitZ());
+  sac.setEpsAngle(o.plane_max_tilt_deg * M_PI / 180.0);
+  sac.setDistanceThreshold(o.plane_ransac_m);
+  sac.setMaxIterations(200);
+  sac.setOptimizeCoefficients(true);
+  sac.setInputCloud(cloud);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients coeffs;
+  sac.segment(inliers, coeffs);
+  if (inliers.indices.size() < kMinPoints || coeffs.values.size() != 4) return plane;
+  Eigen::Vector3d n(coeffs.values[0], coeffs.values[1], coeffs.values[2]);
+  double d = coeffs.values[3];
+  const double norm = n.norm();
+  if (!(norm > 0) || !std::isfinite(d)) return plane;
+  n /= norm;
+  d /= norm;
+  if (n.z() < 0) {
+    n = -n;
+    d = -d;
+  }
+  const double tilt_deg = std::acos(std::min(1.0, n.z())) * 180.0 / M_PI;
+  if (tilt_deg > o.plane_max_tilt_deg || std::abs(d) > o.plane_search_m) return plane;
+  plane.normal = n;
+  plane.offset = d;
+  plane.fitted = true;
+  plane.inliers = inliers.indices.size();
+  return plane;
+}
+
+}  // namespace
+
+FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const CaptureCamera& camera,
+                               const SegmentOptions& o) {
+  const PinholeCamera& K = camera.intrinsics;
+  const int W = depth.cols, H = depth.rows;
+  const Eigen::Matrix3f R = camera.T_table_cam.linear().cast<float>();
+  const Eigen::Vector3f t = camera.T_table_cam.translation().cast<float>();
+  const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy);
+  const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
+
+  std::vector<Eigen::Vector3f> p_table(static_cast<size_t>(W) * H);
+  std::vector<float> z_cam(p_table.size(), 0.f);
+  std::vector<Eigen::Vector3f> seed;
+  seed.reserve(p_table.size() / 4);
+  const float search = static_cast<float>(o.plane_search_m);
+  const float seed_r2 = static_cast<float>(std::pow(3.0 * o.workspace_radius_m, 2));
+  for (int v = 0; v < H; ++v) {
+    const uint16_t* row = depth.ptr<uint16_t>(v);
+    for (int u = 0; u < W; ++u) {
+      if (row[u] == 0) continue;
+      const float z = static_cast<float>(row[u] * depth_scale);
+      const Eigen::Vector3f p_cam((u - cx) / fx * z, (v - cy) / fy * z, z);
+      const Eigen::Vector3f p = R * p_cam + t;
+      const size_t i = static_cast<size_t>(v) * W + u;
+      p_table[i] = p;
+      z_cam[i] = z;
+      // Every other pixel in each direction is plenty for a plane fit.
+      if ((u & 1) == 0 && (v & 1) == 0 && std::abs(p.z()) < search &&
+          p.x() * p.x() + p.y() * p.y() < seed_r2)
+        seed.push_back(p);
+    }
+  }
+
+  FrameSegmentation out;
+  out.plane = FitTablePlane(seed, o);
+  if (!out.plane.fitted)
+    out.warning = "table plane not confirmed (" + std::to_string(seed.size()) +
+                  " points near it), used the calibrated plane";
+
+  const double noise_k = o.stereo_subpixel / (K.fx * o.stereo_baseline_m);
+  const float r2_max = static_cast<float>(o.workspace_radius_m * o.workspace_radius_m);
+  cv::Mat core(H, W, CV_8U, cv::Scalar(0)), grow(H, W, CV_8U, cv::Scalar(0));
+  for (int v = 0; v < H; ++v) {
+    uint8_t* c = core.ptr<uint8_t>(v);
+    uint8_t* g = grow.ptr<uint8_t>(v);
+    for (int u = 0; u < W; ++u) {
+      const size_t i = static_cast<size_t>(v) * W + u;
+      const float z = z_cam[i];
+      if (z <= 0) continue;
+      const Eigen::Vector3f& p = p_table[i];
+      if (p.x() * p.x() + p.y() * p.y() > r2_max) continue;
+      const double h = out.plane.Height(p.cast<double>());
+      if (h > o.workspace_height_m) continue;
+      const double sigma = noise_k * z * z;
+      if (h > std::max(o.margin_m, o.noise_sigmas * sigma)) c[u] = 255;
+      if (h > std::max(o.grow_margin_m, o.grow_sigmas * sigma)) g[u] = 255;
+    }
+  }
+
+  // Keep the object's component(s): the largest and any of comparable size (a handle seen apart).
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(core, labels, stats, centroids, 8, CV_32S);
+  int largest = 0;
+  for (int k = 1; k < n; ++k) largest = std::max(largest, stats.at<int>(k, cv::CC_STAT_AREA));
+  const double keep_px = std::max<double>(o.min_component_px, o.min_component_fraction * largest);
+  std::vector<uint8_t> keep(n, 0);
+  for (int k = 1; k < n; ++k) keep[k] = stats.at<int>(k, cv::CC_STAT_AREA) >= keep_px ? 255 : 0;
+  cv::Mat mask(H, W, CV_8U, cv::Scalar(0));
+  for (int v = 0; v < H; ++v) {
+    const int* l = labels.ptr<int>(v);
+    uint8_t* m = mask.ptr<uint8_t>(v);
+    for (int u = 0; u < W; ++u) m[u] = keep[l[u]];
+  }
+
+  // Geodesic growth: the object's lowest rows sit within the noise margin of the table, so they are
+  // recovered only where they touch the object region.
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
+  for (int k = 0; k < o.grow_px; ++k) {
+    cv::Mat dilated;
+    cv::dilate(mask, dilated, kernel);
+    cv::bitwise_and(dilated, grow, dilated);
+    cv::bitwise_or(mask, dilated, mask);
+  }
+
+  // Enclosed holes without depth (grazing angles, specular spots) belong to the object; enclosed
+  // holes that show the table (through a handle) do not.
+  cv::Mat background;
+  cv::bitwise_not(mask, background);
+  cv::Mat hlabels, hstats, hcent;
+  const int nh = cv::connectedComponentsWithStats(background, hlabels, hstats, hcent, 4, CV_32S);
+  if (nh > 2) {
+    std::vector<int> invalid(nh, 0);
+    std::vector<uint8_t> border(nh, 0);
+    for (int v = 0; v < H; ++v) {
+      const int* l = hlabels.ptr<int>(v);
+      const uint16_t* d = depth.ptr<uint16_t>(v);
+      for (int u = 0; u < W; ++u) {
+        if (l[u] == 0) continue;
+        if (d[u] == 0) ++invalid[l[u]];
+        if (u == 0 || v == 0 || u == W - 1 || v == H - 1) border[l[u]] = 1;
+      }
+    }
+    std::vector<uint8_t> fill(nh, 0);
+    bool any = false;
+    for (int k = 1; k < nh; ++k) {
+      const int area = hstats.at<int>(k, cv::CC_STAT_AREA);
+      fill[k] = !border[k] && invalid[k] >= o.fill_hole_invalid_fraction * area;
+      any = any || fill[k];
+    }
+    if (any) {
+      for (int v = 0; v < H; ++v) {
+        const int* l = hlabels.ptr<int>(v);
+        uint8_t* m = mask.ptr<uint8_t>(v);
+        for (int u = 0; u < W; ++u)
+          if (fill[l[u]]) m[u] = 255;
+      }
+    }
+  }
+
+  out.object_px = static_cast<size_t>(cv::countNonZero(mask));
+  out.mask = mask;
+  if (out.object_px == 0) out.warning = "no object above the table: empty mask";
+  return out;
+}
+
+cv::Size ReadImageSize(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file, "missing image");
+  std::ifstream in(file, std::ios::binary);
+  unsigned char head[24] = {0};
+  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (in.gcount() == 24 && std::equal(kPng, kPng + 8, head)) {
+    if (std::string(reinterpret_cast<char*>(head + 12), 4) != "IHDR")
+      throw InputError(file, "unreadable image: corrupt PNG header");
+    auto be32 = [&](int at) {
+      return (int(head[at]) << 24) | (int(head[at + 1]) << 16) | (int(head[at + 2]) << 8) | int(head[at + 3]);
+    };
+    const int w = be32(16), h = be32(20);
+    if (w <= 0 || h <= 0) throw InputError(file, "unreadable image: corrupt PNG header");
+    return {w, h};
+  }
+  const cv::Mat m = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+  if (m.empty()) throw InputError(file, "unreadable image");
+  return m.size();
+}
+
+SegmentResult SegmentCapture(const fs::path& dir_or_file, const SegmentOptions& options, int threads,
+                             const ProgressFn& progress) {
+  if (auto why = options.Check(); !why.empty()) throw UsageError("segment options: " + why);
+  Capture capture = ReadCapture(dir_or_file);
+  const fs::path json_file = capture.dir / "capture.json";
+  const size_t n = capture.frames.size();
+
+  // Mask names follow the depth images'; fall back to frame numbers if those collide.
+  std::vector<std::string> names(n);
+  std::map<std::string, size_t> seen;
+  bool collide = false;
+  for (size_t i = 0; i < n; ++i) {
+    names[i] = fs::path(capture.frames[i].depth).filename().replace_extension(".png").string();
+    collide = collide || !seen.emplace(names[i], i).second;
+  }
+  if (collide) {
+    for (size_t i = 0; i < n; ++i) {
+      char buf[32];
+      std::snprintf(buf, sizeof(buf), "frame_%04zu.png", i);
+      names[i] = buf;
+    }
+  }
+
+  StagingDir staging(capture.dir / "mask");
+  std::vector<FrameSegmentation> results(n);
+  std::atomic<size_t> done{0};
+  ParallelFor(n, threads, [&](size_t i) {
+    const CaptureFrame& f = capture.frames[i];
+    const CaptureCamera& cam = capture.camera(f.camera);
+    const fs::path depth_file = capture.path_of(f.depth);
+    const cv::Mat depth = ReadDepthImage(depth_file, cam.intrinsics);
+    if (!f.rgb.empty()) {
+      const fs::path rgb_file = capture.path_of(f.rgb);
+      const cv::Size s = ReadImageSize(rgb_file);
+      if (s.width != depth.cols || s.height != depth.rows)
+        throw InputError(rgb_file, "RGB image is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                                       " but its depth image " + f.depth + " is " + std::to_string(depth.cols) +
+                                       "x" + std::to_string(depth.rows));
+    }
+    FrameSegmentation seg = SegmentDepth(depth, capture.depth_scale, cam, options);
+    WritePng(staging.path() / names[i], seg.mask);
+    seg.mask.release();
+    if (!seg.warning.empty()) seg.warning = depth_file.string() + ": " + seg.warning;
+    results[i] = std::move(seg);
+    Report(progress, ++done, n, "segment");
+  });
+
+  SegmentResult r;
+  r.frames = n;
+  double px = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const auto& s = results[i];
+    if (s.object_px == 0) ++r.empty_frames;
+    if (s.plane.fitted) {
+      ++r.fitted_planes;
+      r.max_plane_correction_m = std::max(r.max_plane_correction_m, std::abs(s.plane.offset));
+      r.max_plane_tilt_deg =
+          std::max(r.max_plane_tilt_deg, std::acos(std::min(1.0, s.plane.normal.z())) * 180.0 / M_PI);
+    }
+    px += static_cast<double>(s.object_px);
+    if (!s.warning.empty()) r.warnings.push_back(s.warning);
+  }
+  r.mean_object_px = n ? px / n : 0;
+  if (static_cast<double>(r.empty_frames) > options.max_empty_fraction * static_cast<double>(n))
+    throw InputError(json_file, std::to_string(r.empty_frames) + " of " + std::to_string(n) +
+                                    " frames show no object above the table (empty masks)");
+
+  staging.Commit();
+  for (size_t i = 0; i < n; ++i) capture.frames[i].mask = "mask/" + names[i];
+  WriteCapture(capture);
+  return r;
+}
+
+}  // namespace gf
