@@ -1,0 +1,209 @@
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/transform.h"
+#include "runtime/weights.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+namespace {
+
+// Committed fixtures: tiny networks from the project's own training scripts (regenerate with
+// tests/fixtures/runtime/regenerate.sh). GF_RUNTIME_WEIGHTS points the same checks at freshly trained
+// weights (the CTest `runtime_trained_tiny` test after `train_tiny`).
+fs::path WeightsDir() {
+  if (const char* env = std::getenv("GF_RUNTIME_WEIGHTS")) return env;
+  return fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights";
+}
+
+std::vector<float> ToFloats(const nlohmann::json& j) { return j.get<std::vector<float>>(); }
+
+struct Sample {
+  nlohmann::json manifest_line;
+  fs::path manifest;
+};
+
+// The reference sample's manifest line, to check the C++ preprocessing against PyTorch's inputs.
+Sample FindSample(const fs::path& dir, const nlohmann::json& ref) {
+  Sample s;
+  s.manifest = dir / ref.at("manifest").get<std::string>();
+  std::ifstream in(s.manifest);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    auto j = nlohmann::json::parse(line);
+    if (j.at("id") == ref.at("id")) {
+      s.manifest_line = j;
+      return s;
+    }
+  }
+  return s;
+}
+
+RgbdImage LoadSample(const Sample& s) {
+  const auto& j = s.manifest_line;
+  const fs::path base = s.manifest.parent_path();
+  return LoadRgbdImage(base / j.at("gray").get<std::string>(), base / j.at("depth").get<std::string>(),
+                       base / j.at("mask").get<std::string>(), j.at("depth_scale").get<double>(),
+                       CameraFromJson(j.at("intrinsics")));
+}
+
+void CheckNetAgainstReference(const std::string& name) {
+  const fs::path dir = WeightsDir();
+  OnnxNet net(dir / (name + ".json"));
+  const auto ref = ReadJsonFile(dir / (name + ".reference.json"));
+  ASSERT_GE(ref.at("samples").size(), 1u);
+  for (const auto& r : ref.at("samples")) {
+    std::vector<std::vector<float>> inputs;
+    for (const auto& spec : net.contract().inputs) inputs.push_back(ToFloats(r.at("inputs").at(spec.name)));
+    const Eigen::VectorXf y = net.Run(inputs);
+    const std::vector<float> want = ToFloats(r.at("output"));
+    ASSERT_EQ(size_t(y.size()), want.size());
+    double worst = 0;
+    for (size_t i = 0; i < want.size(); ++i) worst = std::max(worst, double(std::abs(y[i] - want[i])));
+    EXPECT_LE(worst, 1e-4) << name << " sample " << r.at("id");
+
+    // The same inputs from the sample's PNGs through the C++ preprocessing.
+    const Sample s = FindSample(dir, r);
+    ASSERT_FALSE(s.manifest_line.is_null()) << "sample " << r.at("id") << " not in " << s.manifest;
+    const RgbdImage im = LoadSample(s);
+    for (size_t k = 0; k < net.contract().inputs.size(); ++k) {
+      const auto x = PrepareInput(im, net.contract().inputs[k]);
+      ASSERT_EQ(x.size(), inputs[k].size());
+      double w = 0;
+      for (size_t i = 0; i < x.size(); ++i) w = std::max(w, double(std::abs(x[i] - inputs[k][i])));
+      EXPECT_LE(w, 1e-5) << "preprocessing of " << net.contract().inputs[k].name;
+    }
+    const Eigen::VectorXf y2 = net.Run(im);
+    EXPECT_LE((y2 - y).cwiseAbs().maxCoeff(), 1e-4);
+
+    if (name == "srnet") {
+      const auto sp = ToFloats(r.at("sphere_points"));
+      const auto mp = ToFloats(r.at("mapped_points"));
+      Eigen::MatrixX3d P(sp.size() / 3, 3);
+      for (Eigen::Index i = 0; i < P.rows(); ++i) P.row(i) << sp[3 * i], sp[3 * i + 1], sp[3 * i + 2];
+      const Eigen::MatrixX3d Q = EvaluateHof(y, net.contract().mlp_layers, P, net.contract().mlp_activation);
+      double wq = 0;
+      for (Eigen::Index i = 0; i < Q.rows(); ++i)
+        for (int k = 0; k < 3; ++k) wq = std::max(wq, std::abs(Q(i, k) - mp[3 * i + k]));
+      EXPECT_LE(wq, 1e-4) << "HOF mapping MLP";
+    }
+  }
+}
+
+TEST(Weights, GpnetMatchesPytorchReference) { CheckNetAgainstReference("gpnet"); }
+TEST(Weights, SrnetMatchesPytorchReference) { CheckNetAgainstReference("srnet"); }
+
+// Errors: a contract that disagrees with its ONNX file.
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("gf_runtime_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void ExpectContractRejected(const std::function<void(nlohmann::json*)>& edit, const std::string& what) {
+  const fs::path src = WeightsDir();
+  const fs::path d = TempDir("bad");
+  fs::copy_file(src / "gpnet.onnx", d / "gpnet.onnx");
+  auto j = ReadJsonFile(src / "gpnet.json");
+  edit(&j);
+  WriteJsonFile(d / "gpnet.json", j);
+  try {
+    OnnxNet net(d / "gpnet.json");
+    ADD_FAILURE() << "accepted a contract with " << what;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.exit_code(), 3);
+    EXPECT_NE(std::string(e.what()).find("gpnet.json"), std::string::npos) << e.what();
+  }
+  fs::remove_all(d);
+}
+
+TEST(Weights, ContractNotMatchingOnnxIsInputError) {
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"][0]["height"] = 32; }, "a wrong input size");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"][0]["name"] = "grey"; }, "a wrong input name");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"].erase(1); }, "a missing input");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["output"]["name"] = "pose"; }, "a wrong output name");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["model"] = "srnet"; }, "no MLP layout");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["onnx"] = "missing.onnx"; }, "a missing ONNX file");
+}
+
+TEST(Weights, CorruptOnnxIsInputError) {
+  const fs::path d = TempDir("corrupt");
+  fs::copy_file(WeightsDir() / "gpnet.json", d / "gpnet.json");
+  std::ofstream(d / "gpnet.onnx") << "not a model";
+  EXPECT_THROW(OnnxNet(d / "gpnet.json"), InputError);
+  fs::remove_all(d);
+}
+
+TEST(Weights, WrongInputCountOrSizeIsRejected) {
+  OnnxNet net(WeightsDir() / "gpnet.json");
+  EXPECT_THROW(net.Run({std::vector<float>(10)}), InputError);
+  const auto& s = net.contract().inputs[0];
+  std::vector<std::vector<float>> bad{std::vector<float>(size_t(s.height) * s.width),
+                                      std::vector<float>(7)};
+  EXPECT_THROW(net.Run(bad), InputError);
+}
+
+TEST(Weights, NonFiniteInputGivesInputErrorNotGarbage) {
+  OnnxNet net(WeightsDir() / "gpnet.json");
+  std::vector<std::vector<float>> x;
+  for (const auto& s : net.contract().inputs)
+    x.emplace_back(size_t(s.height) * s.width, std::numeric_limits<float>::quiet_NaN());
+  try {
+    net.Run(x, "nan-sample");
+    ADD_FAILURE() << "a NaN input gave a finite output";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "nan-sample");
+  }
+}
+
+TEST(Weights, EmptyMaskAndSizeMismatchAreInputErrors) {
+  RgbdImage im;
+  im.camera.width = 8;
+  im.camera.height = 6;
+  im.gray = cv::Mat(6, 8, CV_8U, cv::Scalar(100));
+  im.depth = cv::Mat(6, 8, CV_16U, cv::Scalar(500));
+  im.mask = cv::Mat(6, 8, CV_8U, cv::Scalar(0));
+  im.source = "empty";
+  EXPECT_THROW(CheckRgbdImage(im), InputError);
+  im.mask.at<uint8_t>(2, 3) = 255;
+  EXPECT_NO_THROW(CheckRgbdImage(im));
+  im.camera.width = 9;
+  EXPECT_THROW(CheckRgbdImage(im), InputError);
+}
+
+TEST(Hof, LayoutIsRowMajorWeightsThenBiases) {
+  // 3 -> 2 -> 3 with hand-written weights.
+  const std::vector<int> layers{3, 2, 3};
+  Eigen::VectorXf th(3 * 2 + 2 + 2 * 3 + 3);
+  th << 1, 0, 0, 0, 2, 0,  // W1 rows
+      0.5, -10,            // b1 (second unit always off)
+      1, 0, 0, 1, 0, 0,    // W2 (3x2 row-major)
+      0, 0, 0.25;          // b2
+  Eigen::MatrixX3d p(1, 3);
+  p << 1, 1, 1;
+  const Eigen::MatrixX3d q = EvaluateHof(th, layers, p);
+  EXPECT_NEAR(q(0, 0), 1.5, 1e-12);
+  EXPECT_NEAR(q(0, 1), 0.0, 1e-12);
+  EXPECT_NEAR(q(0, 2), 0.25, 1e-12);
+  EXPECT_THROW(EvaluateHof(th.head(5), layers, p), std::invalid_argument);
+}
+
+TEST(Hof, SpherePointsAreUnitAndSeeded) {
+  const auto a = UnitSpherePoints(500, 3), b = UnitSpherePoints(500, 3), c = UnitSpherePoints(500, 4);
+  EXPECT_TRUE(a.isApprox(b));
+  EXPECT_FALSE(a.isApprox(c));
+  EXPECT_NEAR(a.rowwise().norm().minCoeff(), 1.0, 1e-12);
+  EXPECT_LT(a.colwise().mean().norm(), 0.1);
+}
+
+}  // namespace
+}  // namespace gf

@@ -1,0 +1,115 @@
+// The weights contract (docs/weights.md): an ONNX model with a JSON file beside it naming its inputs
+// (size and normalisation of the masked grayscale and depth images), its output and the output's frame,
+// and for SRNet the layout of θ. Networks run with OpenCV's DNN module, which is kept inside
+// weights.cc. OpenCV ignores the shapes declared in the ONNX file and silently reuses an earlier input
+// blob when one is not set, so the contract is checked against the ONNX graph at load time and every
+// input is set, with its contract shape, on every call.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+
+namespace gf {
+
+/// One network input: an image channel resized (nearest neighbour at pixel centres) to width x height,
+/// value = (v - offset) / divisor on masked pixels with a reading (v = gray / 255, or depth in metres),
+/// `background` elsewhere.
+struct NetInputSpec {
+  std::string name;    ///< ONNX input name
+  std::string source;  ///< "gray" or "depth"
+  int height = 0, width = 0;
+  double offset = 0.0, divisor = 1.0, background = 0.0;
+  int mask_threshold = 128;  ///< mask pixels >= this are the object
+};
+
+struct NetContract {
+  std::filesystem::path contract_file;  ///< the JSON
+  std::filesystem::path onnx_file;      ///< resolved relative to the JSON
+  std::string model;                    ///< "gpnet" or "srnet"
+  std::string arch;
+  std::vector<NetInputSpec> inputs;
+  std::string output_name;
+  int output_size = 0;
+  std::string output_frame;  ///< "cam" or "obj"
+  // SRNet only: the mapping MLP f_θ (θ = per layer weights out x in row-major, then biases).
+  std::vector<int> mlp_layers;
+  std::string mlp_activation = "relu";  ///< between layers; none after the last
+  int mlp_points = 2048;                ///< default number of sphere points
+};
+
+/// Reads and checks a contract JSON. @throws InputError naming the file for a missing or malformed key,
+/// an unknown source/activation, or an MLP layout whose parameter count differs from output.size.
+NetContract ReadNetContract(const std::filesystem::path& json_file);
+
+/// Inputs and outputs declared in an ONNX file's graph (initialisers excluded), with their shapes
+/// (-1 for symbolic dimensions). @throws InputError when the file is missing or not an ONNX model.
+struct OnnxSignature {
+  struct Tensor {
+    std::string name;
+    std::vector<int64_t> shape;
+  };
+  std::vector<Tensor> inputs, outputs;
+};
+OnnxSignature ReadOnnxSignature(const std::filesystem::path& onnx_file);
+
+/// One segmented RGB-D image: gray CV_8U, depth CV_16U (raw units, 0 = no reading), mask CV_8U.
+struct RgbdImage {
+  cv::Mat gray, depth, mask;
+  double depth_scale = 0.001;  ///< metres per depth unit
+  PinholeCamera camera;
+  std::string source;  ///< file or sample id, for error messages
+};
+
+/// Loads gray (any 8-bit PNG; colour is converted), 16-bit depth and mask PNGs. @throws InputError
+/// naming the file when one is missing or of the wrong type.
+RgbdImage LoadRgbdImage(const std::filesystem::path& gray, const std::filesystem::path& depth,
+                        const std::filesystem::path& mask, double depth_scale, const PinholeCamera& camera);
+
+/// @throws InputError(source, ...) when the three images differ in size, disagree with the intrinsics,
+/// or the mask has no object pixel with a depth reading.
+void CheckRgbdImage(const RgbdImage& image);
+
+/// The network input for `spec` (height x width floats, row-major), exactly as scripts/graspforge_nets.py.
+std::vector<float> PrepareInput(const RgbdImage& image, const NetInputSpec& spec);
+
+/// A network of the contract, loaded with OpenCV DNN.
+class OnnxNet {
+ public:
+  /// Loads the contract and its ONNX file, checks that the ONNX inputs are exactly the contract's (names,
+  /// shapes 1x1xHxW) and that its output has the contract's size, and runs it once on zeros.
+  /// @throws InputError naming the contract when they disagree or OpenCV cannot load the model.
+  explicit OnnxNet(const std::filesystem::path& contract_json);
+  ~OnnxNet();
+  OnnxNet(OnnxNet&&) noexcept;
+  OnnxNet& operator=(OnnxNet&&) noexcept;
+
+  const NetContract& contract() const;
+
+  /// Runs on prepared inputs (one per contract input, in contract order, each height*width floats).
+  /// @throws InputError(contract) on a wrong count or size, WorkError when OpenCV fails, and
+  /// InputError(`source`) when the output is not finite.
+  Eigen::VectorXf Run(const std::vector<std::vector<float>>& inputs, const std::string& source = "input") const;
+  /// PrepareInput for every contract input, then Run.
+  Eigen::VectorXf Run(const RgbdImage& image) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// `n` points uniform on the unit sphere from Rng(seed, {ids}), rows x y z.
+Eigen::MatrixX3d UnitSpherePoints(int n, uint64_t seed);
+
+/// f_θ(points) for the contract's MLP layout: ReLU (or the contract's activation) between layers, none
+/// after the last. `points` n x layers.front() (3), returns n x layers.back() (3).
+/// @throws std::invalid_argument when theta's size does not match the layout.
+Eigen::MatrixX3d EvaluateHof(const Eigen::VectorXf& theta, const std::vector<int>& layers,
+                             const Eigen::MatrixX3d& points, const std::string& activation = "relu");
+
+}  // namespace gf

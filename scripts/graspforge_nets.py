@@ -1,0 +1,662 @@
+"""Shared code of scripts/train_gpnet.py and scripts/train_srnet.py: the labels manifest as a torch
+Dataset, the image preprocessing of the weights contract (docs/weights.md), the two networks, the
+losses, training loop with checkpoints, and ONNX export with the contract JSON and reference outputs.
+
+The preprocessing here and in lib/runtime/weights.cc must stay identical: nearest-neighbour resize
+at pixel centres, mask >= 128, value = (v - offset) / divisor on masked pixels with a reading and
+`background` elsewhere (v = gray / 255, or depth in metres).
+"""
+import argparse
+import json
+import math
+import os
+import random
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torchvision
+from PIL import Image
+
+CONTRACT_VERSION = 1
+
+
+class ManifestError(Exception):
+    pass
+
+
+# ----------------------------------------------------------------------------------------------
+# Manifest and images
+
+
+def read_png(path):
+    """uint8 (gray/mask) or uint16/int32 (16-bit depth) 2-D array."""
+    im = Image.open(path)
+    if im.mode in ("I;16", "I;16B", "I;16L", "I"):
+        return np.asarray(im, dtype=np.int32).astype(np.uint16)
+    if im.mode not in ("L", "P", "1"):
+        im = im.convert("L")
+    return np.asarray(im, dtype=np.uint8)
+
+
+def png_size(path):
+    with Image.open(path) as im:
+        return im.size  # (width, height)
+
+
+def read_manifests(paths, splits=None):
+    """All samples of the given manifest files (optionally only the given splits), each a dict with
+    absolute image paths. Raises ManifestError listing every missing file and every sample whose
+    image sizes disagree with its intrinsics or with the other samples."""
+    samples, problems = [], []
+    for mpath in paths:
+        if not os.path.isfile(mpath):
+            raise ManifestError(f"{mpath}: no such manifest")
+        base = os.path.dirname(os.path.abspath(mpath))
+        with open(mpath) as f:
+            for lineno, line in enumerate(f, 1):
+                if not line.strip():
+                    continue
+                try:
+                    s = json.loads(line)
+                    for key in ("id", "split", "gray", "depth", "mask", "depth_scale", "intrinsics",
+                                "T_cam_obj", "label12"):
+                        if key not in s:
+                            raise KeyError(key)
+                except (ValueError, KeyError) as e:
+                    problems.append(f"{mpath}:{lineno}: malformed sample ({e})")
+                    continue
+                if splits and s["split"] not in splits:
+                    continue
+                s["_manifest"] = mpath
+                for key in ("gray", "depth", "mask"):
+                    s["_" + key] = os.path.join(base, s[key])
+                if s.get("srnet_target"):
+                    s["_srnet_target"] = os.path.join(base, s["srnet_target"])
+                samples.append(s)
+    sizes = {}
+    for s in samples:
+        intr = s["intrinsics"]
+        want = (int(intr["width"]), int(intr["height"]))
+        for key in ("gray", "depth", "mask"):
+            p = s["_" + key]
+            if not os.path.isfile(p):
+                problems.append(f"{s['id']}: missing {key} file {p}")
+                continue
+            try:
+                got = png_size(p)
+            except Exception as e:  # corrupt PNG
+                problems.append(f"{s['id']}: unreadable {key} file {p} ({e})")
+                continue
+            if got != want:
+                problems.append(f"{s['id']}: {key} {p} is {got[0]}x{got[1]}, intrinsics say "
+                                f"{want[0]}x{want[1]}")
+            sizes.setdefault(got, []).append(s["id"])
+        if s.get("_srnet_target") and not os.path.isfile(s["_srnet_target"]):
+            problems.append(f"{s['id']}: missing srnet_target file {s['_srnet_target']}")
+    if len(sizes) > 1:
+        common = max(sizes, key=lambda k: len(sizes[k]))
+        for size, ids in sizes.items():
+            if size != common:
+                problems.append(f"samples of size {size[0]}x{size[1]} (most are {common[0]}x{common[1]}): "
+                                + ", ".join(sorted(set(ids))[:20]))
+    if problems:
+        raise ManifestError(f"{len(problems)} problem(s) in the manifest:\n  " + "\n  ".join(problems))
+    if not samples:
+        raise ManifestError(f"{', '.join(paths)}: no samples" + (f" in splits {splits}" if splits else ""))
+    return samples
+
+
+def nearest_indices(src, dst):
+    """Source index of each destination pixel, sampled at pixel centres (same as the C++ runtime)."""
+    return np.minimum((np.floor((np.arange(dst) + 0.5) * src / dst)).astype(np.int64), src - 1)
+
+
+def preprocess(gray, depth, mask, depth_scale, spec):
+    """One network input (1 x H x W float32) per contract input `spec`."""
+    h, w = spec["height"], spec["width"]
+    iy = nearest_indices(gray.shape[0], h)
+    ix = nearest_indices(gray.shape[1], w)
+    m = mask[np.ix_(iy, ix)] >= 128
+    if spec["source"] == "gray":
+        v = gray[np.ix_(iy, ix)].astype(np.float64) / 255.0
+        valid = m
+    elif spec["source"] == "depth":
+        d = depth[np.ix_(iy, ix)]
+        v = d.astype(np.float64) * depth_scale
+        valid = m & (d > 0)
+    else:
+        raise ValueError(spec["source"])
+    out = np.where(valid, (v - spec["offset"]) / spec["divisor"], spec["background"])
+    return out.astype(np.float32)[None]
+
+
+def table_up_and_origin(s):
+    T = np.asarray(s["T_cam_obj"], dtype=np.float64)
+    return T[:3, 2], T[:3, 3]
+
+
+def visible_cloud(s, gray=None, depth=None, mask=None, max_points=4000):
+    """Back-projected masked depth (camera frame, metres)."""
+    if depth is None:
+        depth = read_png(s["_depth"])
+        mask = read_png(s["_mask"])
+    intr = s["intrinsics"]
+    vs, us = np.nonzero((mask >= 128) & (depth > 0))
+    if len(vs) > max_points:
+        sel = np.linspace(0, len(vs) - 1, max_points).astype(np.int64)
+        vs, us = vs[sel], us[sel]
+    z = depth[vs, us].astype(np.float64) * s["depth_scale"]
+    x = (us - intr["cx"]) / intr["fx"] * z
+    y = (vs - intr["cy"]) / intr["fy"] * z
+    return np.stack([x, y, z], 1)
+
+
+def naive_translation(s, rng):
+    """The Naive proposal's position (issue 7): 20 cm above the table at the visible centroid with a
+    uniform +-2 cm offset in the table plane."""
+    up, origin = table_up_and_origin(s)
+    c = visible_cloud(s).mean(0)
+    c_plane = c - np.dot(c - origin, up) * up
+    T = np.asarray(s["T_cam_obj"], dtype=np.float64)
+    ex, ey = T[:3, 0], T[:3, 1]
+    return c_plane + 0.20 * up + rng.uniform(-0.02, 0.02) * ex + rng.uniform(-0.02, 0.02) * ey
+
+
+# ----------------------------------------------------------------------------------------------
+# Meshes and SRNet targets
+
+
+def read_ply(path):
+    """Vertices (N x 3) and triangles (M x 3) of an ASCII or binary little-endian PLY."""
+    with open(path, "rb") as f:
+        data = f.read()
+    end = data.find(b"end_header")
+    if end < 0:
+        raise ValueError(f"{path}: not a PLY file")
+    header = data[:end].decode("ascii", "replace").splitlines()
+    body = data[data.index(b"\n", end) + 1:]
+    fmt = "ascii"
+    elements = []
+    for line in header:
+        t = line.split()
+        if not t:
+            continue
+        if t[0] == "format":
+            fmt = t[1]
+        elif t[0] == "element":
+            elements.append([t[1], int(t[2]), []])
+        elif t[0] == "property":
+            elements[-1][2].append(t[1:])
+    types = {"char": "i1", "uchar": "u1", "int8": "i1", "uint8": "u1", "short": "i2", "ushort": "u2",
+             "int16": "i2", "uint16": "u2", "int": "i4", "uint": "u4", "int32": "i4", "uint32": "u4",
+             "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+    V, F = None, None
+    if fmt == "ascii":
+        lines = body.decode("ascii").split("\n")
+        pos = 0
+        for name, count, props in elements:
+            rows = [lines[pos + i].split() for i in range(count)]
+            pos += count
+            if name == "vertex":
+                names = [p[-1] for p in props]
+                arr = np.array([[float(r[names.index(k)]) for k in "xyz"] for r in rows])
+                V = arr.reshape(-1, 3)
+            elif name == "face":
+                F = np.array([[int(x) for x in r[1:4]] for r in rows], dtype=np.int64).reshape(-1, 3)
+        return V, F
+    if fmt != "binary_little_endian":
+        raise ValueError(f"{path}: unsupported PLY format {fmt}")
+    off = 0
+    for name, count, props in elements:
+        if all(p[0] != "list" for p in props):
+            dt = np.dtype([(p[-1], "<" + types[p[0]]) for p in props])
+            arr = np.frombuffer(body, dtype=dt, count=count, offset=off)
+            off += dt.itemsize * count
+            if name == "vertex":
+                V = np.stack([arr["x"], arr["y"], arr["z"]], 1).astype(np.float64)
+        else:
+            # face lists: assume every face is a triangle when the sizes allow a fast path
+            p = props[0]
+            ct, it = np.dtype("<" + types[p[1]]), np.dtype("<" + types[p[2]])
+            rowsize = ct.itemsize + 3 * it.itemsize
+            dt = np.dtype([("n", ct), ("v", it, (3,))])
+            arr = np.frombuffer(body, dtype=dt, count=count, offset=off)
+            if count and not np.all(arr["n"] == 3):
+                raise ValueError(f"{path}: only triangle faces are supported")
+            off += rowsize * count
+            if name == "face":
+                F = arr["v"].astype(np.int64)
+    return V, F
+
+
+def sample_mesh(V, F, n, rng):
+    tri = V[F]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    idx = rng.choice(len(F), size=n, p=area / area.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    s1 = np.sqrt(r1)
+    a, b, c = 1 - s1, s1 * (1 - r2), s1 * r2
+    t = tri[idx]
+    return a[:, None] * t[:, 0] + b[:, None] * t[:, 1] + c[:, None] * t[:, 2]
+
+
+def load_points(path):
+    """Object-frame points from .npy (N x 3), .ply (vertices) or .bin (float32 x, y, z triples)."""
+    if path.endswith(".npy"):
+        return np.load(path).reshape(-1, 3).astype(np.float64)
+    if path.endswith(".ply"):
+        V, F = read_ply(path)
+        return V
+    if path.endswith(".bin"):
+        return np.fromfile(path, dtype="<f4").reshape(-1, 3).astype(np.float64)
+    raise ValueError(f"{path}: unknown point file type (.npy, .ply or .bin)")
+
+
+def srnet_targets(samples, n_points, mesh_override=None, seed=0):
+    """Target points (object frame) of each sample: the manifest's `srnet_target` file, else
+    points sampled on `<manifest dir>/../mesh.ply` (the object's mesh stage output), else on
+    `mesh_override`. Returns a list of float32 arrays, n_points x 3 each (resampled to n_points)."""
+    cache, out, problems = {}, [], []
+    rng = np.random.default_rng(seed)
+    for s in samples:
+        key = s.get("_srnet_target")
+        if key is None:
+            cand = [mesh_override] if mesh_override else []
+            cand.append(os.path.join(os.path.dirname(os.path.abspath(s["_manifest"])), "..", "mesh.ply"))
+            key = next((c for c in cand if c and os.path.isfile(c)), None)
+            if key is None:
+                problems.append(f"{s['id']}: no srnet_target and no mesh ({', '.join(c for c in cand if c)})")
+                continue
+            key = "mesh:" + key
+        if key not in cache:
+            if key.startswith("mesh:"):
+                V, F = read_ply(key[5:])
+                pts = sample_mesh(V, F, max(n_points, 4096), rng)
+            else:
+                pts = load_points(key)
+            if len(pts) == 0 or not np.all(np.isfinite(pts)):
+                problems.append(f"{s['id']}: {key} has no usable points")
+                continue
+            cache[key] = pts
+        pts = cache[key]
+        sel = rng.choice(len(pts), size=n_points, replace=len(pts) < n_points)
+        out.append(pts[sel].astype(np.float32))
+    if problems:
+        raise ManifestError(f"{len(problems)} problem(s) with SRNet targets:\n  " + "\n  ".join(problems))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Dataset
+
+
+class LabelsDataset(torch.utils.data.Dataset):
+    """Preprocessed network inputs of every sample (cached in memory: demo datasets are small),
+    the 12-vector label and, for SRNet, the target points."""
+
+    def __init__(self, samples, input_specs, targets=None, frame="obj"):
+        self.samples = samples
+        self.inputs = []
+        for s in samples:
+            g, d, m = read_png(s["_gray"]), read_png(s["_depth"]), read_png(s["_mask"])
+            if not np.any(m >= 128):
+                raise ManifestError(f"{s['id']}: empty mask {s['_mask']}")
+            self.inputs.append([torch.from_numpy(preprocess(g, d, m, s["depth_scale"], sp))
+                                for sp in input_specs])
+        self.labels = [torch.tensor(s["label12"], dtype=torch.float32) for s in samples]
+        self.targets = None
+        if targets is not None:
+            self.targets = []
+            for s, p in zip(samples, targets):
+                if frame == "cam":
+                    T = np.asarray(s["T_cam_obj"], dtype=np.float64)
+                    p = (p.astype(np.float64) @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
+                self.targets.append(torch.from_numpy(p))
+
+    def __len__(self):
+        return len(self.samples)
+
+    def __getitem__(self, i):
+        item = {"inputs": self.inputs[i], "label12": self.labels[i]}
+        if self.targets is not None:
+            item["target"] = self.targets[i]
+        return item
+
+
+def collate(batch):
+    out = {"inputs": [torch.stack([b["inputs"][k] for b in batch]) for k in range(len(batch[0]["inputs"]))],
+           "label12": torch.stack([b["label12"] for b in batch])}
+    if "target" in batch[0]:
+        out["target"] = torch.stack([b["target"] for b in batch])
+    return out
+
+
+def input_specs_from_data(samples, size):
+    """Contract input specs with normalisation from the masked pixels of the training samples."""
+    gv, dv = [], []
+    for s in samples[:200]:
+        g, d, m = read_png(s["_gray"]), read_png(s["_depth"]), read_png(s["_mask"])
+        sel = m >= 128
+        gv.append(g[sel].astype(np.float64) / 255.0)
+        dd = d[sel & (d > 0)].astype(np.float64) * s["depth_scale"]
+        dv.append(dd)
+    gv, dv = np.concatenate(gv), np.concatenate(dv)
+    common = {"height": size, "width": size, "resize": "nearest", "mask_threshold": 128, "background": 0.0}
+    return [dict(name="gray", source="gray", offset=float(gv.mean()), divisor=float(max(gv.std(), 1e-3)),
+                 **common),
+            dict(name="depth", source="depth", offset=float(dv.mean()), divisor=float(max(dv.std(), 1e-3)),
+                 **common)]
+
+
+# ----------------------------------------------------------------------------------------------
+# Networks
+
+
+class TinyResNet(nn.Module):
+    """ResNet-10 with widths 16-32-64-128 (one BasicBlock a stage): the `--tiny` trunk, small
+    enough to commit as a test fixture and to train in CI."""
+
+    def __init__(self, in_ch=1, width=16):
+        super().__init__()
+        from torchvision.models.resnet import BasicBlock
+        w = width
+        self.stem = nn.Sequential(nn.Conv2d(in_ch, w, 3, 2, 1, bias=False), nn.BatchNorm2d(w), nn.ReLU(inplace=True))
+        layers, cin = [], w
+        for i, cout in enumerate([w, 2 * w, 4 * w, 8 * w]):
+            stride = 1 if i == 0 else 2
+            down = None
+            if stride != 1 or cin != cout:
+                down = nn.Sequential(nn.Conv2d(cin, cout, 1, stride, bias=False), nn.BatchNorm2d(cout))
+            layers.append(BasicBlock(cin, cout, stride, down))
+            cin = cout
+        self.layers = nn.Sequential(*layers)
+        self.pool = nn.AdaptiveAvgPool2d(1)
+        self.out_features = cin
+
+    def forward(self, x):
+        return torch.flatten(self.pool(self.layers(self.stem(x))), 1)
+
+
+def make_trunk(arch, in_ch=1):
+    if arch == "tiny":
+        return TinyResNet(in_ch)
+    ctor = {"resnet18": torchvision.models.resnet18, "resnet34": torchvision.models.resnet34}[arch]
+    m = ctor(weights=None)
+    m.conv1 = nn.Conv2d(in_ch, 64, 7, 2, 3, bias=False)
+    m.out_features = m.fc.in_features
+    m.fc = nn.Identity()
+    return m
+
+
+class GPNet(nn.Module):
+    """Two parallel trunks (masked gray, masked depth), embeddings concatenated, two FC layers to
+    the 12-vector [t, R row-major] in the camera frame; the output is de-normalised in the graph
+    (label mean and spread of the training set) so the ONNX output is the label itself."""
+
+    def __init__(self, arch, hidden=256, label_mean=None, label_std=None):
+        super().__init__()
+        self.gray = make_trunk(arch)
+        self.depth = make_trunk(arch)
+        f = self.gray.out_features * 2
+        self.head = nn.Sequential(nn.Linear(f, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, 12))
+        self.register_buffer("label_mean", torch.zeros(12) if label_mean is None else label_mean.clone())
+        self.register_buffer("label_std", torch.ones(12) if label_std is None else label_std.clone())
+
+    def forward(self, gray, depth):
+        e = torch.cat([self.gray(gray), self.depth(depth)], 1)
+        return self.head(e) * self.label_std + self.label_mean
+
+
+def mlp_param_count(layers):
+    return sum(layers[i + 1] * layers[i] + layers[i + 1] for i in range(len(layers) - 1))
+
+
+class SRNet(nn.Module):
+    """Higher-Order Function network: an encoder (one trunk over gray and depth stacked as two
+    channels) outputs θ, the weights and biases of the mapping MLP f_θ: R^3 -> R^3 that maps unit
+    sphere points onto the object's surface. θ layout (the contract): per layer, weights out x in
+    row-major then biases; ReLU between layers, none after the last."""
+
+    def __init__(self, arch, mlp_layers, out_scale=0.05):
+        super().__init__()
+        self.mlp_layers = list(mlp_layers)
+        self.trunk = make_trunk(arch, in_ch=2)
+        n = mlp_param_count(self.mlp_layers)
+        self.head = nn.Linear(self.trunk.out_features, n)
+        nn.init.normal_(self.head.weight, std=1e-3)
+        nn.init.zeros_(self.head.bias)
+        # A learned base θ (the mean shape) plus an image-dependent part: standard initialisation,
+        # the last layer scaled so that initial outputs are object sized (metres).
+        base, scale = [], []
+        for i in range(len(self.mlp_layers) - 1):
+            lin = nn.Linear(self.mlp_layers[i], self.mlp_layers[i + 1])
+            s = out_scale if i == len(self.mlp_layers) - 2 else 1.0
+            base += [lin.weight.detach().flatten() * s, lin.bias.detach().flatten() * s]
+            scale.append(torch.full((lin.weight.numel() + lin.bias.numel(),), s))
+        self.theta_base = nn.Parameter(torch.cat(base).unsqueeze(0))
+        self.register_buffer("theta_scale", torch.cat(scale).unsqueeze(0))
+
+    def forward(self, gray, depth):
+        return self.theta_base + self.head(self.trunk(torch.cat([gray, depth], 1))) * self.theta_scale
+
+
+def hof_apply(theta, points, layers):
+    """f_θ(points): theta B x P, points B x N x 3 -> B x N x 3."""
+    x, off = points, 0
+    for i in range(len(layers) - 1):
+        fin, fout = layers[i], layers[i + 1]
+        W = theta[:, off:off + fin * fout].view(-1, fout, fin)
+        off += fin * fout
+        b = theta[:, off:off + fout].view(-1, 1, fout)
+        off += fout
+        x = torch.bmm(x, W.transpose(1, 2)) + b
+        if i < len(layers) - 2:
+            x = torch.relu(x)
+    return x
+
+
+def sphere_points(b, n, generator=None):
+    p = torch.randn(b, n, 3, generator=generator)
+    return p / p.norm(dim=2, keepdim=True).clamp_min(1e-9)
+
+
+def chamfer(a, b):
+    """Symmetric Chamfer distance (mean squared nearest distances both ways), per batch item."""
+    d = torch.cdist(a, b) ** 2
+    return d.min(2).values.mean(1) + d.min(1).values.mean(1)
+
+
+def gpnet_loss(pred, label, lam_t, lam_r):
+    t, R = pred[:, :3], pred[:, 3:].view(-1, 3, 3)
+    t_star, R_star = label[:, :3], label[:, 3:].view(-1, 3, 3)
+    eye = torch.eye(3, dtype=pred.dtype).expand_as(R)
+    lt = ((t - t_star) ** 2).sum(1)
+    lr = ((R @ R_star.transpose(1, 2) - eye) ** 2).sum((1, 2))
+    return lam_t * lt + lam_r * lr
+
+
+def nearest_rotation(M):
+    U, _, Vt = np.linalg.svd(M)
+    D = np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))])
+    return U @ D @ Vt
+
+
+# ----------------------------------------------------------------------------------------------
+# Training loop shared by both scripts
+
+
+def common_args(description, default_epochs):
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--labels", nargs="+", required=True,
+                    help="labels/manifest.jsonl file(s), or folders holding labels/manifest.jsonl")
+    ap.add_argument("--out", required=True, help="output folder (weights, checkpoints, logs)")
+    ap.add_argument("--arch", default="resnet34", choices=["resnet34", "resnet18", "tiny"],
+                    help="trunk (default resnet34 as the paper; tiny = ResNet-10 width 16)")
+    ap.add_argument("--size", type=int, default=128, help="network input size, pixels (square)")
+    ap.add_argument("--epochs", type=int, default=default_epochs)
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--lr", type=float, default=1e-3)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = all cores)")
+    ap.add_argument("--device", default="cpu", help="cpu or cuda")
+    ap.add_argument("--resume", action="store_true", help="continue from OUT/<net>.ckpt.pt")
+    ap.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (0 = no limit)")
+    ap.add_argument("--tiny", action="store_true",
+                    help="CI preset: --arch tiny --size 64, short schedule (docs/weights.md)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--reference-count", type=int, default=2,
+                    help="test samples whose inputs and outputs are saved for the C++ check")
+    return ap
+
+
+def resolve_manifests(paths):
+    out = []
+    for p in paths:
+        if os.path.isdir(p):
+            cand = os.path.join(p, "labels", "manifest.jsonl")
+            out.append(cand if os.path.isfile(cand) else os.path.join(p, "manifest.jsonl"))
+        else:
+            out.append(p)
+    return out
+
+
+def setup(args):
+    if args.tiny:
+        args.arch = "tiny"
+        args.size = 64
+    threads = args.threads or os.cpu_count() or 1
+    torch.set_num_threads(threads)
+    random.seed(args.seed)
+    np.random.seed(args.seed)
+    torch.manual_seed(args.seed)
+    if args.device == "cpu":
+        torch.use_deterministic_algorithms(True)
+    elif args.device.startswith("cuda") and not torch.cuda.is_available():
+        raise SystemExit("error: --device cuda but no GPU is available")
+    os.makedirs(args.out, exist_ok=True)
+    args.labels = resolve_manifests(args.labels)
+    try:
+        train = read_manifests(args.labels, {"train"})
+        test = read_manifests(args.labels, {"test"})
+    except ManifestError as e:
+        sys.stderr.write(f"error: {e}\n")
+        raise SystemExit(3)
+    return train, test
+
+
+class Progress:
+    def __init__(self, quiet):
+        self.quiet = quiet or not sys.stderr.isatty()
+        self.last = 0
+
+    def __call__(self, done, total, what):
+        now = time.time()
+        if self.quiet or (now - self.last < 0.2 and done < total):
+            return
+        self.last = now
+        n = 30 * done // max(total, 1)
+        sys.stderr.write(f"\r{what} [{'#' * n}{'.' * (30 - n)}] {done}/{total}")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def atomic_write(path, data, mode="w"):
+    d, b = os.path.split(path)
+    tmp = os.path.join(d, f".{b}.tmp-{os.getpid()}")
+    with open(tmp, mode) as f:
+        f.write(data)
+    os.replace(tmp, path)
+
+
+def atomic_torch_save(obj, path):
+    d, b = os.path.split(path)
+    tmp = os.path.join(d, f".{b}.tmp-{os.getpid()}")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def fit(args, name, model, train_ds, test_ds, step_loss, validate):
+    """Adam over train_ds with a checkpoint every epoch and validation on test_ds. `step_loss(model,
+    batch, generator)` returns the mean loss; `validate(model)` a dict of figures. Returns the log."""
+    dev = torch.device(args.device)
+    model.to(dev)
+    opt = torch.optim.Adam(model.parameters(), lr=args.lr)
+    ckpt_path = os.path.join(args.out, f"{name}.ckpt.pt")
+    start_epoch, log = 0, []
+    gen = torch.Generator().manual_seed(args.seed)
+    if args.resume and os.path.isfile(ckpt_path):
+        ck = torch.load(ckpt_path, map_location=dev)
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["opt"])
+        start_epoch, log = ck["epoch"], ck["log"]
+        gen.set_state(ck["gen"])
+        sys.stderr.write(f"{name}: resumed from {ckpt_path} at epoch {start_epoch}\n")
+    loader_gen = torch.Generator().manual_seed(args.seed + 1)
+    if args.resume and start_epoch:
+        loader_gen.set_state(ck["loader_gen"])
+    loader = torch.utils.data.DataLoader(train_ds, batch_size=min(args.batch, len(train_ds)), shuffle=True,
+                                         drop_last=len(train_ds) > args.batch, collate_fn=collate,
+                                         generator=loader_gen, num_workers=0)
+    progress = Progress(args.quiet)
+    steps = 0
+    for epoch in range(start_epoch, args.epochs):
+        model.train()
+        t0, total, n = time.time(), 0.0, 0
+        for i, batch in enumerate(loader):
+            batch["inputs"] = [x.to(dev) for x in batch["inputs"]]
+            for k in ("label12", "target"):
+                if k in batch:
+                    batch[k] = batch[k].to(dev)
+            opt.zero_grad()
+            loss = step_loss(model, batch, gen)
+            loss.backward()
+            opt.step()
+            total += float(loss)
+            n += 1
+            steps += 1
+            progress(i + 1, len(loader), f"{name} epoch {epoch + 1}/{args.epochs}")
+            if args.max_steps and steps >= args.max_steps:
+                break
+        dt = time.time() - t0
+        model.eval()
+        with torch.no_grad():
+            figures = validate(model)
+        entry = {"epoch": epoch + 1, "train_loss": total / max(n, 1), "steps_per_s": n / max(dt, 1e-9),
+                 **figures}
+        log.append(entry)
+        sys.stderr.write(f"{name} epoch {epoch + 1}: " + ", ".join(
+            f"{k} {v:.5g}" for k, v in entry.items() if k != "epoch") + "\n")
+        atomic_torch_save({"model": model.state_dict(), "opt": opt.state_dict(), "epoch": epoch + 1,
+                           "log": log, "gen": gen.get_state(), "loader_gen": loader_gen.get_state()},
+                          ckpt_path)
+        if args.max_steps and steps >= args.max_steps:
+            break
+    model.to("cpu").eval()
+    return log
+
+
+def export_onnx(model, path, input_specs, output_name):
+    """ONNX opset 13, fixed batch 1 (the C++ runtime runs one image at a time)."""
+    dummy = tuple(torch.zeros(1, 1, sp["height"], sp["width"]) for sp in input_specs)
+    d, b = os.path.split(path)
+    tmp = os.path.join(d, f".{b}.tmp-{os.getpid()}.onnx")
+    torch.onnx.export(model, dummy, tmp, opset_version=13, input_names=[sp["name"] for sp in input_specs],
+                      output_names=[output_name], do_constant_folding=True)
+    os.replace(tmp, path)
+
+
+def write_contract(path, contract):
+    atomic_write(path, json.dumps(contract, indent=1) + "\n")
+
+
+def reference_inputs(test_ds, count):
+    idx = list(range(min(count, len(test_ds))))
+    return [(test_ds.samples[i], [x.unsqueeze(0) for x in test_ds.inputs[i]]) for i in idx]
+
+
+def flat(t):
+    return [float(v) for v in t.detach().cpu().numpy().astype(np.float64).ravel()]

@@ -1,0 +1,116 @@
+#!/usr/bin/python3
+"""Train SRNet (a Higher-Order Function network) on graspforge labels and export the ONNX contract.
+
+  scripts/train_srnet.py --labels DATASET/*/labels/manifest.jsonl --out weights/ [--arch resnet18]
+      [--frame obj|cam] [--mlp 3,56,56,56,3] [--device cuda] [--resume] [--tiny]
+
+Targets: each sample's `srnet_target` (object-frame points, .npy/.ply/.bin) from the manifest, else
+points sampled on the object's mesh (<manifest dir>/../mesh.ply, or --mesh). Writes OUT/srnet.onnx,
+OUT/srnet.json (contract with the θ layout), OUT/srnet.reference.json, OUT/srnet.log.json.
+"""
+import json
+import os
+import sys
+
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import graspforge_nets as gn  # noqa: E402
+
+
+def main():
+    ap = gn.common_args(__doc__.splitlines()[1], default_epochs=30)
+    ap.add_argument("--frame", default="obj", choices=["obj", "cam"],
+                    help="frame of the reconstruction (obj as the paper)")
+    ap.add_argument("--mlp", default="3,56,56,56,3", help="mapping MLP layer sizes (3,...,3); "
+                    "the default has 6,779 parameters, as the HOF paper's smallest")
+    ap.add_argument("--points", type=int, default=1024, help="sphere points per sample and step")
+    ap.add_argument("--target-points", type=int, default=2048, help="target points kept per sample")
+    ap.add_argument("--mesh", default="", help="mesh (PLY) to sample targets from when the manifest has none")
+    args = ap.parse_args()
+    layers = [int(x) for x in args.mlp.split(",")]
+    if layers[0] != 3 or layers[-1] != 3 or len(layers) < 2:
+        raise SystemExit("error: --mlp must start and end with 3")
+    if args.tiny:
+        args.points = min(args.points, 512)
+        if args.epochs == 30:
+            args.epochs = 25
+    train, test = gn.setup(args)
+    specs = gn.input_specs_from_data(train, args.size)
+    try:
+        tr_t = gn.srnet_targets(train, args.target_points, args.mesh or None, args.seed)
+        te_t = gn.srnet_targets(test, args.target_points, args.mesh or None, args.seed + 1)
+    except gn.ManifestError as e:
+        sys.stderr.write(f"error: {e}\n")
+        raise SystemExit(3)
+    train_ds = gn.LabelsDataset(train, specs, tr_t, args.frame)
+    test_ds = gn.LabelsDataset(test, specs, te_t, args.frame)
+    model = gn.SRNet(args.arch, layers)
+    if args.frame == "cam":
+        # camera-frame outputs are far from the origin: start the mean shape at the mean centroid
+        c = torch.stack([t.mean(0) for t in train_ds.targets]).mean(0)
+        n_last = layers[-1]
+        with torch.no_grad():
+            model.theta_base[0, -n_last:] += c
+
+    def step_loss(m, batch, gen):
+        theta = m(*batch["inputs"])
+        pts = gn.sphere_points(theta.shape[0], args.points, gen).to(theta.device)
+        return gn.chamfer(gn.hof_apply(theta, pts, layers), batch["target"]).mean()
+
+    dev = torch.device(args.device)
+    eval_gen = torch.Generator().manual_seed(12345)
+    eval_pts = gn.sphere_points(1, 2048, eval_gen)
+
+    sphere_cd = []
+    for t in test_ds.targets:
+        c = t.mean(0)
+        r = (t - c).norm(dim=1).pow(2).mean().sqrt()
+        sphere_cd.append(float(gn.chamfer((eval_pts * r + c), t.unsqueeze(0))))
+
+    def validate(m):
+        cd = []
+        for i in range(len(test_ds)):
+            x = [t.unsqueeze(0).to(dev) for t in test_ds.inputs[i]]
+            y = gn.hof_apply(m(*x), eval_pts.to(dev), layers)
+            cd.append(float(gn.chamfer(y, test_ds.targets[i].unsqueeze(0).to(dev))))
+        return {"test_chamfer_m2": float(np.mean(cd)), "test_median_chamfer_m2": float(np.median(cd)),
+                "sphere_median_chamfer_m2": float(np.median(sphere_cd))}
+
+    log = gn.fit(args, "srnet", model, train_ds, test_ds, step_loss, validate)
+
+    onnx_path = os.path.join(args.out, "srnet.onnx")
+    gn.export_onnx(model, onnx_path, specs, "theta")
+    n_theta = gn.mlp_param_count(layers)
+    contract = {
+        "graspforge_weights": gn.CONTRACT_VERSION, "model": "srnet", "onnx": "srnet.onnx", "arch": args.arch,
+        "inputs": specs,
+        "output": {"name": "theta", "size": n_theta, "frame": args.frame, "units": "m"},
+        "mlp": {"layers": layers, "activation": "relu", "final_activation": "none",
+                "layout": "per layer: weights out x in row-major, then biases",
+                "input": "points uniform on the unit sphere", "points": 2048},
+        "training": {"epochs": len(log), "seed": args.seed, "points": args.points,
+                     "train_samples": len(train), "test_samples": len(test), "final": log[-1] if log else {}},
+    }
+    gn.write_contract(os.path.join(args.out, "srnet.json"), contract)
+    refs = []
+    ref_pts = gn.sphere_points(1, 64, torch.Generator().manual_seed(7))
+    with torch.no_grad():
+        for s, x in gn.reference_inputs(test_ds, args.reference_count):
+            theta = model(*x)
+            refs.append({"id": s["id"], "manifest": os.path.relpath(s["_manifest"], os.path.abspath(args.out)),
+                         "inputs": {sp["name"]: gn.flat(t) for sp, t in zip(specs, x)},
+                         "output": gn.flat(theta), "sphere_points": gn.flat(ref_pts),
+                         "mapped_points": gn.flat(gn.hof_apply(theta, ref_pts, layers))})
+    gn.atomic_write(os.path.join(args.out, "srnet.reference.json"), json.dumps({"samples": refs}) + "\n")
+    gn.atomic_write(os.path.join(args.out, "srnet.log.json"), json.dumps(log, indent=1) + "\n")
+    f = log[-1] if log else {}
+    print(f"train_srnet: {args.arch} {args.size}px, MLP {args.mlp} ({n_theta} parameters), {len(log)} epochs, "
+          f"test median Chamfer {f.get('test_median_chamfer_m2', float('nan')) * 1e6:.1f} mm^2 (sphere "
+          f"{f.get('sphere_median_chamfer_m2', float('nan')) * 1e6:.1f} mm^2), {f.get('steps_per_s', 0):.2f} "
+          f"steps/s -> {onnx_path}")
+
+
+if __name__ == "__main__":
+    main()
