@@ -9,3 +9,5 @@ graspforge_library(gf_sim sim.cc sim_options.cc)
 target_link_libraries(gf_sim PUBLIC gf_core gf_io gf_gripper PRIVATE ${GF_BULLET_LIBS})
 target_include_directories(gf_sim SYSTEM PRIVATE ${GF_BULLET_INCLUDE_DIR})
 
+graspforge_test(sim_test sim_test.cc)
+target_link_libraries(sim_test PRIVATE gf_sim)

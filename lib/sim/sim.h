@@ -30,8 +30,12 @@ struct SimObjectOptions {
   double mass_kg = 0;
   /// Density (kg/m^3) used when mass_kg is 0. Default 400 (cardboard box with contents, about).
   double density_kg_m3 = 400;
-  /// "auto" (convex hull when the mesh is nearly convex, else HACD), "convex", "hacd" or "gimpact".
+  /// "auto" (convex hull when the mesh is nearly convex, else "voxel"), "convex" (one hull),
+  /// "voxel" (the solid voxelised and merged into boxes: keeps cavities and thin walls), "hacd"
+  /// (Bullet's HACD on a decimated copy) or "gimpact" (the triangle mesh itself).
   std::string collision = "auto";
+  /// Voxel edge for "voxel" (m); 0 = the smaller of 2 mm and the largest extent / 64.
+  double voxel_m = 0;
   /// "auto" picks "convex" when volume(mesh) / volume(hull) >= this, in (0, 1].
   double convexity_threshold = 0.9;
   /// HACD runs on a copy decimated (vertex clustering) to at most about this many faces, >= 100.
@@ -86,11 +90,11 @@ struct SimOptions {
 struct SimObject {
   TriMesh mesh;          ///< object frame, metres
   MassProperties mass;   ///< mass_kg set from the options
-  std::string collision; ///< resolved: "convex", "hacd" or "gimpact"
+  std::string collision; ///< resolved: "convex", "voxel", "hacd" or "gimpact"
   double convexity = 1;  ///< volume(mesh) / volume(convex hull)
   bool watertight_mass = true;  ///< false: the mesh was open and mass properties come from its hull
   /// Convex parts (object frame), each a point set whose hull is one collision shape ("convex",
-  /// "hacd"); empty for "gimpact".
+  /// "voxel", "hacd"); empty for "gimpact".
   std::vector<Eigen::MatrixX3d> convex_parts;
 };
 

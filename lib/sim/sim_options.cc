@@ -8,7 +8,8 @@ void SimObjectOptions::Serialize(OptionsVisitor* v) {
   v->Visit("mass_kg", &mass_kg, "object mass (kg); 0 = density x mesh volume");
   v->Visit("density_kg_m3", &density_kg_m3, "density (kg/m^3) used when mass_kg is 0, > 0");
   v->Visit("collision", &collision,
-           "object collision shape: auto (convex hull if nearly convex, else HACD), convex, hacd, gimpact");
+           "object collision shape: auto (convex hull if nearly convex, else voxel), convex, voxel, hacd, gimpact");
+  v->Visit("voxel_m", &voxel_m, "voxel edge for collision voxel (m); 0 = min(2 mm, largest extent / 64)");
   v->Visit("convexity_threshold", &convexity_threshold,
            "auto picks convex when volume(mesh)/volume(hull) >= this, in (0, 1]");
   v->Visit("decimate_faces", &decimate_faces, "HACD runs on a copy decimated to about this many faces, >= 100");
@@ -20,8 +21,10 @@ void SimObjectOptions::Serialize(OptionsVisitor* v) {
 std::string SimObjectOptions::Check() const {
   if (!(mass_kg >= 0 && std::isfinite(mass_kg))) return "object.mass_kg must be >= 0";
   if (!(density_kg_m3 > 0 && std::isfinite(density_kg_m3))) return "object.density_kg_m3 must be > 0";
-  if (collision != "auto" && collision != "convex" && collision != "hacd" && collision != "gimpact")
-    return "object.collision must be auto, convex, hacd or gimpact (got '" + collision + "')";
+  if (collision != "auto" && collision != "convex" && collision != "voxel" && collision != "hacd" &&
+      collision != "gimpact")
+    return "object.collision must be auto, convex, voxel, hacd or gimpact (got '" + collision + "')";
+  if (!(voxel_m >= 0 && std::isfinite(voxel_m))) return "object.voxel_m must be >= 0";
   if (!(convexity_threshold > 0 && convexity_threshold <= 1)) return "object.convexity_threshold must be in (0, 1]";
   if (decimate_faces < 100) return "object.decimate_faces must be >= 100";
   if (!(hacd_concavity_m > 0)) return "object.hacd_concavity_m must be > 0";
