@@ -1,0 +1,713 @@
+#include "labels/labels.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/transform.h"
+#include "gripper/gripper.h"
+#include "io/capture.h"
+#include "io/grasp_file.h"
+#include "labels/labels_internal.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+
+void AugmentOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("pan_deg", &pan_deg, "virtual camera pan (about +y) drawn in [-pan_deg, pan_deg], [0, 60]");
+  v->Visit("tilt_deg", &tilt_deg, "virtual camera tilt (about +x) drawn in [-tilt_deg, tilt_deg], [0, 60]");
+  v->Visit("roll_deg", &roll_deg, "roll about the optical axis drawn in [-roll_deg, roll_deg], [0, 180]");
+  v->Visit("scale_min", &scale_min, "object size relative to the unaugmented crop, lower bound, > 0");
+  v->Visit("scale_max", &scale_max, "object size relative to the unaugmented crop, upper bound, >= scale_min");
+  v->Visit("shift", &shift,
+           "object centre offset from the image centre drawn in [-shift, shift] * size per axis, [0, 0.5]");
+  v->Visit("gain_min", &gain_min, "grayscale gain lower bound, > 0");
+  v->Visit("gain_max", &gain_max, "grayscale gain upper bound, >= gain_min");
+  v->Visit("bias", &bias, "grayscale bias drawn in [-bias, bias] grey levels, >= 0");
+  v->Visit("gray_noise", &gray_noise, "sigma of per-pixel grayscale noise (grey levels), >= 0");
+  v->Visit("depth_noise_m", &depth_noise_m, "sigma of per-pixel depth noise (m), [0, 0.01]");
+  v->Visit("max_redraws", &max_redraws,
+           "draws per sample before a range that keeps the object out of view is an error, >= 1");
+}
+
+std::string AugmentOptions::Check() const {
+  auto finite = [](double x) { return std::isfinite(x); };
+  for (double x : {pan_deg, tilt_deg, roll_deg, scale_min, scale_max, shift, gain_min, gain_max, bias,
+                   gray_noise, depth_noise_m})
+    if (!finite(x)) return "augmentation values must be finite";
+  if (!(pan_deg >= 0 && pan_deg <= 60)) return "augmentation.pan_deg must be in [0, 60]";
+  if (!(tilt_deg >= 0 && tilt_deg <= 60)) return "augmentation.tilt_deg must be in [0, 60]";
+  if (!(roll_deg >= 0 && roll_deg <= 180)) return "augmentation.roll_deg must be in [0, 180]";
+  if (!(scale_min > 0 && scale_max >= scale_min)) return "augmentation needs 0 < scale_min <= scale_max";
+  if (!(shift >= 0 && shift <= 0.5)) return "augmentation.shift must be in [0, 0.5]";
+  if (!(gain_min > 0 && gain_max >= gain_min)) return "augmentation needs 0 < gain_min <= gain_max";
+  if (!(bias >= 0 && gray_noise >= 0)) return "augmentation.bias and gray_noise must be >= 0";
+  if (!(depth_noise_m >= 0 && depth_noise_m <= 0.01)) return "augmentation.depth_noise_m must be in [0, 0.01]";
+  if (max_redraws < 1) return "augmentation.max_redraws must be >= 1";
+  return {};
+}
+
+void LabelsOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("size", &size, "network input width and height (px), [16, 4096]");
+  v->Visit("crop_margin", &crop_margin, "unaugmented crop = the object's extent * (1 + margin), [0, 10]");
+  v->Visit("mask", &mask, "object masks: capture (the frames' mask/, from segment) or truth (capture/truth/)");
+  v->Visit("split", &split,
+           "auto (training object: views split train/val by val_fraction), train (all train), test (held out)");
+  v->Visit("val_fraction", &val_fraction, "fraction of a training object's views in val with split auto, [0, 1)");
+  v->Visit("augment", &augment, "augmented samples per view, besides the unaugmented one, [0, 1000]");
+  v->Visit("augmentation", &augmentation, "ranges of the augmentation");
+  v->Visit("depth_scale", &depth_scale, "metres per unit of the written 16-bit depth, (0, 0.01]");
+  v->Visit("depth_discontinuity_m", &depth_discontinuity_m,
+           "depth steps larger than this (m) are not interpolated across, > 0");
+  v->Visit("srnet_points", &srnet_points, "points sampled on the mesh for the SRNet target, >= 1");
+  v->Visit("contact_sheet_tiles", &contact_sheet_tiles, "samples shown on the contact sheet, >= 0");
+  v->Visit("contact_sheet_columns", &contact_sheet_columns, "columns of the contact sheet, >= 1");
+  v->Visit("exemplar_tolerance_m", &exemplar_tolerance_m,
+           "largest distance from the mesh surface of the exemplar's pad contacts (m), > 0");
+  v->Visit("object", &object, "object name; empty = the exemplar's");
+  v->Visit("mesh", &mesh, "how to read --mesh");
+}
+
+std::string LabelsOptions::Check() const {
+  if (size < 16 || size > 4096) return "size must be in [16, 4096]";
+  if (!(crop_margin >= 0 && crop_margin <= 10)) return "crop_margin must be in [0, 10]";
+  if (mask != "capture" && mask != "truth") return "mask must be capture or truth";
+  if (split != "auto" && split != "train" && split != "test") return "split must be auto, train or test";
+  if (!(val_fraction >= 0 && val_fraction < 1)) return "val_fraction must be in [0, 1)";
+  if (augment < 0 || augment > 1000) return "augment must be in [0, 1000]";
+  if (auto why = augmentation.Check(); !why.empty()) return why;
+  if (!(depth_scale > 0 && depth_scale <= 0.01)) return "depth_scale must be in (0, 0.01]";
+  if (!(depth_discontinuity_m > 0)) return "depth_discontinuity_m must be > 0";
+  if (srnet_points < 1) return "srnet_points must be >= 1";
+  if (contact_sheet_tiles < 0 || contact_sheet_columns < 1) return "contact sheet needs tiles >= 0, columns >= 1";
+  if (!(exemplar_tolerance_m > 0)) return "exemplar_tolerance_m must be > 0";
+  if (auto why = mesh.Check(); !why.empty()) return "mesh." + why;
+  return {};
+}
+
+std::vector<double> Label12(const Eigen::Isometry3d& T) {
+  std::vector<double> l = {T.translation().x(), T.translation().y(), T.translation().z()};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) l.push_back(T.linear()(r, c));
+  return l;
+}
+
+namespace {
+
+nlohmann::json MatrixToJson(const Eigen::Matrix3d& R) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) j.push_back({R(r, 0), R(r, 1), R(r, 2)});
+  return j;
+}
+
+// Approximately standard normal: Irwin-Hall sum of four 16-bit uniforms from one 64-bit draw,
+// rescaled to unit variance. Per-pixel noise needs speed far more than Gaussian tails.
+inline double FastNormal(Rng* rng) {
+  const uint64_t x = rng->Next();
+  const double s = double(x & 0xffff) + double((x >> 16) & 0xffff) + double((x >> 32) & 0xffff) +
+                   double(x >> 48);
+  return (s / 65536.0 - 2.0) * 1.7320508075688772;
+}
+
+}  // namespace
+
+void RenderSampleImages(const cv::Mat& gray, const cv::Mat& depth, const cv::Mat& mask,
+                        const PinholeCamera& source, double depth_scale_in, const SampleView& view,
+                        double depth_scale_out, double depth_discontinuity_m, cv::Mat* gray_out,
+                        cv::Mat* depth_out, cv::Mat* mask_out) {
+  const PinholeCamera& cam = view.camera;
+  const Eigen::Matrix3d& R = view.R_sample_source;
+  // Sample pixel -> source pixel: a pure rotation about the optical centre maps rays to rays.
+  const Eigen::Matrix3d H_source_sample = source.K() * R.transpose() * cam.K().inverse();
+  cv::Mat Hcv(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H_source_sample(r, c);
+  cv::warpPerspective(gray, *gray_out, Hcv, cv::Size(cam.width, cam.height),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
+  *depth_out = cv::Mat::zeros(cam.height, cam.width, CV_16U);
+  *mask_out = cv::Mat::zeros(cam.height, cam.width, CV_8U);
+  const int W = source.width, Hs = source.height;
+  const double disc_units = depth_discontinuity_m / depth_scale_in;
+  const double r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  const double ifx = 1.0 / source.fx, ify = 1.0 / source.fy;
+  const double to_out = depth_scale_in / depth_scale_out;
+  auto tap = [&](int x, int y) -> double {
+    if (x < 0 || y < 0 || x >= W || y >= Hs) return 0;
+    if (!mask.ptr<uint8_t>(y)[x]) return 0;
+    return depth.ptr<uint16_t>(y)[x];
+  };
+  for (int v = 0; v < cam.height; ++v) {
+    uint16_t* drow = depth_out->ptr<uint16_t>(v);
+    uint8_t* mrow = mask_out->ptr<uint8_t>(v);
+    uint8_t* grow = gray_out->ptr<uint8_t>(v);
+    for (int u = 0; u < cam.width; ++u) {
+      const Eigen::Vector3d s = H_source_sample * Eigen::Vector3d(u, v, 1.0);
+      if (s.z() <= 0) {
+        grow[u] = 0;
+        continue;
+      }
+      const double us = s.x() / s.z(), vs = s.y() / s.z();
+      const int iu = static_cast<int>(std::lround(us)), iv = static_cast<int>(std::lround(vs));
+      if (iu < 0 || iv < 0 || iu >= W || iv >= Hs || !mask.ptr<uint8_t>(iv)[iu]) {
+        grow[u] = 0;
+        continue;
+      }
+      mrow[u] = 255;
+      const int x0 = static_cast<int>(std::floor(us)), y0 = static_cast<int>(std::floor(vs));
+      const double ax = us - x0, ay = vs - y0;
+      const double d00 = tap(x0, y0), d10 = tap(x0 + 1, y0), d01 = tap(x0, y0 + 1), d11 = tap(x0 + 1, y0 + 1);
+      double z;
+      const double lo = std::min(std::min(d00, d10), std::min(d01, d11));
+      const double hi = std::max(std::max(d00, d10), std::max(d01, d11));
+      if (lo > 0 && hi - lo <= disc_units) {
+        z = (1 - ay) * ((1 - ax) * d00 + ax * d10) + ay * ((1 - ax) * d01 + ax * d11);
+      } else {
+        // At a depth step keep the nearest tap: never invent a point between two surfaces.
+        z = depth.ptr<uint16_t>(iv)[iu];
+        if (z <= 0) continue;
+      }
+      // The source point on this pixel's ray, rotated into the sample camera: its new depth.
+      const double zs = z * (r20 * (us - source.cx) * ifx + r21 * (vs - source.cy) * ify + r22) * to_out;
+      if (zs <= 0) continue;
+      drow[u] = static_cast<uint16_t>(std::clamp(std::lround(zs), 1L, 65535L));
+    }
+  }
+}
+
+namespace internal {
+
+bool DrawSampleView(const std::vector<cv::Point>& hull_source, const PinholeCamera& source,
+                    const LabelsOptions& o, bool augmented, Rng* rng, SampleDraw* out) {
+  SampleDraw d;
+  d.augmented = augmented;
+  if (augmented) {
+    const auto& a = o.augmentation;
+    d.pan_deg = rng->Uniform(-a.pan_deg, a.pan_deg);
+    d.tilt_deg = rng->Uniform(-a.tilt_deg, a.tilt_deg);
+    d.roll_deg = rng->Uniform(-a.roll_deg, a.roll_deg);
+    d.scale = rng->Uniform(a.scale_min, a.scale_max);
+    d.shift = {rng->Uniform(-a.shift, a.shift), rng->Uniform(-a.shift, a.shift)};
+    d.gain = rng->Uniform(a.gain_min, a.gain_max);
+    d.bias = rng->Uniform(-a.bias, a.bias);
+    d.gray_noise = a.gray_noise;
+    d.depth_noise_m = a.depth_noise_m;
+    d.noise_seed = rng->Next();
+  }
+  const double k = M_PI / 180.0;
+  d.view.R_sample_source = (Eigen::AngleAxisd(d.roll_deg * k, Eigen::Vector3d::UnitZ()) *
+                            Eigen::AngleAxisd(d.tilt_deg * k, Eigen::Vector3d::UnitX()) *
+                            Eigen::AngleAxisd(d.pan_deg * k, Eigen::Vector3d::UnitY()))
+                               .toRotationMatrix();
+  // The object's extent in the rotated camera's normalised image plane; a homography maps the
+  // convex hull of the mask onto the convex hull of the re-rendered mask, so its corners suffice.
+  std::vector<Eigen::Vector2d> n;
+  n.reserve(hull_source.size());
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (const auto& p : hull_source) {
+    const Eigen::Vector3d q = d.view.R_sample_source * source.Backproject(p.x, p.y, 1.0);
+    if (q.z() < 1e-3) return false;
+    const Eigen::Vector2d x(q.x() / q.z(), q.y() / q.z());
+    xmin = std::min(xmin, x.x()), xmax = std::max(xmax, x.x());
+    ymin = std::min(ymin, x.y()), ymax = std::max(ymax, x.y());
+    n.push_back(x);
+  }
+  const double S = o.size;
+  // Half a source pixel on each side: the hull runs through pixel centres.
+  const double pad = 0.5 / std::min(source.fx, source.fy);
+  const double extent = std::max(xmax - xmin, ymax - ymin) + 2 * pad;
+  const double side = extent * (1.0 + o.crop_margin) / d.scale;
+  PinholeCamera& cam = d.view.camera;
+  cam.width = cam.height = o.size;
+  cam.fx = cam.fy = S / side;
+  cam.cx = 0.5 * (S - 1) + d.shift.x() * S - cam.fx * 0.5 * (xmin + xmax);
+  cam.cy = 0.5 * (S - 1) + d.shift.y() * S - cam.fy * 0.5 * (ymin + ymax);
+  for (const auto& x : n) {
+    const double u = cam.fx * x.x() + cam.cx, v = cam.fy * x.y() + cam.cy;
+    if (u < 0 || v < 0 || u > S - 1 || v > S - 1) return false;
+  }
+  *out = d;
+  return true;
+}
+
+nlohmann::json DrawToJson(const SampleDraw& d, const PinholeCamera& source, int redraws) {
+  return {{"augmented", d.augmented},
+          {"pan_deg", d.pan_deg},
+          {"tilt_deg", d.tilt_deg},
+          {"roll_deg", d.roll_deg},
+          {"R_sample_source", MatrixToJson(d.view.R_sample_source)},
+          {"scale", d.scale},
+          {"shift", {d.shift.x(), d.shift.y()}},
+          {"gain", d.gain},
+          {"bias", d.bias},
+          {"gray_noise", d.gray_noise},
+          {"depth_noise_m", d.depth_noise_m},
+          {"noise_seed", d.noise_seed},
+          {"redraws", redraws},
+          {"source_intrinsics", CameraToJson(source)}};
+}
+
+void ApplyPhotometric(const SampleDraw& d, double depth_scale_out, cv::Mat* gray, cv::Mat* depth,
+                      const cv::Mat& mask) {
+  if (!d.augmented) return;
+  Rng rng(d.noise_seed);
+  const double depth_sigma_units = d.depth_noise_m / depth_scale_out;
+  for (int v = 0; v < gray->rows; ++v) {
+    uint8_t* g = gray->ptr<uint8_t>(v);
+    uint16_t* z = depth->ptr<uint16_t>(v);
+    const uint8_t* m = mask.ptr<uint8_t>(v);
+    for (int u = 0; u < gray->cols; ++u) {
+      if (!m[u]) continue;
+      const double gv = d.gain * g[u] + d.bias + (d.gray_noise > 0 ? d.gray_noise * FastNormal(&rng) : 0.0);
+      // Keep masked pixels > 0 so that the object stays distinguishable from the masked background.
+      g[u] = static_cast<uint8_t>(std::clamp(std::lround(gv), 1L, 255L));
+      if (z[u] && depth_sigma_units > 0)
+        z[u] = static_cast<uint16_t>(std::clamp(std::lround(z[u] + depth_sigma_units * FastNormal(&rng)), 1L, 65535L));
+    }
+  }
+}
+
+std::vector<Eigen::Vector3f> SampleSurface(const TriMesh& mesh, int n, Rng* rng) {
+  std::vector<double> cum(mesh.num_faces());
+  double total = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    total += 0.5 * (b - a).cross(c - a).norm();
+    cum[f] = total;
+  }
+  std::vector<Eigen::Vector3f> pts;
+  pts.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    const double r = rng->Uniform() * total;
+    const Eigen::Index f = std::min<Eigen::Index>(
+        std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), mesh.num_faces() - 1);
+    const double s = std::sqrt(rng->Uniform()), t = rng->Uniform();
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    pts.push_back(((1 - s) * a + s * (1 - t) * b + s * t * c).cast<float>());
+  }
+  return pts;
+}
+
+}  // namespace internal
+
+namespace {
+
+struct FramePaths {
+  fs::path rgb, depth, mask;
+};
+
+fs::path ResolveTruthMask(const Capture& c, const CaptureFrame& f) {
+  const fs::path truth = c.dir / "truth";
+  const std::string base = fs::path(!f.mask.empty() ? f.mask : f.depth).filename().string();
+  std::vector<fs::path> tries;
+  if (!f.mask.empty()) tries.push_back(truth / f.mask);
+  tries.push_back(truth / "mask" / base);
+  tries.push_back(truth / "masks" / base);
+  tries.push_back(truth / base);
+  std::error_code ec;
+  for (const auto& t : tries)
+    if (fs::is_regular_file(t, ec)) return t;
+  return tries.front();
+}
+
+// A turntable capture has every camera at every step: a gap in a camera's angles, or cameras with
+// different counts, means frames are missing.
+void CheckFramesComplete(const Capture& c) {
+  const fs::path file = c.dir / "capture.json";
+  std::map<std::string, std::vector<double>> angles;
+  for (const auto& f : c.frames) {
+    double a = std::fmod(f.turntable_deg, 360.0);
+    if (a < 0) a += 360.0;
+    angles[f.camera].push_back(a);
+  }
+  size_t count = 0;
+  std::string first;
+  for (auto& [cam, a] : angles) {
+    std::sort(a.begin(), a.end());
+    for (size_t i = 1; i < a.size(); ++i)
+      if (a[i] - a[i - 1] < 1e-6)
+        throw InputError(file, "camera '" + cam + "' has two frames at " + std::to_string(a[i]) + " deg");
+    if (a.size() >= 3) {
+      double step = 1e300;
+      for (size_t i = 1; i < a.size(); ++i) step = std::min(step, a[i] - a[i - 1]);
+      for (size_t i = 1; i < a.size(); ++i)
+        if (a[i] - a[i - 1] > 1.5 * step) {
+          std::ostringstream s;
+          s << "missing frames: camera '" << cam << "' jumps from " << a[i - 1] << " to " << a[i]
+            << " deg (steps of " << step << " deg)";
+          throw InputError(file, s.str());
+        }
+    }
+    if (first.empty()) {
+      first = cam;
+      count = a.size();
+    } else if (a.size() != count) {
+      throw InputError(file, "missing frames: camera '" + cam + "' has " + std::to_string(a.size()) +
+                                 " frames but camera '" + first + "' has " + std::to_string(count));
+    }
+  }
+  for (const auto& cam : c.cameras)
+    if (!angles.count(cam.id)) throw InputError(file, "missing frames: camera '" + cam.id + "' has none");
+}
+
+void WriteNpyPoints(const fs::path& file, const std::vector<Eigen::Vector3f>& points) {
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(points.size()) +
+                       ", 3), }";
+  const size_t unpadded = 10 + header.size() + 1;
+  header.append((64 - unpadded % 64) % 64, ' ');
+  header.push_back('\n');
+  std::string bytes("\x93NUMPY\x01\x00", 8);
+  const uint16_t len = static_cast<uint16_t>(header.size());
+  bytes.push_back(static_cast<char>(len & 0xff));
+  bytes.push_back(static_cast<char>(len >> 8));
+  bytes += header;
+  const size_t off = bytes.size();
+  bytes.resize(off + points.size() * 12);
+  for (size_t i = 0; i < points.size(); ++i) std::memcpy(&bytes[off + 12 * i], points[i].data(), 12);
+  WriteFileAtomic(file, bytes);
+}
+
+void DrawGripper(cv::Mat* bgr, const PinholeCamera& cam, const Eigen::Isometry3d& T_cam_grasp,
+                 const GripperModel& gripper, double width_m, double scale) {
+  for (const auto& box : GripperBoxes(gripper, width_m)) {
+    std::vector<Eigen::Vector3d> corners;
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d s((i & 1) ? 1 : -1, (i & 2) ? 1 : -1, (i & 4) ? 1 : -1);
+      corners.push_back(T_cam_grasp * (box.T_grasp_box * box.half_extents_m.cwiseProduct(s)));
+    }
+    const cv::Scalar colour = box.part == GripperBox::Part::kPad ? cv::Scalar(0, 255, 0)
+                              : box.part == GripperBox::Part::kFinger ? cv::Scalar(0, 200, 255)
+                                                                      : cv::Scalar(255, 160, 0);
+    for (int i = 0; i < 8; ++i)
+      for (int bit : {1, 2, 4}) {
+        const int j = i | bit;
+        if (j == i) continue;
+        if (corners[i].z() < 0.01 || corners[j].z() < 0.01) continue;
+        const Eigen::Vector2d a = cam.Project(corners[i]) * scale, b = cam.Project(corners[j]) * scale;
+        cv::line(*bgr, cv::Point2d(a.x(), a.y()), cv::Point2d(b.x(), b.y()), colour, 1, cv::LINE_AA);
+      }
+  }
+  const Eigen::Vector3d p = T_cam_grasp.translation();
+  if (p.z() > 0.01) {
+    const Eigen::Vector2d t = cam.Project(p) * scale;
+    cv::circle(*bgr, cv::Point2d(t.x(), t.y()), 3, cv::Scalar(0, 0, 255), -1, cv::LINE_AA);
+  }
+}
+
+}  // namespace
+
+LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_file, const fs::path& mesh_arg,
+                        const fs::path& out_dir, const LabelsOptions& o, uint64_t seed, int threads,
+                        const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (auto why = o.Check(); !why.empty()) throw UsageError(why);
+  const Capture capture = ReadCapture(capture_dir);
+  const ExemplarFile exemplar = ReadExemplarFile(exemplar_file);
+  const fs::path capture_json = capture.dir / "capture.json";
+
+  // Which object: flags, exemplar and capture must agree.
+  std::string capture_object;
+  if (capture.extra.contains("object") && capture.extra["object"].is_string())
+    capture_object = capture.extra["object"].get<std::string>();
+  std::string object = !o.object.empty() ? o.object : !exemplar.object.empty() ? exemplar.object : capture_object;
+  if (object.empty()) object = fs::absolute(capture.dir).lexically_normal().parent_path().filename().string();
+  if (object.empty()) throw InputError(exemplar_file, "no object name (set --set object=NAME)");
+  if (!exemplar.object.empty() && exemplar.object != object)
+    throw InputError(exemplar_file, "exemplar is for object '" + exemplar.object + "' but the labels are for '" +
+                                        object + "'");
+  if (!capture_object.empty() && capture_object != object)
+    throw InputError(exemplar_file, "exemplar is for object '" + object + "' but the capture is of '" +
+                                        capture_object + "'");
+  for (char ch : object)
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
+      throw InputError(exemplar_file, "object name '" + object + "' has characters other than [A-Za-z0-9_.-]");
+
+  fs::path mesh_file = mesh_arg;
+  std::error_code ec;
+  if (mesh_file.empty()) {
+    mesh_file = capture.dir.parent_path() / "mesh.ply";
+    if (!fs::is_regular_file(mesh_file, ec))
+      throw InputError(mesh_file, "no mesh of the object here; pass --mesh");
+  }
+  const TriMesh mesh = LoadMesh(mesh_file, o.mesh);
+  GripperModel gripper;
+  try {
+    if (!exemplar.gripper.empty()) gripper = LoadGripper(FindGripperFile(exemplar.gripper));
+  } catch (const InputError&) {
+    // Only the pad size (for the fit check) and the contact-sheet outline use it: the default 2F-85
+    // will do for an unknown gripper.
+  }
+  internal::CheckExemplarFitsMesh(exemplar, exemplar_file, mesh, gripper, o.exemplar_tolerance_m);
+
+  CheckFramesComplete(capture);
+  std::vector<FramePaths> paths(capture.frames.size());
+  for (size_t i = 0; i < capture.frames.size(); ++i) {
+    const auto& f = capture.frames[i];
+    const std::string what = "frame " + std::to_string(i) + " (" + f.camera + ", " +
+                             std::to_string(f.turntable_deg) + " deg)";
+    if (f.rgb.empty()) throw InputError(capture_json, what + " has no rgb image");
+    paths[i].rgb = capture.path_of(f.rgb);
+    paths[i].depth = capture.path_of(f.depth);
+    if (o.mask == "truth") {
+      paths[i].mask = ResolveTruthMask(capture, f);
+    } else {
+      if (f.mask.empty())
+        throw InputError(capture_json, what + " has no mask (run graspforge segment, or use --mask truth)");
+      paths[i].mask = capture.path_of(f.mask);
+    }
+    for (const auto* p : {&paths[i].rgb, &paths[i].depth, &paths[i].mask})
+      if (!fs::is_regular_file(*p, ec)) throw InputError(*p, "missing image of " + what);
+  }
+
+  // Splits by view, so that no view has samples on both sides.
+  const size_t nframes = capture.frames.size();
+  std::vector<std::string> split(nframes, o.split == "test" ? "test" : "train");
+  if (o.split == "auto") {
+    std::vector<size_t> order(nframes);
+    for (size_t i = 0; i < nframes; ++i) order[i] = i;
+    Rng rng(seed, {HashString(object), HashString("split")});
+    for (size_t i = nframes; i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
+    const size_t nval = static_cast<size_t>(std::lround(o.val_fraction * nframes));
+    for (size_t i = 0; i < nval; ++i) split[order[i]] = "val";
+  }
+
+  StagingDir staging(out_dir);
+  const fs::path root = staging.path();
+  for (const char* d : {"images/gray", "images/depth", "images/mask"}) fs::create_directories(root / d);
+  SaveMesh(root / "mesh.ply", mesh);
+  {
+    Rng rng(seed, {HashString(object), HashString("srnet")});
+    WriteNpyPoints(root / "srnet_target.npy", internal::SampleSurface(mesh, o.srnet_points, &rng));
+  }
+
+  const int per_frame = 1 + o.augment;
+  const size_t total = nframes * per_frame;
+  const size_t ntiles = std::min<size_t>(o.contact_sheet_tiles, total);
+  std::vector<size_t> tile_sample(ntiles);
+  for (size_t t = 0; t < ntiles; ++t) tile_sample[t] = t * total / ntiles;
+  std::vector<cv::Mat> tiles(ntiles);
+  const double tile_scale = std::min(1.0, 224.0 / o.size);
+  const int tile_px = static_cast<int>(std::lround(o.size * tile_scale));
+
+  std::vector<std::vector<std::string>> lines(nframes);
+  std::vector<size_t> redraws(nframes, 0);
+  std::atomic<size_t> done{0};
+  const uint64_t object_id = HashString(object);
+  const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, 1};
+  ParallelFor(nframes, threads, [&](size_t i) {
+    const CaptureFrame& f = capture.frames[i];
+    const CaptureCamera& cc = capture.camera(f.camera);
+    const PinholeCamera& K = cc.intrinsics;
+    const cv::Mat rgb = ReadColorImage(paths[i].rgb, K);
+    const cv::Mat depth = ReadDepthImage(paths[i].depth, K);
+    cv::Mat mask = ReadMaskImage(paths[i].mask, K);
+    cv::threshold(mask, mask, 127, 255, cv::THRESH_BINARY);
+    std::vector<cv::Point> nz, hull;
+    cv::findNonZero(mask, nz);
+    if (nz.empty()) throw InputError(paths[i].mask, "empty mask: the object is not in this view");
+    cv::convexHull(nz, hull);
+    cv::Mat gray;
+    cv::cvtColor(rgb, gray, cv::COLOR_BGR2GRAY);
+    const Eigen::Isometry3d T_src_obj = capture.T_cam_obj(f);
+    for (int k = 0; k < per_frame; ++k) {
+      Rng rng(seed, {object_id, i, static_cast<uint64_t>(k)});
+      internal::SampleDraw d;
+      int tries = 0;
+      while (!internal::DrawSampleView(hull, K, o, k > 0, &rng, &d)) {
+        if (k == 0 || ++tries >= o.augmentation.max_redraws) {
+          throw InputError(paths[i].rgb, k == 0 ? "the object does not fit the crop"
+                                                : "the augmentation range keeps the object out of view (" +
+                                                      std::to_string(tries) + " draws rejected)");
+        }
+      }
+      redraws[i] += tries;
+      cv::Mat g, z, m;
+      RenderSampleImages(gray, depth, mask, K, capture.depth_scale, d.view, o.depth_scale, o.depth_discontinuity_m,
+                         &g, &z, &m);
+      internal::ApplyPhotometric(d, o.depth_scale, &g, &z, m);
+      char idbuf[64];
+      std::snprintf(idbuf, sizeof idbuf, "_f%04zu_a%02d", i, k);
+      const std::string id = object + "_" + f.camera + idbuf;
+      const std::string rel_g = "images/gray/" + id + ".png", rel_z = "images/depth/" + id + ".png",
+                        rel_m = "images/mask/" + id + ".png";
+      if (!cv::imwrite((root / rel_g).string(), g, png) || !cv::imwrite((root / rel_z).string(), z, png) ||
+          !cv::imwrite((root / rel_m).string(), m, png))
+        throw Error((root / rel_g).string() + ": cannot write PNG");
+      Eigen::Isometry3d R = Eigen::Isometry3d::Identity();
+      R.linear() = d.view.R_sample_source;
+      const Eigen::Isometry3d T_cam_obj = R * T_src_obj;
+      const Eigen::Isometry3d T_cam_grasp = T_cam_obj * exemplar.grasp.T_obj_grasp;
+      nlohmann::json j = {{"id", id},
+                          {"object", object},
+                          {"camera", f.camera},
+                          {"turntable_deg", f.turntable_deg},
+                          {"split", split[i]},
+                          {"gray", rel_g},
+                          {"depth", rel_z},
+                          {"mask", rel_m},
+                          {"depth_scale", o.depth_scale},
+                          {"intrinsics", CameraToJson(d.view.camera)},
+                          {"T_cam_obj", TransformToJson(T_cam_obj)},
+                          {"T_cam_grasp", TransformToJson(T_cam_grasp)},
+                          {"label12", Label12(T_cam_grasp)},
+                          {"T_obj_grasp", TransformToJson(exemplar.grasp.T_obj_grasp)},
+                          {"grasp_width_m", exemplar.grasp.width_m},
+                          {"gripper", exemplar.gripper.empty() ? gripper.name : exemplar.gripper},
+                          {"srnet_target", "srnet_target.npy"},
+                          {"srnet_target_frame", "obj"},
+                          {"mesh", "mesh.ply"},
+                          {"source_frame", i},
+                          {"augmentation", internal::DrawToJson(d, K, tries)}};
+      lines[i].push_back(j.dump());
+      const size_t sample = i * per_frame + k;
+      auto it = std::lower_bound(tile_sample.begin(), tile_sample.end(), sample);
+      if (it != tile_sample.end() && *it == sample) {
+        cv::Mat tile;
+        cv::cvtColor(g, tile, cv::COLOR_GRAY2BGR);
+        if (tile_scale < 1) cv::resize(tile, tile, cv::Size(tile_px, tile_px), 0, 0, cv::INTER_AREA);
+        DrawGripper(&tile, d.view.camera, T_cam_grasp, gripper, exemplar.grasp.width_m, tile_scale);
+        cv::putText(tile, f.camera + " " + std::to_string(static_cast<int>(std::lround(f.turntable_deg))) +
+                              (k ? " aug" : ""),
+                    cv::Point(4, 14), cv::FONT_HERSHEY_PLAIN, 0.9, cv::Scalar(255, 255, 255), 1);
+        tiles[it - tile_sample.begin()] = tile;
+      }
+    }
+    Report(progress, ++done, nframes, "labels");
+  });
+
+  LabelsResult result;
+  result.object = object;
+  result.views = nframes;
+  std::string manifest;
+  for (size_t i = 0; i < nframes; ++i) {
+    for (const auto& l : lines[i]) manifest += l + "\n";
+    const size_t n = lines[i].size();
+    (split[i] == "train" ? result.train : split[i] == "val" ? result.val : result.test) += n;
+    result.samples += n;
+    result.redraws += redraws[i];
+  }
+  WriteFileAtomic(root / "manifest.jsonl", manifest);
+  if (ntiles > 0) {
+    const int cols = std::min<int>(o.contact_sheet_columns, ntiles);
+    const int rows = static_cast<int>((ntiles + cols - 1) / cols);
+    cv::Mat sheet(rows * tile_px, cols * tile_px, CV_8UC3, cv::Scalar(40, 40, 40));
+    for (size_t t = 0; t < ntiles; ++t)
+      tiles[t].copyTo(sheet(cv::Rect((t % cols) * tile_px, (t / cols) * tile_px, tile_px, tile_px)));
+    for (int c = 1; c < cols; ++c) cv::line(sheet, {c * tile_px, 0}, {c * tile_px, sheet.rows}, {90, 90, 90});
+    for (int r = 1; r < rows; ++r) cv::line(sheet, {0, r * tile_px}, {sheet.cols, r * tile_px}, {90, 90, 90});
+    WritePng(root / "contact_sheet.png", sheet);
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json summary = {{"object", object},
+                            {"rule", exemplar.rule},
+                            {"gripper", exemplar.gripper},
+                            {"capture", fs::absolute(capture.dir).lexically_normal().string()},
+                            {"exemplar", fs::absolute(exemplar_file).lexically_normal().string()},
+                            {"mesh_source", fs::absolute(mesh_file).lexically_normal().string()},
+                            {"views", result.views},
+                            {"samples", result.samples},
+                            {"augment", o.augment},
+                            {"splits", {{"train", result.train}, {"val", result.val}, {"test", result.test}}},
+                            {"redraws", result.redraws},
+                            {"size", o.size},
+                            {"mask", o.mask},
+                            {"seed", seed},
+                            {"manifest", "manifest.jsonl"},
+                            {"mesh", "mesh.ply"},
+                            {"srnet_target", "srnet_target.npy"},
+                            {"contact_sheet", ntiles ? "contact_sheet.png" : ""}};
+  WriteJsonFile(root / "labels.json", summary);
+  staging.Commit();
+  result.manifest = out_dir / "manifest.jsonl";
+  return result;
+}
+
+std::vector<nlohmann::json> ReadManifest(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file, "missing manifest");
+  std::vector<nlohmann::json> out;
+  std::string line;
+  size_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    try {
+      out.push_back(nlohmann::json::parse(line));
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(file, "line " + std::to_string(n) + " is not JSON");
+    }
+    if (!out.back().is_object() || !out.back().contains("id"))
+      throw InputError(file, "line " + std::to_string(n) + " is not a sample (no id)");
+  }
+  return out;
+}
+
+MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out_dir) {
+  if (inputs.empty()) throw UsageError("labels merge: no inputs");
+  MergeResult result;
+  StagingDir staging(out_dir);
+  const fs::path root = staging.path();
+  std::set<std::string> names, ids;
+  std::string manifest;
+  nlohmann::json objects = nlohmann::json::array();
+  for (const auto& in : inputs) {
+    const fs::path dir = fs::is_regular_file(in) ? in.parent_path() : in;
+    std::error_code ec;
+    std::string name;
+    if (fs::is_regular_file(dir / "labels.json", ec)) {
+      const auto j = ReadJsonFile(dir / "labels.json");
+      name = WithJsonErrors(dir / "labels.json", [&] { return j.at("object").get<std::string>(); });
+    } else if (fs::is_regular_file(dir / "dataset.json", ec)) {
+      name = fs::absolute(dir).lexically_normal().filename().string();
+    } else {
+      throw InputError(dir, "not a labels folder (no labels.json) nor a merged dataset (no dataset.json)");
+    }
+    if (!names.insert(name).second) throw InputError(dir, "a second input named '" + name + "'");
+    const auto samples = ReadManifest(dir / "manifest.jsonl");
+    const fs::path dest = root / "objects" / name;
+    fs::create_directories(dest.parent_path());
+    // Hard links keep a merged dataset free on disk; across file systems fall back to copies.
+    fs::copy(dir, dest, fs::copy_options::recursive | fs::copy_options::create_hard_links, ec);
+    if (ec) {
+      fs::remove_all(dest);
+      fs::copy(dir, dest, fs::copy_options::recursive);
+    }
+    const std::string prefix = "objects/" + name + "/";
+    for (auto s : samples) {
+      const std::string id = s["id"].get<std::string>();
+      if (!ids.insert(id).second) throw InputError(dir / "manifest.jsonl", "sample id '" + id + "' appears twice");
+      for (const char* key : {"gray", "depth", "mask", "srnet_target", "mesh"})
+        if (s.contains(key) && s[key].is_string()) s[key] = prefix + s[key].get<std::string>();
+      const std::string sp = s.value("split", "");
+      (sp == "train" ? result.train : sp == "val" ? result.val : result.test)++;
+      ++result.samples;
+      manifest += s.dump() + "\n";
+    }
+    result.objects.push_back(name);
+    objects.push_back({{"name", name}, {"folder", prefix}, {"samples", samples.size()}});
+  }
+  WriteFileAtomic(root / "manifest.jsonl", manifest);
+  WriteJsonFile(root / "dataset.json",
+                {{"objects", objects},
+                 {"samples", result.samples},
+                 {"splits", {{"train", result.train}, {"val", result.val}, {"test", result.test}}},
+                 {"manifest", "manifest.jsonl"}});
+  staging.Commit();
+  return result;
+}
+
+}  // namespace gf

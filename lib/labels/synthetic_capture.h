@@ -1,0 +1,31 @@
+// A small analytic turntable capture of a box (exact depth, masks and truth mesh), for the tests and
+// the benchmark of lib/labels: it needs no renderer, so labels can be checked against known truth.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+
+namespace gf {
+
+struct SyntheticCaptureSpec {
+  std::string object = "box";
+  Eigen::Vector3d size_m{0.06, 0.16, 0.21};  ///< box extents; it rests on z = 0 centred on the axis
+  std::vector<double> elevations_deg{15, 40, 65};  ///< one camera each, looking at the box centre
+  double distance_m = 0.6;
+  int steps = 24;  ///< turntable steps over 360 deg
+  int width = 320, height = 240;
+  double fx = 300;
+};
+
+/// The box as a closed 12-triangle mesh.
+TriMesh SyntheticBoxMesh(const SyntheticCaptureSpec& spec);
+
+/// Writes `<dir>/capture.json`, rgb/, depth/, mask/ and truth/{mask/,mesh.ply}. The object is
+/// textured with a 1 cm checker so that image warps can be checked.
+void WriteSyntheticCapture(const std::filesystem::path& dir, const SyntheticCaptureSpec& spec);
+
+}  // namespace gf

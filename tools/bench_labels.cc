@@ -1,0 +1,46 @@
+// labels throughput: samples per second at 224x224 with augmentation, reading the capture and
+// writing every image and the manifest included (issue 6: >= 300 samples/s on 2 cores).
+#include <filesystem>
+
+#include "bench.h"
+#include "core/transform.h"
+#include "io/grasp_file.h"
+#include "labels/labels.h"
+#include "labels/synthetic_capture.h"
+
+namespace gf::cli {
+namespace {
+
+bool BenchLabels(const BenchContext& c) {
+  namespace fs = std::filesystem;
+  const fs::path dir(c.work_dir);
+  SyntheticCaptureSpec spec;
+  spec.width = 640;
+  spec.height = 480;
+  spec.fx = 540;
+  spec.steps = c.quick ? 8 : 72;
+  WriteSyntheticCapture(dir / "capture", spec);
+  ExemplarFile e;
+  e.rule = "box";
+  e.object = spec.object;
+  e.gripper = "robotiq_2f85";
+  e.grasp.width_m = spec.size_m.x();
+  Eigen::Matrix3d R;
+  R.col(0) = Eigen::Vector3d::UnitY();
+  R.col(1) = Eigen::Vector3d::UnitX();
+  R.col(2) = -Eigen::Vector3d::UnitZ();
+  e.grasp.T_obj_grasp = NearestRigid(R, Eigen::Vector3d(0, 0, spec.size_m.z() - 0.015));
+  WriteExemplarFile(dir / "exemplar.json", e);
+  LabelsOptions o;
+  o.size = 224;
+  o.augment = 4;
+  const LabelsResult r = MakeLabels(dir / "capture", dir / "exemplar.json", dir / "capture/truth/mesh.ply",
+                                    dir / "labels", o, 1, c.threads);
+  ReportFigure("labels views", static_cast<double>(r.views), "views");
+  ReportFigure("labels samples", static_cast<double>(r.samples), "samples");
+  return ReportFigure("labels throughput (224x224, augment 4)", r.samples / r.seconds, "samples/s", ">=", 300);
+}
+
+}  // namespace
+GF_REGISTER_BENCH("labels", "labels: samples/s at 224x224 with augmentation and image writing", BenchLabels);
+}  // namespace gf::cli
