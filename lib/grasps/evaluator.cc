@@ -1,0 +1,463 @@
+// GraspEvaluator: Bullet collision tests and pad closing, Embree ray casts, contact quality.
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <btBulletCollisionCommon.h>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "grasps/grasps.h"
+#include "grasps/box_tri.h"
+#include "grasps/wrench.h"
+
+namespace gf {
+namespace {
+
+btVector3 Bt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+Eigen::Vector3d Eg(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+btTransform Bt(const Eigen::Isometry3d& T) {
+  const Eigen::Matrix3d& R = T.linear();
+  btMatrix3x3 m(btScalar(R(0, 0)), btScalar(R(0, 1)), btScalar(R(0, 2)), btScalar(R(1, 0)), btScalar(R(1, 1)),
+                btScalar(R(1, 2)), btScalar(R(2, 0)), btScalar(R(2, 1)), btScalar(R(2, 2)));
+  return btTransform(m, Bt(Eigen::Vector3d(T.translation())));
+}
+
+// Penetrating contacts of one pair; `object` tells which side is the mesh, to pick its triangle.
+struct PenetrationCallback : btCollisionWorld::ContactResultCallback {
+  const btCollisionObject* object = nullptr;
+  bool hit = false;
+  bool collect = false;
+  Eigen::Vector3d point_sum = Eigen::Vector3d::Zero();
+  int points = 0;
+  std::vector<int> triangles;
+  btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper* w0, int, int index0,
+                           const btCollisionObjectWrapper* w1, int, int index1) override {
+    if (cp.getDistance() >= 0) return 0;
+    hit = true;
+    if (collect) {
+      const bool obj_is_0 = w0->getCollisionObject() == object;
+      point_sum += Eg(obj_is_0 ? cp.getPositionWorldOnA() : cp.getPositionWorldOnB());
+      ++points;
+      const int tri = obj_is_0 ? index0 : index1;
+      if (tri >= 0) triangles.push_back(tri);
+    }
+    return 0;
+  }
+};
+
+// Contact patch of a pad: the surface inside the (barely penetrating) pad box.
+struct ContactAccum {
+  bool hit = false;
+  double weight = 0;
+  Eigen::Vector3d point_sum = Eigen::Vector3d::Zero();
+  std::vector<std::pair<int, double>> triangles;  // index, weight
+};
+
+// Exact separating-axis test of one box against the triangles Bullet's BVH finds in its bounds; stops
+// testing at the first overlap unless the contact patch is wanted.
+struct SatCallback : btTriangleCallback {
+  const Eigen::MatrixX3d* V = nullptr;
+  const Eigen::MatrixX3i* F = nullptr;
+  Eigen::Isometry3d T_box_obj;
+  Eigen::Vector3d h;
+  ContactAccum* acc = nullptr;  // null: yes/no only
+  bool hit = false;
+  void processTriangle(btVector3*, int, int index) override {
+    if (hit && !acc) return;
+    const Eigen::Vector3d a = T_box_obj * V->row((*F)(index, 0)).transpose();
+    const Eigen::Vector3d b = T_box_obj * V->row((*F)(index, 1)).transpose();
+    const Eigen::Vector3d c = T_box_obj * V->row((*F)(index, 2)).transpose();
+    if (!TriangleOverlapsBox(a, b, c, h)) return;
+    hit = true;
+    if (!acc) return;
+    acc->hit = true;
+    Eigen::Vector3d centroid;
+    double area = ClipTriangleToBox(a, b, c, h, &centroid);
+    if (!(area > 0)) {
+      // Touching along an edge or a point: the triangle's vertices, clamped into the box, stand in.
+      centroid = ((a.cwiseMax(-h).cwiseMin(h)) + (b.cwiseMax(-h).cwiseMin(h)) + (c.cwiseMax(-h).cwiseMin(h))) / 3.0;
+      area = 1e-12;
+    }
+    acc->point_sum += area * (T_box_obj.inverse() * centroid);
+    acc->weight += area;
+    acc->triangles.push_back({index, area});
+  }
+};
+
+}  // namespace
+
+// One thread's Bullet state: contactPairTest needs a world for its dispatcher, whose algorithm pool is
+// not thread-safe; the shapes themselves are shared read-only.
+struct Workspace {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btCollisionWorld world{&dispatcher, &broadphase, &config};
+  btCollisionObject object, table;
+  std::vector<btCollisionObject> boxes;
+};
+
+struct GraspEvaluator::Impl {
+  GripperModel gripper;
+  GraspPlanOptions options;
+  GraspObjectInfo info;
+  Eigen::MatrixX3d V;
+  Eigen::MatrixX3i F;
+  Eigen::MatrixX3d face_normals;  // unit, as the faces are wound (may be inconsistent in a soup)
+  std::vector<float> bt_vertices;
+  std::vector<int> bt_indices;
+  std::unique_ptr<btTriangleIndexVertexArray> mesh_array;
+  std::unique_ptr<btBvhTriangleMeshShape> mesh_shape;
+  std::unique_ptr<btStaticPlaneShape> table_shape;
+  std::vector<GripperBox> box_layout;  // at the full opening; only the y offsets change with width
+  std::vector<std::unique_ptr<btBoxShape>> box_shapes;
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+
+  std::mutex pool_mutex;
+  std::vector<std::unique_ptr<Workspace>> pool;
+
+  std::unique_ptr<Workspace> Acquire() {
+    {
+      std::lock_guard<std::mutex> lock(pool_mutex);
+      if (!pool.empty()) {
+        auto ws = std::move(pool.back());
+        pool.pop_back();
+        return ws;
+      }
+    }
+    auto ws = std::make_unique<Workspace>();
+    ws->object.setCollisionShape(mesh_shape.get());
+    ws->table.setCollisionShape(table_shape.get());
+    ws->boxes.resize(box_shapes.size());
+    for (size_t i = 0; i < box_shapes.size(); ++i) ws->boxes[i].setCollisionShape(box_shapes[i].get());
+    return ws;
+  }
+  void Release(std::unique_ptr<Workspace> ws) {
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    pool.push_back(std::move(ws));
+  }
+
+  // Pose of box i when the pad on `side` has its inner face at y_inner (tool frame), the other side
+  // at its own; palm unchanged. Pads and fingers keep their layout offsets relative to the inner face.
+  Eigen::Isometry3d BoxPose(const Eigen::Isometry3d& T_obj_grasp, size_t i, double y_lo, double y_hi) const {
+    const GripperBox& b = box_layout[i];
+    Eigen::Isometry3d T = b.T_grasp_box;
+    if (b.side != 0) {
+      const double open_inner = b.side * 0.5 * gripper.stroke_max_m;
+      const double inner = b.side < 0 ? y_lo : y_hi;
+      T.translation().y() += inner - open_inner;
+    }
+    return T_obj_grasp * T;
+  }
+
+  // Whether box i at T_obj_box penetrates the object; with `acc`, also its contact patch.
+  bool BoxHitsObject(Workspace* ws, size_t i, const Eigen::Isometry3d& T_obj_box, ContactAccum* acc) const {
+    const Eigen::Vector3d h = box_layout[i].half_extents_m;
+    if (options.collision == "gjk") {
+      ws->boxes[i].setWorldTransform(Bt(T_obj_box));
+      PenetrationCallback cb;
+      cb.object = &ws->object;
+      cb.collect = acc != nullptr;
+      ws->world.contactPairTest(&ws->boxes[i], &ws->object, cb);
+      if (acc && cb.hit) {
+        acc->hit = true;
+        acc->point_sum += cb.point_sum;
+        acc->weight += cb.points;
+        for (int t : cb.triangles) acc->triangles.push_back({t, 1.0});
+      }
+      return cb.hit;
+    }
+    const Eigen::Vector3d ext = T_obj_box.linear().cwiseAbs() * h;
+    const Eigen::Vector3d lo = T_obj_box.translation() - ext, hi = T_obj_box.translation() + ext;
+    if ((lo.array() > info.bounds.max().array()).any() || (hi.array() < info.bounds.min().array()).any())
+      return false;
+    SatCallback cb;
+    cb.V = &V;
+    cb.F = &F;
+    cb.T_box_obj = T_obj_box.inverse();
+    cb.h = h;
+    cb.acc = acc;
+    mesh_shape->processAllTriangles(&cb, Bt(lo), Bt(hi));
+    return cb.hit;
+  }
+
+  bool BoxHitsTable(Workspace* ws, size_t i, const Eigen::Isometry3d& T_obj_box) const {
+    if (!options.table) return false;
+    ws->boxes[i].setWorldTransform(Bt(T_obj_box));
+    PenetrationCallback tcb;
+    ws->world.contactPairTest(&ws->boxes[i], &ws->table, tcb);
+    return tcb.hit;
+  }
+
+  // Whether any box collides, pads' inner faces at y_lo / y_hi.
+  bool AnyCollision(Workspace* ws, const Eigen::Isometry3d& T, double y_lo, double y_hi, bool* table_hit = nullptr) const {
+    // Table first: it is the cheapest test and rejects many approaches from below.
+    for (size_t i = 0; i < box_layout.size(); ++i) {
+      if (BoxHitsTable(ws, i, BoxPose(T, i, y_lo, y_hi))) {
+        if (table_hit) *table_hit = true;
+        return true;
+      }
+    }
+    // Palm first among the object tests: it is the box most often in collision.
+    for (size_t k = box_layout.size(); k-- > 0;)
+      if (BoxHitsObject(ws, k, BoxPose(T, k, y_lo, y_hi), nullptr)) return true;
+    return false;
+  }
+
+  // Pad (and its finger) of `side` with its inner face at y: collision, and the pad's contact patch.
+  bool SideCollides(Workspace* ws, const Eigen::Isometry3d& T, int side, double y, ContactAccum* pad_acc,
+                    bool* finger_hit) const {
+    bool any = false;
+    for (size_t i = 0; i < box_layout.size(); ++i) {
+      if (box_layout[i].side != side) continue;
+      const Eigen::Isometry3d T_box = BoxPose(T, i, y, y);
+      const bool is_pad = box_layout[i].part == GripperBox::Part::kPad;
+      if (BoxHitsTable(ws, i, T_box)) {
+        // The table stops the pad or finger as the object would; it is no contact with the object.
+        if (finger_hit) *finger_hit = true;
+        any = true;
+        continue;
+      }
+      ContactAccum acc;
+      if (BoxHitsObject(ws, i, T_box, is_pad ? &acc : nullptr)) {
+        any = true;
+        if (is_pad && pad_acc) *pad_acc = acc;
+        if (!is_pad && finger_hit) *finger_hit = true;
+      }
+    }
+    return any;
+  }
+};
+
+GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.gripper = gripper;
+  m.options = options;
+  if (mesh.num_faces() == 0) throw std::invalid_argument("the mesh has no faces");
+  m.V = mesh.V;
+  m.F = mesh.F;
+  m.face_normals.resize(mesh.num_faces(), 3);
+  std::vector<double> areas(mesh.num_faces());
+  Eigen::Vector3d area_centroid = Eigen::Vector3d::Zero();
+  double area = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    const double len = n.norm();
+    m.face_normals.row(f) = len > 0 ? (n / len).transpose() : Eigen::RowVector3d(0, 0, 1);
+    area += 0.5 * len;
+    area_centroid += 0.5 * len * (a + b + c) / 3.0;
+  }
+  GraspObjectInfo& info = m.info;
+  info.bounds = mesh.Bounds();
+  info.table_z = info.bounds.min().z() - options.table_clearance_m;
+  info.center = area > 0 ? Eigen::Vector3d(area_centroid / area) : info.bounds.center();
+  try {
+    const MassProperties mp = ComputeMassProperties(mesh, 1000.0);
+    if (info.bounds.exteriorDistance(mp.center_of_mass) == 0) {
+      info.center = mp.center_of_mass;
+      info.closed_mass = true;
+    }
+  } catch (const std::invalid_argument&) {
+    // Open or inconsistently wound: the surface centroid stands in for the centre of mass.
+  }
+  for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
+    info.radius_m = std::max(info.radius_m, (mesh.vertex(i) - info.center).norm());
+  info.radius_m = std::max(info.radius_m, 1e-4);
+
+  m.bt_vertices.resize(3 * mesh.num_vertices());
+  for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
+    for (int k = 0; k < 3; ++k) m.bt_vertices[3 * i + k] = float(mesh.V(i, k));
+  m.bt_indices.resize(3 * mesh.num_faces());
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) m.bt_indices[3 * f + k] = mesh.F(f, k);
+  m.mesh_array = std::make_unique<btTriangleIndexVertexArray>(
+      int(mesh.num_faces()), m.bt_indices.data(), int(3 * sizeof(int)), int(mesh.num_vertices()),
+      m.bt_vertices.data(), int(3 * sizeof(float)));
+  m.mesh_shape = std::make_unique<btBvhTriangleMeshShape>(m.mesh_array.get(), true, true);
+  m.mesh_shape->setMargin(0);
+  m.table_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(info.table_z));
+  m.table_shape->setMargin(0);
+  m.box_layout = GripperBoxes(gripper, gripper.stroke_max_m);
+  for (const auto& b : m.box_layout) {
+    // btBoxShape keeps its outer extents with the margin inside them (rounded edges of that radius).
+    auto s = std::make_unique<btBoxShape>(Bt(b.half_extents_m));
+    s->setMargin(btScalar(std::min(gripper.collision_margin_m, 0.5 * b.half_extents_m.minCoeff())));
+    m.box_shapes.push_back(std::move(s));
+  }
+
+  m.device = rtcNewDevice("threads=1");
+  if (!m.device) throw std::runtime_error("Embree device creation failed");
+  m.scene = rtcNewScene(m.device);
+  rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
+  RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), mesh.num_vertices()));
+  std::copy(m.bt_vertices.begin(), m.bt_vertices.end(), vb);
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            3 * sizeof(unsigned), mesh.num_faces()));
+  for (size_t i = 0; i < m.bt_indices.size(); ++i) ib[i] = unsigned(m.bt_indices[i]);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(m.scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(m.scene);
+}
+
+GraspEvaluator::~GraspEvaluator() {
+  if (impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+const GraspObjectInfo& GraspEvaluator::object() const { return impl_->info; }
+
+double GraspEvaluator::RayCast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max,
+                               Eigen::Vector3d* normal) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = float(o.x());
+  rh.ray.org_y = float(o.y());
+  rh.ray.org_z = float(o.z());
+  rh.ray.dir_x = float(d.x());
+  rh.ray.dir_y = float(d.y());
+  rh.ray.dir_z = float(d.z());
+  rh.ray.tnear = float(t_min);
+  rh.ray.tfar = float(t_max);
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return -1;
+  if (normal) *normal = impl_->face_normals.row(rh.hit.primID).transpose();
+  return rh.ray.tfar;
+}
+
+bool GraspEvaluator::Collides(const Eigen::Isometry3d& T, double opening_m) const {
+  auto ws = impl_->Acquire();
+  const double w = std::clamp(opening_m, impl_->gripper.stroke_min_m, impl_->gripper.stroke_max_m);
+  const bool c = impl_->AnyCollision(ws.get(), T, -0.5 * w, 0.5 * w);
+  impl_->Release(std::move(ws));
+  return c;
+}
+
+GraspQuality GraspEvaluator::Quality(const std::array<PadContact, 2>& contacts) const {
+  const Impl& m = *impl_;
+  std::vector<Wrench> all;
+  for (const auto& c : contacts) {
+    auto w = SoftFingerWrenches(c.point, -c.normal, m.info.center, m.info.radius_m, m.gripper.friction,
+                                m.options.cone_edges, m.options.torsion_m);
+    all.insert(all.end(), w.begin(), w.end());
+  }
+  const WrenchQuality wq = EvaluateWrenches(all);
+  GraspQuality q;
+  q.force_closure = wq.force_closure;
+  q.epsilon = wq.epsilon;
+  q.volume = wq.volume;
+  q.wrench_rank = wq.rank;
+  return q;
+}
+
+GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
+  Impl& m = *impl_;
+  GraspCandidate c;
+  c.T_obj_grasp = T_in;
+  auto ws = m.Acquire();
+  struct ReleaseOnExit {
+    Impl& m;
+    std::unique_ptr<Workspace>& ws;
+    ~ReleaseOnExit() { m.Release(std::move(ws)); }
+  } release{m, ws};
+
+  const double W = m.gripper.stroke_max_m;
+  bool table_hit = false;
+  if (m.AnyCollision(ws.get(), T_in, -0.5 * W, 0.5 * W, &table_hit)) {
+    c.failure = table_hit ? "table_collision" : "open_collision";
+    return c;
+  }
+  // Close each pad alone: step by less than the pad's thickness (so no surface is jumped over), then
+  // bisect the first free-to-colliding interval down to the tolerance. The free end is kept.
+  const double travel = W - m.gripper.stroke_min_m;
+  const double h = std::min(m.options.close_step_m, 0.9 * m.gripper.pad_thickness_m);
+  double inner[2];
+  const Eigen::Vector3d y_obj = T_in.linear().col(1);
+  for (int k = 0; k < 2; ++k) {
+    const int side = k == 0 ? -1 : +1;
+    const double y_open = side * 0.5 * W;
+    auto y_at = [&](double d) { return y_open - side * d; };
+    double lo = 0, hi = -1;
+    ContactAccum pad_cb;
+    bool finger = false;
+    for (double d = std::min(h, travel);; d = std::min(d + h, travel)) {
+      ContactAccum cb;
+      bool f = false;
+      if (m.SideCollides(ws.get(), T_in, side, y_at(d), &cb, &f)) {
+        hi = d;
+        pad_cb = cb;
+        finger = f;
+        break;
+      }
+      lo = d;
+      if (d >= travel) break;
+    }
+    if (hi < 0) {
+      c.failure = "pad_missed";
+      return c;
+    }
+    while (hi - lo > m.options.contact_tolerance_m) {
+      const double mid = 0.5 * (lo + hi);
+      ContactAccum cb;
+      bool f = false;
+      if (m.SideCollides(ws.get(), T_in, side, y_at(mid), &cb, &f)) {
+        hi = mid;
+        pad_cb = cb;
+        finger = f;
+      } else {
+        lo = mid;
+      }
+    }
+    if (finger || !pad_cb.hit || !(pad_cb.weight > 0)) {
+      // The finger link or the table stops the closing before the pad touches.
+      c.failure = "closed_collision";
+      return c;
+    }
+    inner[k] = y_at(lo);
+    PadContact& pc = c.contacts[k];
+    pc.side = side;
+    pc.point = pad_cb.point_sum / pad_cb.weight;
+    // The pad moves along -side*y; the surface facing it has its normal against that motion.
+    const Eigen::Vector3d motion = -side * y_obj;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (const auto& [tri, wgt] : pad_cb.triangles) {
+      if (tri < 0 || tri >= m.face_normals.rows()) continue;
+      Eigen::Vector3d fn = m.face_normals.row(tri).transpose();
+      if (fn.dot(motion) > 0) fn = -fn;
+      n += wgt * fn;
+    }
+    pc.normal = n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d(-motion);
+  }
+  c.width_m = inner[1] - inner[0];
+  if (c.width_m < std::max(m.options.min_width_m, m.gripper.stroke_min_m)) {
+    c.failure = "too_narrow";
+    return c;
+  }
+  if (c.width_m > W) {
+    c.failure = "too_wide";
+    return c;
+  }
+  // Re-centre the tool frame midway between the pads at contact (DESIGN.md).
+  c.T_obj_grasp.translation() += y_obj * (0.5 * (inner[0] + inner[1]));
+  if (m.AnyCollision(ws.get(), c.T_obj_grasp, -0.5 * c.width_m, 0.5 * c.width_m)) {
+    c.failure = "closed_collision";
+    return c;
+  }
+  c.quality = Quality(c.contacts);
+  return c;
+}
+
+}  // namespace gf

@@ -1,0 +1,470 @@
+// PlanGrasps: sampling, annealing, polish, suppression, robustness (see grasps.h).
+#include "grasps/grasps.h"
+
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/transform.h"
+
+namespace gf {
+
+void AnnealOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("starts", &starts, "annealing runs from the best distinct samples, >= 0");
+  v->Visit("steps", &steps, "steps per run, >= 1");
+  v->Visit("t0", &t0, "initial temperature, > 0");
+  v->Visit("cooling", &cooling, "c in T(k) = t0 exp(-c k^(1/6)), > 0");
+  v->Visit("step_m", &step_m, "neighbour translation step at T = 1 (m), > 0");
+  v->Visit("step_deg", &step_deg, "neighbour rotation step at T = 1 (deg), > 0");
+  v->Visit("accept_scale", &accept_scale, "energy scale of the acceptance test (epsilon units), > 0");
+  v->Visit("polish", &polish, "NLopt BOBYQA polish of each run's best pose");
+  v->Visit("polish_evaluations", &polish_evaluations, "objective evaluations per polish, >= 1");
+  v->Visit("polish_m", &polish_m, "polish bounds: +- translation (m), > 0");
+  v->Visit("polish_deg", &polish_deg, "polish bounds: +- rotation (deg), > 0");
+}
+
+std::string AnnealOptions::Check() const {
+  if (starts < 0) return "anneal.starts must be >= 0";
+  if (steps < 1) return "anneal.steps must be >= 1";
+  if (!(t0 > 0) || !(cooling > 0) || !(step_m > 0) || !(step_deg > 0) || !(accept_scale > 0))
+    return "anneal.t0, cooling, step_m, step_deg and accept_scale must be > 0";
+  if (polish_evaluations < 1) return "anneal.polish_evaluations must be >= 1";
+  if (!(polish_m > 0) || !(polish_deg > 0)) return "anneal.polish_m and polish_deg must be > 0";
+  return {};
+}
+
+void GraspPlanOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("count", &count, "grasps returned (at most), >= 1");
+  v->Visit("antipodal_samples", &antipodal_samples, "surface points for antipodal sampling, >= 0");
+  v->Visit("approach_samples", &approach_samples,
+           "approach directions aimed at the centre, besides the object's 6 axes, >= 0");
+  v->Visit("rotations", &rotations, "rotations about the grasp or approach axis per sample, >= 1");
+  v->Visit("depths_m", &depths_m, "antipodal: tool origin offsets along the approach from the contacts' midpoint (m)");
+  v->Visit("approach_depths_m", &approach_depths_m, "approach sampling: tool origin below the first surface hit (m)");
+  v->Visit("collision", &collision, "object collision test: sat (exact box-triangle SAT over Bullet's BVH) or gjk (Bullet contactPairTest)");
+  v->Visit("close_step_m", &close_step_m, "closing step of a pad (m), > 0 and < the pad thickness");
+  v->Visit("contact_tolerance_m", &contact_tolerance_m, "bisection tolerance of a pad's contact (m), > 0");
+  v->Visit("table", &table, "collide with the table plane under the mesh's lowest vertex");
+  v->Visit("table_clearance_m", &table_clearance_m, "the table sits this far below the lowest vertex (m), >= 0");
+  v->Visit("min_width_m", &min_width_m, "narrower contacts are rejected (m), >= 0");
+  v->Visit("cone_edges", &cone_edges, "friction cone facets per contact, >= 3");
+  v->Visit("torsion_m", &torsion_m, "soft finger: |torsion| <= torsion_m * mu * normal force (m), >= 0");
+  v->Visit("require_force_closure", &require_force_closure, "return force-closure grasps only");
+  v->Visit("nms_translation_m", &nms_translation_m, "grasps closer than this (m) ...");
+  v->Visit("nms_rotation_deg", &nms_rotation_deg, "... and this (deg) are the same grasp");
+  v->Visit("robust_samples", &robust_samples, "pose perturbations for the robust epsilon, >= 0");
+  v->Visit("robust_sigma_m", &robust_sigma_m, "their translation sigma (m), >= 0");
+  v->Visit("robust_sigma_deg", &robust_sigma_deg, "their rotation sigma (deg), >= 0");
+  v->Visit("anneal", &anneal, "simulated annealing and polish");
+}
+
+std::string GraspPlanOptions::Check() const {
+  if (count < 1) return "count must be >= 1";
+  if (antipodal_samples < 0 || approach_samples < 0) return "antipodal_samples and approach_samples must be >= 0";
+  if (rotations < 1) return "rotations must be >= 1";
+  if (depths_m.empty() || approach_depths_m.empty()) return "depths_m and approach_depths_m must not be empty";
+  for (double d : depths_m)
+    if (!std::isfinite(d)) return "depths_m must be finite";
+  for (double d : approach_depths_m)
+    if (!std::isfinite(d)) return "approach_depths_m must be finite";
+  if (collision != "sat" && collision != "gjk") return "collision must be sat or gjk";
+  if (!(close_step_m > 0)) return "close_step_m must be > 0";
+  if (!(contact_tolerance_m > 0 && contact_tolerance_m < close_step_m))
+    return "contact_tolerance_m must be in (0, close_step_m)";
+  if (!(table_clearance_m >= 0) || !(min_width_m >= 0)) return "table_clearance_m and min_width_m must be >= 0";
+  if (cone_edges < 3) return "cone_edges must be >= 3";
+  if (!(torsion_m >= 0)) return "torsion_m must be >= 0";
+  if (!(nms_translation_m >= 0) || !(nms_rotation_deg >= 0)) return "nms thresholds must be >= 0";
+  if (robust_samples < 0 || !(robust_sigma_m >= 0) || !(robust_sigma_deg >= 0))
+    return "robust_samples and sigmas must be >= 0";
+  return anneal.Check();
+}
+
+double GraspTranslationDistance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return (a.translation() - b.translation()).norm();
+}
+
+double GraspRotationDistance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  // A parallel-jaw gripper turned half a turn about its approach axis is the same grasp.
+  const Eigen::Matrix3d flip = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return std::min(RotationAngle(a.linear(), b.linear()), RotationAngle(a.linear(), b.linear() * flip));
+}
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A tool frame with approach z and closing y (made orthonormal).
+Eigen::Isometry3d Frame(const Eigen::Vector3d& origin, const Eigen::Vector3d& z_in, const Eigen::Vector3d& y_in) {
+  const Eigen::Vector3d z = z_in.normalized();
+  const Eigen::Vector3d y = (y_in - y_in.dot(z) * z).normalized();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = y.cross(z);
+  T.linear().col(1) = y;
+  T.linear().col(2) = z;
+  T.translation() = origin;
+  return T;
+}
+
+// A deterministic vector perpendicular to `a`: an object axis where one fits, so that axis-aligned
+// samples close along object axes exactly.
+Eigen::Vector3d Perpendicular(const Eigen::Vector3d& a) {
+  Eigen::Vector3d best = Eigen::Vector3d::UnitX();
+  double best_dot = 2;
+  for (const Eigen::Vector3d& e : std::array<Eigen::Vector3d, 3>{Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(Eigen::Vector3d::UnitY()), Eigen::Vector3d(Eigen::Vector3d::UnitZ())}) {
+    const double d = std::abs(e.dot(a));
+    if (d < best_dot - 1e-9) {
+      best_dot = d;
+      best = e;
+    }
+  }
+  return (best - best.dot(a) * a).normalized();
+}
+
+// Local pose change x = (translation, rotation vector), in the tool frame.
+Eigen::Isometry3d Perturb(const Eigen::Isometry3d& T, const double* x) {
+  Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d r(x[3], x[4], x[5]);
+  const double a = r.norm();
+  if (a > 0) D.linear() = Eigen::AngleAxisd(a, r / a).toRotationMatrix();
+  D.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
+  return T * D;
+}
+
+bool Better(const GraspCandidate& a, const GraspCandidate& b) { return a.score() > b.score(); }
+
+struct Sample {
+  Eigen::Isometry3d T;
+  const char* by;
+};
+
+}  // namespace
+
+GraspRecord ToGraspRecord(const GraspCandidate& g) {
+  GraspRecord r;
+  r.T_obj_grasp = g.T_obj_grasp;
+  r.width_m = g.width_m;
+  nlohmann::json q;
+  q["force_closure"] = g.quality.force_closure;
+  q["epsilon"] = g.quality.epsilon;
+  q["volume"] = g.quality.volume;
+  q["robust_epsilon"] = g.quality.robust_epsilon;
+  q["wrench_rank"] = g.quality.wrench_rank;
+  r.extra["quality"] = q;
+  nlohmann::json cs = nlohmann::json::array();
+  for (const auto& c : g.contacts)
+    cs.push_back({{"side", c.side},
+                  {"point", {c.point.x(), c.point.y(), c.point.z()}},
+                  {"normal", {c.normal.x(), c.normal.y(), c.normal.z()}}});
+  r.extra["contacts"] = cs;
+  r.extra["found_by"] = g.found_by;
+  return r;
+}
+
+GraspFile ToGraspFile(const GraspPlanResult& plan, const std::string& gripper, const std::string& object) {
+  GraspFile f;
+  f.gripper = gripper;
+  f.object = object;
+  for (const auto& g : plan.grasps) f.grasps.push_back(ToGraspRecord(g));
+  const auto& o = plan.object;
+  auto v3 = [](const Eigen::Vector3d& v) { return nlohmann::json{v.x(), v.y(), v.z()}; };
+  f.extra["object_info"] = {{"bounds_min", v3(o.bounds.min())}, {"bounds_max", v3(o.bounds.max())},
+                            {"center", v3(o.center)},           {"center_is_mass", o.closed_mass},
+                            {"radius_m", o.radius_m},           {"table_z", o.table_z}};
+  nlohmann::json failures = nlohmann::json::object();
+  for (const auto& [k, n] : plan.failures) failures[k] = n;
+  f.extra["stats"] = {{"candidates", plan.candidates},
+                      {"sampled", plan.sampled},
+                      {"valid_samples", plan.valid_samples},
+                      {"force_closure_samples", plan.force_closure_samples},
+                      {"sample_failures", failures}};
+  return f;
+}
+
+GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& opts,
+                           uint64_t seed, int threads, const ProgressFn& progress) {
+  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+  if (auto why = gripper.Check(); !why.empty()) throw UsageError("gripper: " + why);
+  const auto t_start = std::chrono::steady_clock::now();
+  GraspEvaluator eval(mesh, gripper, opts);
+  GraspPlanResult result;
+  result.object = eval.object();
+  const GraspObjectInfo& info = result.object;
+  const double W = gripper.stroke_max_m;
+  const double cone_cos = std::cos(std::atan(gripper.friction));
+
+  // --- 1. samples -------------------------------------------------------------------------------
+  std::vector<double> cdf(mesh.num_faces());
+  double area = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    area += 0.5 * (b - a).cross(c - a).norm();
+    cdf[f] = area;
+  }
+  if (!(area > 0)) throw InputError("mesh", "the mesh has no area");
+
+  // Antipodal pairs: each surface point draws from its own generator (thread-count independent).
+  struct Pair {
+    Eigen::Vector3d p, q;
+    double phase;
+    bool ok = false;
+  };
+  const int n_anti = opts.antipodal_samples;
+  std::vector<std::array<Pair, 2>> pairs(n_anti);
+  double narrowest_m = std::numeric_limits<double>::infinity();
+  std::vector<double> narrowest(n_anti, std::numeric_limits<double>::infinity());
+  ParallelFor(n_anti, threads, [&](size_t i) {
+    Rng rng(seed, {1, i});
+    const double u = rng.Uniform() * area;
+    const Eigen::Index f = std::min<Eigen::Index>(
+        std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin(), mesh.num_faces() - 1);
+    double r1 = rng.Uniform(), r2 = rng.Uniform();
+    if (r1 + r2 > 1) {
+      r1 = 1 - r1;
+      r2 = 1 - r2;
+    }
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    const Eigen::Vector3d p = a + r1 * (b - a) + r2 * (c - a);
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    const double phase = rng.Uniform(0, 2 * M_PI);
+    // Both directions along the normal: a soup's winding says nothing about inside and outside.
+    for (int s = 0; s < 2; ++s) {
+      const Eigen::Vector3d dir = s == 0 ? Eigen::Vector3d(-n) : n;
+      Eigen::Vector3d nq;
+      const double t = eval.RayCast(p, dir, 1e-5, W, &nq);
+      if (t < 0) continue;
+      narrowest[i] = std::min(narrowest[i], t);
+      if (t < opts.min_width_m) continue;
+      // The closing axis must lie in the friction cone at the far contact (at p it is the normal).
+      if (std::abs(nq.dot(dir)) < cone_cos) continue;
+      pairs[i][s] = Pair{p, p + t * dir, phase, true};
+    }
+  });
+  for (double x : narrowest) narrowest_m = std::min(narrowest_m, x);
+
+  std::vector<Sample> samples;
+  for (int i = 0; i < n_anti; ++i) {
+    for (const Pair& pr : pairs[i]) {
+      if (!pr.ok) continue;
+      const Eigen::Vector3d y = (pr.q - pr.p).normalized();
+      const Eigen::Vector3d c = 0.5 * (pr.p + pr.q);
+      const Eigen::Vector3d u = Perpendicular(y), v = y.cross(u);
+      for (int r = 0; r < opts.rotations; ++r) {
+        const double phi = pr.phase + 2 * M_PI * r / opts.rotations;
+        const Eigen::Vector3d z = std::cos(phi) * u + std::sin(phi) * v;
+        for (double d : opts.depths_m) samples.push_back({Frame(c + d * z, z, y), "antipodal"});
+      }
+    }
+  }
+  // Approach directions aimed at the centre: the object's six axes first (exact, so that box-like
+  // objects get their axis-aligned grasps), then uniform directions.
+  {
+    std::vector<Eigen::Vector3d> dirs = {-Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(),
+                                         Eigen::Vector3d::UnitY(),  -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
+    std::vector<double> phases(dirs.size(), 0.0);
+    for (int i = 0; i < opts.approach_samples; ++i) {
+      Rng rng(seed, {2, uint64_t(i)});
+      dirs.push_back(rng.UnitVector());
+      phases.push_back(rng.Uniform(0, M_PI));
+    }
+    const Eigen::Vector3d centre = info.bounds.center();
+    const double far = info.bounds.diagonal().norm() + 0.1;
+    for (size_t i = 0; i < dirs.size(); ++i) {
+      const Eigen::Vector3d z = dirs[i];
+      const Eigen::Vector3d start = centre - far * z;
+      const double t = eval.RayCast(start, z, 0, 2 * far);
+      if (t < 0) continue;
+      const Eigen::Vector3d s = start + t * z;
+      const Eigen::Vector3d u = Perpendicular(z), v = z.cross(u);
+      // Closing directions over half a turn: the other half gives the same grasps.
+      for (int r = 0; r < opts.rotations; ++r) {
+        const double phi = phases[i] + M_PI * r / opts.rotations;
+        const Eigen::Vector3d y = std::cos(phi) * u + std::sin(phi) * v;
+        for (double d : opts.approach_depths_m) samples.push_back({Frame(s + d * z, z, y), "approach"});
+      }
+    }
+  }
+
+  std::vector<GraspCandidate> evaluated(samples.size());
+  std::atomic<size_t> done{0};
+  const size_t total_work = samples.size();
+  ParallelFor(samples.size(), threads, [&](size_t i) {
+    evaluated[i] = eval.Evaluate(samples[i].T);
+    evaluated[i].found_by = samples[i].by;
+    const size_t d = ++done;
+    if (d % 256 == 0 || d == total_work) Report(progress, d, total_work, "grasp samples");
+  });
+  result.sampled = samples.size();
+  result.candidates = samples.size();
+  std::vector<GraspCandidate> pool;
+  for (auto& c : evaluated) {
+    if (!c.ok()) {
+      ++result.failures[c.failure];
+      continue;
+    }
+    ++result.valid_samples;
+    if (c.quality.force_closure) ++result.force_closure_samples;
+    pool.push_back(std::move(c));
+  }
+  evaluated.clear();
+  std::stable_sort(pool.begin(), pool.end(), Better);
+
+  const double nms_t = opts.nms_translation_m, nms_r = opts.nms_rotation_deg * kDeg;
+  auto suppress = [&](const std::vector<GraspCandidate>& sorted, size_t limit) {
+    std::vector<GraspCandidate> kept;
+    for (const auto& c : sorted) {
+      if (opts.require_force_closure && !c.quality.force_closure) continue;
+      bool dup = false;
+      for (const auto& k : kept)
+        if (GraspTranslationDistance(c.T_obj_grasp, k.T_obj_grasp) < nms_t &&
+            GraspRotationDistance(c.T_obj_grasp, k.T_obj_grasp) < nms_r) {
+          dup = true;
+          break;
+        }
+      if (!dup) kept.push_back(c);
+      if (kept.size() >= limit) break;
+    }
+    return kept;
+  };
+
+  // --- 2. annealing and polish from the best distinct samples -------------------------------------
+  const auto starts = suppress(pool, size_t(opts.anneal.starts));
+  std::vector<GraspCandidate> refined(starts.size());
+  std::vector<size_t> refine_evals(starts.size(), 0);
+  const AnnealOptions& an = opts.anneal;
+  ParallelFor(starts.size(), threads, [&](size_t j) {
+    Rng rng(seed, {3, j});
+    const Eigen::Isometry3d T0 = starts[j].T_obj_grasp;
+    double x[6] = {0, 0, 0, 0, 0, 0};
+    GraspCandidate cur = starts[j];
+    GraspCandidate best = cur;
+    const double scale[6] = {an.step_m, an.step_m, an.step_m, an.step_deg * kDeg, an.step_deg * kDeg,
+                             an.step_deg * kDeg};
+    for (int k = 1; k <= an.steps; ++k) {
+      const double T = an.t0 * std::exp(-an.cooling * std::pow(double(k), 1.0 / 6.0));
+      double xn[6];
+      for (int d = 0; d < 6; ++d) {
+        const double u = rng.Uniform();
+        const double y = (u < 0.5 ? -1.0 : 1.0) * T * (std::pow(1.0 + 1.0 / T, std::abs(2 * u - 1)) - 1.0);
+        xn[d] = x[d] + scale[d] * y;
+      }
+      GraspCandidate c = eval.Evaluate(Perturb(T0, xn));
+      ++refine_evals[j];
+      const double de = cur.score() - c.score();  // energy = -score
+      if (de <= 0 || rng.Uniform() < std::exp(-de / (T * an.accept_scale))) {
+        std::copy(xn, xn + 6, x);
+        cur = c;
+      }
+      if (c.ok() && c.score() > best.score()) {
+        best = c;
+        best.found_by = "anneal";
+      }
+    }
+    if (an.polish) {
+      const Eigen::Isometry3d Tb = best.T_obj_grasp;
+      nlopt::opt local(nlopt::LN_BOBYQA, 6);
+      const double bt = an.polish_m, br = an.polish_deg * kDeg;
+      local.set_lower_bounds({-bt, -bt, -bt, -br, -br, -br});
+      local.set_upper_bounds({bt, bt, bt, br, br, br});
+      local.set_initial_step({0.3 * bt, 0.3 * bt, 0.3 * bt, 0.3 * br, 0.3 * br, 0.3 * br});
+      local.set_maxeval(an.polish_evaluations);
+      GraspCandidate polished = best;
+      struct Ctx {
+        const GraspEvaluator* eval;
+        Eigen::Isometry3d T;
+        GraspCandidate* best;
+        size_t* evals;
+      } ctx{&eval, Tb, &polished, &refine_evals[j]};
+      local.set_max_objective(
+          [](unsigned, const double* xx, double*, void* data) -> double {
+            auto* c = static_cast<Ctx*>(data);
+            GraspCandidate g = c->eval->Evaluate(Perturb(c->T, xx));
+            ++*c->evals;
+            if (g.ok() && g.score() > c->best->score()) {
+              *c->best = g;
+              c->best->found_by = "polish";
+            }
+            return g.score();
+          },
+          &ctx);
+      std::vector<double> xv(6, 0.0);
+      double fx = 0;
+      try {
+        local.optimize(xv, fx);
+      } catch (const std::exception&) {
+        // NLopt stops by exception on round-off; the best pose seen so far is kept either way.
+      }
+      best = polished;
+    }
+    refined[j] = best;
+  });
+  for (size_t j = 0; j < refined.size(); ++j) {
+    result.candidates += refine_evals[j];
+    pool.push_back(refined[j]);
+  }
+  std::stable_sort(pool.begin(), pool.end(), Better);
+
+  // --- 3. distinct grasps, robust epsilon ----------------------------------------------------------
+  std::vector<GraspCandidate> kept = suppress(pool, size_t(opts.count));
+  ParallelFor(kept.size(), threads, [&](size_t i) {
+    if (opts.robust_samples == 0) {
+      kept[i].quality.robust_epsilon = kept[i].quality.epsilon;
+      return;
+    }
+    // The perturbations are keyed by the grasp's pose hash-free position in the sorted list, which
+    // does not depend on the thread count.
+    Rng rng(seed, {4, i});
+    double sum = 0;
+    for (int k = 0; k < opts.robust_samples; ++k) {
+      double x[6];
+      for (int d = 0; d < 3; ++d) x[d] = rng.Normal(0, opts.robust_sigma_m);
+      for (int d = 3; d < 6; ++d) x[d] = rng.Normal(0, opts.robust_sigma_deg * kDeg);
+      const GraspCandidate c = eval.Evaluate(Perturb(kept[i].T_obj_grasp, x));
+      sum += c.ok() ? c.quality.epsilon : 0.0;
+    }
+    kept[i].quality.robust_epsilon = sum / opts.robust_samples;
+  });
+  result.candidates += kept.size() * size_t(opts.robust_samples);
+  std::stable_sort(kept.begin(), kept.end(), [](const GraspCandidate& a, const GraspCandidate& b) {
+    if (a.quality.robust_epsilon != b.quality.robust_epsilon)
+      return a.quality.robust_epsilon > b.quality.robust_epsilon;
+    return a.quality.epsilon > b.quality.epsilon;
+  });
+  result.grasps = std::move(kept);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+
+  if (result.grasps.empty()) {
+    std::ostringstream why;
+    const Eigen::Vector3d ext = info.bounds.sizes();
+    why << "no grasp found among " << result.candidates << " candidates: ";
+    if (!std::isfinite(narrowest_m) && ext.minCoeff() > W) {
+      why << "the object is wider than the gripper's " << W * 1000 << " mm stroke everywhere (smallest extent "
+          << ext.minCoeff() * 1000 << " mm)";
+    } else if (ext.maxCoeff() < 2 * opts.min_width_m || narrowest_m < opts.min_width_m) {
+      why << "the object is too small or too thin for the pads (narrowest opposite surfaces "
+          << narrowest_m * 1000 << " mm, minimum width " << opts.min_width_m * 1000 << " mm)";
+    } else if (!std::isfinite(narrowest_m)) {
+      why << "no two opposite surfaces lie within the " << W * 1000 << " mm stroke";
+    } else {
+      why << "every candidate failed (";
+      bool first = true;
+      for (const auto& [k, n] : result.failures) {
+        why << (first ? "" : ", ") << k << " " << n;
+        first = false;
+      }
+      why << "; " << result.valid_samples << " touched with both pads, " << result.force_closure_samples
+          << " in force closure)";
+    }
+    throw WorkError(why.str());
+  }
+  return result;
+}
+
+}  // namespace gf

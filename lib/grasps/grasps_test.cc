@@ -1,0 +1,3 @@
+#include <gtest/gtest.h>
+#include "grasps/grasps.h"
+TEST(Grasps, Placeholder) { SUCCEED(); }

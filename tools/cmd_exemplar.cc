@@ -1,0 +1,74 @@
+// `graspforge exemplar`: one grasp per object from grasps.json by its category rule.
+#include <cstdio>
+
+#include "cli.h"
+#include "core/error.h"
+#include "grasps/exemplar.h"
+#include "io/grasp_file.h"
+#include "io/mesh_io.h"
+
+namespace fs = std::filesystem;
+
+namespace gf::cli {
+namespace {
+
+struct ExemplarFlags {
+  std::string grasps, category, out, mesh;
+  double scale = 1.0;
+  std::string up = "z";
+};
+
+std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
+  auto f = std::make_shared<ExemplarFlags>();
+  app->add_option("--grasps", f->grasps, "grasps.json from `graspforge grasps`")->required();
+  app->add_option("--category", f->category,
+                  "category: configs/categories/<name>.yaml (box, shoe, mug...), a YAML file, or a rule "
+                  "name (box, max_quality)")
+      ->required();
+  app->add_option("--out", f->out, "output exemplar.json")->required();
+  app->add_option("--mesh", f->mesh, "object mesh, for the object's bounds (default: grasps.json's object_info)");
+  app->add_option("--scale", f->scale, "mesh coordinate scale (0.01 for centimetres)")->capture_default_str();
+  app->add_option("--up", f->up, "the mesh's up axis: z or y")->capture_default_str();
+  AddCommonFlags(app, common);
+  return [=]() -> int {
+    fs::path rule_file;
+    const CategoryRule rule = LoadCategoryRule(f->category, &rule_file);
+    const GraspFile grasps = ReadGraspFile(f->grasps);
+    ExemplarObject object = ExemplarObjectFromGraspFile(grasps);
+    if (!f->mesh.empty()) {
+      MeshLoadOptions load;
+      load.scale = f->scale;
+      load.up = f->up;
+      if (auto why = load.Check(); !why.empty()) throw UsageError(why);
+      object.bounds = LoadMesh(f->mesh, load).Bounds();
+      object.known = true;
+    }
+    if (grasps.grasps.empty()) throw InputError(f->grasps, "holds no grasps");
+    const ExemplarChoice choice = ChooseExemplar(grasps.grasps, rule, object);
+    ExemplarFile e;
+    e.rule = choice.rule;
+    e.object = grasps.object;
+    e.gripper = grasps.gripper;
+    e.grasp = grasps.grasps[choice.index];
+    e.extra["category"] = f->category;
+    e.extra["category_file"] = rule_file.string();
+    e.extra["requested_rule"] = rule.rule;
+    e.extra["fallback"] = choice.fallback;
+    e.extra["index"] = choice.index;
+    e.extra["figures"] = choice.details;
+    e.extra["grasps_file"] = f->grasps;
+    const fs::path out(f->out);
+    WriteExemplarFile(out, e);
+    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "exemplar",
+                         OptionsToYaml(rule), *common);
+    const auto& t = e.grasp.T_obj_grasp.translation();
+    std::printf("exemplar: rule %s%s chose grasp %zu of %zu at [%.4f %.4f %.4f] width %.1f mm -> %s\n",
+                choice.rule.c_str(), choice.fallback ? " (fallback)" : "", choice.index, grasps.grasps.size(),
+                t.x(), t.y(), t.z(), e.grasp.width_m * 1000, f->out.c_str());
+    return 0;
+  };
+}
+
+}  // namespace
+GF_REGISTER_COMMAND("exemplar", "choose one exemplar grasp per object by its category rule", Setup);
+}  // namespace gf::cli

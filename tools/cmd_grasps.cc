@@ -1,0 +1,96 @@
+// `graspforge grasps`: plans distinct parallel-jaw grasps on a mesh (lib/grasps), writes grasps.json.
+#include <cstdio>
+
+#include "cli.h"
+#include "core/error.h"
+#include "grasps/grasps.h"
+#include "gripper/gripper.h"
+#include "io/grasp_file.h"
+#include "io/mesh_io.h"
+#ifdef GF_HAVE_SIM
+#include "sim/sim.h"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace gf::cli {
+namespace {
+
+struct GraspsFlags {
+  std::string mesh, out, gripper = "robotiq_2f85";
+  double scale = 1.0;
+  std::string up = "z";
+  bool verify = false;
+};
+
+std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
+  auto f = std::make_shared<GraspsFlags>();
+  app->add_option("--mesh", f->mesh, "object mesh (any format assimp reads; object frame, z up)")->required();
+  app->add_option("--out", f->out, "output grasps.json")->required();
+  app->add_option("--gripper", f->gripper, "gripper name (configs/grippers/<name>.yaml) or YAML file")
+      ->capture_default_str();
+  app->add_option("--scale", f->scale, "multiplies the mesh's coordinates (0.01 for centimetres)")
+      ->capture_default_str();
+  app->add_option("--up", f->up, "the mesh's up axis: z or y")->capture_default_str();
+  app->add_flag("--verify", f->verify,
+                "execute every planned grasp in the physics simulator (lib/sim) and record the outcome");
+  const auto infos = DescribeOptions(GraspPlanOptions{});
+  AddCommonFlags(app, common);
+  AddOptionFlag(app, common, "--count", "count", infos);
+  DescribeOptionsInHelp(app, infos);
+  return [=]() -> int {
+    GraspPlanOptions opts;
+    ResolveOptions(*common, &opts);
+    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+    MeshLoadOptions load;
+    load.scale = f->scale;
+    load.up = f->up;
+    if (auto why = load.Check(); !why.empty()) throw UsageError(why);
+#ifndef GF_HAVE_SIM
+    if (f->verify) throw UsageError("--verify needs the sim stage, which this build leaves out");
+#endif
+    const GripperModel gripper = LoadGripper(FindGripperFile(f->gripper));
+    const TriMesh mesh = LoadMesh(f->mesh, load);
+    const GraspPlanResult plan = PlanGrasps(mesh, gripper, opts, common->seed, common->threads,
+                                            MakeProgressBar(common->quiet));
+    GraspFile file = ToGraspFile(plan, gripper.name, fs::path(f->mesh).stem().string());
+    file.extra["mesh"] = f->mesh;
+    file.extra["seed"] = common->seed;
+    std::string verified;
+#ifdef GF_HAVE_SIM
+    if (f->verify) {
+      SimObject object;
+      try {
+        object = MakeSimObject(mesh);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(f->mesh, e.what());
+      }
+      const auto trials = SimulateGrasps(object, file.grasps, gripper, SimOptions{}, common->seed,
+                                         common->threads, MakeProgressBar(common->quiet));
+      size_t ok = 0;
+      for (size_t i = 0; i < trials.size(); ++i) {
+        file.grasps[i].extra["sim"] = {{"success", trials[i].success},
+                                       {"lifted_m", trials[i].lifted_m},
+                                       {"reason", trials[i].reason}};
+        ok += trials[i].success ? 1 : 0;
+      }
+      file.extra["sim_success_rate"] = trials.empty() ? 0.0 : double(ok) / trials.size();
+      verified = ", " + std::to_string(ok) + "/" + std::to_string(trials.size()) + " lift in simulation";
+    }
+#endif
+    const fs::path out(f->out);
+    WriteGraspFile(out, file);
+    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "grasps",
+                         OptionsToYaml(opts), *common);
+    const auto& best = plan.grasps.front();
+    std::printf("grasps: %zu grasps (%zu candidates in %.1f s), best epsilon %.3f robust %.3f, width %.1f mm%s -> %s\n",
+                plan.grasps.size(), plan.candidates, plan.seconds, best.quality.epsilon,
+                best.quality.robust_epsilon, best.width_m * 1000, verified.c_str(), f->out.c_str());
+    return 0;
+  };
+}
+
+}  // namespace
+GF_REGISTER_COMMAND("grasps", "plan distinct parallel-jaw grasps on a mesh (sampling, annealing, Bullet contacts)",
+                    Setup);
+}  // namespace gf::cli
