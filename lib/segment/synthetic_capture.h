@@ -33,6 +33,8 @@ struct SynthOptions {
   /// Error added to the calibration written to capture.json (the images use the true poses).
   double calib_offset_z_m = 0.0;
   double calib_tilt_deg = 0.0;
+  double calib_offset_x_m = 0.0;
+  int calib_camera = -1;  ///< the camera whose calibration is perturbed, -1 = all
 };
 
 inline double RayBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const SynthBox& b) {
@@ -88,8 +90,8 @@ inline Capture WriteSyntheticCapture(const std::filesystem::path& dir, const std
     Eigen::Isometry3d err = Eigen::Isometry3d::Identity();
     err.linear() = Eigen::AngleAxisd(o.calib_tilt_deg * M_PI / 180.0, Eigen::Vector3d(1, 1, 0).normalized())
                        .toRotationMatrix();
-    err.translation() = Eigen::Vector3d(0, 0, o.calib_offset_z_m);
-    cam.T_table_cam = err * T_table_cam;
+    err.translation() = Eigen::Vector3d(o.calib_offset_x_m, 0, o.calib_offset_z_m);
+    cam.T_table_cam = (o.calib_camera < 0 || o.calib_camera == static_cast<int>(k)) ? err * T_table_cam : T_table_cam;
     c.cameras.push_back(cam);
   }
   for (size_t k = 0; k < c.cameras.size(); ++k) {

@@ -1,0 +1,8 @@
+find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree search filters features registration)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+graspforge_library(gf_fuse fuse.cc cloud_io.cc pose_refine.cc)
+target_link_libraries(gf_fuse PUBLIC gf_core gf_io PRIVATE gf_segment ${PCL_LIBRARIES} opencv_imgproc)
+target_include_directories(gf_fuse SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+graspforge_commands(cmd_fuse.cc)
+graspforge_test(fuse_test fuse_test.cc)
+target_link_libraries(fuse_test PRIVATE gf_fuse gf_segment)

@@ -1,0 +1,315 @@
+#include "fuse/fuse.h"
+
+#include <pcl/filters/statistical_outlier_removal.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "fuse/pose_refine.h"
+#include "segment/segment.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+
+void FuseOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("voxel_m", &voxel_m, "TSDF voxel edge (m), > 0");
+  v->Visit("truncation_m", &truncation_m, "TSDF truncation distance (m), >= voxel_m; below the thinnest wall");
+  v->Visit("min_weight", &min_weight, "observations a voxel needs to yield points, > 0");
+  v->Visit("min_depth_m", &min_depth_m, "ignore depth readings nearer than this (m), >= 0");
+  v->Visit("max_depth_m", &max_depth_m, "ignore depth readings farther than this (m), > min_depth_m");
+  v->Visit("mask_erode_px", &mask_erode_px, "pixels eroded off each mask border before fusion, >= 0");
+  v->Visit("outlier_neighbors", &outlier_neighbors, "statistical outlier removal: neighbours (0 = off), >= 0");
+  v->Visit("outlier_std_ratio", &outlier_std_ratio, "statistical outlier removal: threshold in std devs, > 0");
+  v->Visit("refine_poses", &refine_poses, "refine each camera's calibration by multi-view ICP (PCL)");
+  v->Visit("icp_iterations", &icp_iterations, "ICP iterations per camera and round, >= 1");
+  v->Visit("icp_max_distance_m", &icp_max_distance_m, "ICP correspondence distance limit (m), > 0");
+  v->Visit("icp_sample_m", &icp_sample_m, "point spacing of the clouds ICP aligns (m), > 0");
+}
+
+std::string FuseOptions::Check() const {
+  auto pos = [](double x) { return x > 0 && std::isfinite(x); };
+  if (!pos(voxel_m)) return "voxel_m must be > 0";
+  if (!pos(truncation_m) || truncation_m < voxel_m) return "truncation_m must be >= voxel_m";
+  if (!pos(min_weight)) return "min_weight must be > 0";
+  if (!(min_depth_m >= 0) || !std::isfinite(min_depth_m)) return "min_depth_m must be >= 0";
+  if (!(max_depth_m > min_depth_m) || !std::isfinite(max_depth_m)) return "max_depth_m must be > min_depth_m";
+  if (mask_erode_px < 0) return "mask_erode_px must be >= 0";
+  if (outlier_neighbors < 0) return "outlier_neighbors must be >= 0";
+  if (!pos(outlier_std_ratio)) return "outlier_std_ratio must be > 0";
+  if (icp_iterations < 1) return "icp_iterations must be >= 1";
+  if (!pos(icp_max_distance_m)) return "icp_max_distance_m must be > 0";
+  if (!pos(icp_sample_m)) return "icp_sample_m must be > 0";
+  return "";
+}
+
+namespace {
+
+struct View {
+  int camera = 0;
+  cv::Rect roi;
+  cv::Mat depth;  ///< CV_32F metres inside roi, 0 = no masked reading
+  size_t points = 0;
+};
+
+View LoadView(const Capture& capture, size_t index, const FuseOptions& o,
+              std::vector<Eigen::Vector3f>* samples_obj) {
+  const CaptureFrame& f = capture.frames[index];
+  const CaptureCamera& cam = capture.camera(f.camera);
+  const fs::path json = capture.dir / "capture.json";
+  if (f.mask.empty())
+    throw InputError(json, "frame " + std::to_string(index) + " (" + f.depth +
+                               ") has no mask: run graspforge segment first");
+  const cv::Mat depth = ReadDepthImage(capture.path_of(f.depth), cam.intrinsics);
+  cv::Mat mask = ReadMaskImage(capture.path_of(f.mask), cam.intrinsics);
+  if (!f.rgb.empty()) {
+    const fs::path rgb_file = capture.path_of(f.rgb);
+    const cv::Size s = ReadImageSize(rgb_file);
+    if (s.width != depth.cols || s.height != depth.rows)
+      throw InputError(rgb_file, "RGB image is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                                     " but its depth image " + f.depth + " is " + std::to_string(depth.cols) +
+                                     "x" + std::to_string(depth.rows));
+  }
+  if (o.mask_erode_px > 0)
+    cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, {2 * o.mask_erode_px + 1, 2 * o.mask_erode_px + 1}));
+  View view;
+  for (size_t k = 0; k < capture.cameras.size(); ++k)
+    if (capture.cameras[k].id == f.camera) view.camera = static_cast<int>(k);
+  view.roi = cv::boundingRect(mask);
+  if (view.roi.area() == 0) return view;
+  view.depth = cv::Mat(view.roi.size(), CV_32F, cv::Scalar(0));
+  const PinholeCamera& K = cam.intrinsics;
+  const Eigen::Isometry3f T_obj_cam = capture.T_cam_obj(f).inverse().cast<float>();
+  for (int v = 0; v < view.roi.height; ++v) {
+    const uint16_t* d = depth.ptr<uint16_t>(v + view.roi.y) + view.roi.x;
+    const uint8_t* m = mask.ptr<uint8_t>(v + view.roi.y) + view.roi.x;
+    float* out = view.depth.ptr<float>(v);
+    for (int u = 0; u < view.roi.width; ++u) {
+      if (!m[u] || !d[u]) continue;
+      const double z = d[u] * capture.depth_scale;
+      if (z < o.min_depth_m || z > o.max_depth_m) continue;
+      out[u] = static_cast<float>(z);
+      ++view.points;
+      if (((u | v) & 1) == 0) {
+        const float uu = static_cast<float>(u + view.roi.x), vv = static_cast<float>(v + view.roi.y);
+        const Eigen::Vector3f p_cam((uu - K.cx) / K.fx * z, (vv - K.cy) / K.fy * z, z);
+        samples_obj->push_back(T_obj_cam * p_cam);
+      }
+    }
+  }
+  return view;
+}
+
+// Robust bounds: a few stray pixels must not blow up the grid.
+Eigen::AlignedBox3f TrimmedBounds(std::vector<Eigen::Vector3f>* pts, double trim) {
+  Eigen::AlignedBox3f box;
+  const size_t n = pts->size();
+  const size_t lo = static_cast<size_t>(trim * n), hi = n - 1 - lo;
+  std::vector<float> axis(n);
+  for (int k = 0; k < 3; ++k) {
+    for (size_t i = 0; i < n; ++i) axis[i] = (*pts)[i][k];
+    std::nth_element(axis.begin(), axis.begin() + lo, axis.end());
+    box.min()[k] = axis[lo];
+    std::nth_element(axis.begin(), axis.begin() + hi, axis.end());
+    box.max()[k] = axis[hi];
+  }
+  return box;
+}
+
+}  // namespace
+
+FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, const ProgressFn& progress) {
+  if (auto why = o.Check(); !why.empty()) throw UsageError("fuse options: " + why);
+  Capture capture = input;
+  const size_t n = capture.frames.size();
+  const fs::path json = capture.dir / "capture.json";
+
+  std::vector<View> views(n);
+  std::vector<std::vector<Eigen::Vector3f>> samples(n);
+  std::atomic<size_t> done{0};
+  ParallelFor(n, threads, [&](size_t i) {
+    views[i] = LoadView(capture, i, o, &samples[i]);
+    Report(progress, ++done, n, "read");
+  });
+  FuseResult r;
+  std::vector<Eigen::Vector3f> all;
+  for (size_t i = 0; i < n; ++i) {
+    if (views[i].points == 0) ++r.views_empty;
+    r.depth_points += views[i].points;
+    all.insert(all.end(), samples[i].begin(), samples[i].end());
+  }
+  r.views_used = n - r.views_empty;
+  if (r.views_used == 0) throw InputError(json, "every mask is empty: nothing to fuse");
+  if (all.size() < 100) throw InputError(json, "only " + std::to_string(all.size()) + " masked depth readings: nothing to fuse");
+
+  if (o.refine_poses) {
+    std::vector<RefineView> rv(n);
+    for (size_t i = 0; i < n; ++i) {
+      rv[i].camera = views[i].camera;
+      rv[i].roi = views[i].roi;
+      rv[i].depth = views[i].depth;
+    }
+    const PoseRefinement pr = RefineCameraPoses(capture, rv, o, threads);
+    for (size_t k = 0; k < capture.cameras.size(); ++k) {
+      capture.cameras[k].T_table_cam = pr.corrections[k] * capture.cameras[k].T_table_cam;
+      r.camera_corrections.emplace_back(capture.cameras[k].id, pr.corrections[k]);
+    }
+    r.refined = true;
+    r.icp_rmse_before_m = pr.rmse_before_m;
+    r.icp_rmse_after_m = pr.rmse_after_m;
+    // Bounds from the refined poses are within millimetres of these; the margin covers it.
+  }
+
+  const float voxel = static_cast<float>(o.voxel_m), mu = static_cast<float>(o.truncation_m);
+  Eigen::AlignedBox3f bounds = TrimmedBounds(&all, 1e-4);
+  const float margin = mu + 2 * voxel;
+  const Eigen::Vector3f lo = bounds.min().array() - margin;
+  const Eigen::Vector3f extent = bounds.max() - bounds.min() + Eigen::Vector3f::Constant(2 * margin);
+  const Eigen::Vector3i dims = (extent / voxel).array().ceil().cast<int>();
+  const double voxels = static_cast<double>(dims.x()) * dims.y() * dims.z();
+  if (voxels > 4e8)
+    throw WorkError("fuse: the object spans " + std::to_string(dims.x()) + "x" + std::to_string(dims.y()) + "x" +
+                    std::to_string(dims.z()) + " voxels; increase voxel_m or fix the masks");
+  r.grid = dims;
+  const int nx = dims.x(), ny = dims.y(), nz = dims.z();
+  const size_t slice = static_cast<size_t>(nx) * ny;
+  std::vector<float> tsdf(slice * nz, 0.f), weight(slice * nz, 0.f);
+
+  struct ViewPose {
+    Eigen::Matrix3f R;
+    Eigen::Vector3f t;
+    float fx, fy, cx, cy;
+  };
+  std::vector<ViewPose> poses(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Isometry3f T = capture.T_cam_obj(capture.frames[i]).cast<float>();
+    const auto& K = capture.camera(capture.frames[i].camera).intrinsics;
+    poses[i] = {T.linear(), T.translation(), static_cast<float>(K.fx), static_cast<float>(K.fy),
+                static_cast<float>(K.cx), static_cast<float>(K.cy)};
+  }
+
+  // Voxel-centric integration, one z slice per task: each voxel's running average sees the frames in
+  // capture order whatever the thread count, so the result is deterministic.
+  done = 0;
+  ParallelFor(static_cast<size_t>(nz), threads, [&](size_t k) {
+    float* T = tsdf.data() + k * slice;
+    float* W = weight.data() + k * slice;
+    for (size_t f = 0; f < n; ++f) {
+      const View& view = views[f];
+      if (view.points == 0) continue;
+      const ViewPose& P = poses[f];
+      const Eigen::Vector3f dx = P.R.col(0) * voxel, dy = P.R.col(1) * voxel;
+      const Eigen::Vector3f p0 = lo + Eigen::Vector3f(0.5f, 0.5f, k + 0.5f) * voxel;
+      const Eigen::Vector3f c0 = P.R * p0 + P.t;
+      const int rx = view.roi.x, ry = view.roi.y, rw = view.roi.width, rh = view.roi.height;
+      for (int j = 0; j < ny; ++j) {
+        Eigen::Vector3f c = c0 + dy * static_cast<float>(j);
+        for (int i = 0; i < nx; ++i, c += dx) {
+          if (c.z() <= 0) continue;
+          const float inv = 1.f / c.z();
+          const int u = static_cast<int>(std::floor(P.fx * c.x() * inv + P.cx + 0.5f)) - rx;
+          const int v = static_cast<int>(std::floor(P.fy * c.y() * inv + P.cy + 0.5f)) - ry;
+          if (u < 0 || v < 0 || u >= rw || v >= rh) continue;
+          const float d = view.depth.at<float>(v, u);
+          if (d == 0.f) continue;
+          const float sdf = d - c.z();
+          if (sdf < -mu) continue;
+          const float obs = std::min(1.f, sdf / mu);
+          const size_t idx = static_cast<size_t>(j) * nx + i;
+          const float w = W[idx];
+          T[idx] = (T[idx] * w + obs) / (w + 1.f);
+          W[idx] = w + 1.f;
+        }
+      }
+    }
+    Report(progress, ++done, static_cast<size_t>(nz), "integrate");
+  });
+  views.clear();
+
+  // Zero crossings along the grid edges between two well observed, untruncated voxels.
+  const float min_w = static_cast<float>(o.min_weight);
+  auto at = [&](int i, int j, int k) { return static_cast<size_t>(k) * slice + static_cast<size_t>(j) * nx + i; };
+  auto gradient = [&](int i, int j, int k, Eigen::Vector3f* g) {
+    const int ijk[3] = {i, j, k};
+    const int lim[3] = {nx, ny, nz};
+    for (int a = 0; a < 3; ++a) {
+      int lo_ijk[3] = {i, j, k}, hi_ijk[3] = {i, j, k};
+      lo_ijk[a] = std::max(0, ijk[a] - 1);
+      hi_ijk[a] = std::min(lim[a] - 1, ijk[a] + 1);
+      const size_t a0 = at(lo_ijk[0], lo_ijk[1], lo_ijk[2]), a1 = at(hi_ijk[0], hi_ijk[1], hi_ijk[2]);
+      if (weight[a0] <= 0 || weight[a1] <= 0 || hi_ijk[a] == lo_ijk[a]) return false;
+      (*g)[a] = (tsdf[a1] - tsdf[a0]) / static_cast<float>(hi_ijk[a] - lo_ijk[a]);
+    }
+    return true;
+  };
+  const float max_jump = 3.f * voxel / mu;
+  std::vector<std::vector<Eigen::Matrix<float, 6, 1>>> slabs(static_cast<size_t>(nz));
+  ParallelFor(static_cast<size_t>(nz), threads, [&](size_t kk) {
+    const int k = static_cast<int>(kk);
+    auto& out = slabs[kk];
+    for (int j = 0; j < ny; ++j) {
+      for (int i = 0; i < nx; ++i) {
+        const size_t a = at(i, j, k);
+        if (weight[a] < min_w) continue;
+        const float t0 = tsdf[a];
+        if (std::abs(t0) >= 1.f) continue;
+        for (int axis = 0; axis < 3; ++axis) {
+          const int i1 = i + (axis == 0), j1 = j + (axis == 1), k1 = k + (axis == 2);
+          if (i1 >= nx || j1 >= ny || k1 >= nz) continue;
+          const size_t b = at(i1, j1, k1);
+          if (weight[b] < min_w) continue;
+          const float t1 = tsdf[b];
+          if (std::abs(t1) >= 1.f || (t0 > 0) == (t1 > 0) || std::abs(t0 - t1) > max_jump) continue;
+          const float s = t0 / (t0 - t1);
+          Eigen::Vector3f g0, g1;
+          if (!gradient(i, j, k, &g0) || !gradient(i1, j1, k1, &g1)) continue;
+          Eigen::Vector3f g = (1 - s) * g0 + s * g1;
+          if (!(g.norm() > 1e-6f)) continue;
+          Eigen::Matrix<float, 6, 1> pn;
+          pn.head<3>() = lo + (Eigen::Vector3f(i, j, k) + Eigen::Vector3f::Constant(0.5f)) * voxel;
+          pn[axis] += s * voxel;
+          pn.tail<3>() = g.normalized();
+          out.push_back(pn);
+        }
+      }
+    }
+  });
+
+  pcl::PointCloud<pcl::PointNormal>::Ptr pc(new pcl::PointCloud<pcl::PointNormal>);
+  for (const auto& s : slabs)
+    for (const auto& pn : s) {
+      pcl::PointNormal p;
+      p.getVector3fMap() = pn.head<3>();
+      p.getNormalVector3fMap() = pn.tail<3>();
+      p.curvature = 0;
+      pc->push_back(p);
+    }
+  if (pc->size() < 10) throw WorkError("fuse: no surface came out of the TSDF (check masks and poses)");
+  pcl::PointCloud<pcl::PointNormal> kept;
+  if (o.outlier_neighbors > 0) {
+    pcl::StatisticalOutlierRemoval<pcl::PointNormal> sor;
+    sor.setInputCloud(pc);
+    sor.setMeanK(o.outlier_neighbors);
+    sor.setStddevMulThresh(o.outlier_std_ratio);
+    sor.filter(kept);
+  } else {
+    kept = *pc;
+  }
+  r.outliers_removed = pc->size() - kept.size();
+  r.cloud.points.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  r.cloud.normals.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (size_t i = 0; i < kept.size(); ++i) {
+    r.cloud.points.row(static_cast<Eigen::Index>(i)) = kept[i].getVector3fMap().cast<double>().transpose();
+    r.cloud.normals.row(static_cast<Eigen::Index>(i)) = kept[i].getNormalVector3fMap().cast<double>().transpose();
+    r.bounds.extend(r.cloud.points.row(static_cast<Eigen::Index>(i)).transpose());
+  }
+  return r;
+}
+
+}  // namespace gf
