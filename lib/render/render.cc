@@ -1,0 +1,544 @@
+#include "render/render.h"
+
+#include <embree3/rtcore.h>
+#include <xmmintrin.h>
+#include <pmmintrin.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/transform.h"
+#include "render/png_writer.h"
+
+namespace fs = std::filesystem;
+
+#ifndef GF_CONFIG_DIR
+#define GF_CONFIG_DIR "configs"
+#endif
+
+namespace gf {
+
+// ---------------------------------------------------------------- rig
+
+void Rig::Serialize(OptionsVisitor* v) {
+  v->Visit("name", &name, "rig name");
+  v->Visit("width", &width, "image width (px)");
+  v->Visit("height", &height, "image height (px)");
+  v->Visit("fx", &fx, "focal length x (px)");
+  v->Visit("fy", &fy, "focal length y (px)");
+  v->Visit("cx", &cx, "principal point x (px)");
+  v->Visit("cy", &cy, "principal point y (px)");
+  v->Visit("distance_m", &distance_m, "distance from each camera to the look-at point on the axis (m)");
+  v->Visit("target_z_m", &target_z_m, "height of the look-at point on the turntable axis (m)");
+  v->Visit("elevations_deg", &elevations_deg, "one camera per elevation above the table (deg)");
+  v->Visit("azimuths_deg", &azimuths_deg, "azimuth of each camera about the axis (deg), as many as elevations");
+  v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step between frames (deg)");
+  v->Visit("steps", &steps, "turntable steps (frames per camera)");
+  v->Visit("baseline_m", &baseline_m, "stereo baseline B (m); the right imager sits at +x of the depth camera");
+  v->Visit("subpixel", &subpixel, "disparity noise s (px): RMS(z) = z^2 s / (f B)");
+  v->Visit("min_range_m", &min_range_m, "no reading nearer than this (m)");
+  v->Visit("max_range_m", &max_range_m, "no reading beyond this (m)");
+  v->Visit("grazing_deg", &grazing_deg, "no reading where the incidence angle exceeds this (deg)");
+  v->Visit("depth_unit_m", &depth_unit_m, "metres per depth unit in the 16-bit PNG");
+  v->Visit("turntable_radius_m", &turntable_radius_m, "radius of the textured turntable disk (m)");
+}
+
+std::string Rig::Check() const {
+  if (auto why = Intrinsics().Check(); !why.empty()) return why;
+  if (!(distance_m > 0.05 && distance_m < 10)) return "distance_m must be in (0.05, 10)";
+  if (elevations_deg.empty()) return "elevations_deg must list at least one camera";
+  if (azimuths_deg.size() != elevations_deg.size()) return "azimuths_deg must have one entry per elevation";
+  for (double e : elevations_deg)
+    if (!(e > 0 && e < 90)) return "elevations_deg must be in (0, 90)";
+  if (!(turntable_step_deg > 0 && turntable_step_deg <= 360)) return "turntable_step_deg must be in (0, 360]";
+  if (!(steps >= 1 && steps <= 100000)) return "steps must be in [1, 100000]";
+  if (!(baseline_m > 0 && subpixel >= 0)) return "baseline_m must be > 0 and subpixel >= 0";
+  if (!(min_range_m >= 0 && max_range_m > min_range_m)) return "ranges must satisfy 0 <= min < max";
+  if (!(grazing_deg > 0 && grazing_deg <= 90)) return "grazing_deg must be in (0, 90]";
+  if (!(depth_unit_m > 0 && max_range_m / depth_unit_m < 65535)) return "depth_unit_m too small for max_range_m in 16 bits";
+  if (!(turntable_radius_m > 0)) return "turntable_radius_m must be positive";
+  return {};
+}
+
+PinholeCamera Rig::Intrinsics() const {
+  PinholeCamera c;
+  c.width = width;
+  c.height = height;
+  c.fx = fx;
+  c.fy = fy;
+  c.cx = cx;
+  c.cy = cy;
+  return c;
+}
+
+std::vector<CaptureCamera> Rig::Cameras() const {
+  std::vector<CaptureCamera> cams;
+  const Eigen::Vector3d target(0, 0, target_z_m);
+  for (size_t i = 0; i < elevations_deg.size(); ++i) {
+    const double el = elevations_deg[i] * M_PI / 180, az = azimuths_deg[i] * M_PI / 180;
+    const Eigen::Vector3d eye =
+        target + distance_m * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    CaptureCamera c;
+    c.id = "cam" + std::to_string(i);
+    c.intrinsics = Intrinsics();
+    c.T_table_cam = LookAt(eye, target, Eigen::Vector3d::UnitZ());
+    cams.push_back(c);
+  }
+  return cams;
+}
+
+fs::path FindRigFile(const std::string& name_or_path) {
+  const fs::path p(name_or_path);
+  std::error_code ec;
+  if (fs::is_regular_file(p, ec)) return p;
+  const fs::path in_configs = fs::path(GF_CONFIG_DIR) / "rigs" / (name_or_path + ".yaml");
+  if (fs::is_regular_file(in_configs, ec)) return in_configs;
+  throw InputError(p, "no rig file (nor " + in_configs.string() + ")");
+}
+
+Rig LoadRig(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such rig file");
+  Rig rig;
+  ReadOptionsYaml(file, &rig);
+  if (auto why = rig.Check(); !why.empty()) throw InputError(file, why);
+  return rig;
+}
+
+Rig DefaultRig() { return Rig{}; }
+
+void RenderOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("rig", &rig, "rig file: a name in configs/rigs/ or a path");
+  v->Visit("steps", &steps, "turntable steps to render (0 = the rig's)");
+  v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step in degrees (0 = the rig's)");
+  v->Visit("noise", &noise, "D435 depth noise (false: exact depth, still quantised)");
+  v->Visit("shadows", &shadows, "no reading where the right imager cannot see the point");
+  v->Visit("place", &place, "auto | always | never: rest the mesh on the turntable, centred");
+  v->Visit("write_rgb", &write_rgb, "write rgb/ images");
+  v->Visit("mesh", &mesh, "how the mesh file is read");
+}
+
+std::string RenderOptions::Check() const {
+  if (rig.empty()) return "rig must not be empty";
+  if (steps < 0) return "steps must be >= 0";
+  if (!(turntable_step_deg >= 0 && turntable_step_deg <= 360)) return "turntable_step_deg must be in [0, 360]";
+  if (place != "auto" && place != "always" && place != "never") return "place must be auto, always or never";
+  return mesh.Check();
+}
+
+Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, const std::string& place) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (place == "never" || mesh_obj.num_vertices() == 0) return T;
+  const Eigen::AlignedBox3d box = mesh_obj.Bounds();
+  const Eigen::Vector3d shift(-box.center().x(), -box.center().y(), -box.min().z());
+  if (place == "auto" && std::abs(shift.z()) <= 0.001 && shift.head<2>().norm() <= 0.05) return T;
+  T.translation() = shift;
+  return T;
+}
+
+// ---------------------------------------------------------------- renderer
+
+namespace {
+
+constexpr int kTile = 4;  // 4x4 pixel tiles, one 16-ray packet each
+
+struct ImageBox {  // projected bounds in pixels; `all` when the projection is unbounded
+  bool all = true;
+  double u0 = 0, u1 = 0, v0 = 0, v1 = 0;
+};
+
+ImageBox ProjectBox(const Eigen::AlignedBox3d& box_obj, const Eigen::Isometry3d& T_cam_obj, const PinholeCamera& K,
+                    double x_shift) {
+  ImageBox b;
+  b.all = false;
+  b.u0 = b.v0 = std::numeric_limits<double>::infinity();
+  b.u1 = b.v1 = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d c = box_obj.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
+    Eigen::Vector3d p = T_cam_obj * c;
+    p.x() -= x_shift;
+    if (p.z() <= 1e-3) {
+      b.all = true;
+      return b;
+    }
+    const double u = K.fx * p.x() / p.z() + K.cx, v = K.fy * p.y() / p.z() + K.cy;
+    b.u0 = std::min(b.u0, u);
+    b.u1 = std::max(b.u1, u);
+    b.v0 = std::min(b.v0, v);
+    b.v1 = std::max(b.v1, v);
+  }
+  b.u0 -= 1;
+  b.v0 -= 1;
+  b.u1 += 1;
+  b.v1 += 1;
+  return b;
+}
+
+bool Overlaps(const ImageBox& b, double u0, double u1, double v0, double v1) {
+  return b.all || !(u1 < b.u0 || u0 > b.u1 || v1 < b.v0 || v0 > b.v1);
+}
+
+// Standard normal quantiles at (i + 0.5) / 4096: a draw is one 12-bit index, much cheaper than
+// Box-Muller per pixel, and indistinguishable once depth is quantised (tails cut at 3.7 sigma).
+const float* NormalTable() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(4096);
+    for (int i = 0; i < 4096; ++i) {
+      const double p = (i + 0.5) / 4096;
+      double lo = -10, hi = 10;
+      for (int it = 0; it < 80; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+      }
+      t[i] = static_cast<float>(0.5 * (lo + hi));
+    }
+    return t;
+  }();
+  return table.data();
+}
+
+inline double Checker3(const Eigen::Vector3d& p, double cell) {
+  const long i = static_cast<long>(std::floor(p.x() / cell)) + static_cast<long>(std::floor(p.y() / cell)) +
+                 static_cast<long>(std::floor(p.z() / cell));
+  return (i & 1) ? 1.0 : 0.0;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  Rig rig;
+  RenderOptions options;
+  PinholeCamera K;
+  std::vector<CaptureCamera> cameras;
+  Eigen::Isometry3d T_table_obj;
+  Eigen::AlignedBox3d box_obj;
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+Renderer::Renderer(const TriMesh& mesh_obj, const Rig& rig, const RenderOptions& options,
+                   const Eigen::Isometry3d& T_table_obj)
+    : impl_(std::make_unique<Impl>()) {
+  if (auto why = rig.Check(); !why.empty()) throw UsageError("rig " + rig.name + ": " + why);
+  if (mesh_obj.num_faces() == 0) throw WorkError("render: the mesh has no triangles");
+  auto& m = *impl_;
+  m.rig = rig;
+  m.options = options;
+  m.K = rig.Intrinsics();
+  m.cameras = rig.Cameras();
+  m.T_table_obj = T_table_obj;
+  m.box_obj = mesh_obj.Bounds();
+  // One builder thread: the BVH (and so every hit on exact ties) does not depend on the machine.
+  m.device = rtcNewDevice("threads=1,set_affinity=0");
+  if (!m.device) throw WorkError("render: cannot create an Embree device");
+  m.scene = rtcNewScene(m.device);
+  rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), mesh_obj.num_vertices()));
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            3 * sizeof(unsigned), mesh_obj.num_faces()));
+  for (Eigen::Index i = 0; i < mesh_obj.num_vertices(); ++i)
+    for (int k = 0; k < 3; ++k) vb[3 * i + k] = static_cast<float>(mesh_obj.V(i, k));
+  for (Eigen::Index i = 0; i < mesh_obj.num_faces(); ++i)
+    for (int k = 0; k < 3; ++k) ib[3 * i + k] = static_cast<unsigned>(mesh_obj.F(i, k));
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(m.scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(m.scene);
+}
+
+Renderer::~Renderer() = default;
+
+const std::vector<CaptureCamera>& Renderer::cameras() const { return impl_->cameras; }
+
+Eigen::Isometry3d Renderer::T_cam_obj(int camera, double turntable_deg) const {
+  return impl_->cameras.at(camera).T_table_cam.inverse() * RotZ(turntable_deg * M_PI / 180) * impl_->T_table_obj;
+}
+
+FrameImages Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint64_t step_index) const {
+  FrameImages out;
+  RenderFrame(camera, turntable_deg, seed, step_index, &out);
+  return out;
+}
+
+void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint64_t step_index,
+                           FrameImages* out_images) const {
+  // Embree's recommended denormal handling, per thread.
+  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+  const auto& m = *impl_;
+  const PinholeCamera& K = m.K;
+  const Rig& rig = m.rig;
+  const Eigen::Isometry3d T_table_obj_theta = RotZ(turntable_deg * M_PI / 180) * m.T_table_obj;
+  const Eigen::Isometry3d T_table_cam = m.cameras.at(camera).T_table_cam;
+  const Eigen::Isometry3d T_cam_obj = T_table_cam.inverse() * T_table_obj_theta;
+  const Eigen::Isometry3d T_obj_cam = T_cam_obj.inverse();
+  const Eigen::Matrix3d R_obj_cam = T_obj_cam.linear();
+  const Eigen::Vector3d o_obj = T_obj_cam.translation();
+  const Eigen::Vector3d o_right_obj = T_obj_cam * Eigen::Vector3d(rig.baseline_m, 0, 0);
+  const Eigen::Matrix3d R_table_cam = T_table_cam.linear();
+  const Eigen::Vector3d o_table = T_table_cam.translation();
+  const Eigen::Matrix3d R_table_obj = T_table_obj_theta.linear();
+  const ImageBox box_left = ProjectBox(m.box_obj, T_cam_obj, K, 0.0);
+  const ImageBox box_right = ProjectBox(m.box_obj, T_cam_obj, K, rig.baseline_m);
+  const double fB = K.fx * rig.baseline_m;
+  const double cos_grazing = std::cos(rig.grazing_deg * M_PI / 180);
+  const Eigen::Vector3d light_table = Eigen::Vector3d(0.3, -0.4, 1.0).normalized();
+  const double turntable_r2 = rig.turntable_radius_m * rig.turntable_radius_m;
+
+  FrameImages& out = *out_images;  // buffers are reused when the caller passes the same images again
+  out.depth.create(K.height, K.width, CV_16U);
+  out.depth_true.create(K.height, K.width, CV_32F);
+  out.rgb.create(K.height, K.width, CV_8UC3);
+  out.mask_true.create(K.height, K.width, CV_8U);
+  out.depth.setTo(0);
+  out.depth_true.setTo(0);
+  out.rgb.setTo(cv::Scalar(0, 0, 0));
+  out.mask_true.setTo(0);
+  const float* normal_table = NormalTable();
+
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  const float inf = std::numeric_limits<float>::infinity();
+  const int tiles_x = (K.width + kTile - 1) / kTile, tiles_y = (K.height + kTile - 1) / kTile;
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    for (int tx = 0; tx < tiles_x; ++tx) {
+      const int u0 = tx * kTile, v0 = ty * kTile;
+      alignas(64) int valid[16];
+      RTCRayHit16 rh;
+      double t_table[16];
+      Eigen::Vector3d d_cam[16];
+      for (int k = 0; k < 16; ++k) {
+        const int u = u0 + k % kTile, v = v0 + k / kTile;
+        valid[k] = (u < K.width && v < K.height) ? -1 : 0;
+        // Unnormalised direction with z = 1 in the camera: the ray parameter is the depth.
+        d_cam[k] = Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
+        const Eigen::Vector3d d_table = R_table_cam * d_cam[k];
+        t_table[k] = d_table.z() < 0 ? -o_table.z() / d_table.z() : std::numeric_limits<double>::infinity();
+        const Eigen::Vector3d d_obj = R_obj_cam * d_cam[k];
+        rh.ray.org_x[k] = static_cast<float>(o_obj.x());
+        rh.ray.org_y[k] = static_cast<float>(o_obj.y());
+        rh.ray.org_z[k] = static_cast<float>(o_obj.z());
+        rh.ray.dir_x[k] = static_cast<float>(d_obj.x());
+        rh.ray.dir_y[k] = static_cast<float>(d_obj.y());
+        rh.ray.dir_z[k] = static_cast<float>(d_obj.z());
+        rh.ray.tnear[k] = 0.0f;
+        rh.ray.tfar[k] = std::isfinite(t_table[k]) ? static_cast<float>(t_table[k]) : inf;
+        rh.ray.time[k] = 0;
+        rh.ray.mask[k] = ~0u;
+        rh.ray.id[k] = k;
+        rh.ray.flags[k] = 0;
+        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+      }
+      if (Overlaps(box_left, u0, u0 + kTile - 1, v0, v0 + kTile - 1)) rtcIntersect16(valid, m.scene, &context, &rh);
+      // Per lane: what was hit, where, and its normal (object frame for the object).
+      bool is_obj[16], is_hit[16];
+      double depth[16];
+      Eigen::Vector3d p_obj[16], n_obj[16];
+      double u_right_min = 1e30, u_right_max = -1e30;
+      bool any_hit = false;
+      for (int k = 0; k < 16; ++k) {
+        is_obj[k] = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        is_hit[k] = valid[k] && (is_obj[k] || std::isfinite(t_table[k]));
+        if (!is_hit[k]) continue;
+        any_hit = true;
+        depth[k] = is_obj[k] ? static_cast<double>(rh.ray.tfar[k]) : t_table[k];
+        const Eigen::Vector3d d_obj = R_obj_cam * d_cam[k];
+        p_obj[k] = o_obj + depth[k] * d_obj;
+        if (is_obj[k]) {
+          n_obj[k] = Eigen::Vector3d(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]).normalized();
+        } else {
+          n_obj[k] = R_table_obj.transpose() * Eigen::Vector3d::UnitZ();
+        }
+        const double u = u0 + k % kTile - fB / depth[k];
+        u_right_min = std::min(u_right_min, u);
+        u_right_max = std::max(u_right_max, u);
+      }
+      // Stereo shadow: is the point visible from the right imager? Only the object can block it, and
+      // only if the point's image in the right camera falls inside the object's projection there.
+      bool shadowed[16] = {false};
+      if (m.options.shadows && any_hit && Overlaps(box_right, u_right_min, u_right_max, v0, v0 + kTile - 1)) {
+        RTCRay16 sr;
+        alignas(64) int svalid[16];
+        for (int k = 0; k < 16; ++k) {
+          svalid[k] = is_hit[k] ? -1 : 0;
+          if (!is_hit[k]) {
+            sr.tnear[k] = 0;
+            sr.tfar[k] = -1;
+            continue;
+          }
+          const Eigen::Vector3d dir = o_right_obj - p_obj[k];
+          const double len = dir.norm();
+          sr.org_x[k] = static_cast<float>(p_obj[k].x());
+          sr.org_y[k] = static_cast<float>(p_obj[k].y());
+          sr.org_z[k] = static_cast<float>(p_obj[k].z());
+          sr.dir_x[k] = static_cast<float>(dir.x());
+          sr.dir_y[k] = static_cast<float>(dir.y());
+          sr.dir_z[k] = static_cast<float>(dir.z());
+          sr.tnear[k] = static_cast<float>(2e-4 / len);  // 0.2 mm off the surface
+          sr.tfar[k] = 1.0f;
+          sr.time[k] = 0;
+          sr.mask[k] = ~0u;
+          sr.id[k] = k;
+          sr.flags[k] = 0;
+        }
+        rtcOccluded16(svalid, m.scene, &context, &sr);
+        for (int k = 0; k < 16; ++k) shadowed[k] = is_hit[k] && sr.tfar[k] == -inf;
+      }
+      Rng rng(seed, {static_cast<uint64_t>(camera), step_index, static_cast<uint64_t>(ty * tiles_x + tx)});
+      uint64_t bits = 0;
+      for (int k = 0; k < 16; ++k) {
+        // Five 12-bit draws per 64-bit word, one per lane whatever is hit, so the sequence never
+        // depends on the geometry.
+        if (k % 5 == 0) bits = rng.Next();
+        const double gauss = normal_table[bits & 4095];
+        bits >>= 12;
+        if (!valid[k]) continue;
+        if (!is_hit[k]) continue;
+        const int u = u0 + k % kTile, v = v0 + k / kTile;
+        const double z = depth[k];
+        out.depth_true.at<float>(v, u) = static_cast<float>(z);
+        if (is_obj[k]) out.mask_true.at<uint8_t>(v, u) = 255;
+        const Eigen::Vector3d d_obj = (R_obj_cam * d_cam[k]).normalized();
+        double cos_inc = n_obj[k].dot(d_obj);
+        Eigen::Vector3d n_facing = cos_inc > 0 ? Eigen::Vector3d(-n_obj[k]) : n_obj[k];
+        cos_inc = std::abs(cos_inc);
+        const bool reading = z >= rig.min_range_m && z <= rig.max_range_m && cos_inc >= cos_grazing && !shadowed[k];
+        if (reading) {
+          double z_meas = z;
+          if (m.options.noise && rig.subpixel > 0) {
+            const double disparity = fB / z + rig.subpixel * gauss;
+            z_meas = disparity > 0 ? fB / disparity : 0.0;
+          }
+          const double units = std::floor(z_meas / rig.depth_unit_m + 0.5);
+          if (z_meas > 0 && units >= 1 && units <= 65535) out.depth.at<uint16_t>(v, u) = static_cast<uint16_t>(units);
+        }
+        if (m.options.write_rgb) {
+          const Eigen::Vector3d n_table = R_table_obj * n_facing;
+          const double lambert = std::max(0.0, n_table.dot(light_table));
+          const double shade = 0.25 + 0.75 * lambert;
+          Eigen::Vector3d albedo;  // BGR in [0, 1]
+          if (is_obj[k]) {
+            albedo = Eigen::Vector3d(0.15, 0.35, 0.85) * (0.85 + 0.15 * Checker3(p_obj[k], 0.02));
+          } else {
+            const Eigen::Vector3d p_table = T_table_obj_theta * p_obj[k];
+            if (p_table.head<2>().squaredNorm() < turntable_r2) {
+              // The turntable turns with the object: a checker in the object frame.
+              albedo = Eigen::Vector3d::Constant(0.35 + 0.4 * Checker3(Eigen::Vector3d(p_obj[k].x(), p_obj[k].y(), 0), 0.025));
+            } else {
+              // Table top: 4 cm tiles with 1 cm stripes, a pattern segmentation cannot key on.
+              const long tile = static_cast<long>(std::floor(p_table.x() / 0.04)) + static_cast<long>(std::floor(p_table.y() / 0.04));
+              const long stripe = static_cast<long>(std::floor((p_table.x() + 0.5 * p_table.y()) / 0.01));
+              albedo = Eigen::Vector3d(0.30, 0.45, 0.60) * (0.75 + 0.15 * (tile & 1) + 0.1 * (stripe & 1));
+            }
+          }
+          const Eigen::Vector3d c = (255.0 * shade) * albedo;
+          auto& px = out.rgb.at<cv::Vec3b>(v, u);
+          for (int ch = 0; ch < 3; ++ch) px[ch] = static_cast<uint8_t>(std::clamp(c[ch], 0.0, 255.0));
+        }
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------- capture
+
+RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const RenderOptions& options,
+                           const fs::path& out_dir, uint64_t seed, int threads, const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (auto why = options.Check(); !why.empty()) throw UsageError(why);
+  Rig rig = rig_in;
+  if (options.steps > 0) rig.steps = options.steps;
+  if (options.turntable_step_deg > 0) rig.turntable_step_deg = options.turntable_step_deg;
+  RenderResult result;
+  result.T_table_obj = PlaceOnTable(mesh_obj, options.place);
+  const Renderer renderer(mesh_obj, rig, options, result.T_table_obj);
+  const auto& cams = renderer.cameras();
+
+  StagingDir staging(out_dir);
+  const fs::path dir = staging.path();
+  for (const char* sub : {"rgb", "depth", "truth/mask"}) fs::create_directories(dir / sub);
+
+  Capture capture;
+  capture.dir = dir;
+  capture.depth_scale = rig.depth_unit_m;
+  capture.T_table_obj = result.T_table_obj;
+  capture.cameras = cams;
+  nlohmann::json truth_masks = nlohmann::json::array();
+  struct Job {
+    int camera;
+    int step;
+  };
+  std::vector<Job> jobs;
+  for (int s = 0; s < rig.steps; ++s) {
+    for (int c = 0; c < static_cast<int>(cams.size()); ++c) {
+      jobs.push_back({c, s});
+      char stem[64];
+      std::snprintf(stem, sizeof stem, "%s_%03d.png", cams[c].id.c_str(), s);
+      CaptureFrame f;
+      f.camera = cams[c].id;
+      f.turntable_deg = s * rig.turntable_step_deg;
+      f.rgb = options.write_rgb ? std::string("rgb/") + stem : "";
+      f.depth = std::string("depth/") + stem;
+      capture.frames.push_back(f);
+      truth_masks.push_back(std::string("truth/mask/") + stem);
+    }
+  }
+  std::vector<double> valid(jobs.size()), object(jobs.size());
+  std::atomic<size_t> done{0};
+  ParallelFor(jobs.size(), threads, [&](size_t i) {
+    const auto& f = capture.frames[i];
+    thread_local FrameImages img;  // reused: fresh 3 MB images per frame cost page faults
+    renderer.RenderFrame(jobs[i].camera, f.turntable_deg, seed, jobs[i].step, &img);
+    const double n = static_cast<double>(img.depth.total());
+    valid[i] = cv::countNonZero(img.depth) / n;
+    object[i] = cv::countNonZero(img.mask_true) / n;
+    internal::WritePngFast(dir / f.depth, img.depth);
+    if (options.write_rgb) internal::WritePngFast(dir / f.rgb, img.rgb);
+    internal::WritePngFast(dir / truth_masks[i].get<std::string>(), img.mask_true);
+    Report(progress, ++done, jobs.size(), "render");
+  });
+  SaveMesh(dir / "truth" / "mesh.ply", mesh_obj);
+  nlohmann::json rig_json = nlohmann::json::object();
+  rig_json["name"] = rig.name;
+  rig_json["steps"] = rig.steps;
+  rig_json["turntable_step_deg"] = rig.turntable_step_deg;
+  rig_json["baseline_m"] = rig.baseline_m;
+  rig_json["subpixel"] = rig.subpixel;
+  rig_json["min_range_m"] = rig.min_range_m;
+  rig_json["max_range_m"] = rig.max_range_m;
+  rig_json["grazing_deg"] = rig.grazing_deg;
+  capture.extra["rig"] = rig_json;
+  capture.extra["synthetic"] = {{"seed", seed}, {"noise", options.noise}, {"shadows", options.shadows}};
+  capture.extra["truth"] = {{"mesh", "truth/mesh.ply"}, {"masks", truth_masks}};
+  WriteCapture(capture);
+  staging.Commit();
+
+  result.capture_dir = out_dir;
+  result.frames = jobs.size();
+  result.triangles = static_cast<size_t>(mesh_obj.num_faces());
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    result.valid_depth_fraction += valid[i] / jobs.size();
+    result.object_pixel_fraction += object[i] / jobs.size();
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace gf

@@ -1,0 +1,32 @@
+// Benchmark: 216 frames of a 25k-triangle mesh, noise and PNG writing included (issue 2: <= 3 s on
+// 2 cores).
+#include <chrono>
+#include <filesystem>
+
+#include "bench.h"
+#include "objects/objects.h"
+#include "render/render.h"
+
+namespace gf::cli {
+namespace {
+
+bool RunRenderBench(const BenchContext& c) {
+  // A cracker-sized box refined to ~25k triangles (what a fused YCB mesh typically has).
+  const TriMesh mesh = MakeRoundedBox({0.06, 0.158, 0.21}, 0.003, 0.0033);
+  Rig rig = DefaultRig();
+  RenderOptions opts;
+  if (c.quick) opts.steps = 4;
+  const auto r = RenderCapture(mesh, rig, opts, std::filesystem::path(c.work_dir) / "capture", 1, c.threads);
+  ReportFigure("triangles", static_cast<double>(mesh.num_faces()), "");
+  ReportFigure("frames", static_cast<double>(r.frames), "");
+  ReportFigure("frames/s", r.frames / r.seconds, "frames/s");
+  if (c.quick) {
+    ReportFigure("seconds", r.seconds, "s");
+    return true;
+  }
+  return ReportFigure("216 frames incl. noise + PNG", r.seconds, "s", "<=", 3.0);
+}
+
+}  // namespace
+GF_REGISTER_BENCH("render", "216 frames of a 25k-triangle mesh with noise and PNG writing", RunRenderBench);
+}  // namespace gf::cli
