@@ -8,6 +8,12 @@ endforeach()
 graspforge_library(gf_sim sim.cc sim_options.cc)
 target_link_libraries(gf_sim PUBLIC gf_core gf_io gf_gripper PRIVATE ${GF_BULLET_LIBS})
 target_include_directories(gf_sim SYSTEM PRIVATE ${GF_BULLET_INCLUDE_DIR})
+graspforge_commands(cmd_sim.cc)
 
 graspforge_test(sim_test sim_test.cc)
 target_link_libraries(sim_test PRIVATE gf_sim)
+# The acceptance tests run on the objects stage's YCB boxes and mug when this build has it, else on
+# the small shapes of test_shapes.h.
+target_link_libraries(sim_test PRIVATE $<TARGET_NAME_IF_EXISTS:gf_objects>)
+target_compile_definitions(sim_test PRIVATE $<$<TARGET_EXISTS:gf_objects>:GF_HAVE_OBJECTS=1>)
+add_dependencies(sim_test graspforge)

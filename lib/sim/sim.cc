@@ -10,8 +10,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <atomic>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -200,103 +198,12 @@ std::vector<Eigen::MatrixX3d> HacdParts(const TriMesh& mesh, const SimObjectOpti
     const TriMesh hull = ConvexHullMesh(P);
     parts.emplace_back(std::abs(hull.SignedVolume()), hull.V);
   }
-  if (std::getenv("GF_SIM_DEBUG")) {
-    std::fprintf(stderr, "HACD: %zu faces in, %zu clusters\n", triangles.size(), hacd.GetNClusters());
-    for (auto& p : parts) {
-      const Eigen::VectorXd r = p.second.leftCols(2).rowwise().norm();
-      std::fprintf(stderr, "  part vol %.3g verts %ld r %.4f..%.4f z %.4f..%.4f\n", p.first, long(p.second.rows()),
-                   r.minCoeff(), r.maxCoeff(), p.second.col(2).minCoeff(), p.second.col(2).maxCoeff());
-    }
-  }
   // Keep the largest parts when HACD returns more than allowed.
   std::stable_sort(parts.begin(), parts.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   if (int(parts.size()) > o.hacd_max_parts) parts.resize(o.hacd_max_parts);
   std::vector<Eigen::MatrixX3d> out;
   for (auto& p : parts) out.push_back(FarthestPoints(p.second, o.hull_max_vertices));
   return out;
-}
-
-std::string Str(const Eigen::Vector3d& v) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%.4f %.4f %.4f)", v.x(), v.y(), v.z());
-  return buf;
-}
-
-/// The solid as axis-aligned boxes: voxelised by ray parity along z (so cavities, walls and
-/// handles survive as they are, unlike a hull), then greedily merged into as few boxes as possible.
-/// Each part is the 8 corners of one box.
-std::vector<Eigen::MatrixX3d> VoxelParts(const TriMesh& mesh, const SimObjectOptions& o) {
-  const Eigen::AlignedBox3d box = mesh.Bounds();
-  const Eigen::Vector3d size = box.sizes();
-  const double h = o.voxel_m > 0 ? o.voxel_m : std::min(0.002, size.maxCoeff() / 64);
-  Eigen::Vector3i n;
-  for (int k = 0; k < 3; ++k) n[k] = std::max(1, int(std::ceil(size[k] / h - 1e-9)));
-  if (double(n.x()) * n.y() * n.z() > 64e6) throw std::invalid_argument("voxel grid too fine for this mesh");
-  const Eigen::Vector3d origin = box.min() - 0.5 * (n.cast<double>() * h - size);
-  // Column centres are nudged off the grid so that rays do not run exactly along mesh edges.
-  const double nudge_x = 1.37e-4 * h, nudge_y = 2.91e-4 * h;
-  std::vector<std::vector<double>> crossings(size_t(n.x()) * n.y());
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    const double x0 = std::min({a.x(), b.x(), c.x()}), x1 = std::max({a.x(), b.x(), c.x()});
-    const double y0 = std::min({a.y(), b.y(), c.y()}), y1 = std::max({a.y(), b.y(), c.y()});
-    const int i0 = std::max(0, int(std::floor((x0 - origin.x()) / h - 0.5))), i1 = std::min(n.x() - 1, int(std::ceil((x1 - origin.x()) / h - 0.5)));
-    const int j0 = std::max(0, int(std::floor((y0 - origin.y()) / h - 0.5))), j1 = std::min(n.y() - 1, int(std::ceil((y1 - origin.y()) / h - 0.5)));
-    const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
-    if (std::abs(det) < 1e-18) continue;  // vertical in z: rays graze it
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) {
-        const double px = origin.x() + (i + 0.5) * h + nudge_x, py = origin.y() + (j + 0.5) * h + nudge_y;
-        const double u = ((b.x() - px) * (c.y() - py) - (c.x() - px) * (b.y() - py)) / det;
-        const double v = ((c.x() - px) * (a.y() - py) - (a.x() - px) * (c.y() - py)) / det;
-        const double w = 1 - u - v;
-        if (u < 0 || v < 0 || w < 0) continue;
-        crossings[size_t(j) * n.x() + i].push_back(u * a.z() + v * b.z() + w * c.z());
-      }
-  }
-  const auto index = [&](int i, int j, int k) { return (size_t(k) * n.y() + j) * n.x() + i; };
-  std::vector<uint8_t> occ(size_t(n.x()) * n.y() * n.z(), 0);
-  for (int j = 0; j < n.y(); ++j)
-    for (int i = 0; i < n.x(); ++i) {
-      auto& zs = crossings[size_t(j) * n.x() + i];
-      std::sort(zs.begin(), zs.end());
-      for (size_t q = 0; q + 1 < zs.size(); q += 2)
-        for (int k = 0; k < n.z(); ++k) {
-          const double z = origin.z() + (k + 0.5) * h;
-          if (z >= zs[q] && z <= zs[q + 1]) occ[index(i, j, k)] = 1;
-        }
-    }
-  // Greedy merge: grow along x, then y, then z over unclaimed filled voxels.
-  std::vector<Eigen::MatrixX3d> parts;
-  for (int k = 0; k < n.z(); ++k)
-    for (int j = 0; j < n.y(); ++j)
-      for (int i = 0; i < n.x(); ++i) {
-        if (occ[index(i, j, k)] != 1) continue;
-        int ie = i, je = j, ke = k;
-        while (ie + 1 < n.x() && occ[index(ie + 1, j, k)] == 1) ++ie;
-        auto row_free = [&](int jj, int kk) {
-          for (int ii = i; ii <= ie; ++ii)
-            if (occ[index(ii, jj, kk)] != 1) return false;
-          return true;
-        };
-        while (je + 1 < n.y() && row_free(je + 1, k)) ++je;
-        auto slab_free = [&](int kk) {
-          for (int jj = j; jj <= je; ++jj)
-            if (!row_free(jj, kk)) return false;
-          return true;
-        };
-        while (ke + 1 < n.z() && slab_free(ke + 1)) ++ke;
-        for (int kk = k; kk <= ke; ++kk)
-          for (int jj = j; jj <= je; ++jj)
-            for (int ii = i; ii <= ie; ++ii) occ[index(ii, jj, kk)] = 2;
-        const Eigen::Vector3d lo = origin + h * Eigen::Vector3d(i, j, k);
-        const Eigen::Vector3d hi = origin + h * Eigen::Vector3d(ie + 1, je + 1, ke + 1);
-        Eigen::MatrixX3d P(8, 3);
-        for (int c = 0; c < 8; ++c)
-          P.row(c) << (c & 1 ? hi.x() : lo.x()), (c & 2 ? hi.y() : lo.y()), (c & 4 ? hi.z() : lo.z());
-        parts.push_back(P);
-      }
-  return parts;
 }
 
 void NoProfileEnter(const char*) {}
@@ -453,8 +360,11 @@ struct Trial {
     info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
 
     // Table: a plane through the object's lowest point.
-    w.shapes.push_back(std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(0)));
-    table = w.AddBody(w.shapes.back().get(), 0, btVector3(0, 0, 0), btTransform::getIdentity(), o.table_friction);
+    // A thick box rather than a plane: a plane's infinite bounds would pair it with every child of a
+    // compound object in every step.
+    w.shapes.push_back(std::make_unique<btBoxShape>(btVector3(1, 1, 0.05)));
+    table = w.AddBody(w.shapes.back().get(), 0, btVector3(0, 0, 0), btTransform(btMatrix3x3::getIdentity(), btVector3(0, 0, -0.05)),
+                      o.table_friction);
 
     // Object: body frame at the centre of mass along the principal axes of inertia.
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(object.mass.inertia);
@@ -601,8 +511,24 @@ SimObject MakeSimObject(const TriMesh& mesh, const SimObjectOptions& o) {
   obj.convexity = obj.watertight_mass ? std::min(1.0, volume / hull_volume) : 0.0;
 
   obj.collision = o.collision;
+  if (obj.collision == "auto" && !obj.watertight_mass) {
+    // An open mesh has no volume of its own: estimate its convexity from its voxel solid (ray
+    // parity, right where the holes are small); a mesh too open for that is taken by its hull.
+    auto parts = VoxelParts(obj.mesh, o);
+    double voxel_volume = 0;
+    for (const auto& P : parts) voxel_volume += (P.colwise().maxCoeff() - P.colwise().minCoeff()).prod();
+    obj.convexity = std::min(1.0, voxel_volume / hull_volume);
+    if (obj.convexity < o.convexity_threshold && obj.convexity > 0.2) {
+      obj.collision = "voxel";
+      obj.convex_parts = std::move(parts);
+    } else {
+      obj.collision = "convex";
+    }
+  }
   if (obj.collision == "auto") obj.collision = obj.convexity >= o.convexity_threshold ? "convex" : "voxel";
-  if (obj.collision == "voxel") obj.convex_parts = VoxelParts(obj.mesh, o);
+  if (obj.collision == "voxel" && obj.convex_parts.empty()) obj.convex_parts = VoxelParts(obj.mesh, o);
+  if (obj.collision == "voxel" && obj.convex_parts.empty())
+    throw std::invalid_argument("the mesh's voxel solid is empty (open mesh?): use collision convex or gimpact");
   if (obj.collision == "convex") obj.convex_parts.push_back(FarthestPoints(hull.V, o.hull_max_vertices));
   if (obj.collision == "hacd") {
     obj.convex_parts = HacdParts(obj.mesh, o);
@@ -641,13 +567,6 @@ TrialResult SimulateGrasp(const SimObject& object, const Eigen::Isometry3d& T_ob
     t.DriveFingers(-0.2);
     t.Step();
     const double moved = (ToEigen(t.body->getCenterOfMassPosition()) - p_obj_start).norm();
-    if (std::getenv("GF_SIM_DEBUG") && i % 10 == 0)
-      std::fprintf(stderr, "approach %d palm %s f0 %s f1 %s obj %s pen %g moved %g q %g %g\n", i,
-                   Str(ToEigen(t.palm->getWorldTransform().getOrigin())).c_str(),
-                   Str(ToEigen(t.finger[0]->getWorldTransform().getOrigin())).c_str(),
-                   Str(ToEigen(t.finger[1]->getWorldTransform().getOrigin())).c_str(),
-                   Str(ToEigen(t.body->getWorldTransform().getOrigin())).c_str(), t.GripperPenetration(), moved,
-                   t.Travel(0), t.Travel(1));
     if (t.GripperPenetration() > o.approach_penetration_m || moved > 2.5 * o.approach_penetration_m) {
       result.reason = "collision_on_approach";
       return result;

@@ -34,7 +34,8 @@ struct SimObjectOptions {
   /// "voxel" (the solid voxelised and merged into boxes: keeps cavities and thin walls), "hacd"
   /// (Bullet's HACD on a decimated copy) or "gimpact" (the triangle mesh itself).
   std::string collision = "auto";
-  /// Voxel edge for "voxel" (m); 0 = the smaller of 2 mm and the largest extent / 64.
+  /// Voxel edge for "voxel" (m); 0 = the smaller of 3 mm and the largest extent / 40. Vertical walls
+  /// much thinner than this may open holes: set it below the thinnest wall.
   double voxel_m = 0;
   /// "auto" picks "convex" when volume(mesh) / volume(hull) >= this, in (0, 1].
   double convexity_threshold = 0.9;

@@ -9,7 +9,7 @@ void SimObjectOptions::Serialize(OptionsVisitor* v) {
   v->Visit("density_kg_m3", &density_kg_m3, "density (kg/m^3) used when mass_kg is 0, > 0");
   v->Visit("collision", &collision,
            "object collision shape: auto (convex hull if nearly convex, else voxel), convex, voxel, hacd, gimpact");
-  v->Visit("voxel_m", &voxel_m, "voxel edge for collision voxel (m); 0 = min(2 mm, largest extent / 64)");
+  v->Visit("voxel_m", &voxel_m, "voxel edge for collision voxel (m); 0 = min(3 mm, largest extent / 40); keep below the thinnest wall");
   v->Visit("convexity_threshold", &convexity_threshold,
            "auto picks convex when volume(mesh)/volume(hull) >= this, in (0, 1]");
   v->Visit("decimate_faces", &decimate_faces, "HACD runs on a copy decimated to about this many faces, >= 100");

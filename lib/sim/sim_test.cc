@@ -2,27 +2,63 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "core/error.h"
+#include "core/json_io.h"
+#include "io/mesh_io.h"
 #include "sim/test_shapes.h"
+#ifdef GF_HAVE_OBJECTS
+#include "objects/objects.h"
+#endif
+
+namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
 
 GripperModel Gripper() { return LoadGripper(std::string(GF_SOURCE_DIR) + "/configs/grippers/robotiq_2f85.yaml"); }
 
-/// Top-down grasp (approach -z of the world) closing along world x, centred at (x, y, z).
-Eigen::Isometry3d TopDown(double x, double y, double z, bool close_along_x = true) {
+/// Top-down grasp (approach along -z of the object) at p, closing along the horizontal `closing`.
+Eigen::Isometry3d TopDown(const Eigen::Vector3d& p, const Eigen::Vector3d& closing) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d approach(0, 0, -1);
-  const Eigen::Vector3d closing = close_along_x ? Eigen::Vector3d(1, 0, 0) : Eigen::Vector3d(0, 1, 0);
-  T.linear().col(0) = closing.cross(approach);
-  T.linear().col(1) = closing;
+  T.linear().col(0) = closing.normalized().cross(approach);
+  T.linear().col(1) = closing.normalized();
   T.linear().col(2) = approach;
-  T.translation() = Eigen::Vector3d(x, y, z);
+  T.translation() = p;
   return T;
+}
+
+std::vector<GraspRecord> Records(const std::vector<Eigen::Isometry3d>& poses) {
+  std::vector<GraspRecord> out(poses.size());
+  for (size_t i = 0; i < poses.size(); ++i) out[i].T_obj_grasp = poses[i];
+  return out;
+}
+
+struct BoxCase {
+  std::string name;
+  Eigen::Vector3d size;
+  double mass_kg;
+  TriMesh mesh;
+};
+
+std::vector<BoxCase> YcbBoxes() {
+  std::vector<BoxCase> out;
+#ifdef GF_HAVE_OBJECTS
+  for (const auto& name : YcbBoxNames()) out.push_back({name, YcbBoxSize(name), YcbBoxMassKg(name), MakeYcbBox(name)});
+#else
+  const std::vector<std::pair<std::string, Eigen::Vector3d>> sizes = {
+      {"cracker", {0.060, 0.158, 0.210}}, {"sugar", {0.038, 0.089, 0.175}}, {"pudding", {0.035, 0.110, 0.089}},
+      {"gelatin", {0.028, 0.085, 0.073}}, {"potted_meat", {0.050, 0.097, 0.082}}};
+  const double masses[] = {0.411, 0.514, 0.187, 0.097, 0.370};
+  for (size_t i = 0; i < sizes.size(); ++i)
+    out.push_back({sizes[i].first, sizes[i].second, masses[i], sim_test::MakeBox(sizes[i].second)});
+#endif
+  return out;
 }
 
 TEST(Sim, DefaultOptionsAreValid) {
@@ -30,44 +66,195 @@ TEST(Sim, DefaultOptionsAreValid) {
   SimOptions bad;
   bad.object.collision = "mesh";
   EXPECT_NE(bad.Check(), "");
+  bad = SimOptions{};
+  bad.time_step_s = 0;
+  EXPECT_NE(bad.Check(), "");
 }
 
-TEST(Sim, Explore) {
+// Acceptance: on each YCB box a centred top-down grasp across the thinner side lifts it in 10 of 10
+// seeds; the same grasp 5 cm beyond the box's end finds nothing; a grasp across a side wider than
+// the stroke collides on the approach.
+TEST(Sim, YcbBoxes) {
+  const GripperModel g = Gripper();
+  for (const auto& box : YcbBoxes()) {
+    SCOPED_TRACE(box.name);
+    SimObjectOptions oo;
+    oo.mass_kg = box.mass_kg;
+    const SimObject object = MakeSimObject(box.mesh, oo);
+    EXPECT_EQ(object.collision, "convex");
+    EXPECT_NEAR(object.mass.mass_kg, box.mass_kg, 1e-9);
+    const double z = box.size.z() - 0.025;
+    const auto centred = Records({TopDown({0, 0, z}, {1, 0, 0})});
+    for (uint64_t seed = 0; seed < 10; ++seed) {
+      const auto r = SimulateGrasps(object, centred, g, SimOptions{}, seed, 1);
+      EXPECT_TRUE(r[0].success) << "seed " << seed << ": " << r[0].reason << " lifted " << r[0].lifted_m;
+      EXPECT_GT(r[0].lifted_m, 0.15);
+      EXPECT_NEAR(r[0].width_m, box.size.x(), 0.006);
+    }
+    const Eigen::Vector3d wide = box.size.y() > g.stroke_max_m + 0.002 ? Eigen::Vector3d(0, 1, 0)
+                                                                       : Eigen::Vector3d(box.size.x(), box.size.y(), 0);
+    const auto bad = Records({TopDown({0, 0.5 * box.size.y() + 0.05, z}, {1, 0, 0}), TopDown({0, 0, z}, wide)});
+    const auto r = SimulateGrasps(object, bad, g, SimOptions{}, 7, 1);
+    EXPECT_FALSE(r[0].success);
+    EXPECT_EQ(r[0].reason, "nothing_between_pads");
+    EXPECT_FALSE(r[1].success);
+    EXPECT_EQ(r[1].reason, "collision_on_approach");
+  }
+}
+
+TriMesh Mug() {
+#ifdef GF_HAVE_OBJECTS
+  return MakeMug(MugParams{});
+#else
+  return sim_test::MakeCup();
+#endif
+}
+
+// Acceptance: on a mug a rim grasp (one pad inside the cup) lifts it; a grasp across the full body
+// (wider than the stroke) fails.
+TEST(Sim, Mug) {
+  const GripperModel g = Gripper();
+  const MugParams mug;
+  SimObjectOptions oo;
+  oo.mass_kg = 0.35;
+  const SimObject object = MakeSimObject(Mug(), oo);
+  EXPECT_EQ(object.collision, "voxel");
+  EXPECT_LT(object.convexity, 0.6);
+  const double r_wall = mug.outer_radius_m - 0.5 * mug.wall_m;
+  const double z = mug.height_m - 0.015;
+  // Rim grasps on the -x side (away from the handle) and on the +y side, closing radially.
+  const auto grasps = Records({TopDown({-r_wall, 0, z}, {1, 0, 0}), TopDown({0, r_wall, z}, {0, 1, 0}),
+                               TopDown({0, 0, z}, {1, 0, 0}), TopDown({0, 0, 0.5 * mug.height_m}, {0, 1, 0})});
+  // The last one is a horizontal approach from -x... built below.
+  std::vector<GraspRecord> all = grasps;
+  Eigen::Isometry3d side = Eigen::Isometry3d::Identity();
+  side.linear().col(2) = Eigen::Vector3d(0, -1, 0);  // approach from +y toward -y
+  side.linear().col(1) = Eigen::Vector3d(1, 0, 0);   // closing across the body along x
+  side.linear().col(0) = side.linear().col(1).cross(side.linear().col(2));
+  side.translation() = Eigen::Vector3d(0, 0, 0.5 * mug.height_m);
+  all[3].T_obj_grasp = side;
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    const auto r = SimulateGrasps(object, all, g, SimOptions{}, seed, 2);
+    EXPECT_TRUE(r[0].success) << r[0].reason << " lifted " << r[0].lifted_m;
+    EXPECT_NEAR(r[0].width_m, mug.wall_m, 0.004);
+    EXPECT_TRUE(r[1].success) << r[1].reason << " lifted " << r[1].lifted_m;
+    EXPECT_FALSE(r[2].success);
+    EXPECT_EQ(r[2].reason, "collision_on_approach");
+    EXPECT_FALSE(r[3].success);
+    EXPECT_EQ(r[3].reason, "collision_on_approach");
+  }
+}
+
+TEST(Sim, DeterministicForAnyThreadCount) {
+  const GripperModel g = Gripper();
+  const SimObject object = MakeSimObject(sim_test::MakeBox({0.05, 0.12, 0.10}));
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < 8; ++i) poses.push_back(TopDown({0.004 * i - 0.016, 0.01 * i - 0.04, 0.075}, {1, 0.1 * i, 0}));
+  const auto grasps = Records(poses);
+  const auto a = SimulateGrasps(object, grasps, g, SimOptions{}, 3, 1);
+  const auto b = SimulateGrasps(object, grasps, g, SimOptions{}, 3, 2);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].success, b[i].success);
+    EXPECT_EQ(a[i].reason, b[i].reason);
+    EXPECT_EQ(a[i].lifted_m, b[i].lifted_m);
+    EXPECT_EQ(a[i].slip_m, b[i].slip_m);
+  }
+}
+
+TEST(Sim, ShakeDropsAnOffCentreGrasp) {
   const GripperModel g = Gripper();
   SimObjectOptions oo;
-  oo.mass_kg = 0.41;
-  const Eigen::Vector3d size(0.060, 0.158, 0.210);
-  const SimObject box = MakeSimObject(sim_test::MakeBox(size), oo);
-  std::printf("collision %s parts %zu convexity %.3f mass %.3f\n", box.collision.c_str(), box.convex_parts.size(),
-              box.convexity, box.mass.mass_kg);
-  std::vector<GraspRecord> grasps(3);
-  grasps[0].T_obj_grasp = TopDown(0, 0, size.z() - 0.025);
-  grasps[1].T_obj_grasp = TopDown(0, size.y() / 2 + 0.05, size.z() - 0.025);
-  grasps[2].T_obj_grasp = TopDown(0, 0, size.z() - 0.025, false);
+  oo.mass_kg = 1.0;
+  // A long bar gripped near one end: it holds still but pivots out while shaking.
+  const SimObject object = MakeSimObject(sim_test::MakeBox({0.04, 0.40, 0.05}), oo);
   SimOptions so;
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto res = SimulateGrasps(box, grasps, g, so, 1, 1);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  for (const auto& r : res)
-    std::printf("success %d lifted %.4f slip %.4f width %.4f reason %s\n", r.success, r.lifted_m, r.slip_m, r.width_m,
-                r.reason.c_str());
-  std::printf("%.1f ms for %zu\n", ms, res.size());
+  so.force_n = 20;
+  so.shake = true;
+  const auto centred = Records({TopDown({0, 0, 0.04}, {1, 0, 0}), TopDown({0, 0.17, 0.04}, {1, 0, 0})});
+  const auto r = SimulateGrasps(object, centred, g, so, 1, 2);
+  EXPECT_TRUE(r[0].success) << r[0].reason;
+  EXPECT_FALSE(r[1].success);
+  EXPECT_TRUE(r[1].reason == "dropped_while_shaking" || r[1].reason == "slipped") << r[1].reason;
+}
 
-  const auto t1 = std::chrono::steady_clock::now();
-  const SimObject cup = MakeSimObject(sim_test::MakeCup(), oo);
-  const double ms1 = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
-  std::printf("cup: collision %s parts %zu convexity %.3f faces %ld  %.1f ms\n", cup.collision.c_str(),
-              cup.convex_parts.size(), cup.convexity, long(cup.mesh.num_faces()), ms1);
-  std::vector<GraspRecord> cg(2);
-  cg[0].T_obj_grasp = TopDown(0.045 - 0.0025, 0, 0.1 - 0.015);
-  cg[1].T_obj_grasp = TopDown(0, 0, 0.1 - 0.015);
-  const auto t2 = std::chrono::steady_clock::now();
-  const auto cres = SimulateGrasps(cup, cg, g, so, 1, 1);
-  const double ms2 = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t2).count();
-  for (const auto& r : cres)
-    std::printf("success %d lifted %.4f slip %.4f width %.4f reason %s\n", r.success, r.lifted_m, r.slip_m, r.width_m,
-                r.reason.c_str());
-  std::printf("%.1f ms for %zu\n", ms2, cres.size());
+TEST(Sim, MeshesItDidNotMake) {
+  // An open box (top face missing): mass from its hull, still graspable.
+  TriMesh open = sim_test::MakeBox({0.05, 0.10, 0.10}, 1);
+  TriMesh cut;
+  cut.V = open.V;
+  std::vector<int> keep;
+  for (Eigen::Index f = 0; f < open.num_faces(); ++f) {
+    const double zc = (open.V(open.F(f, 0), 2) + open.V(open.F(f, 1), 2) + open.V(open.F(f, 2), 2)) / 3;
+    if (zc < 0.0999) keep.push_back(int(f));
+  }
+  cut.F.resize(keep.size(), 3);
+  for (size_t i = 0; i < keep.size(); ++i) cut.F.row(i) = open.F.row(keep[i]);
+  const SimObject object = MakeSimObject(cut);
+  EXPECT_FALSE(object.watertight_mass);
+  EXPECT_NEAR(object.mass.volume_m3, 0.05 * 0.10 * 0.10, 1e-6);
+  const auto r = SimulateGrasps(object, Records({TopDown({0, 0, 0.075}, {1, 0, 0})}), Gripper(), SimOptions{}, 0, 1);
+  EXPECT_TRUE(r[0].success) << r[0].reason;
+  // An inside-out closed mesh is flipped.
+  TriMesh inverted = sim_test::MakeBox({0.05, 0.10, 0.10});
+  inverted.F.col(1).swap(inverted.F.col(2));
+  EXPECT_NEAR(MakeSimObject(inverted).mass.volume_m3, 0.0005, 1e-7);
+  // A flat mesh has no volume.
+  TriMesh flat = sim_test::MakeBox({0.05, 0.10, 0.10});
+  flat.V.col(2).setZero();
+  EXPECT_THROW(MakeSimObject(flat), std::invalid_argument);
+}
+
+// The command end to end: sim.json in input order; bad input exits 3 with no output.
+TEST(Sim, Command) {
+  const fs::path dir = fs::path(GF_BINARY_DIR) / "sim_test_cmd";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // A box in centimetres, y up: the command converts it.
+  TriMesh box_cm = sim_test::MakeBox({0.05, 0.12, 0.10});
+  Eigen::MatrixX3d V = box_cm.V * 100.0;
+  box_cm.V.col(0) = V.col(0);
+  box_cm.V.col(1) = V.col(2);   // file y = up
+  box_cm.V.col(2) = -V.col(1);
+  SaveMesh(dir / "box.ply", box_cm);
+  GraspFile gf;
+  gf.gripper = "robotiq_2f85";
+  gf.object = "box";
+  gf.grasps = Records({TopDown({0, 0, 0.075}, {1, 0, 0}), TopDown({0, 0.12, 0.075}, {1, 0, 0})});
+  WriteGraspFile(dir / "grasps.json", gf);
+  const std::string exe = std::string(GF_BINARY_DIR) + "/bin/graspforge";
+  const std::string common = " --quiet --threads 2 --scale 0.01 --up y --mass 0.3";
+  int rc = std::system((exe + " sim --mesh " + (dir / "box.ply").string() + " --grasps " +
+                        (dir / "grasps.json").string() + " --out " + (dir / "sim.json").string() + common)
+                           .c_str());
+  ASSERT_EQ(WEXITSTATUS(rc), 0);
+  const nlohmann::json j = ReadJsonFile(dir / "sim.json");
+  ASSERT_EQ(j["results"].size(), 2u);
+  EXPECT_EQ(j["results"][0]["index"], 0);
+  EXPECT_TRUE(j["results"][0]["success"].get<bool>());
+  EXPECT_EQ(j["results"][1]["reason"], "nothing_between_pads");
+  EXPECT_EQ(j["settings"]["collision"], "convex");
+  EXPECT_NEAR(j["settings"]["mass_kg"].get<double>(), 0.3, 1e-9);
+  EXPECT_TRUE(fs::exists(dir / "sim.options.yaml"));
+
+  // A pose that is not rigid: exit 3, nothing written.
+  nlohmann::json bad = ReadJsonFile(dir / "grasps.json");
+  bad["grasps"][0]["T_obj_grasp"][0][0] = 2.0;
+  std::ofstream(dir / "bad.json") << bad.dump();
+  rc = std::system((exe + " sim --mesh " + (dir / "box.ply").string() + " --grasps " + (dir / "bad.json").string() +
+                    " --out " + (dir / "bad_sim.json").string() + common + " 2>/dev/null")
+                       .c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 3);
+  EXPECT_FALSE(fs::exists(dir / "bad_sim.json"));
+  // A flat mesh: exit 3.
+  TriMesh flat = sim_test::MakeBox({0.05, 0.12, 0.10});
+  flat.V.col(2).setZero();
+  SaveMesh(dir / "flat.ply", flat);
+  rc = std::system((exe + " sim --mesh " + (dir / "flat.ply").string() + " --grasps " +
+                    (dir / "grasps.json").string() + " --out " + (dir / "flat_sim.json").string() + " --quiet 2>/dev/null")
+                       .c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 3);
+  EXPECT_FALSE(fs::exists(dir / "flat_sim.json"));
 }
 
 }  // namespace
