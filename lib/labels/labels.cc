@@ -155,21 +155,28 @@ void RenderSampleImages(const cv::Mat& gray, const cv::Mat& depth, const cv::Mat
     uint16_t* drow = depth_out->ptr<uint16_t>(v);
     uint8_t* mrow = mask_out->ptr<uint8_t>(v);
     uint8_t* grow = gray_out->ptr<uint8_t>(v);
+    const Eigen::Vector3d row0 = H_source_sample * Eigen::Vector3d(0, v, 1.0);
+    const Eigen::Vector3d du = H_source_sample.col(0);
     for (int u = 0; u < cam.width; ++u) {
-      const Eigen::Vector3d s = H_source_sample * Eigen::Vector3d(u, v, 1.0);
-      if (s.z() <= 0) {
+      const double sx = row0.x() + u * du.x(), sy = row0.y() + u * du.y(), sz = row0.z() + u * du.z();
+      if (sz <= 0) {
         grow[u] = 0;
         continue;
       }
-      const double us = s.x() / s.z(), vs = s.y() / s.z();
-      const int iu = static_cast<int>(std::lround(us)), iv = static_cast<int>(std::lround(vs));
+      const double inv = 1.0 / sz;
+      const double us = sx * inv, vs = sy * inv;
+      if (!(us > -1 && vs > -1 && us < W && vs < Hs)) {  // also rejects NaN
+        grow[u] = 0;
+        continue;
+      }
+      const int x0 = static_cast<int>(us + 1) - 1, y0 = static_cast<int>(vs + 1) - 1;  // floor, us > -1
+      const double ax = us - x0, ay = vs - y0;
+      const int iu = ax < 0.5 ? x0 : x0 + 1, iv = ay < 0.5 ? y0 : y0 + 1;
       if (iu < 0 || iv < 0 || iu >= W || iv >= Hs || !mask.ptr<uint8_t>(iv)[iu]) {
         grow[u] = 0;
         continue;
       }
       mrow[u] = 255;
-      const int x0 = static_cast<int>(std::floor(us)), y0 = static_cast<int>(std::floor(vs));
-      const double ax = us - x0, ay = vs - y0;
       const double d00 = tap(x0, y0), d10 = tap(x0 + 1, y0), d01 = tap(x0, y0 + 1), d11 = tap(x0 + 1, y0 + 1);
       double z;
       const double lo = std::min(std::min(d00, d10), std::min(d01, d11));
@@ -184,7 +191,7 @@ void RenderSampleImages(const cv::Mat& gray, const cv::Mat& depth, const cv::Mat
       // The source point on this pixel's ray, rotated into the sample camera: its new depth.
       const double zs = z * (r20 * (us - source.cx) * ifx + r21 * (vs - source.cy) * ify + r22) * to_out;
       if (zs <= 0) continue;
-      drow[u] = static_cast<uint16_t>(std::clamp(std::lround(zs), 1L, 65535L));
+      drow[u] = static_cast<uint16_t>(std::clamp(zs + 0.5, 1.0, 65535.0));  // zs > 0: truncation rounds
     }
   }
 }
@@ -274,9 +281,9 @@ void ApplyPhotometric(const SampleDraw& d, double depth_scale_out, cv::Mat* gray
       if (!m[u]) continue;
       const double gv = d.gain * g[u] + d.bias + (d.gray_noise > 0 ? d.gray_noise * FastNormal(&rng) : 0.0);
       // Keep masked pixels > 0 so that the object stays distinguishable from the masked background.
-      g[u] = static_cast<uint8_t>(std::clamp(std::lround(gv), 1L, 255L));
+      g[u] = static_cast<uint8_t>(std::clamp(gv + 0.5, 1.0, 255.0));
       if (z[u] && depth_sigma_units > 0)
-        z[u] = static_cast<uint16_t>(std::clamp(std::lround(z[u] + depth_sigma_units * FastNormal(&rng)), 1L, 65535L));
+        z[u] = static_cast<uint16_t>(std::clamp(z[u] + depth_sigma_units * FastNormal(&rng) + 0.5, 1.0, 65535.0));
     }
   }
 }
@@ -310,7 +317,14 @@ struct FramePaths {
   fs::path rgb, depth, mask;
 };
 
-fs::path ResolveTruthMask(const Capture& c, const CaptureFrame& f) {
+fs::path ResolveTruthMask(const Capture& c, size_t index) {
+  const CaptureFrame& f = c.frames[index];
+  // render lists them as capture.json "truth": {"masks": [one per frame]}.
+  if (c.extra.contains("truth") && c.extra["truth"].is_object() && c.extra["truth"].contains("masks")) {
+    const auto& masks = c.extra["truth"]["masks"];
+    if (masks.is_array() && masks.size() == c.frames.size() && masks[index].is_string())
+      return c.dir / masks[index].get<std::string>();
+  }
   const fs::path truth = c.dir / "truth";
   const std::string base = fs::path(!f.mask.empty() ? f.mask : f.depth).filename().string();
   std::vector<fs::path> tries;
@@ -362,6 +376,15 @@ void CheckFramesComplete(const Capture& c) {
   }
   for (const auto& cam : c.cameras)
     if (!angles.count(cam.id)) throw InputError(file, "missing frames: camera '" + cam.id + "' has none");
+  // A rendered capture says how many steps its rig made.
+  if (c.extra.contains("rig") && c.extra["rig"].is_object() && c.extra["rig"].contains("steps") &&
+      c.extra["rig"]["steps"].is_number_integer()) {
+    const size_t steps = c.extra["rig"]["steps"].get<size_t>();
+    for (const auto& [cam, a] : angles)
+      if (a.size() != steps)
+        throw InputError(file, "missing frames: camera '" + cam + "' has " + std::to_string(a.size()) +
+                                   " frames but the rig made " + std::to_string(steps) + " steps");
+  }
 }
 
 void WriteNpyPoints(const fs::path& file, const std::vector<Eigen::Vector3f>& points) {
@@ -463,7 +486,7 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
     paths[i].rgb = capture.path_of(f.rgb);
     paths[i].depth = capture.path_of(f.depth);
     if (o.mask == "truth") {
-      paths[i].mask = ResolveTruthMask(capture, f);
+      paths[i].mask = ResolveTruthMask(capture, i);
     } else {
       if (f.mask.empty())
         throw InputError(capture_json, what + " has no mask (run graspforge segment, or use --mask truth)");
@@ -507,7 +530,9 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   std::vector<size_t> redraws(nframes, 0);
   std::atomic<size_t> done{0};
   const uint64_t object_id = HashString(object);
-  const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, 1};
+  // OpenCV's default PNG settings (SUB filter, fastest zlib level, RLE) are several times faster than
+  // any explicit compression level, which switches libpng to trying every filter on every row.
+  const std::vector<int> png;
   ParallelFor(nframes, threads, [&](size_t i) {
     const CaptureFrame& f = capture.frames[i];
     const CaptureCamera& cc = capture.camera(f.camera);
