@@ -206,6 +206,110 @@ std::vector<Eigen::MatrixX3d> HacdParts(const TriMesh& mesh, const SimObjectOpti
   return out;
 }
 
+/// The solid as axis-aligned boxes: voxelised by ray parity along z (so cavities, walls and
+/// handles survive as they are, unlike a hull), then greedily merged into as few boxes as possible.
+/// Each part is the 8 corners of one box.
+std::vector<Eigen::MatrixX3d> VoxelParts(const TriMesh& mesh, const SimObjectOptions& o) {
+  const Eigen::AlignedBox3d box = mesh.Bounds();
+  const Eigen::Vector3d size = box.sizes();
+  const double h = o.voxel_m > 0 ? o.voxel_m : std::min(0.003, size.maxCoeff() / 40);
+  Eigen::Vector3i n;
+  for (int k = 0; k < 3; ++k) n[k] = std::max(1, int(std::ceil(size[k] / h - 1e-9)));
+  if (double(n.x()) * n.y() * n.z() > 64e6) throw std::invalid_argument("voxel grid too fine for this mesh");
+  const Eigen::Vector3d origin = box.min() - 0.5 * (n.cast<double>() * h - size);
+  // Column centres are nudged off the grid so that rays do not run exactly along mesh edges.
+  const double nudge_x = 1.37e-4 * h, nudge_y = 2.91e-4 * h;
+  std::vector<std::vector<double>> crossings(size_t(n.x()) * n.y());
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    const double x0 = std::min({a.x(), b.x(), c.x()}), x1 = std::max({a.x(), b.x(), c.x()});
+    const double y0 = std::min({a.y(), b.y(), c.y()}), y1 = std::max({a.y(), b.y(), c.y()});
+    const int i0 = std::max(0, int(std::floor((x0 - origin.x()) / h - 0.5)));
+    const int i1 = std::min(n.x() - 1, int(std::ceil((x1 - origin.x()) / h - 0.5)));
+    const int j0 = std::max(0, int(std::floor((y0 - origin.y()) / h - 0.5)));
+    const int j1 = std::min(n.y() - 1, int(std::ceil((y1 - origin.y()) / h - 0.5)));
+    const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
+    if (std::abs(det) < 1e-18) continue;  // vertical in z: rays graze it
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        const double px = origin.x() + (i + 0.5) * h + nudge_x, py = origin.y() + (j + 0.5) * h + nudge_y;
+        const double u = ((b.x() - px) * (c.y() - py) - (c.x() - px) * (b.y() - py)) / det;
+        const double v = ((c.x() - px) * (a.y() - py) - (a.x() - px) * (c.y() - py)) / det;
+        const double w = 1 - u - v;
+        if (u < 0 || v < 0 || w < 0) continue;
+        crossings[size_t(j) * n.x() + i].push_back(u * a.z() + v * b.z() + w * c.z());
+      }
+  }
+  const auto index = [&](int i, int j, int k) { return (size_t(k) * n.y() + j) * n.x() + i; };
+  std::vector<uint8_t> occ(size_t(n.x()) * n.y() * n.z(), 0);
+  for (int j = 0; j < n.y(); ++j)
+    for (int i = 0; i < n.x(); ++i) {
+      auto& zs = crossings[size_t(j) * n.x() + i];
+      std::sort(zs.begin(), zs.end());
+      for (size_t q = 0; q + 1 < zs.size(); q += 2) {
+        bool any = false;
+        for (int k = 0; k < n.z(); ++k) {
+          const double z = origin.z() + (k + 0.5) * h;
+          if (z >= zs[q] && z <= zs[q + 1]) occ[index(i, j, k)] = 1, any = true;
+        }
+        // A slab thinner than a voxel that misses every centre still gets its nearest voxel, so
+        // thin bottoms and lids do not vanish.
+        if (!any) {
+          const int k = std::clamp(int(std::floor((0.5 * (zs[q] + zs[q + 1]) - origin.z()) / h)), 0, n.z() - 1);
+          occ[index(i, j, k)] = 1;
+        }
+      }
+    }
+  // Greedy merge into boxes: grow along axis a, then b, then c over unclaimed filled voxels. Try all
+  // six axis orders and keep the fewest boxes (thin vertical walls merge best along z first).
+  std::vector<std::array<int, 6>> best;
+  const int orders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (const auto& ord : orders) {
+    std::vector<uint8_t> claimed(occ.size(), 0);
+    auto filled = [&](const std::array<int, 3>& q) {
+      const size_t id = index(q[0], q[1], q[2]);
+      return occ[id] && !claimed[id];
+    };
+    std::vector<std::array<int, 6>> boxes;
+    std::array<int, 3> q;
+    for (q[2] = 0; q[2] < n.z(); ++q[2])
+      for (q[1] = 0; q[1] < n.y(); ++q[1])
+        for (q[0] = 0; q[0] < n.x(); ++q[0]) {
+          if (!filled(q)) continue;
+          std::array<int, 3> lo = q, hi = q;
+          for (int step = 0; step < 3; ++step) {
+            const int a = ord[step], b = (a + 1) % 3, c = (a + 2) % 3;
+            while (hi[a] + 1 < n[a]) {
+              // Grow while the next slab (over the current extents of the other axes) is free.
+              std::array<int, 3> r;
+              bool ok = true;
+              r[a] = hi[a] + 1;
+              for (r[b] = lo[b]; ok && r[b] <= hi[b]; ++r[b])
+                for (r[c] = lo[c]; ok && r[c] <= hi[c]; ++r[c]) ok = filled(r);
+              if (!ok) break;
+              ++hi[a];
+            }
+          }
+          std::array<int, 3> r;
+          for (r[2] = lo[2]; r[2] <= hi[2]; ++r[2])
+            for (r[1] = lo[1]; r[1] <= hi[1]; ++r[1])
+              for (r[0] = lo[0]; r[0] <= hi[0]; ++r[0]) claimed[index(r[0], r[1], r[2])] = 1;
+          boxes.push_back({lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]});
+        }
+    if (best.empty() || boxes.size() < best.size()) best = std::move(boxes);
+  }
+  std::vector<Eigen::MatrixX3d> parts;
+  for (const auto& b : best) {
+    const Eigen::Vector3d lo = origin + h * Eigen::Vector3d(b[0], b[1], b[2]);
+    const Eigen::Vector3d hi = origin + h * Eigen::Vector3d(b[3] + 1, b[4] + 1, b[5] + 1);
+    Eigen::MatrixX3d P(8, 3);
+    for (int c = 0; c < 8; ++c)
+      P.row(c) << (c & 1 ? hi.x() : lo.x()), (c & 2 ? hi.y() : lo.y()), (c & 4 ? hi.z() : lo.z());
+    parts.push_back(P);
+  }
+  return parts;
+}
+
 void NoProfileEnter(const char*) {}
 void NoProfileLeave() {}
 
