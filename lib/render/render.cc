@@ -206,8 +206,9 @@ const float* NormalTable() {
 }
 
 inline double Checker3(const Eigen::Vector3d& p, double cell) {
-  const long i = static_cast<long>(std::floor(p.x() / cell)) + static_cast<long>(std::floor(p.y() / cell)) +
-                 static_cast<long>(std::floor(p.z() / cell));
+  const double inv = 1.0 / cell;
+  const long i = static_cast<long>(std::floor(p.x() * inv)) + static_cast<long>(std::floor(p.y() * inv)) +
+                 static_cast<long>(std::floor(p.z() * inv));
   return (i & 1) ? 1.0 : 0.0;
 }
 
@@ -288,6 +289,7 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
   const Eigen::Isometry3d T_table_cam = m.cameras.at(camera).T_table_cam;
   const Eigen::Isometry3d T_cam_obj = T_table_cam.inverse() * T_table_obj_theta;
   const Eigen::Isometry3d T_obj_cam = T_cam_obj.inverse();
+  const Eigen::Isometry3d T_obj_table = T_table_obj_theta.inverse();
   const Eigen::Matrix3d R_obj_cam = T_obj_cam.linear();
   const Eigen::Vector3d o_obj = T_obj_cam.translation();
   const Eigen::Vector3d o_right_obj = T_obj_cam * Eigen::Vector3d(rig.baseline_m, 0, 0);
@@ -297,20 +299,24 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
   const ImageBox box_left = ProjectBox(m.box_obj, T_cam_obj, K, 0.0);
   const ImageBox box_right = ProjectBox(m.box_obj, T_cam_obj, K, rig.baseline_m);
   const double fB = K.fx * rig.baseline_m;
+  const double inv_fx = 1.0 / K.fx, inv_fy = 1.0 / K.fy, inv_unit = 1.0 / rig.depth_unit_m;
+  const double noise_gain = (m.options.noise ? rig.subpixel : 0.0) / fB;
   const double cos_grazing = std::cos(rig.grazing_deg * M_PI / 180);
+  const double cos2_grazing = cos_grazing * cos_grazing;
   const Eigen::Vector3d light_table = Eigen::Vector3d(0.3, -0.4, 1.0).normalized();
+  const double table_shade = 255.0 * (0.25 + 0.75 * std::max(0.0, light_table.z()));
   const double turntable_r2 = rig.turntable_radius_m * rig.turntable_radius_m;
+  const float* normal_table = NormalTable();
+  const bool write_rgb = m.options.write_rgb;
+  // Noise: one key per (seed, camera, step); each tile draws from its own position in the stream.
+  const uint64_t frame_key = Rng(seed, {static_cast<uint64_t>(camera), step_index}).Next();
 
   FrameImages& out = *out_images;  // buffers are reused when the caller passes the same images again
   out.depth.create(K.height, K.width, CV_16U);
   out.depth_true.create(K.height, K.width, CV_32F);
   out.rgb.create(K.height, K.width, CV_8UC3);
   out.mask_true.create(K.height, K.width, CV_8U);
-  out.depth.setTo(0);
-  out.depth_true.setTo(0);
-  out.rgb.setTo(cv::Scalar(0, 0, 0));
-  out.mask_true.setTo(0);
-  const float* normal_table = NormalTable();
+  if (!write_rgb) out.rgb.setTo(cv::Scalar(0, 0, 0));
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
@@ -321,52 +327,47 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
       const int u0 = tx * kTile, v0 = ty * kTile;
       alignas(64) int valid[16];
       RTCRayHit16 rh;
-      double t_table[16];
-      Eigen::Vector3d d_cam[16];
+      double t_table[16], dcx[16], dcy[16];
+      Eigen::Vector3d d_obj[16];
+      const bool obj_tile = Overlaps(box_left, u0, u0 + kTile - 1, v0, v0 + kTile - 1);
       for (int k = 0; k < 16; ++k) {
-        const int u = u0 + k % kTile, v = v0 + k / kTile;
+        const int u = u0 + (k & 3), v = v0 + (k >> 2);
         valid[k] = (u < K.width && v < K.height) ? -1 : 0;
         // Unnormalised direction with z = 1 in the camera: the ray parameter is the depth.
-        d_cam[k] = Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
-        const Eigen::Vector3d d_table = R_table_cam * d_cam[k];
-        t_table[k] = d_table.z() < 0 ? -o_table.z() / d_table.z() : std::numeric_limits<double>::infinity();
-        const Eigen::Vector3d d_obj = R_obj_cam * d_cam[k];
+        dcx[k] = (u - K.cx) * inv_fx;
+        dcy[k] = (v - K.cy) * inv_fy;
+        const double dz_table = R_table_cam(2, 0) * dcx[k] + R_table_cam(2, 1) * dcy[k] + R_table_cam(2, 2);
+        t_table[k] = dz_table < 0 ? -o_table.z() / dz_table : std::numeric_limits<double>::infinity();
+        d_obj[k] = R_obj_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0);
+        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        if (!obj_tile) continue;
         rh.ray.org_x[k] = static_cast<float>(o_obj.x());
         rh.ray.org_y[k] = static_cast<float>(o_obj.y());
         rh.ray.org_z[k] = static_cast<float>(o_obj.z());
-        rh.ray.dir_x[k] = static_cast<float>(d_obj.x());
-        rh.ray.dir_y[k] = static_cast<float>(d_obj.y());
-        rh.ray.dir_z[k] = static_cast<float>(d_obj.z());
+        rh.ray.dir_x[k] = static_cast<float>(d_obj[k].x());
+        rh.ray.dir_y[k] = static_cast<float>(d_obj[k].y());
+        rh.ray.dir_z[k] = static_cast<float>(d_obj[k].z());
         rh.ray.tnear[k] = 0.0f;
         rh.ray.tfar[k] = std::isfinite(t_table[k]) ? static_cast<float>(t_table[k]) : inf;
         rh.ray.time[k] = 0;
         rh.ray.mask[k] = ~0u;
         rh.ray.id[k] = k;
         rh.ray.flags[k] = 0;
-        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
       }
-      if (Overlaps(box_left, u0, u0 + kTile - 1, v0, v0 + kTile - 1)) rtcIntersect16(valid, m.scene, &context, &rh);
-      // Per lane: what was hit, where, and its normal (object frame for the object).
+      if (obj_tile) rtcIntersect16(valid, m.scene, &context, &rh);
       bool is_obj[16], is_hit[16];
       double depth[16];
-      Eigen::Vector3d p_obj[16], n_obj[16];
       double u_right_min = 1e30, u_right_max = -1e30;
       bool any_hit = false;
       for (int k = 0; k < 16; ++k) {
         is_obj[k] = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
         is_hit[k] = valid[k] && (is_obj[k] || std::isfinite(t_table[k]));
+        depth[k] = 0;
         if (!is_hit[k]) continue;
         any_hit = true;
         depth[k] = is_obj[k] ? static_cast<double>(rh.ray.tfar[k]) : t_table[k];
-        const Eigen::Vector3d d_obj = R_obj_cam * d_cam[k];
-        p_obj[k] = o_obj + depth[k] * d_obj;
-        if (is_obj[k]) {
-          n_obj[k] = Eigen::Vector3d(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]).normalized();
-        } else {
-          n_obj[k] = R_table_obj.transpose() * Eigen::Vector3d::UnitZ();
-        }
-        const double u = u0 + k % kTile - fB / depth[k];
+        const double u = u0 + (k & 3) - fB / depth[k];
         u_right_min = std::min(u_right_min, u);
         u_right_max = std::max(u_right_max, u);
       }
@@ -383,15 +384,15 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
             sr.tfar[k] = -1;
             continue;
           }
-          const Eigen::Vector3d dir = o_right_obj - p_obj[k];
-          const double len = dir.norm();
-          sr.org_x[k] = static_cast<float>(p_obj[k].x());
-          sr.org_y[k] = static_cast<float>(p_obj[k].y());
-          sr.org_z[k] = static_cast<float>(p_obj[k].z());
+          const Eigen::Vector3d p = o_obj + depth[k] * d_obj[k];
+          const Eigen::Vector3d dir = o_right_obj - p;
+          sr.org_x[k] = static_cast<float>(p.x());
+          sr.org_y[k] = static_cast<float>(p.y());
+          sr.org_z[k] = static_cast<float>(p.z());
           sr.dir_x[k] = static_cast<float>(dir.x());
           sr.dir_y[k] = static_cast<float>(dir.y());
           sr.dir_z[k] = static_cast<float>(dir.z());
-          sr.tnear[k] = static_cast<float>(2e-4 / len);  // 0.2 mm off the surface
+          sr.tnear[k] = static_cast<float>(2e-4 / dir.norm());  // 0.2 mm off the surface
           sr.tfar[k] = 1.0f;
           sr.time[k] = 0;
           sr.mask[k] = ~0u;
@@ -401,60 +402,76 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
         rtcOccluded16(svalid, m.scene, &context, &sr);
         for (int k = 0; k < 16; ++k) shadowed[k] = is_hit[k] && sr.tfar[k] == -inf;
       }
-      Rng rng(seed, {static_cast<uint64_t>(camera), step_index, static_cast<uint64_t>(ty * tiles_x + tx)});
+      const uint64_t tile_key = static_cast<uint64_t>(ty * tiles_x + tx) * 4;
       uint64_t bits = 0;
       for (int k = 0; k < 16; ++k) {
         // Five 12-bit draws per 64-bit word, one per lane whatever is hit, so the sequence never
-        // depends on the geometry.
-        if (k % 5 == 0) bits = rng.Next();
+        // depends on the geometry: a SplitMix64 stream at (frame key, tile, word).
+        if (k % 5 == 0) bits = Mix64(frame_key + (tile_key + k / 5) * 0x9e3779b97f4a7c15ULL);
         const double gauss = normal_table[bits & 4095];
         bits >>= 12;
         if (!valid[k]) continue;
-        if (!is_hit[k]) continue;
-        const int u = u0 + k % kTile, v = v0 + k / kTile;
+        const int u = u0 + (k & 3), v = v0 + (k >> 2);
+        uint16_t& depth_px = out.depth.ptr<uint16_t>(v)[u];
+        float& true_px = out.depth_true.ptr<float>(v)[u];
+        uint8_t& mask_px = out.mask_true.ptr<uint8_t>(v)[u];
+        uint8_t* rgb_px = out.rgb.ptr<uint8_t>(v) + 3 * u;
+        depth_px = 0;
+        true_px = 0;
+        mask_px = is_obj[k] ? 255 : 0;
+        if (!is_hit[k]) {
+          if (write_rgb) rgb_px[0] = rgb_px[1] = rgb_px[2] = 0;
+          continue;
+        }
         const double z = depth[k];
-        out.depth_true.at<float>(v, u) = static_cast<float>(z);
-        if (is_obj[k]) out.mask_true.at<uint8_t>(v, u) = 255;
-        const Eigen::Vector3d d_obj = (R_obj_cam * d_cam[k]).normalized();
-        double cos_inc = n_obj[k].dot(d_obj);
-        Eigen::Vector3d n_facing = cos_inc > 0 ? Eigen::Vector3d(-n_obj[k]) : n_obj[k];
-        cos_inc = std::abs(cos_inc);
-        const bool reading = z >= rig.min_range_m && z <= rig.max_range_m && cos_inc >= cos_grazing && !shadowed[k];
-        if (reading) {
-          double z_meas = z;
-          if (m.options.noise && rig.subpixel > 0) {
-            const double disparity = fB / z + rig.subpixel * gauss;
-            z_meas = disparity > 0 ? fB / disparity : 0.0;
-          }
-          const double units = std::floor(z_meas / rig.depth_unit_m + 0.5);
-          if (z_meas > 0 && units >= 1 && units <= 65535) out.depth.at<uint16_t>(v, u) = static_cast<uint16_t>(units);
+        true_px = static_cast<float>(z);
+        double cos2_inc;
+        Eigen::Vector3d n_facing_obj = Eigen::Vector3d::UnitZ();
+        if (is_obj[k]) {
+          const Eigen::Vector3d n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+          const double nd = n.dot(d_obj[k]);
+          cos2_inc = nd * nd / (n.squaredNorm() * d_obj[k].squaredNorm());
+          n_facing_obj = (nd > 0 ? -n : n).normalized();
+        } else {
+          const double dz_table = -o_table.z() / z;  // table-frame z of the direction (p_table.z = 0)
+          cos2_inc = dz_table * dz_table / d_obj[k].squaredNorm();
         }
-        if (m.options.write_rgb) {
-          const Eigen::Vector3d n_table = R_table_obj * n_facing;
-          const double lambert = std::max(0.0, n_table.dot(light_table));
-          const double shade = 0.25 + 0.75 * lambert;
-          Eigen::Vector3d albedo;  // BGR in [0, 1]
-          if (is_obj[k]) {
-            albedo = Eigen::Vector3d(0.15, 0.35, 0.85) * (0.85 + 0.15 * Checker3(p_obj[k], 0.02));
+        if (z >= rig.min_range_m && z <= rig.max_range_m && cos2_inc >= cos2_grazing && !shadowed[k]) {
+          // Disparity noise: z' = fB / (fB / z + s g) = z / (1 + z s g / (f B)).
+          const double denom = 1.0 + z * noise_gain * gauss;
+          const double z_meas = denom > 0 ? z / denom : 0.0;
+          const double units = std::floor(z_meas * inv_unit + 0.5);
+          if (units >= 1 && units <= 65535) depth_px = static_cast<uint16_t>(units);
+        }
+        if (!write_rgb) continue;
+        const Eigen::Vector3d p_obj = o_obj + z * d_obj[k];
+        double b, g, r;
+        if (is_obj[k]) {
+          const Eigen::Vector3d n_table = R_table_obj * n_facing_obj;
+          const double shade = 255.0 * (0.25 + 0.75 * std::max(0.0, n_table.dot(light_table)));
+          const double tex = shade * (0.85 + 0.15 * Checker3(p_obj, 0.02));
+          b = 0.15 * tex, g = 0.35 * tex, r = 0.85 * tex;
+        } else {
+          const Eigen::Vector3d p_table = o_table + z * (R_table_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0));
+          if (p_table.x() * p_table.x() + p_table.y() * p_table.y() < turntable_r2) {
+            // The turntable turns with the object: a checker in the object frame.
+            const double c = table_shade * (0.35 + 0.4 * Checker3(Eigen::Vector3d(p_obj.x(), p_obj.y(), 0), 0.025));
+            b = g = r = c;
           } else {
-            const Eigen::Vector3d p_table = T_table_obj_theta * p_obj[k];
-            if (p_table.head<2>().squaredNorm() < turntable_r2) {
-              // The turntable turns with the object: a checker in the object frame.
-              albedo = Eigen::Vector3d::Constant(0.35 + 0.4 * Checker3(Eigen::Vector3d(p_obj[k].x(), p_obj[k].y(), 0), 0.025));
-            } else {
-              // Table top: 4 cm tiles with 1 cm stripes, a pattern segmentation cannot key on.
-              const long tile = static_cast<long>(std::floor(p_table.x() / 0.04)) + static_cast<long>(std::floor(p_table.y() / 0.04));
-              const long stripe = static_cast<long>(std::floor((p_table.x() + 0.5 * p_table.y()) / 0.01));
-              albedo = Eigen::Vector3d(0.30, 0.45, 0.60) * (0.75 + 0.15 * (tile & 1) + 0.1 * (stripe & 1));
-            }
+            // Table top: 4 cm tiles with 1 cm stripes, fixed in the table frame.
+            const long tile = static_cast<long>(std::floor(p_table.x() * 25.0)) + static_cast<long>(std::floor(p_table.y() * 25.0));
+            const long stripe = static_cast<long>(std::floor((p_table.x() + 0.5 * p_table.y()) * 100.0));
+            const double c = table_shade * (0.75 + 0.15 * (tile & 1) + 0.1 * (stripe & 1));
+            b = 0.30 * c, g = 0.45 * c, r = 0.60 * c;
           }
-          const Eigen::Vector3d c = (255.0 * shade) * albedo;
-          auto& px = out.rgb.at<cv::Vec3b>(v, u);
-          for (int ch = 0; ch < 3; ++ch) px[ch] = static_cast<uint8_t>(std::clamp(c[ch], 0.0, 255.0));
         }
+        rgb_px[0] = static_cast<uint8_t>(std::min(b, 255.0));
+        rgb_px[1] = static_cast<uint8_t>(std::min(g, 255.0));
+        rgb_px[2] = static_cast<uint8_t>(std::min(r, 255.0));
       }
     }
   }
+  (void)T_obj_table;
 }
 
 // ---------------------------------------------------------------- capture
