@@ -519,9 +519,17 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
 
   const int per_frame = 1 + o.augment;
   const size_t total = nframes * per_frame;
-  const size_t ntiles = std::min<size_t>(o.contact_sheet_tiles, total);
-  std::vector<size_t> tile_sample(ntiles);
-  for (size_t t = 0; t < ntiles; ++t) tile_sample[t] = t * total / ntiles;
+  std::vector<size_t> tile_sample;
+  {
+    // Spread over the views; the +t keeps the cameras (frames interleaved by camera) mixed, t %
+    // per_frame cycles through unaugmented and augmented samples.
+    const size_t want = std::min<size_t>(o.contact_sheet_tiles, total);
+    for (size_t t = 0; t < want; ++t)
+      tile_sample.push_back(((t * nframes / want + t) % nframes) * per_frame + t % per_frame);
+    std::sort(tile_sample.begin(), tile_sample.end());
+    tile_sample.erase(std::unique(tile_sample.begin(), tile_sample.end()), tile_sample.end());
+  }
+  const size_t ntiles = tile_sample.size();
   std::vector<cv::Mat> tiles(ntiles);
   const double tile_scale = std::min(1.0, 224.0 / o.size);
   const int tile_px = static_cast<int>(std::lround(o.size * tile_scale));
