@@ -207,3 +207,199 @@ TEST(Hof, SpherePointsAreUnitAndSeeded) {
 
 }  // namespace
 }  // namespace gf
+
+// ---------------------------------------------------------------------------------------------------
+// Alignment and refinement on synthetic views with known truth.
+
+#include "core/random.h"
+#include "runtime/runtime.h"
+
+namespace gf {
+namespace {
+
+void AddBox(TriMesh* m, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const Eigen::Index base = m->V.rows();
+  m->V.conservativeResize(base + 8, 3);
+  for (int i = 0; i < 8; ++i)
+    m->V.row(base + i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const Eigen::Index f0 = m->F.rows();
+  m->F.conservativeResize(f0 + 12, 3);
+  for (int k = 0; k < 6; ++k) {
+    m->F.row(f0 + 2 * k) << base + q[k][0], base + q[k][1], base + q[k][2];
+    m->F.row(f0 + 2 * k + 1) << base + q[k][0], base + q[k][2], base + q[k][3];
+  }
+}
+
+// An asymmetric object standing on z = 0: a box with a smaller block on one side (an "L").
+TriMesh LObject() {
+  TriMesh m;
+  AddBox(&m, {-0.04, -0.025, 0}, {0.04, 0.025, 0.12});
+  AddBox(&m, {0.04, -0.015, 0}, {0.07, 0.015, 0.05});
+  return m;
+}
+
+struct View {
+  RgbdImage image;
+  Eigen::Isometry3d T_cam_obj, T_cam_table;
+  double visible_fraction = 0;
+};
+
+// Point-splat z-buffer rendering of a densely sampled surface, depth in mm with Gaussian noise.
+View RenderView(const TriMesh& mesh, const Eigen::MatrixX3d& dense_obj, double elevation_deg, double turntable_deg,
+                double noise_m, uint64_t seed) {
+  View v;
+  PinholeCamera cam;  // 640 x 480, f 384
+  const double e = elevation_deg * M_PI / 180, dist = 0.5;
+  const Eigen::Isometry3d T_table_cam =
+      LookAt(Eigen::Vector3d(dist * std::cos(e), 0, dist * std::sin(e)), Eigen::Vector3d(0, 0, 0.05), Eigen::Vector3d::UnitZ());
+  v.T_cam_table = T_table_cam.inverse();
+  v.T_cam_obj = v.T_cam_table * RotZ(turntable_deg * M_PI / 180);
+  cv::Mat z(cam.height, cam.width, CV_64F, cv::Scalar(1e9));
+  std::vector<Eigen::Vector2i> px(dense_obj.rows());
+  std::vector<double> pz(dense_obj.rows());
+  for (Eigen::Index i = 0; i < dense_obj.rows(); ++i) {
+    const Eigen::Vector3d p = v.T_cam_obj * Eigen::Vector3d(dense_obj.row(i).transpose());
+    const Eigen::Vector2d uv = cam.Project(p);
+    px[i] = {int(std::lround(uv.x())), int(std::lround(uv.y()))};
+    pz[i] = p.z();
+    if (!cam.Contains(uv)) continue;
+    double& d = z.at<double>(px[i].y(), px[i].x());
+    d = std::min(d, p.z());
+  }
+  // The table (a 0.4 m disc at z = 0) behind the object: depth readings outside the mask.
+  const Eigen::Isometry3d T_table_cam_ = v.T_cam_table.inverse();
+  for (int r = 0; r < cam.height; ++r)
+    for (int c = 0; c < cam.width; ++c) {
+      const Eigen::Vector3d d_table = T_table_cam_.linear() * Eigen::Vector3d((c - cam.cx) / cam.fx, (r - cam.cy) / cam.fy, 1);
+      const Eigen::Vector3d o = T_table_cam_.translation();
+      if (d_table.z() >= 0) continue;
+      const double s = -o.z() / d_table.z();
+      const Eigen::Vector3d hit = o + s * d_table;
+      if (hit.head<2>().norm() > 0.2) continue;
+      double& zz = z.at<double>(r, c);
+      if (s < zz - 1e-4) zz = -s;  // negative marks the table
+    }
+  Rng rng(seed);
+  v.image.camera = cam;
+  v.image.depth_scale = 0.001;
+  v.image.source = "synthetic";
+  v.image.depth = cv::Mat(cam.height, cam.width, CV_16U, cv::Scalar(0));
+  v.image.mask = cv::Mat(cam.height, cam.width, CV_8U, cv::Scalar(0));
+  v.image.gray = cv::Mat(cam.height, cam.width, CV_8U, cv::Scalar(128));
+  for (int r = 0; r < cam.height; ++r)
+    for (int c = 0; c < cam.width; ++c) {
+      const double d = z.at<double>(r, c);
+      if (d > 1e8) continue;
+      v.image.depth.at<uint16_t>(r, c) = uint16_t(std::lround((std::abs(d) + rng.Normal(0, noise_m)) * 1000));
+      if (d > 0) v.image.mask.at<uint8_t>(r, c) = 255;
+    }
+  int seen = 0;
+  for (Eigen::Index i = 0; i < dense_obj.rows(); ++i) {
+    if (px[i].x() < 0 || px[i].y() < 0 || px[i].x() >= cam.width || px[i].y() >= cam.height) continue;
+    const double zz = z.at<double>(px[i].y(), px[i].x());
+    if (zz > 0 && pz[i] <= zz + 0.002) ++seen;
+  }
+  v.visible_fraction = double(seen) / double(dense_obj.rows());
+  return v;
+}
+
+TEST(Refine, ExactLabelOnTrueMeshMovesAtMostOneMillimetre) {
+  const TriMesh mesh = LObject();
+  const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 20000, 1);
+  const GripperModel gripper;
+  SnapOptions opts;
+  const Eigen::Isometry3d T_cam_obj = RenderView(mesh, model.topRows(10), 40, 30, 0, 0).T_cam_obj;
+  const Eigen::MatrixX3d cloud_cam = ((T_cam_obj.linear() * model.transpose()).colwise() + T_cam_obj.translation()).transpose();
+  // Exact grasps: centred between the faces they close on (top-down across the main box's x, top-down
+  // across y, from the side across the small block).
+  std::vector<Eigen::Isometry3d> grasps_obj;
+  Eigen::Isometry3d g = Eigen::Isometry3d::Identity();
+  g.linear() << 0, 1, 0, 1, 0, 0, 0, 0, -1;  // columns x, y (closing along obj x), z (down)
+  g.translation() << 0, 0, 0.11;
+  grasps_obj.push_back(g);
+  g.linear() = Eigen::Matrix3d(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())) * g.linear();
+  grasps_obj.push_back(g);
+  Eigen::Isometry3d side = Eigen::Isometry3d::Identity();
+  side.linear() << 0, 0, -1, 0, 1, 0, 1, 0, 0;  // approach -x, closing along y... columns
+  side.linear().col(2) = -Eigen::Vector3d::UnitX();
+  side.linear().col(1) = Eigen::Vector3d::UnitY();
+  side.linear().col(0) = side.linear().col(1).cross(side.linear().col(2));
+  side.translation() << 0.06, 0, 0.03;
+  grasps_obj.push_back(side);
+  for (size_t gi = 0; gi < grasps_obj.size(); ++gi) {
+    const Eigen::Isometry3d T = T_cam_obj * grasps_obj[gi];
+    const SnapResult r = SnapGrasp(T, cloud_cam, gripper, opts);
+    EXPECT_EQ(r.how, "contacts");
+    EXPECT_LE((r.T_cam_grasp.translation() - T.translation()).norm(), 0.001);
+    EXPECT_LE(RotationAngle(r.T_cam_grasp.linear(), T.linear()), 1e-12);
+    if (gi != 1) continue;  // elsewhere a 1.5 cm offset puts a face beyond the stroke
+    // Off by 1.5 cm along the closing axis: snapping brings it back.
+    const Eigen::Isometry3d off = T * Eigen::Translation3d(0, 0.015, 0);
+    const SnapResult r2 = SnapGrasp(off, cloud_cam, gripper, opts);
+    EXPECT_LE((r2.T_cam_grasp.translation() - T.translation()).norm(), 0.001);
+  }
+  // Far from the object: the paper's nearest-point snap lands on the cloud.
+  Eigen::Isometry3d far = T_cam_obj * grasps_obj[0];
+  far.translation() = T_cam_obj * Eigen::Vector3d(0, 0, 0.3);
+  const SnapResult r3 = SnapGrasp(far, cloud_cam, gripper, opts);
+  EXPECT_EQ(r3.how, "nearest");
+  PointIndex index(cloud_cam);
+  double d2 = 1;
+  index.Nearest(r3.T_cam_grasp.translation(), &d2);
+  EXPECT_LE(std::sqrt(d2), 1e-6);
+}
+
+TEST(Refine, OrientFindsAntipodalYawOnTrueMesh) {
+  const TriMesh mesh = LObject();
+  const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 8000, 2);
+  const Eigen::MatrixX3d normals = EstimateNormals(model);
+  const GripperModel gripper;
+  Eigen::Isometry3d g = Eigen::Isometry3d::Identity();
+  g.linear() = Eigen::Matrix3d(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ())) *
+               (Eigen::Matrix3d() << 0, 1, 0, 1, 0, 0, 0, 0, -1).finished();
+  g.translation() << 0, 0, 0.11;
+  const SnapResult r = SnapGraspOriented(g, model, normals, gripper, SnapOptions{});
+  EXPECT_EQ(r.how, "orient");
+  EXPECT_GT(r.antipodal, 0.9);  // the closing axis ends up normal to a pair of faces
+  EXPECT_LE(r.width_m, gripper.stroke_max_m);
+}
+
+TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
+  const TriMesh mesh = LObject();
+  const Eigen::MatrixX3d dense = SampleMeshSurface(mesh, 150000, 3);
+  const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 3000, 4);
+  AlignOptions global, centroid;
+  centroid.init = "centroid";
+  int views = 0, ok_global = 0, ok_centroid = 0;
+  std::vector<double> et, er;
+  for (double elev : {25.0, 45.0, 65.0})
+    for (int k = 0; k < 8; ++k) {
+      const View v = RenderView(mesh, dense, elev, 45.0 * k + 5, 0.001, k);
+      if (v.visible_fraction < 0.30) continue;
+      ++views;
+      const Eigen::MatrixX3d vis = VisibleCloud(v.image);
+      for (int pass = 0; pass < 2; ++pass) {
+        const AlignResult a = AlignToVisible(model, vis, pass ? centroid : global, TablePrior{v.T_cam_table}, &v.image);
+        const double t = (a.T_cam_obj.translation() - v.T_cam_obj.translation()).norm();
+        const double deg = RotationAngle(a.T_cam_obj.linear(), v.T_cam_obj.linear()) * 180 / M_PI;
+        const bool ok = t <= 0.003 && deg <= 2.0;
+        (pass ? ok_centroid : ok_global) += ok;
+        if (!pass) {
+          et.push_back(t);
+          er.push_back(deg);
+        }
+      }
+    }
+  ASSERT_GE(views, 12);
+  std::sort(et.begin(), et.end());
+  std::sort(er.begin(), er.end());
+  std::printf("registration over %d views: global %d ok, centroid ICP %d ok; global median %.2f mm %.2f deg, "
+              "max %.2f mm %.2f deg\n", views, ok_global, ok_centroid, et[et.size() / 2] * 1000, er[er.size() / 2],
+              et.back() * 1000, er.back());
+  EXPECT_GE(ok_global, std::ceil(0.95 * views));
+  EXPECT_GT(ok_global, ok_centroid);
+}
+
+}  // namespace
+}  // namespace gf

@@ -1,0 +1,224 @@
+#include "runtime/runtime.h"
+
+#include <Eigen/SVD>
+#include <chrono>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/random.h"
+#include "core/transform.h"
+
+namespace gf {
+
+void InferOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("proposal", &proposal, "grasp proposal: gpnet, naive, library or file");
+  v->Visit("refine", &refine, "refinement: none, visible, srnet, library or srnet+orient");
+  v->Visit("srnet_points", &srnet_points, "unit-sphere points through SRNet's mapping MLP, >= 10");
+  v->Visit("pregrasp_m", &pregrasp_m, "pre-grasp distance back along the approach axis (m), >= 0");
+  v->Visit("naive_height_m", &naive_height_m, "Naive proposal: height above the table (m)");
+  v->Visit("naive_offset_m", &naive_offset_m, "Naive proposal: uniform offset in the table plane (m), >= 0");
+  v->Visit("library_points", &library_points, "points sampled on the library mesh, >= 10");
+  v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud, >= 1");
+  v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
+  v->Visit("snap", &snap, "snapping refinement");
+}
+
+std::string InferOptions::Check() const {
+  if (proposal != "gpnet" && proposal != "naive" && proposal != "library" && proposal != "file")
+    return "proposal must be gpnet, naive, library or file";
+  if (refine != "none" && refine != "visible" && refine != "srnet" && refine != "library" && refine != "srnet+orient")
+    return "refine must be none, visible, srnet, library or srnet+orient";
+  if (srnet_points < 10 || library_points < 10) return "srnet_points and library_points must be >= 10";
+  if (!(pregrasp_m >= 0) || !(naive_offset_m >= 0) || !std::isfinite(naive_height_m))
+    return "pregrasp_m and naive_offset_m must be >= 0";
+  if (visible_stride < 1) return "visible_stride must be >= 1";
+  if (auto why = align.Check(); !why.empty()) return why;
+  return snap.Check();
+}
+
+Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed) {
+  std::vector<double> cum(mesh.F.rows());
+  double total = 0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    total += 0.5 * (b - a).cross(c - a).norm();
+    cum[f] = total;
+  }
+  if (!(total > 0)) throw WorkError("the mesh has no area to sample");
+  Eigen::MatrixX3d p(n, 3);
+  for (int i = 0; i < n; ++i) {
+    Rng rng(seed, {0x4d455348ULL, uint64_t(i)});
+    const double r = rng.Uniform() * total;
+    const Eigen::Index f = std::min<Eigen::Index>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), mesh.F.rows() - 1);
+    const double s = std::sqrt(rng.Uniform()), t = rng.Uniform();
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    p.row(i) = ((1 - s) * a + s * (1 - t) * b + s * t * c).transpose();
+  }
+  return p;
+}
+
+Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& source) {
+  if (y.size() != 12 || !y.allFinite()) throw InputError(source, "the GPNet output is not a finite 12-vector");
+  Eigen::Matrix3d R;
+  R << y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11];
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(R);
+  if (!(svd.singularValues()(0) > 1e-6)) throw InputError(source, "the GPNet rotation block is degenerate");
+  return NearestRigid(R, Eigen::Vector3d(y[0], y[1], y[2]));
+}
+
+namespace {
+
+Eigen::MatrixX3d Transformed(const Eigen::Isometry3d& T, const Eigen::MatrixX3d& p) {
+  return ((T.linear() * p.transpose()).colwise() + T.translation()).transpose();
+}
+
+class StageTimer {
+ public:
+  explicit StageTimer(std::vector<std::pair<std::string, double>>* out) : out_(out) {}
+  template <class Fn>
+  auto operator()(const std::string& name, Fn&& fn) -> decltype(fn()) {
+    const auto t0 = std::chrono::steady_clock::now();
+    struct Done {
+      std::vector<std::pair<std::string, double>>* out;
+      std::string name;
+      std::chrono::steady_clock::time_point t0;
+      ~Done() {
+        out->emplace_back(name, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      }
+    } done{out_, name, t0};
+    return fn();
+  }
+
+ private:
+  std::vector<std::pair<std::string, double>>* out_;
+};
+
+}  // namespace
+
+InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
+  if (auto why = o.Check(); !why.empty()) throw UsageError(why);
+  CheckRgbdImage(in.image);
+  InferResult r;
+  StageTimer time(&r.stage_ms);
+  const auto t_all = std::chrono::steady_clock::now();
+  const Eigen::MatrixX3d visible = time("visible_cloud", [&] { return VisibleCloud(in.image, o.visible_stride); });
+  std::optional<TablePrior> table;
+  if (in.T_cam_table) table = TablePrior{*in.T_cam_table};
+
+  // The library mesh placed in the camera: by the true pose when known, else registered.
+  std::optional<Eigen::Isometry3d> T_cam_obj_library;
+  Eigen::MatrixX3d library_obj;
+  auto need_library = [&]() {
+    if (T_cam_obj_library) return;
+    if (!in.library_mesh) throw UsageError("proposal/refine 'library' needs the object's mesh (--mesh)");
+    library_obj = time("library_sample", [&] { return SampleMeshSurface(*in.library_mesh, o.library_points, in.seed); });
+    if (in.T_cam_obj_true) {
+      T_cam_obj_library = *in.T_cam_obj_true;
+    } else {
+      r.library_alignment = time("library_align", [&] { return AlignToVisible(library_obj, visible, o.align, table, &in.image); });
+      T_cam_obj_library = r.library_alignment->T_cam_obj;
+    }
+  };
+
+  // Proposal.
+  if (o.proposal == "gpnet") {
+    if (!in.gpnet) throw UsageError("proposal gpnet needs GPNet weights (--gpnet)");
+    const Eigen::VectorXf y = time("gpnet", [&] { return in.gpnet->Run(in.image); });
+    r.T_cam_proposal = PoseFromLabel12(y, in.image.source);
+  } else if (o.proposal == "naive") {
+    if (!in.T_cam_table) throw UsageError("proposal naive needs the table (a labels sample or --table)");
+    r.T_cam_proposal = time("naive", [&] {
+      return NaiveProposal(visible, *in.T_cam_table, o.naive_height_m, o.naive_offset_m, in.seed);
+    });
+  } else if (o.proposal == "library") {
+    if (!in.T_obj_exemplar) throw UsageError("proposal library needs the object's exemplar (--exemplar)");
+    need_library();
+    r.T_cam_proposal = *T_cam_obj_library * *in.T_obj_exemplar;
+  } else {
+    if (in.file_grasps_cam.empty()) throw UsageError("proposal file needs grasps (--grasps-file)");
+    r.T_cam_proposal = in.file_grasps_cam.front();
+  }
+
+  // Reconstruction and refinement.
+  r.T_cam_grasp = r.T_cam_proposal;
+  if (o.refine != "none") {
+    Eigen::MatrixX3d normals;
+    if (o.refine == "visible") {
+      r.reconstruction_cam = visible;
+    } else if (o.refine == "library") {
+      need_library();
+      r.reconstruction_cam = Transformed(*T_cam_obj_library, library_obj);
+    } else {  // srnet, srnet+orient
+      if (!in.srnet) throw UsageError("refine " + o.refine + " needs SRNet weights (--srnet)");
+      const auto& c = in.srnet->contract();
+      const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(in.image); });
+      const Eigen::MatrixX3d sphere = UnitSpherePoints(o.srnet_points, in.seed);
+      const Eigen::MatrixX3d recon = time("srnet_mlp", [&] { return EvaluateHof(theta, c.mlp_layers, sphere, c.mlp_activation); });
+      if (!recon.allFinite()) throw InputError(in.image.source, "the SRNet reconstruction is not finite");
+      if (c.output_frame == "cam") {
+        r.reconstruction_cam = recon;
+      } else {
+        r.srnet_alignment = time("align", [&] { return AlignToVisible(recon, visible, o.align, table, &in.image); });
+        r.reconstruction_cam = Transformed(r.srnet_alignment->T_cam_obj, recon);
+      }
+    }
+    if (o.refine == "srnet+orient") {
+      normals = time("normals", [&] { return EstimateNormals(r.reconstruction_cam); });
+      r.snap = time("snap", [&] { return SnapGraspOriented(r.T_cam_proposal, r.reconstruction_cam, normals, in.gripper, o.snap); });
+    } else {
+      r.snap = time("snap", [&] { return SnapGrasp(r.T_cam_proposal, r.reconstruction_cam, in.gripper, o.snap); });
+    }
+    r.T_cam_grasp = r.snap->T_cam_grasp;
+  }
+  r.T_cam_pregrasp = r.T_cam_grasp * Eigen::Translation3d(0, 0, -o.pregrasp_m);
+  r.stage_ms.emplace_back("total", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_all).count());
+  return r;
+}
+
+namespace {
+nlohmann::json AlignmentJson(const AlignResult& a, const std::string& init, const std::optional<Eigen::Isometry3d>& truth) {
+  nlohmann::json j{{"init", init}, {"T_cam_obj", TransformToJson(a.T_cam_obj)}, {"fitness", a.fitness},
+                   {"rmse_m", a.rmse_m}, {"visibility_violation", a.violation}, {"candidates", a.candidates},
+                   {"seconds", a.seconds}};
+  if (truth) {
+    j["error_t_m"] = (a.T_cam_obj.translation() - truth->translation()).norm();
+    j["error_r_deg"] = RotationAngle(a.T_cam_obj.linear(), truth->linear()) * 180 / M_PI;
+  }
+  return j;
+}
+}  // namespace
+
+nlohmann::json InferResult::ToJson(const InferOptions& o, const InferInputs& in) const {
+  nlohmann::json j;
+  j["T_cam_grasp"] = TransformToJson(T_cam_grasp);
+  j["pregrasp"] = {{"distance_m", o.pregrasp_m}, {"T_cam_pregrasp", TransformToJson(T_cam_pregrasp)}};
+  if (in.T_robot_cam) {
+    j["T_robot_grasp"] = TransformToJson(*in.T_robot_cam * T_cam_grasp);
+    j["pregrasp"]["T_robot_pregrasp"] = TransformToJson(*in.T_robot_cam * T_cam_pregrasp);
+  }
+  j["stages"] = {{"proposal", o.proposal}, {"refine", o.refine}, {"align_init", o.align.init}};
+  j["proposal"] = {{"kind", o.proposal}, {"T_cam_grasp", TransformToJson(T_cam_proposal)}};
+  if (snap) {
+    j["refinement"] = {{"kind", o.refine}, {"how", snap->how}, {"moved_m", snap->moved_m},
+                       {"rotated_deg", snap->rotated_rad * 180 / M_PI}, {"width_m", snap->width_m},
+                       {"antipodal", snap->antipodal}, {"cloud_points", reconstruction_cam.rows()}};
+  } else {
+    j["refinement"] = {{"kind", "none"}};
+  }
+  if (srnet_alignment) j["icp"]["srnet"] = AlignmentJson(*srnet_alignment, o.align.init, in.T_cam_obj_true);
+  if (library_alignment) j["icp"]["library"] = AlignmentJson(*library_alignment, o.align.init, in.T_cam_obj_true);
+  if (in.T_cam_grasp_label) {
+    const auto& L = *in.T_cam_grasp_label;
+    auto err = [&](const Eigen::Isometry3d& T) {
+      return nlohmann::json{{"t_m", (T.translation() - L.translation()).norm()},
+                            {"r_deg", RotationAngle(T.linear(), L.linear()) * 180 / M_PI}};
+    };
+    j["error_vs_label"] = {{"proposal", err(T_cam_proposal)}, {"refined", err(T_cam_grasp)}};
+  }
+  nlohmann::json t = nlohmann::json::object();
+  for (const auto& [name, ms] : stage_ms) t[name] = t.contains(name) ? t[name].get<double>() + ms : ms;
+  j["time_ms"] = t;
+  return j;
+}
+
+}  // namespace gf

@@ -1,0 +1,74 @@
+// The paper's online system on one segmented RGB-D image, each part swappable: a proposal (GPNet,
+// the Naive baseline, the library exemplar, or a grasp from a file), a reconstruction (SRNet, or the
+// library mesh), alignment of object-frame clouds to the visible cloud, and refinement by snapping.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/options.h"
+#include "gripper/gripper.h"
+#include "runtime/align.h"
+#include "runtime/refine.h"
+#include "runtime/weights.h"
+
+namespace gf {
+
+struct InferOptions {
+  std::string proposal = "gpnet";  ///< gpnet | naive | library | file
+  std::string refine = "srnet";    ///< none | visible | srnet | library | srnet+orient
+  int srnet_points = 2048;         ///< unit-sphere points fed to the HOF mapping MLP, >= 10
+  double pregrasp_m = 0.20;        ///< pre-grasp distance back along the approach axis (m), >= 0
+  double naive_height_m = 0.20;    ///< Naive proposal height above the table (m)
+  double naive_offset_m = 0.02;    ///< Naive proposal uniform offset in the table plane (m), >= 0
+  int library_points = 4096;       ///< points sampled on the library mesh, >= 10
+  int visible_stride = 1;          ///< pixel stride of the visible cloud, >= 1
+  AlignOptions align;
+  SnapOptions snap;
+
+  void Serialize(OptionsVisitor* v);
+  std::string Check() const;
+};
+
+struct InferInputs {
+  RgbdImage image;
+  const OnnxNet* gpnet = nullptr;  ///< needed for proposal gpnet
+  const OnnxNet* srnet = nullptr;  ///< needed for refine srnet / srnet+orient
+  GripperModel gripper;
+  std::optional<Eigen::Isometry3d> T_cam_table;     ///< the table (rig calibration); enables the table prior
+  std::optional<Eigen::Isometry3d> T_cam_obj_true;  ///< the true pose, when known (labels samples)
+  std::optional<Eigen::Isometry3d> T_cam_grasp_label;  ///< the label, when known: errors are reported
+  std::optional<Eigen::Isometry3d> T_robot_cam;
+  const TriMesh* library_mesh = nullptr;              ///< the object's mesh (object frame)
+  std::optional<Eigen::Isometry3d> T_obj_exemplar;    ///< the object's exemplar grasp
+  std::vector<Eigen::Isometry3d> file_grasps_cam;     ///< proposal "file": camera-frame grasps (first used)
+  uint64_t seed = 0;
+};
+
+struct InferResult {
+  Eigen::Isometry3d T_cam_proposal = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_cam_grasp = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_cam_pregrasp = Eigen::Isometry3d::Identity();
+  std::optional<AlignResult> srnet_alignment, library_alignment;
+  std::optional<SnapResult> snap;
+  Eigen::MatrixX3d reconstruction_cam;  ///< the cloud snapped onto (empty for refine none)
+  std::vector<std::pair<std::string, double>> stage_ms;  ///< in order of execution
+  nlohmann::json ToJson(const InferOptions& options, const InferInputs& inputs) const;
+};
+
+/// @throws InputError for bad images (CheckRgbdImage) or non-finite network outputs, UsageError when a
+/// choice lacks its input (gpnet without a model, naive without the table...), WorkError otherwise.
+InferResult RunInfer(const InferInputs& inputs, const InferOptions& options);
+
+/// `n` points uniform on the mesh surface (area weighted), from Rng(seed).
+Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed);
+
+/// The nearest rigid transform of a GPNet 12-vector [t, R row-major]. @throws InputError(source) when
+/// not finite or the 3x3 is degenerate.
+Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& source);
+
+}  // namespace gf
