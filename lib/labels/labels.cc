@@ -443,18 +443,26 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   const fs::path capture_json = capture.dir / "capture.json";
 
   // Which object: flags, exemplar and capture must agree.
-  std::string capture_object;
-  if (capture.extra.contains("object") && capture.extra["object"].is_string())
+  // The capture's object: its own "object" key, else the folder of the <object>/capture layout
+  // (docs/formats.md: one folder per object), which --set object=NAME overrides.
+  std::string capture_object, capture_object_from;
+  const fs::path capture_abs = fs::absolute(capture.dir).lexically_normal();
+  if (capture.extra.contains("object") && capture.extra["object"].is_string()) {
     capture_object = capture.extra["object"].get<std::string>();
+    capture_object_from = "capture.json";
+  } else if (o.object.empty() && capture_abs.filename() == "capture") {
+    capture_object = capture_abs.parent_path().filename().string();
+    capture_object_from = "its folder; --set object=NAME to override";
+  }
   std::string object = !o.object.empty() ? o.object : !exemplar.object.empty() ? exemplar.object : capture_object;
-  if (object.empty()) object = fs::absolute(capture.dir).lexically_normal().parent_path().filename().string();
+  if (object.empty()) object = capture_abs.parent_path().filename().string();
   if (object.empty()) throw InputError(exemplar_file, "no object name (set --set object=NAME)");
   if (!exemplar.object.empty() && exemplar.object != object)
     throw InputError(exemplar_file, "exemplar is for object '" + exemplar.object + "' but the labels are for '" +
                                         object + "'");
   if (!capture_object.empty() && capture_object != object)
     throw InputError(exemplar_file, "exemplar is for object '" + object + "' but the capture is of '" +
-                                        capture_object + "'");
+                                        capture_object + "' (from " + capture_object_from + ")");
   for (char ch : object)
     if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
       throw InputError(exemplar_file, "object name '" + object + "' has characters other than [A-Za-z0-9_.-]");
