@@ -24,4 +24,4 @@
   count: 3
   mass_kg: [0.25, 0.45]
   parameters: {length_m: [0.23, 0.29], width_m: [0.085, 0.105], heel_height_m: [0.10, 0.13],
-               toe_height_m: [0.055, 0.07]}
+               toe_height_m: [0.055, 0.07], mouth_width_m: [0.05, 0.058], mouth_length_m: [0.08, 0.11]}

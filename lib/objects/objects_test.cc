@@ -6,6 +6,8 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "io/mesh_io.h"
+#include <sys/wait.h>
 
 namespace gf {
 namespace {
@@ -76,6 +78,88 @@ TEST(Objects, ShoeIsWatertightAndOpen) {
   EXPECT_GT(size.z(), 0.10);  // the heel collar, lowered by the rounded top and the mouth
   EXPECT_LE(size.z(), 0.12 + 1e-4);
   std::printf("shoe: %ld faces, volume %.1f cm^3\n", long(shoe.num_faces()), shoe.SignedVolume() * 1e6);
+}
+
+TEST(Objects, SpecFilesGiveWatertightObjectsVariedBySeed) {
+  const auto specs = LoadObjectSpecs(FindObjectSpecFile("families"));
+  ASSERT_EQ(specs.size(), 4u);
+  for (const auto& spec : specs) {
+    const GeneratedObject a = MakeObject(spec, 1, 0), b = MakeObject(spec, 1, 0);
+    const GeneratedObject c = MakeObject(spec, 2, 0), d = MakeObject(spec, 1, 1);
+    EXPECT_EQ(a.name, spec.name + "_000");
+    EXPECT_EQ(d.name, spec.name + "_001");
+    EXPECT_TRUE(a.mesh.V.isApprox(b.mesh.V)) << spec.name << ": same seed, same mesh";
+    EXPECT_NE(a.parameters, c.parameters) << spec.name << ": another seed, other parameters";
+    EXPECT_NE(a.parameters, d.parameters) << spec.name << ": another instance, other parameters";
+    for (const auto* o : {&a, &c, &d}) {
+      ExpectWatertight(o->mesh, o->name);
+      EXPECT_GT(o->mass_kg, 0);
+      EXPECT_EQ(o->category, spec.category);
+      EXPECT_NEAR(o->volume_m3, o->mesh.SignedVolume(), 1e-12);
+    }
+  }
+  const auto ycb = LoadObjectSpecs(FindObjectSpecFile("ycb_boxes"));
+  ASSERT_EQ(ycb.size(), 5u);
+  const GeneratedObject sugar = MakeObject(ycb[1], 0);
+  EXPECT_EQ(sugar.name, "sugar");
+  EXPECT_NEAR(sugar.mass_kg, 0.514, 1e-12);
+  EXPECT_TRUE(sugar.size_m.isApprox(Eigen::Vector3d(0.038, 0.089, 0.175), 1e-9));
+}
+
+TEST(Objects, BadSpecFilesNameTheFileAndTheReason) {
+  const std::string dir = ::testing::TempDir();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"- {name: a, family: box, mass_kg: 0.1, colour: red}\n", "unknown key 'colour'"},
+      {"- {name: a, family: blob, mass_kg: 0.1}\n", "unknown family"},
+      {"- {name: a, family: box, mass_kg: 0.1, parameters: {size_q_m: 1}}\n", "no parameter 'size_q_m'"},
+      {"- {name: a, family: box, mass_kg: 0.1, parameters: {size_x_m: [0.2, 0.1]}}\n", "hi < lo"},
+      {"- {name: a, family: box}\n", "needs mass_kg"},
+      {"- {name: banana, family: ycb_box}\n", "unknown YCB box"},
+      {"name: a\n", "list of objects"},
+      {"- {name: a, family: box, mass_kg: [0.1, \n", "malformed YAML"},
+  };
+  int i = 0;
+  for (const auto& [text, reason] : cases) {
+    const std::string file = dir + "/spec" + std::to_string(i++) + ".yaml";
+    std::ofstream(file) << text;
+    try {
+      LoadObjectSpecs(file);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(reason), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(LoadObjectSpecs(dir + "/none.yaml"), InputError);
+}
+
+TEST(Objects, MeshCheckFindsHolesAndFlips) {
+  TriMesh box = MakeRoundedBox({0.05, 0.05, 0.05}, 0.0, 0.02);
+  EXPECT_TRUE(CheckMesh(box).oriented);
+  TriMesh flipped = box;
+  std::swap(flipped.F(0, 1), flipped.F(0, 2));
+  EXPECT_TRUE(CheckMesh(flipped).closed);
+  EXPECT_FALSE(CheckMesh(flipped).oriented);
+  TriMesh open = box;
+  open.F.conservativeResize(open.F.rows() - 1, 3);
+  EXPECT_FALSE(CheckMesh(open).closed);
+  EXPECT_EQ(CheckMesh(open).boundary_edges, 3u);
+}
+
+TEST(Objects, CommandWritesMeshesAndJson) {
+  const std::string out = ::testing::TempDir() + "/objects_cli";
+  const std::string cmd = std::string(GF_BINARY_DIR) + "/bin/graspforge objects --quiet --out " + out + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  for (const auto& name : YcbBoxNames()) {
+    std::ifstream j(out + "/" + name + ".json");
+    EXPECT_TRUE(j.good()) << name;
+    const TriMesh mesh = LoadMesh(out + "/" + name + ".ply");
+    ExpectWatertight(mesh, name + ".ply");
+    EXPECT_TRUE(mesh.Bounds().sizes().isApprox(YcbBoxSize(name), 1e-6));
+  }
+  const std::string bad = std::string(GF_BINARY_DIR) + "/bin/graspforge objects --quiet --spec /nonexistent.yaml --out " +
+                          out + "2 > /dev/null 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 3);
 }
 
 }  // namespace

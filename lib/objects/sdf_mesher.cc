@@ -1,48 +1,47 @@
 #include "objects/sdf_mesher.h"
 
-#include <CGAL/Complex_2_in_triangulation_3.h>
-#include <CGAL/IO/facets_in_complex_2_to_triangle_mesh.h>
-#include <CGAL/Implicit_surface_3.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/IO/facets_in_complex_3_to_triangle_mesh.h>
+#include <CGAL/Labeled_mesh_domain_3.h>
+#include <CGAL/Mesh_complex_3_in_triangulation_3.h>
+#include <CGAL/Mesh_criteria_3.h>
+#include <CGAL/Mesh_triangulation_3.h>
 #include <CGAL/Random.h>
 #include <CGAL/Surface_mesh.h>
-#include <CGAL/Surface_mesh_default_triangulation_3.h>
-#include <CGAL/make_surface_mesh.h>
+#include <CGAL/make_mesh_3.h>
 
 #include <stdexcept>
 
 namespace gf::internal {
 namespace {
 
-using Tr = CGAL::Surface_mesh_default_triangulation_3;
-using C2t3 = CGAL::Complex_2_in_triangulation_3<Tr>;
-using GT = Tr::Geom_traits;
-using Point3 = GT::Point_3;
-using FT = GT::FT;
-
-struct SdfFunction {
-  const Sdf* sdf;
-  FT operator()(const Point3& p) const {
-    return (*sdf)(Eigen::Vector3d(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z())));
-  }
-};
+// Mesh_3 rather than the older Surface_mesher: Mesh_3 orders its refinement by time stamps, not by
+// memory addresses, so the same parameters always give the same mesh.
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point3 = Kernel::Point_3;
+using FT = Kernel::FT;
+using Domain = CGAL::Labeled_mesh_domain_3<Kernel>;
+using Tr = CGAL::Mesh_triangulation_3<Domain, CGAL::Default, CGAL::Sequential_tag>::type;
+using C3t3 = CGAL::Mesh_complex_3_in_triangulation_3<Tr>;
+using Criteria = CGAL::Mesh_criteria_3<Tr>;
 
 }  // namespace
 
 TriMesh MeshImplicit(const Sdf& sdf, const ImplicitMeshParams& params) {
   if (!(sdf(params.inside_point) < 0)) throw std::runtime_error("implicit mesher: start point is not inside");
-  // The oracle draws its initial points from CGAL's thread-local default generator; seeding it makes
-  // the mesh a function of the parameters alone.
-  CGAL::get_default_random() = CGAL::Random(static_cast<unsigned int>(params.seed));
-  Tr tr;
-  C2t3 c2t3(tr);
+  CGAL::Random rng(static_cast<unsigned int>(params.seed));
   const Point3 c(params.inside_point.x(), params.inside_point.y(), params.inside_point.z());
-  using Surface = CGAL::Implicit_surface_3<GT, SdfFunction>;
-  Surface surface(SdfFunction{&sdf}, GT::Sphere_3(c, params.bound_radius_m * params.bound_radius_m),
-                  1e-7);
-  CGAL::Surface_mesh_default_criteria_3<Tr> criteria(params.angle_deg, params.facet_size_m, params.distance_m);
-  CGAL::make_surface_mesh(c2t3, surface, criteria, CGAL::Manifold_tag(), 40);
+  auto function = [&sdf](const Point3& p) -> FT { return sdf(Eigen::Vector3d(p.x(), p.y(), p.z())); };
+  namespace np = CGAL::parameters;
+  Domain domain = Domain::create_implicit_mesh_domain(
+      function, Kernel::Sphere_3(c, params.bound_radius_m * params.bound_radius_m),
+      np::relative_error_bound = 1e-6, np::p_rng = &rng);
+  Criteria criteria(np::facet_angle = params.angle_deg, np::facet_size = params.facet_size_m,
+                    np::facet_distance = params.distance_m);
+  CGAL::get_default_random() = CGAL::Random(static_cast<unsigned int>(params.seed));
+  const C3t3 c3t3 = CGAL::make_mesh_3<C3t3>(domain, criteria, np::no_perturb(), np::no_exude(), np::manifold());
   CGAL::Surface_mesh<Point3> sm;
-  CGAL::facets_in_complex_2_to_triangle_mesh(c2t3, sm);
+  CGAL::facets_in_complex_3_to_triangle_mesh(c3t3, sm);
   if (sm.number_of_faces() == 0) throw std::runtime_error("implicit mesher: empty surface");
   TriMesh mesh;
   mesh.V.resize(sm.number_of_vertices(), 3);
@@ -51,7 +50,7 @@ TriMesh MeshImplicit(const Sdf& sdf, const ImplicitMeshParams& params) {
   for (auto v : sm.vertices()) {
     const auto& p = sm.point(v);
     index[v.idx()] = n;
-    mesh.V.row(n++) << CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z());
+    mesh.V.row(n++) << p.x(), p.y(), p.z();
   }
   mesh.F.resize(sm.number_of_faces(), 3);
   int f = 0;
