@@ -1,0 +1,120 @@
+// graspforge bench runtime: GPNet (ResNet-34 trunks at 128^2) + SRNet + alignment + snapping per image,
+// per stage, model loading excluded; and training steps/s of both networks (PyTorch, batch 16).
+// The untrained full-size networks come from scripts/export_random_weights.py, run here.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/core.hpp>
+
+#include "bench.h"
+#include "core/json_io.h"
+#include "core/transform.h"
+#include "runtime/runtime.h"
+#include "runtime/synthetic.h"
+
+namespace fs = std::filesystem;
+
+namespace gf::cli {
+namespace {
+
+// The scripts folder: $GF_SOURCE_DIR/scripts, else found upward from the executable.
+fs::path ScriptsDir() {
+  if (const char* env = std::getenv("GF_SOURCE_DIR")) return fs::path(env) / "scripts";
+  std::error_code ec;
+  fs::path p = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  for (int i = 0; i < 5 && !p.empty(); ++i, p = p.parent_path())
+    if (fs::exists(p / "scripts/graspforge_nets.py")) return p / "scripts";
+  return "scripts";
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+bool Run(const BenchContext& c) {
+  const std::string arch = c.quick ? "tiny" : "resnet34";
+  const int size = c.quick ? 64 : 128;
+  const fs::path dir = fs::path(c.work_dir) / "weights";
+  const std::string cmd = "/usr/bin/python3 " + (ScriptsDir() / "export_random_weights.py").string() + " --out " +
+                          dir.string() + " --arch " + arch + " --size " + std::to_string(size) +
+                          " --train-steps " + (c.quick ? "1" : "3") + " --threads " +
+                          std::to_string(c.threads > 0 ? c.threads : 2) + " > " + (dir.string() + ".json") + " 2> " +
+                          (dir.string() + ".log");
+  fs::create_directories(dir);
+  if (std::system(cmd.c_str()) != 0) {
+    std::printf("  (exporting the networks failed: see %s.log; python3-torch installed?)\n", dir.string().c_str());
+    return false;
+  }
+  bool ok = true;
+  {
+    std::ifstream in(dir.string() + ".json");
+    nlohmann::json j;
+    in >> j;
+    ReportFigure("train gpnet " + arch + " " + std::to_string(size) + "px batch 16", j.value("gpnet_steps_per_s", 0.0), "steps/s");
+    ReportFigure("train srnet " + arch + " " + std::to_string(size) + "px batch 16", j.value("srnet_steps_per_s", 0.0), "steps/s");
+  }
+  if (c.threads > 0) cv::setNumThreads(c.threads);
+  OnnxNet gpnet(dir / "gpnet.json"), srnet(dir / "srnet.json");
+  const TriMesh mesh = LObjectMesh();
+  const Eigen::MatrixX3d dense = SampleMeshSurface(mesh, c.quick ? 40000 : 150000, 1);
+  InferOptions opts;
+  opts.proposal = "gpnet";
+  opts.refine = "srnet";
+  std::map<std::string, std::vector<double>> ms;
+  const int views = c.quick ? 2 : 8;
+  for (int k = 0; k < views; ++k) {
+    const SyntheticView v = RenderSyntheticView(mesh, dense, 45, 45.0 * k + 5, 0.001, k);
+    InferInputs in;
+    in.image = v.image;
+    in.gpnet = &gpnet;
+    in.srnet = &srnet;
+    in.T_cam_table = v.T_cam_table;
+    in.seed = k;
+    const InferResult r = RunInfer(in, opts);
+    if (k == 0 && views > 1) continue;  // warm-up
+    for (const auto& [name, t] : r.stage_ms) ms[name].push_back(t);
+  }
+  for (const auto& [name, v] : ms)
+    if (name != "total") ReportFigure("infer " + name, Median(v), "ms");
+  ok &= ReportFigure("infer total (gpnet+srnet+align+snap)", Median(ms["total"]), "ms", "<=", 150);
+
+  // Registration of the true mesh on demo-like views: global initialisation against plain ICP.
+  const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 3000, 2);
+  AlignOptions global, centroid;
+  centroid.init = "centroid";
+  int n = 0, ok_g = 0, ok_c = 0;
+  std::vector<double> tg, tc;
+  for (double elev : {25.0, 45.0, 65.0})
+    for (int k = 0; k < (c.quick ? 2 : 24); ++k) {
+      const SyntheticView v = RenderSyntheticView(mesh, dense, elev, 15.0 * k + 5, 0.001, 100 + k);
+      if (v.visible_fraction < 0.3) continue;
+      ++n;
+      const Eigen::MatrixX3d vis = VisibleCloud(v.image);
+      for (int pass = 0; pass < 2; ++pass) {
+        const AlignResult a = AlignToVisible(model, vis, pass ? centroid : global, TablePrior{v.T_cam_table}, &v.image);
+        const double t = (a.T_cam_obj.translation() - v.T_cam_obj.translation()).norm();
+        const double deg = RotationAngle(a.T_cam_obj.linear(), v.T_cam_obj.linear()) * 180 / M_PI;
+        (pass ? ok_c : ok_g) += t <= 0.003 && deg <= 2;
+        (pass ? tc : tg).push_back(a.seconds * 1000);
+      }
+    }
+  ReportFigure("registration views (>= 30% visible)", n, "views");
+  ok &= ReportFigure("registration global: within 3 mm, 2 deg", n ? 100.0 * ok_g / n : 0, "%", ">=", 95);
+  ReportFigure("registration plain ICP from centroid", n ? 100.0 * ok_c / n : 0, "%");
+  ReportFigure("registration global time (median)", Median(tg), "ms");
+  ReportFigure("registration plain ICP time (median)", Median(tc), "ms");
+  return ok;
+}
+
+}  // namespace
+
+GF_REGISTER_BENCH("runtime", "GPNet + SRNet + alignment + snapping per image; training steps/s; registration", Run);
+
+}  // namespace gf::cli

@@ -1,0 +1,156 @@
+// graspforge infer: the paper's online system on one segmented RGB-D image (or one labels sample).
+#include <cstdio>
+#include <fstream>
+
+#include "cli.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/transform.h"
+#include "io/grasp_file.h"
+#include "io/mesh_io.h"
+#include "runtime/runtime.h"
+
+namespace fs = std::filesystem;
+
+namespace gf::cli {
+namespace {
+
+struct InferFlags {
+  std::string labels, sample, gray, depth, mask, intrinsics, out;
+  double depth_scale = 0.001;
+  std::string gpnet, srnet, mesh, exemplar, grasps_file, table, robot_cam, gripper = "robotiq_2f85";
+  double mesh_scale = 1.0;
+  std::string mesh_up = "z";
+};
+
+Eigen::Isometry3d ReadTransformFile(const fs::path& file, const std::string& key) {
+  const auto j = ReadJsonFile(file);
+  return WithJsonErrors(file, [&] { return TransformFromJson(j.is_array() ? j : j.at(key)); });
+}
+
+// The manifest line of `id` in `<labels>/manifest.jsonl` (labels may be the folder or the file).
+nlohmann::json FindSample(const fs::path& labels, const std::string& id, fs::path* manifest) {
+  *manifest = fs::is_directory(labels) ? labels / "manifest.jsonl" : labels;
+  if (fs::is_directory(labels) && !fs::exists(*manifest) && fs::exists(labels / "labels/manifest.jsonl"))
+    *manifest = labels / "labels/manifest.jsonl";
+  std::ifstream in(*manifest);
+  if (!in) throw InputError(*manifest, "cannot open the manifest");
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(*manifest, "line " + std::to_string(n) + ": not JSON");
+    }
+    if (j.value("id", "") == id) return j;
+  }
+  throw InputError(*manifest, "no sample with id '" + id + "'");
+}
+
+std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
+  auto f = std::make_shared<InferFlags>();
+  app->add_option("--labels", f->labels, "labels folder or manifest.jsonl (with --sample)");
+  app->add_option("--sample", f->sample, "sample id in the manifest");
+  app->add_option("--gray", f->gray, "gray (or colour) 8-bit PNG, instead of --labels");
+  app->add_option("--depth", f->depth, "16-bit depth PNG");
+  app->add_option("--mask", f->mask, "8-bit mask PNG (255 = object)");
+  app->add_option("--intrinsics", f->intrinsics, "JSON {fx,fy,cx,cy,width,height} (or with an 'intrinsics' key)");
+  app->add_option("--depth-scale", f->depth_scale, "metres per depth unit (with --depth)")->capture_default_str();
+  app->add_option("--gpnet", f->gpnet, "GPNet contract (weights/gpnet.json)");
+  app->add_option("--srnet", f->srnet, "SRNet contract (weights/srnet.json)");
+  app->add_option("--mesh", f->mesh, "the object's mesh, object frame (library proposal/refinement)");
+  app->add_option("--mesh-scale", f->mesh_scale, "mesh unit scale (0.01 for centimetres)")->capture_default_str();
+  app->add_option("--mesh-up", f->mesh_up, "mesh up axis: z or y")->capture_default_str();
+  app->add_option("--exemplar", f->exemplar, "exemplar.json of the object (library proposal)");
+  app->add_option("--grasps-file", f->grasps_file,
+                  "proposal file: JSON {\"grasps\":[{\"T_cam_grasp\":4x4},...]} (first grasp used)");
+  app->add_option("--table", f->table, "JSON with T_cam_table (table prior, naive proposal)");
+  app->add_option("--robot-cam", f->robot_cam, "JSON with T_robot_cam (adds T_robot_grasp)");
+  app->add_option("--gripper", f->gripper, "gripper name or YAML file")->capture_default_str();
+  app->add_option("--out", f->out, "output grasp.json")->required();
+  const auto infos = DescribeOptions(InferOptions{});
+  AddCommonFlags(app, common);
+  AddOptionFlag(app, common, "--proposal", "proposal", infos);
+  AddOptionFlag(app, common, "--refine", "refine", infos);
+  AddOptionFlag(app, common, "--align", "align.init", infos);
+  DescribeOptionsInHelp(app, infos);
+  return [f, common]() -> int {
+    InferOptions opts;
+    ResolveOptions(*common, &opts);
+    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+    InferInputs in;
+    in.seed = common->seed;
+    in.gripper = LoadGripper(FindGripperFile(f->gripper));
+    std::string label_id;
+    if (!f->labels.empty()) {
+      if (f->sample.empty()) throw UsageError("--labels needs --sample ID");
+      fs::path manifest;
+      const auto s = FindSample(f->labels, f->sample, &manifest);
+      const fs::path base = manifest.parent_path();
+      WithJsonErrors(manifest, [&] {
+        const PinholeCamera cam = CameraFromJson(s.at("intrinsics"));
+        in.image = LoadRgbdImage(base / s.at("gray").get<std::string>(), base / s.at("depth").get<std::string>(),
+                                 base / s.at("mask").get<std::string>(), s.at("depth_scale").get<double>(), cam);
+        in.image.source = manifest.string() + ":" + f->sample;
+        in.T_cam_obj_true = TransformFromJson(s.at("T_cam_obj"));
+        in.T_cam_grasp_label = TransformFromJson(s.at("T_cam_grasp"));
+        // The rig: T_cam_table = T_cam_obj * inverse(Rz(turntable)), as T_table_obj is identity for labels.
+        in.T_cam_table = *in.T_cam_obj_true * RotZ(-s.value("turntable_deg", 0.0) * M_PI / 180);
+        return 0;
+      });
+    } else {
+      if (f->gray.empty() || f->depth.empty() || f->mask.empty() || f->intrinsics.empty())
+        throw UsageError("give --labels DIR --sample ID, or --gray, --depth, --mask and --intrinsics");
+      const auto j = ReadJsonFile(f->intrinsics);
+      const PinholeCamera cam = WithJsonErrors(f->intrinsics, [&] { return CameraFromJson(j.contains("intrinsics") ? j.at("intrinsics") : j); });
+      in.image = LoadRgbdImage(f->gray, f->depth, f->mask, f->depth_scale, cam);
+    }
+    if (!f->table.empty()) in.T_cam_table = ReadTransformFile(f->table, "T_cam_table");
+    if (!f->robot_cam.empty()) in.T_robot_cam = ReadTransformFile(f->robot_cam, "T_robot_cam");
+    std::unique_ptr<OnnxNet> gpnet, srnet;
+    if (!f->gpnet.empty()) gpnet = std::make_unique<OnnxNet>(f->gpnet);
+    if (!f->srnet.empty()) srnet = std::make_unique<OnnxNet>(f->srnet);
+    in.gpnet = gpnet.get();
+    in.srnet = srnet.get();
+    TriMesh mesh;
+    if (!f->mesh.empty()) {
+      MeshLoadOptions mo;
+      mo.scale = f->mesh_scale;
+      mo.up = f->mesh_up;
+      if (auto why = mo.Check(); !why.empty()) throw UsageError(why);
+      mesh = LoadMesh(f->mesh, mo);
+      in.library_mesh = &mesh;
+    }
+    if (!f->exemplar.empty()) in.T_obj_exemplar = ReadExemplarFile(f->exemplar).grasp.T_obj_grasp;
+    if (!f->grasps_file.empty()) {
+      const auto j = ReadJsonFile(f->grasps_file);
+      WithJsonErrors(f->grasps_file, [&] {
+        for (const auto& g : j.at("grasps")) in.file_grasps_cam.push_back(TransformFromJson(g.at("T_cam_grasp")));
+        return 0;
+      });
+      if (in.file_grasps_cam.empty()) throw InputError(f->grasps_file, "no grasps");
+    }
+    const InferResult r = RunInfer(in, opts);
+    const fs::path out(f->out);
+    WriteJsonFile(out, r.ToJson(opts, in));
+    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "infer", OptionsToYaml(opts), *common);
+    double total = 0;
+    for (const auto& [name, ms] : r.stage_ms)
+      if (name == "total") total = ms;
+    std::printf("infer: %s + %s, grasp at (%.3f, %.3f, %.3f) m in the camera, moved %.1f mm, %.0f ms -> %s\n",
+                opts.proposal.c_str(), opts.refine.c_str(), r.T_cam_grasp.translation().x(),
+                r.T_cam_grasp.translation().y(), r.T_cam_grasp.translation().z(),
+                r.snap ? r.snap->moved_m * 1000 : 0.0, total, out.string().c_str());
+    return 0;
+  };
+}
+
+}  // namespace
+
+GF_REGISTER_COMMAND("infer", "run GPNet/SRNet (ONNX), alignment and snapping on one segmented RGB-D image", Setup);
+
+}  // namespace gf::cli
