@@ -10,6 +10,9 @@ import argparse
 import json
 import math
 import os
+
+# OpenMP threads that spin while waiting make PyTorch ~10x slower on a shared machine.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import random
 import sys
 import time
@@ -500,7 +503,8 @@ def common_args(description, default_epochs):
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--lr", type=float, default=1e-3)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = all cores)")
+    ap.add_argument("--threads", type=int, default=0,
+                    help="torch CPU threads (0 = all cores; 1 with --tiny, robust on shared CI machines)")
     ap.add_argument("--device", default="cpu", help="cpu or cuda")
     ap.add_argument("--resume", action="store_true", help="continue from OUT/<net>.ckpt.pt")
     ap.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (0 = no limit)")
@@ -527,7 +531,7 @@ def setup(args):
     if args.tiny:
         args.arch = "tiny"
         args.size = 64
-    threads = args.threads or os.cpu_count() or 1
+    threads = args.threads or (1 if args.tiny else os.cpu_count() or 1)
     torch.set_num_threads(threads)
     random.seed(args.seed)
     np.random.seed(args.seed)

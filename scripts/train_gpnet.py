@@ -23,6 +23,8 @@ def main():
     ap.add_argument("--lambda-t", type=float, default=1.0, help="weight of the translation loss (per m^2)")
     ap.add_argument("--lambda-r", type=float, default=0.01, help="weight of the rotation loss")
     ap.add_argument("--hidden", type=int, default=256, help="width of the first FC layer")
+    ap.add_argument("--check-baseline", action="store_true",
+                    help="exit 1 unless the final test figure beats the baseline (CI)")
     args = ap.parse_args()
     if args.tiny and args.epochs == 30:
         args.epochs = 25
@@ -85,6 +87,10 @@ def main():
           f"{f.get('naive_median_t_err_m', float('nan')) * 1000:.1f} mm), rotation "
           f"{f.get('test_median_r_err_deg', float('nan')):.1f} deg, {f.get('steps_per_s', 0):.2f} steps/s "
           f"-> {onnx_path}")
+
+    if args.check_baseline and not (f.get("test_median_t_err_m", float("inf")) < f.get("naive_median_t_err_m", 0.0)):
+        sys.stderr.write("error: GPNet median translation error is not below the Naive proposal's\n")
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

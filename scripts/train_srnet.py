@@ -28,6 +28,8 @@ def main():
     ap.add_argument("--points", type=int, default=1024, help="sphere points per sample and step")
     ap.add_argument("--target-points", type=int, default=2048, help="target points kept per sample")
     ap.add_argument("--mesh", default="", help="mesh (PLY) to sample targets from when the manifest has none")
+    ap.add_argument("--check-baseline", action="store_true",
+                    help="exit 1 unless the final test figure beats the baseline (CI)")
     args = ap.parse_args()
     layers = [int(x) for x in args.mlp.split(",")]
     if layers[0] != 3 or layers[-1] != 3 or len(layers) < 2:
@@ -110,6 +112,10 @@ def main():
           f"test median Chamfer {f.get('test_median_chamfer_m2', float('nan')) * 1e6:.1f} mm^2 (sphere "
           f"{f.get('sphere_median_chamfer_m2', float('nan')) * 1e6:.1f} mm^2), {f.get('steps_per_s', 0):.2f} "
           f"steps/s -> {onnx_path}")
+
+    if args.check_baseline and not (f.get("test_median_chamfer_m2", float("inf")) < f.get("sphere_median_chamfer_m2", 0.0)):
+        sys.stderr.write("error: SRNet median Chamfer distance is not below an object-sized sphere's\n")
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":
