@@ -1,6 +1,7 @@
 // Benchmark: 216 frames of a 25k-triangle mesh, noise and PNG writing included (issue 2: <= 3 s on
 // 2 cores).
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 
 #include "bench.h"
@@ -16,7 +17,11 @@ bool RunRenderBench(const BenchContext& c) {
   Rig rig = DefaultRig();
   RenderOptions opts;
   if (c.quick) opts.steps = 4;
+  const std::clock_t cpu0 = std::clock();
   const auto r = RenderCapture(mesh, rig, opts, std::filesystem::path(c.work_dir) / "capture", 1, c.threads);
+  // CPU time over all threads: on a shared, loaded machine wall time says little, CPU / cores does.
+  const double cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  ReportFigure("CPU time, all threads", cpu_s, "s");
   ReportFigure("triangles", static_cast<double>(mesh.num_faces()), "");
   ReportFigure("frames", static_cast<double>(r.frames), "");
   ReportFigure("frames/s", r.frames / r.seconds, "frames/s");

@@ -29,6 +29,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     RenderOptions opts;
     ResolveOptions(*common, &opts);
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+    if (opts.object.empty()) opts.object = fs::path(*mesh).stem().string();
     const Rig rig = LoadRig(FindRigFile(opts.rig));
     MeshLoadReport report;
     const TriMesh mesh_obj = LoadMesh(*mesh, opts.mesh, &report);

@@ -123,6 +123,7 @@ void RenderOptions::Serialize(OptionsVisitor* v) {
   v->Visit("shadows", &shadows, "no reading where the right imager cannot see the point");
   v->Visit("place", &place, "auto | always | never: rest the mesh on the turntable, centred");
   v->Visit("write_rgb", &write_rgb, "write rgb/ images");
+  v->Visit("object", &object, "object name in capture.json (empty: the mesh file's stem)");
   v->Visit("mesh", &mesh, "how the mesh file is read");
 }
 
@@ -205,10 +206,15 @@ const float* NormalTable() {
   return table.data();
 }
 
+// floor() without a libm call (the build targets baseline x86-64, where std::floor is not inlined).
+inline long FastFloor(double x) {
+  const long i = static_cast<long>(x);
+  return i - (x < static_cast<double>(i));
+}
+
 inline double Checker3(const Eigen::Vector3d& p, double cell) {
   const double inv = 1.0 / cell;
-  const long i = static_cast<long>(std::floor(p.x() * inv)) + static_cast<long>(std::floor(p.y() * inv)) +
-                 static_cast<long>(std::floor(p.z() * inv));
+  const long i = FastFloor(p.x() * inv) + FastFloor(p.y() * inv) + FastFloor(p.z() * inv);
   return (i & 1) ? 1.0 : 0.0;
 }
 
@@ -338,9 +344,9 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
         dcy[k] = (v - K.cy) * inv_fy;
         const double dz_table = R_table_cam(2, 0) * dcx[k] + R_table_cam(2, 1) * dcy[k] + R_table_cam(2, 2);
         t_table[k] = dz_table < 0 ? -o_table.z() / dz_table : std::numeric_limits<double>::infinity();
-        d_obj[k] = R_obj_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0);
         rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-        if (!obj_tile) continue;
+        if (!obj_tile) continue;  // table-only tiles never need the object-frame direction
+        d_obj[k] = R_obj_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0);
         rh.ray.org_x[k] = static_cast<float>(o_obj.x());
         rh.ray.org_y[k] = static_cast<float>(o_obj.y());
         rh.ray.org_z[k] = static_cast<float>(o_obj.z());
@@ -384,6 +390,7 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
             sr.tfar[k] = -1;
             continue;
           }
+          if (!obj_tile) d_obj[k] = R_obj_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0);
           const Eigen::Vector3d p = o_obj + depth[k] * d_obj[k];
           const Eigen::Vector3d dir = o_right_obj - p;
           sr.org_x[k] = static_cast<float>(p.x());
@@ -434,19 +441,19 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
           n_facing_obj = (nd > 0 ? -n : n).normalized();
         } else {
           const double dz_table = -o_table.z() / z;  // table-frame z of the direction (p_table.z = 0)
-          cos2_inc = dz_table * dz_table / d_obj[k].squaredNorm();
+          cos2_inc = dz_table * dz_table / (dcx[k] * dcx[k] + dcy[k] * dcy[k] + 1.0);
         }
         if (z >= rig.min_range_m && z <= rig.max_range_m && cos2_inc >= cos2_grazing && !shadowed[k]) {
           // Disparity noise: z' = fB / (fB / z + s g) = z / (1 + z s g / (f B)).
           const double denom = 1.0 + z * noise_gain * gauss;
           const double z_meas = denom > 0 ? z / denom : 0.0;
-          const double units = std::floor(z_meas * inv_unit + 0.5);
-          if (units >= 1 && units <= 65535) depth_px = static_cast<uint16_t>(units);
+          const double units = z_meas * inv_unit + 0.5;  // positive: truncation rounds
+          if (units >= 1 && units < 65536) depth_px = static_cast<uint16_t>(units);
         }
         if (!write_rgb) continue;
-        const Eigen::Vector3d p_obj = o_obj + z * d_obj[k];
         double b, g, r;
         if (is_obj[k]) {
+          const Eigen::Vector3d p_obj = o_obj + z * d_obj[k];
           const Eigen::Vector3d n_table = R_table_obj * n_facing_obj;
           const double shade = 255.0 * (0.25 + 0.75 * std::max(0.0, n_table.dot(light_table)));
           const double tex = shade * (0.85 + 0.15 * Checker3(p_obj, 0.02));
@@ -455,12 +462,13 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
           const Eigen::Vector3d p_table = o_table + z * (R_table_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0));
           if (p_table.x() * p_table.x() + p_table.y() * p_table.y() < turntable_r2) {
             // The turntable turns with the object: a checker in the object frame.
+            const Eigen::Vector3d p_obj = T_obj_table * p_table;
             const double c = table_shade * (0.35 + 0.4 * Checker3(Eigen::Vector3d(p_obj.x(), p_obj.y(), 0), 0.025));
             b = g = r = c;
           } else {
             // Table top: 4 cm tiles with 1 cm stripes, fixed in the table frame.
-            const long tile = static_cast<long>(std::floor(p_table.x() * 25.0)) + static_cast<long>(std::floor(p_table.y() * 25.0));
-            const long stripe = static_cast<long>(std::floor((p_table.x() + 0.5 * p_table.y()) * 100.0));
+            const long tile = FastFloor(p_table.x() * 25.0) + FastFloor(p_table.y() * 25.0);
+            const long stripe = FastFloor((p_table.x() + 0.5 * p_table.y()) * 100.0);
             const double c = table_shade * (0.75 + 0.15 * (tile & 1) + 0.1 * (stripe & 1));
             b = 0.30 * c, g = 0.45 * c, r = 0.60 * c;
           }
@@ -471,7 +479,6 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
       }
     }
   }
-  (void)T_obj_table;
 }
 
 // ---------------------------------------------------------------- capture
@@ -542,6 +549,7 @@ RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const Ren
   rig_json["max_range_m"] = rig.max_range_m;
   rig_json["grazing_deg"] = rig.grazing_deg;
   capture.extra["rig"] = rig_json;
+  if (!options.object.empty()) capture.extra["object"] = options.object;
   capture.extra["synthetic"] = {{"seed", seed}, {"noise", options.noise}, {"shadows", options.shadows}};
   capture.extra["truth"] = {{"mesh", "truth/mesh.ply"}, {"masks", truth_masks}};
   WriteCapture(capture);

@@ -77,6 +77,8 @@ struct RenderOptions {
   /// the mesh file's.
   std::string place = "auto";
   bool write_rgb = true;
+  /// Object name written to capture.json ("object"); the command defaults it to the mesh file's stem.
+  std::string object;
   MeshLoadOptions mesh;  ///< how `--mesh` files are read (scale, up)
 
   void Serialize(OptionsVisitor* v);

@@ -352,7 +352,9 @@ TEST(Render, CentimetreYUpTriangleSoupRendersLikeTheBox) {
                    &output),
             0)
       << output;
-  EXPECT_EQ(ReadCapture(dir / "capture").frames.size(), 6u);
+  const Capture soup_capture = ReadCapture(dir / "capture");
+  EXPECT_EQ(soup_capture.frames.size(), 6u);
+  EXPECT_EQ(soup_capture.extra.value("object", ""), "soup");
   EXPECT_TRUE(fs::is_regular_file(dir / "capture" / "render.options.yaml"));
 }
 
