@@ -21,4 +21,6 @@ target_compile_definitions(gf_grasps INTERFACE $<$<TARGET_EXISTS:gf_sim>:GF_HAVE
 graspforge_test(grasps_test grasps_test.cc)
 target_link_libraries(grasps_test PRIVATE gf_grasps $<TARGET_NAME_IF_EXISTS:gf_sim>
                       $<TARGET_NAME_IF_EXISTS:gf_objects>)
+target_link_libraries(grasps_test PRIVATE ${GF_GRASPS_BULLET_LIBS})
+target_include_directories(grasps_test SYSTEM PRIVATE ${GF_GRASPS_BULLET_INCLUDE_DIR})
 target_compile_definitions(grasps_test PRIVATE $<$<TARGET_EXISTS:gf_objects>:GF_HAVE_OBJECTS=1>)

@@ -391,14 +391,11 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
     const double y_open = side * 0.5 * W;
     auto y_at = [&](double d) { return y_open - side * d; };
     double lo = 0, hi = -1;
-    ContactAccum pad_cb;
     bool finger = false;
     for (double d = std::min(h, travel);; d = std::min(d + h, travel)) {
-      ContactAccum cb;
       bool f = false;
-      if (m.SideCollides(ws.get(), T_in, side, y_at(d), &cb, &f)) {
+      if (m.SideCollides(ws.get(), T_in, side, y_at(d), nullptr, &f)) {
         hi = d;
-        pad_cb = cb;
         finger = f;
         break;
       }
@@ -411,22 +408,31 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
     }
     while (hi - lo > m.options.contact_tolerance_m) {
       const double mid = 0.5 * (lo + hi);
-      ContactAccum cb;
       bool f = false;
-      if (m.SideCollides(ws.get(), T_in, side, y_at(mid), &cb, &f)) {
+      if (m.SideCollides(ws.get(), T_in, side, y_at(mid), nullptr, &f)) {
         hi = mid;
-        pad_cb = cb;
         finger = f;
       } else {
         lo = mid;
       }
     }
-    if (finger || !pad_cb.hit || !(pad_cb.weight > 0)) {
+    if (finger) {
       // The finger link or the table stops the closing before the pad touches.
       c.failure = "closed_collision";
       return c;
     }
-    inner[k] = y_at(lo);
+    // The contact patch: the surface within pad_compliance_m of the pad's face at first touch, as a
+    // rubber pad pressed on it (a rigid pad tilted by a degree would touch at one corner only).
+    ContactAccum pad_cb;
+    bool f_unused = false;
+    m.SideCollides(ws.get(), T_in, side, y_at(std::min(lo + m.options.pad_compliance_m, travel)), &pad_cb, &f_unused);
+    if (!pad_cb.hit || !(pad_cb.weight > 0)) {
+      c.failure = "closed_collision";
+      return c;
+    }
+    // Back off a hair, so the pads rest clear of the surface rather than exactly on it (round-number
+    // meshes make the bisection land on the touching position itself).
+    inner[k] = y_at(std::max(0.0, lo - m.options.pad_clearance_m));
     PadContact& pc = c.contacts[k];
     pc.side = side;
     pc.point = pad_cb.point_sum / pad_cb.weight;

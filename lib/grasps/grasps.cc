@@ -51,6 +51,8 @@ void GraspPlanOptions::Serialize(OptionsVisitor* v) {
   v->Visit("collision", &collision, "object collision test: sat (exact box-triangle SAT over Bullet's BVH) or gjk (Bullet contactPairTest)");
   v->Visit("close_step_m", &close_step_m, "closing step of a pad (m), > 0 and < the pad thickness");
   v->Visit("contact_tolerance_m", &contact_tolerance_m, "bisection tolerance of a pad's contact (m), > 0");
+  v->Visit("pad_clearance_m", &pad_clearance_m, "the pads stop this far before the bisected contact (m), >= 0");
+  v->Visit("pad_compliance_m", &pad_compliance_m, "contact patch: the surface within this depth of the pad's face at first touch (m), >= 0");
   v->Visit("table", &table, "collide with the table plane under the mesh's lowest vertex");
   v->Visit("table_clearance_m", &table_clearance_m, "the table sits this far below the lowest vertex (m), >= 0");
   v->Visit("min_width_m", &min_width_m, "narrower contacts are rejected (m), >= 0");
@@ -79,6 +81,8 @@ std::string GraspPlanOptions::Check() const {
   if (!(contact_tolerance_m > 0 && contact_tolerance_m < close_step_m))
     return "contact_tolerance_m must be in (0, close_step_m)";
   if (!(table_clearance_m >= 0) || !(min_width_m >= 0)) return "table_clearance_m and min_width_m must be >= 0";
+  if (!(pad_clearance_m >= 0 && pad_clearance_m < 0.0005)) return "pad_clearance_m must be in [0, 0.0005)";
+  if (!(pad_compliance_m >= 0 && pad_compliance_m < 0.02)) return "pad_compliance_m must be in [0, 0.02)";
   if (cone_edges < 3) return "cone_edges must be >= 3";
   if (!(torsion_m >= 0)) return "torsion_m must be >= 0";
   if (!(nms_translation_m >= 0) || !(nms_rotation_deg >= 0)) return "nms thresholds must be >= 0";
@@ -287,7 +291,8 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
       for (int r = 0; r < opts.rotations; ++r) {
         const double phi = phases[i] + M_PI * r / opts.rotations;
         const Eigen::Vector3d y = std::cos(phi) * u + std::sin(phi) * v;
-        for (double d : opts.approach_depths_m) samples.push_back({Frame(s + d * z, z, y), "approach"});
+        for (double d : opts.approach_depths_m)
+          samples.push_back({Frame(s + d * z, z, y), i < 6 ? "axis" : "approach"});
       }
     }
   }
@@ -317,9 +322,18 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
   std::stable_sort(pool.begin(), pool.end(), Better);
 
   const double nms_t = opts.nms_translation_m, nms_r = opts.nms_rotation_deg * kDeg;
-  auto suppress = [&](const std::vector<GraspCandidate>& sorted, size_t limit) {
+  // Grasps along the object's axes toward its centre come first in the suppression, so that a nearby
+  // grasp with a marginally higher epsilon does not replace them: they are the ones category rules
+  // look for (a box's top-down grasp on its central axis).
+  auto suppress = [&](const std::vector<GraspCandidate>& sorted, size_t limit, bool axis_first) {
+    std::vector<const GraspCandidate*> order;
+    for (const auto& c : sorted)
+      if (axis_first && c.found_by == "axis") order.push_back(&c);
+    for (const auto& c : sorted)
+      if (!axis_first || c.found_by != "axis") order.push_back(&c);
     std::vector<GraspCandidate> kept;
-    for (const auto& c : sorted) {
+    for (const GraspCandidate* cp : order) {
+      const GraspCandidate& c = *cp;
       if (opts.require_force_closure && !c.quality.force_closure) continue;
       bool dup = false;
       for (const auto& k : kept)
@@ -335,7 +349,7 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
   };
 
   // --- 2. annealing and polish from the best distinct samples -------------------------------------
-  const auto starts = suppress(pool, size_t(opts.anneal.starts));
+  const auto starts = suppress(pool, size_t(opts.anneal.starts), false);
   std::vector<GraspCandidate> refined(starts.size());
   std::vector<size_t> refine_evals(starts.size(), 0);
   const AnnealOptions& an = opts.anneal;
@@ -412,7 +426,7 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
   std::stable_sort(pool.begin(), pool.end(), Better);
 
   // --- 3. distinct grasps, robust epsilon ----------------------------------------------------------
-  std::vector<GraspCandidate> kept = suppress(pool, size_t(opts.count));
+  std::vector<GraspCandidate> kept = suppress(pool, size_t(opts.count), true);
   ParallelFor(kept.size(), threads, [&](size_t i) {
     if (opts.robust_samples == 0) {
       kept[i].quality.robust_epsilon = kept[i].quality.epsilon;

@@ -75,6 +75,8 @@ struct GraspPlanOptions {
   std::string collision = "sat";
   double close_step_m = 0.006;     ///< closing step of a pad (m), < pad thickness
   double contact_tolerance_m = 0.0002;  ///< bisection tolerance of a pad's contact (m), > 0
+  double pad_clearance_m = 0.0001;   ///< pads stop this far before the bisected contact (m)
+  double pad_compliance_m = 0.0015;  ///< contact patch: surface within this of the pad face at touch (m)
   bool table = true;               ///< collide with the table plane at the mesh's lowest z
   double table_clearance_m = 0.0;  ///< the table plane sits this far below the lowest vertex (m)
   double min_width_m = 0.002;      ///< narrower contacts are rejected (m)
@@ -116,7 +118,7 @@ struct GraspCandidate {
   double width_m = 0;
   std::array<PadContact, 2> contacts{};
   GraspQuality quality;
-  std::string found_by;  ///< "antipodal", "approach", "anneal", "polish"
+  std::string found_by;  ///< "antipodal", "axis" (approach along an object axis), "approach", "anneal", "polish"
   bool ok() const { return failure.empty(); }
   double score() const { return ok() ? quality.epsilon : -1.0; }
 };
