@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "io/mesh_io.h"
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace gf {
 namespace {
@@ -147,7 +148,7 @@ TEST(Objects, MeshCheckFindsHolesAndFlips) {
 }
 
 TEST(Objects, CommandWritesMeshesAndJson) {
-  const std::string out = ::testing::TempDir() + "/objects_cli";
+  const std::string out = ::testing::TempDir() + "/objects_cli_" + std::to_string(::getpid());
   const std::string cmd = std::string(GF_BINARY_DIR) + "/bin/graspforge objects --quiet --out " + out + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   for (const auto& name : YcbBoxNames()) {

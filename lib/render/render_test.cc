@@ -239,6 +239,43 @@ TEST(Render, AllFramesBackProjectOntoTheTrueSurface) {
   EXPECT_LE(median_table, 0.001);
 }
 
+TEST(Render, MeshesOffTheTableArePlacedAndTheMoveIsRecorded) {
+  // A box floating 5 cm up and 20 cm off the axis: rendered resting on the turntable, with
+  // T_table_obj recording the move, so back-projected depth lands on the mesh in its own frame.
+  TriMesh mesh = MakeYcbBox("gelatin");
+  Eigen::Isometry3d T_file_obj = Eigen::Isometry3d::Identity();
+  T_file_obj.translation() = Eigen::Vector3d(0.2, -0.1, 0.05);
+  mesh.Transform(T_file_obj);
+  RenderOptions opts;
+  opts.steps = 3;
+  const fs::path out = TempDir("placed") / "capture";
+  const RenderResult result = RenderCapture(mesh, DefaultRig(), opts, out, 1, 0);
+  EXPECT_TRUE(result.T_table_obj.translation().isApprox(-T_file_obj.translation(), 1e-9));
+  const Capture capture = ReadCapture(out);
+  EXPECT_TRUE(capture.T_table_obj.isApprox(result.T_table_obj, 1e-12));
+  const auto& masks = capture.extra.at("truth").at("masks");
+  const Eigen::Vector3d h = 0.5 * YcbBoxSize("gelatin");
+  const Eigen::Vector3d c = T_file_obj * Eigen::Vector3d(0, 0, h.z());
+  std::vector<double> dist;
+  for (size_t i = 0; i < capture.frames.size(); ++i) {
+    const auto& f = capture.frames[i];
+    const auto& cam = capture.camera(f.camera);
+    const cv::Mat depth = ReadDepthImage(capture.path_of(f.depth), cam.intrinsics);
+    const cv::Mat mask = ReadMaskImage(capture.path_of(masks[i].get<std::string>()), cam.intrinsics);
+    const Eigen::Isometry3d T_obj_cam = capture.T_cam_obj(f).inverse();
+    for (int v = 0; v < depth.rows; ++v)
+      for (int u = 0; u < depth.cols; ++u)
+        if (mask.at<uint8_t>(v, u) && depth.at<uint16_t>(v, u))
+          dist.push_back(std::abs(RoundedBoxDistance(
+              T_obj_cam * cam.intrinsics.Backproject(u, v, depth.at<uint16_t>(v, u) * 0.001), c, h, 0.003)));
+  }
+  ASSERT_GT(dist.size(), 9 * 1000u);
+  EXPECT_LE(Median(dist), 0.001);
+  // Already on the table: left where it is.
+  EXPECT_TRUE(PlaceOnTable(MakeMug(), "auto").isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_FALSE(PlaceOnTable(mesh, "never").translation().any());
+}
+
 std::string ReadBytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;
