@@ -21,11 +21,13 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   const auto infos = DescribeOptions(ObjectsOptions{});
   AddCommonFlags(app, common);
   AddOptionFlag(app, common, "--spec", "spec", infos);
-  AddOptionFlag(app, common, "--only", "only", infos);
+  auto only = std::make_shared<std::vector<std::string>>();
+  app->add_option("--only", *only, "only these spec names (comma-separated or repeated)")->delimiter(',');
   DescribeOptionsInHelp(app, infos);
   return [=]() -> int {
     ObjectsOptions opts;
     ResolveOptions(*common, &opts);
+    if (!only->empty()) opts.only = *only;
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
     const fs::path spec_file = FindObjectSpecFile(opts.spec);
     std::vector<ObjectSpec> specs = LoadObjectSpecs(spec_file);
