@@ -558,7 +558,30 @@ struct Trial {
     slider[1]->setTargetLinMotorVelocity(btScalar(v1));
   }
 
-  void Step() { w.world->stepSimulation(btScalar(o.time_step_s), 0); }
+  /// Soft-finger torsional friction, which Bullet's point contacts lack (measured: a box held off
+  /// its centre pivots between the pads at a third of the torque a pad patch holds; Bullet's own
+  /// spinning friction locks at any setting). Before each step, the object's spin relative to each
+  /// touching pad about the closing axis is removed up to mu * grip force * pad_torsion_m * dt.
+  void ApplyPadTorsion() {
+    if (o.pad_torsion_m <= 0) return;
+    const double mu = gripper.friction * o.object_friction;
+    const double limit = mu * force_n * o.pad_torsion_m * o.time_step_s;
+    const btVector3 n = palm->getWorldTransform().getBasis().getColumn(1);  // closing axis
+    const btVector3 inv_i_n = body->getInvInertiaTensorWorld() * n;
+    const double k_inv = n.dot(inv_i_n);
+    if (k_inv <= 0) return;
+    for (int k = 0; k < 2; ++k) {
+      if (!Touches(finger[k], body)) continue;
+      const double w_rel = (body->getAngularVelocity() - finger[k]->getAngularVelocity()).dot(n);
+      const double J = std::clamp(w_rel / k_inv, -limit, limit);
+      body->applyTorqueImpulse(-btScalar(J) * n);
+    }
+  }
+
+  void Step() {
+    ApplyPadTorsion();
+    w.world->stepSimulation(btScalar(o.time_step_s), 0);
+  }
 
   bool Touches(const btRigidBody* a, const btRigidBody* b, double within = 0.002) {
     return MinContactDistance(w.dispatcher.get(), a, b) < within;

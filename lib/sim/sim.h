@@ -62,6 +62,9 @@ struct SimOptions {
   double margin_m = 0.001;           ///< convex collision margin of the object's shapes (m)
   double object_friction = 0.8;      ///< Coulomb friction of the object's surface (pads use the gripper's)
   double table_friction = 0.5;
+  /// Soft-finger torsional friction of the pads: a twist about the contact normal is resisted up to
+  /// pad_torsion_m x friction x normal force (m), as in the planner's contact model. 0 = none.
+  double pad_torsion_m = 0.005;
   double approach_m = 0.20;          ///< pre-grasp distance back along the approach axis (m)
   double approach_speed_m_s = 0.5;
   double close_time_s = 0.4;         ///< time allowed for the pads to close and settle (s)

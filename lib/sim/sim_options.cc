@@ -41,6 +41,8 @@ void SimOptions::Serialize(OptionsVisitor* v) {
   v->Visit("margin_m", &margin_m, "convex collision margin of the object's shapes (m), in [0, 0.01)");
   v->Visit("object_friction", &object_friction, "friction coefficient of the object's surface, >= 0");
   v->Visit("table_friction", &table_friction, "friction coefficient of the table, >= 0");
+  v->Visit("pad_torsion_m", &pad_torsion_m,
+           "soft-finger torsional friction radius of the pads (m): twist resisted up to this x mu x normal force, >= 0");
   v->Visit("approach_m", &approach_m, "pre-grasp distance back along the approach axis (m), >= 0");
   v->Visit("approach_speed_m_s", &approach_speed_m_s, "approach speed (m/s), > 0");
   v->Visit("close_time_s", &close_time_s, "time for the pads to close and settle (s), > 0");
@@ -70,6 +72,7 @@ std::string SimOptions::Check() const {
   if (!(nonneg(margin_m) && margin_m < 0.01)) return "margin_m must be in [0, 0.01)";
   if (!nonneg(object_friction) || !nonneg(table_friction)) return "frictions must be >= 0";
   if (!nonneg(approach_m)) return "approach_m must be >= 0";
+  if (!(nonneg(pad_torsion_m) && pad_torsion_m < 0.05)) return "pad_torsion_m must be in [0, 0.05)";
   if (!pos(approach_speed_m_s) || !pos(lift_speed_m_s)) return "speeds must be > 0";
   if (!pos(close_time_s)) return "close_time_s must be > 0";
   if (!pos(lift_m)) return "lift_m must be > 0";

@@ -178,6 +178,24 @@ TEST(Sim, ShakeDropsAnOffCentreGrasp) {
   EXPECT_TRUE(r[1].reason == "dropped_while_shaking" || r[1].reason == "slipped") << r[1].reason;
 }
 
+// A bar held off its centre twists between the pads once gravity's torque exceeds what the pads'
+// torsional friction holds (about 2 x mu x force x pad_torsion_m plus the point contacts' share).
+TEST(Sim, TorsionalFrictionOfThePads) {
+  const GripperModel g = Gripper();
+  SimObjectOptions oo;
+  oo.mass_kg = 0.3;
+  const SimObject bar = MakeSimObject(sim_test::MakeBox({0.04, 0.40, 0.05}), oo);
+  SimOptions so;
+  so.force_n = 20;
+  // 0.3 kg at 4 cm: 0.12 N m (holds); at 10 cm: 0.29 N m (twists out).
+  const auto r = SimulateGrasps(bar, Records({TopDown({0, 0.04, 0.04}, {1, 0, 0}), TopDown({0, 0.10, 0.04}, {1, 0, 0})}),
+                                g, so, 1, 2);
+  EXPECT_TRUE(r[0].success) << r[0].reason;
+  EXPECT_FALSE(r[1].success);
+  so.pad_torsion_m = 0;  // Bullet's point contacts alone hold too little
+  EXPECT_FALSE(SimulateGrasps(bar, Records({TopDown({0, 0.04, 0.04}, {1, 0, 0})}), g, so, 1, 1)[0].success);
+}
+
 TEST(Sim, MeshesItDidNotMake) {
   // An open box (top face missing): mass from its hull, still graspable.
   TriMesh open = sim_test::MakeBox({0.05, 0.10, 0.10}, 1);

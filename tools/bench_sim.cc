@@ -1,0 +1,232 @@
+// Physics benchmarks (lib/sim): trials per second on a box and on a mug-like concave mesh, and the
+// agreement between the planner's epsilon > 0 and "lifts in simulation" over planned and random
+// grasps (when the build has the grasps and objects stages).
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "bench.h"
+#include "core/json_io.h"
+#include "core/random.h"
+#include "gripper/gripper.h"
+#include "sim/sim.h"
+#include "sim/test_shapes.h"
+#ifdef GF_SIM_HAVE_OBJECTS
+#include "objects/objects.h"
+#endif
+#ifdef GF_SIM_HAVE_GRASPS
+#include "grasps/grasps.h"
+#endif
+
+namespace gf::cli {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Eigen::Isometry3d TopDown(const Eigen::Vector3d& p, double yaw) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d approach(0, 0, -1), closing(std::cos(yaw), std::sin(yaw), 0);
+  T.linear().col(0) = closing.cross(approach);
+  T.linear().col(1) = closing;
+  T.linear().col(2) = approach;
+  T.translation() = p;
+  return T;
+}
+
+TriMesh BenchBox() {
+#ifdef GF_SIM_HAVE_OBJECTS
+  return MakeYcbBox("cracker");
+#else
+  return sim_test::MakeBox({0.060, 0.158, 0.210});
+#endif
+}
+
+TriMesh BenchMug() {
+#ifdef GF_SIM_HAVE_OBJECTS
+  return MakeMug(MugParams{});
+#else
+  return sim_test::MakeCup();
+#endif
+}
+
+/// Trials per second of top-down grasps near the centre of `mesh` (a mix of lifts and failures, as
+/// a planner's output would be), with `threads` threads.
+double TrialsPerSecond(const SimObject& object, const GripperModel& gripper, int n, int threads, double z_grasp,
+                       double r_xy, int* successes) {
+  std::vector<GraspRecord> grasps(n);
+  Rng rng(1, {77});
+  for (auto& g : grasps) {
+    const double a = rng.Uniform(0, 2 * M_PI), r = rng.Uniform(0, r_xy);
+    g.T_obj_grasp = TopDown({r * std::cos(a), r * std::sin(a), z_grasp}, rng.Uniform(-0.2, 0.2));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto res = SimulateGrasps(object, grasps, gripper, SimOptions{}, 0, threads);
+  const double s = Seconds(t0);
+  *successes = 0;
+  for (const auto& r : res) *successes += r.success;
+  return n / s;
+}
+
+bool RunSpeed(const BenchContext& c) {
+  const GripperModel gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  bool ok = true;
+  const int threads = c.threads > 0 ? c.threads : 2;
+  {
+    SimObjectOptions oo;
+    oo.mass_kg = 0.411;
+    const SimObject box = MakeSimObject(BenchBox(), oo);
+    const int n = c.quick ? 20 : 400;
+    int lifts = 0;
+    const double one = TrialsPerSecond(box, gripper, c.quick ? 10 : 100, 1, 0.185, 0.01, &lifts);
+    const double rate = TrialsPerSecond(box, gripper, n, threads, 0.185, 0.01, &lifts);
+    ReportFigure("box trial, 1 thread", 1000.0 / one, "ms");
+    ReportFigure("box lifts", double(lifts) / n, "fraction");
+    ok &= ReportFigure("box trials per second (" + std::to_string(threads) + " threads)", rate, "1/s", ">=", 100);
+  }
+  {
+    SimObjectOptions oo;
+    oo.mass_kg = 0.35;
+    const auto t0 = std::chrono::steady_clock::now();
+    const SimObject mug = MakeSimObject(BenchMug(), oo);
+    ReportFigure("mug preparation (" + mug.collision + ", " + std::to_string(mug.convex_parts.size()) + " parts)",
+                 Seconds(t0) * 1000, "ms");
+    // Rim grasps all round the rim, closing radially (one pad inside the cup).
+    const int n = c.quick ? 8 : 120;
+    const MugParams mp;
+    std::vector<GraspRecord> grasps(n);
+    for (int i = 0; i < n; ++i) {
+      const double a = M_PI * (0.25 + 1.5 * i / n);  // away from the handle at +x
+      const double r = mp.outer_radius_m - 0.5 * mp.wall_m;
+      grasps[i].T_obj_grasp = TopDown({r * std::cos(a), r * std::sin(a), mp.height_m - 0.015}, a);
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    const auto res = SimulateGrasps(mug, grasps, gripper, SimOptions{}, 0, threads);
+    const double rate = n / Seconds(t1);
+    int lifts = 0;
+    for (const auto& r : res) lifts += r.success;
+    ReportFigure("mug rim lifts", double(lifts) / n, "fraction");
+    ok &= ReportFigure("mug trials per second (" + std::to_string(threads) + " threads)", rate, "1/s", ">=", 20);
+  }
+  return ok;
+}
+
+#if defined(GF_SIM_HAVE_GRASPS) && defined(GF_SIM_HAVE_OBJECTS)
+/// Confusion matrix of the planner's "epsilon > 0" against "lifts in simulation", on planned grasps
+/// and random approach poses over several objects; written to <work>/sim_agreement.json.
+bool RunAgreement(const BenchContext& c) {
+  const GripperModel gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  struct Obj {
+    std::string name;
+    TriMesh mesh;
+    double mass;
+  };
+  std::vector<Obj> objects;
+  for (const auto& n : YcbBoxNames()) objects.push_back({n, MakeYcbBox(n), YcbBoxMassKg(n)});
+  objects.push_back({"mug", MakeMug(MugParams{}), 0.35});
+  objects.push_back({"can", MakeCylinder(0.033, 0.12), 0.35});
+  if (c.quick) objects.resize(2);
+  const int planned_per_object = c.quick ? 5 : 40, random_per_object = c.quick ? 10 : 60;
+  long counts[2][2] = {{0, 0}, {0, 0}};  // [epsilon > 0][lifts]
+  long by_source[2][2][2] = {};          // [planned][eps>0][lifts]
+  nlohmann::json per_object = nlohmann::json::object();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t oi = 0; oi < objects.size(); ++oi) {
+    const auto& o = objects[oi];
+    GraspPlanOptions plan_opts;
+    plan_opts.count = planned_per_object;
+    plan_opts.antipodal_samples = 400;
+    plan_opts.approach_samples = 40;
+    plan_opts.anneal.starts = 4;
+    plan_opts.anneal.steps = 40;
+    plan_opts.robust_samples = 0;
+    std::vector<Eigen::Isometry3d> poses;
+    std::vector<double> eps;
+    std::vector<int> planned;
+    try {
+      const auto plan = PlanGrasps(o.mesh, gripper, plan_opts, 1, c.threads);
+      for (const auto& g : plan.grasps) {
+        poses.push_back(g.T_obj_grasp);
+        eps.push_back(g.quality.force_closure ? g.quality.epsilon : 0.0);
+        planned.push_back(1);
+      }
+    } catch (const std::exception&) {
+    }
+    // Random approach poses: a direction toward the centre, the tool origin 0-4 cm inside the first
+    // hit, a random turn about the approach; the evaluator re-centres a pose it can close on.
+    GraspEvaluator evaluator(o.mesh, gripper, plan_opts);
+    Rng rng(2, {oi});
+    const Eigen::Vector3d centre = evaluator.object().center;
+    for (int i = 0; i < random_per_object; ++i) {
+      Eigen::Vector3d dir = rng.UnitVector();
+      if (dir.z() > 0.3) dir.z() = -dir.z();  // from above or the side: the table blocks from below
+      const Eigen::Vector3d start = centre - 0.5 * dir;
+      const double t = evaluator.RayCast(start, dir, 0, 1.0);
+      const Eigen::Vector3d hit = t > 0 ? Eigen::Vector3d(start + t * dir) : centre;
+      const Eigen::Vector3d z = dir;
+      Eigen::Vector3d y = z.unitOrthogonal();
+      const double turn = rng.Uniform(0, M_PI);
+      y = Eigen::AngleAxisd(turn, z) * y;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear().col(0) = y.cross(z);
+      T.linear().col(1) = y;
+      T.linear().col(2) = z;
+      T.translation() = hit + rng.Uniform(0.0, 0.04) * dir;
+      const GraspCandidate cand = evaluator.Evaluate(T);
+      poses.push_back(cand.ok() ? cand.T_obj_grasp : T);
+      eps.push_back(cand.ok() && cand.quality.force_closure ? cand.quality.epsilon : 0.0);
+      planned.push_back(0);
+    }
+    SimObjectOptions oo;
+    oo.mass_kg = o.mass;
+    const SimObject object = MakeSimObject(o.mesh, oo);
+    std::vector<GraspRecord> recs(poses.size());
+    for (size_t i = 0; i < poses.size(); ++i) recs[i].T_obj_grasp = poses[i];
+    const auto res = SimulateGrasps(object, recs, gripper, SimOptions{}, 0, c.threads);
+    long m[2][2] = {{0, 0}, {0, 0}};
+    for (size_t i = 0; i < res.size(); ++i) {
+      const int e = eps[i] > 0, l = res[i].success;
+      ++counts[e][l];
+      ++m[e][l];
+      ++by_source[planned[i]][e][l];
+    }
+    per_object[o.name] = {{"grasps", res.size()},
+                          {"eps_pos_lift", m[1][1]}, {"eps_pos_fail", m[1][0]},
+                          {"eps_zero_lift", m[0][1]}, {"eps_zero_fail", m[0][0]}};
+  }
+  const long total = counts[0][0] + counts[0][1] + counts[1][0] + counts[1][1];
+  ReportFigure("grasps compared", double(total), "");
+  ReportFigure("eps>0 & lifts", double(counts[1][1]), "");
+  ReportFigure("eps>0 & fails", double(counts[1][0]), "");
+  ReportFigure("eps=0 & lifts", double(counts[0][1]), "");
+  ReportFigure("eps=0 & fails", double(counts[0][0]), "");
+  const double agree = total ? double(counts[1][1] + counts[0][0]) / total : 0;
+  const double precision = counts[1][1] + counts[1][0] ? double(counts[1][1]) / (counts[1][1] + counts[1][0]) : 0;
+  ReportFigure("agreement", agree, "fraction");
+  ReportFigure("P(lifts | eps>0)", precision, "fraction");
+  ReportFigure("planned grasps lifting", by_source[1][1][1] + by_source[1][0][1], "");
+  ReportFigure("agreement run time", Seconds(t0), "s");
+  nlohmann::json j = {{"confusion", {{"eps_pos_lift", counts[1][1]}, {"eps_pos_fail", counts[1][0]},
+                                     {"eps_zero_lift", counts[0][1]}, {"eps_zero_fail", counts[0][0]}}},
+                      {"agreement", agree},
+                      {"precision", precision},
+                      {"planned", {{"eps_pos_lift", by_source[1][1][1]}, {"eps_pos_fail", by_source[1][1][0]},
+                                   {"eps_zero_lift", by_source[1][0][1]}, {"eps_zero_fail", by_source[1][0][0]}}},
+                      {"random", {{"eps_pos_lift", by_source[0][1][1]}, {"eps_pos_fail", by_source[0][1][0]},
+                                  {"eps_zero_lift", by_source[0][0][1]}, {"eps_zero_fail", by_source[0][0][0]}}},
+                      {"objects", per_object}};
+  std::filesystem::create_directories(c.work_dir);
+  WriteJsonFile(std::filesystem::path(c.work_dir) / "sim_agreement.json", j);
+  return c.quick || total >= 500;
+}
+#endif
+
+}  // namespace
+GF_REGISTER_BENCH("sim", "physics trials per second: a YCB box (>= 100/s) and a mug (>= 20/s)", RunSpeed);
+#if defined(GF_SIM_HAVE_GRASPS) && defined(GF_SIM_HAVE_OBJECTS)
+GF_REGISTER_BENCH("sim_agreement",
+                  "confusion matrix of epsilon > 0 against lifting in simulation (planned + random grasps)",
+                  RunAgreement);
+#endif
+}  // namespace gf::cli
