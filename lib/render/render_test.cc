@@ -20,8 +20,16 @@ namespace fs = std::filesystem;
 namespace gf {
 namespace {
 
+fs::path TestRoot() { return fs::temp_directory_path() / ("gf_render_test_" + std::to_string(::getpid())); }
+
+// Captures are tens of MB: remove them when the test binary ends.
+struct CleanUp : ::testing::Environment {
+  void TearDown() override { fs::remove_all(TestRoot()); }
+};
+const auto* const kCleanUp = ::testing::AddGlobalTestEnvironment(new CleanUp);
+
 fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("gf_render_test_" + std::to_string(::getpid())) / name;
+  const fs::path p = TestRoot() / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
