@@ -468,7 +468,8 @@ def sphere_points(b, n, generator=None):
 
 def chamfer(a, b):
     """Symmetric Chamfer distance (mean squared nearest distances both ways), per batch item."""
-    d = torch.cdist(a, b) ** 2
+    # |a|^2 + |b|^2 - 2 a.b by one batched product: torch.cdist's backward is ~50x slower on CPU.
+    d = (a.pow(2).sum(2, keepdim=True) + b.pow(2).sum(2).unsqueeze(1) - 2 * torch.bmm(a, b.transpose(1, 2))).clamp_min(0)
     return d.min(2).values.mean(1) + d.min(1).values.mean(1)
 
 

@@ -59,7 +59,11 @@ def main():
     def step_loss(m, batch, gen):
         theta = m(*batch["inputs"])
         pts = gn.sphere_points(theta.shape[0], args.points, gen).to(theta.device)
-        return gn.chamfer(gn.hof_apply(theta, pts, layers), batch["target"]).mean()
+        tgt = batch["target"]
+        if tgt.shape[1] > args.points:  # a fresh subset of the targets too: the cost is points x targets
+            sel = torch.randperm(tgt.shape[1], generator=gen)[:args.points].to(tgt.device)
+            tgt = tgt[:, sel]
+        return gn.chamfer(gn.hof_apply(theta, pts, layers), tgt).mean()
 
     dev = torch.device(args.device)
     eval_gen = torch.Generator().manual_seed(12345)

@@ -224,7 +224,12 @@ RgbdImage LoadRgbdImage(const fs::path& gray, const fs::path& depth, const fs::p
   im.depth = ReadDepthImage(depth, camera);
   im.mask = ReadMaskImage(mask, camera);
   if (!(depth_scale > 0) || !std::isfinite(depth_scale)) throw InputError(depth, "depth_scale must be > 0");
-  CheckRgbdImage(im);
+  try {
+    CheckRgbdImage(im);
+  } catch (const InputError& e) {
+    if (e.reason().rfind("empty mask", 0) == 0) throw InputError(mask, e.reason());
+    throw;
+  }
   return im;
 }
 
