@@ -326,6 +326,7 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // 4x4 tiles of neighbouring pixels
   const float inf = std::numeric_limits<float>::infinity();
   const int tiles_x = (K.width + kTile - 1) / kTile, tiles_y = (K.height + kTile - 1) / kTile;
   for (int ty = 0; ty < tiles_y; ++ty) {
