@@ -11,6 +11,9 @@
 #include "core/json_io.h"
 #include "io/mesh_io.h"
 #include "sim/test_shapes.h"
+#include "sim/validate_labels.h"
+#include "core/transform.h"
+#include "core/random.h"
 #ifdef GF_HAVE_OBJECTS
 #include "objects/objects.h"
 #endif
@@ -273,6 +276,59 @@ TEST(Sim, Command) {
                        .c_str());
   EXPECT_EQ(WEXITSTATUS(rc), 3);
   EXPECT_FALSE(fs::exists(dir / "flat_sim.json"));
+}
+
+// validate-labels on a synthetic manifest: consistent labels pass (exit 0); a label whose grasp was
+// not moved with its camera (a typical augmentation bug) is found and the command exits 1.
+TEST(Sim, ValidateLabels) {
+  const fs::path dir = fs::path(GF_BINARY_DIR) / "sim_test_labels";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  SaveMesh(dir / "mesh.ply", sim_test::MakeBox({0.05, 0.12, 0.10}));
+  const Eigen::Isometry3d T_obj_grasp = TopDown({0, 0, 0.075}, {1, 0, 0});
+  auto write = [&](const fs::path& file, bool with_bug) {
+    std::ofstream out(file);
+    Rng rng(5);
+    for (int i = 0; i < 12; ++i) {
+      // A camera 0.6 m away looking at the object from a random direction above the table.
+      Eigen::Vector3d eye = rng.UnitVector();
+      eye.z() = std::abs(eye.z()) + 0.2;
+      const Eigen::Isometry3d T_obj_cam = LookAt(0.6 * eye.normalized(), {0, 0, 0.05}, {0, 0, 1});
+      const Eigen::Isometry3d T_cam_obj = T_obj_cam.inverse();
+      Eigen::Isometry3d T_cam_grasp = T_cam_obj * T_obj_grasp;
+      if (with_bug && i == 7) T_cam_grasp = T_obj_cam.inverse() * Eigen::Translation3d(0, 0.1, 0) * T_obj_grasp;
+      nlohmann::json j = {{"id", "s" + std::to_string(i)}, {"object", "box"}, {"T_cam_obj", TransformToJson(T_cam_obj)},
+                          {"T_cam_grasp", TransformToJson(T_cam_grasp)}, {"T_obj_grasp", TransformToJson(T_obj_grasp)},
+                          {"gripper", "robotiq_2f85"}, {"mesh", "mesh.ply"}};
+      out << j.dump() << "\n";
+    }
+  };
+  write(dir / "manifest.jsonl", false);
+  write(dir / "buggy.jsonl", true);
+  const auto samples = ReadLabelManifest(dir / "buggy.jsonl");
+  ASSERT_EQ(samples.size(), 12u);
+  std::map<std::string, SimObject> objects{{"box", MakeSimObject(sim_test::MakeBox({0.05, 0.12, 0.10}))}};
+  std::map<std::string, GripperModel> grippers{{"robotiq_2f85", Gripper()}};
+  const auto r = ValidateLabels(samples, objects, grippers, ValidateLabelsOptions{}, 0, 2);
+  EXPECT_FALSE(r.consistent);
+  ASSERT_EQ(r.objects.size(), 1u);
+  EXPECT_EQ(r.objects[0].successes, 11u);
+  EXPECT_EQ(r.objects[0].trials, 2u);  // identical labels share one trial
+  EXPECT_TRUE(r.samples[7].pose_outlier);
+  EXPECT_NEAR(r.samples[7].pose_error_m, 0.1, 1e-6);
+  EXPECT_EQ(r.samples[7].reason, "nothing_between_pads");
+
+  const std::string exe = std::string(GF_BINARY_DIR) + "/bin/graspforge validate-labels --quiet --labels ";
+  int rc = std::system((exe + dir.string() + " --out " + (dir / "report.json").string() + " > /dev/null").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 0);
+  EXPECT_TRUE(ReadJsonFile(dir / "report.json")["consistent"].get<bool>());
+  rc = std::system((exe + (dir / "buggy.jsonl").string() + " > /dev/null 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 1);
+  // A manifest line that is not rigid: exit 3.
+  std::ofstream(dir / "bad.jsonl") << R"({"id": "x", "object": "box", "T_cam_obj": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_cam_grasp": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "mesh": "mesh.ply"})"
+                                   << "\n";
+  rc = std::system((exe + (dir / "bad.jsonl").string() + " > /dev/null 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 3);
 }
 
 }  // namespace

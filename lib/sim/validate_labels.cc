@@ -1,0 +1,165 @@
+#include "sim/validate_labels.h"
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/transform.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+
+void ValidateLabelsOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("sim", &sim, "the simulation of each label (as graspforge sim)");
+  v->Visit("pose_tolerance_m", &pose_tolerance_m, "labels of one object whose grasp differs by more are bugs (m), > 0");
+  v->Visit("pose_tolerance_deg", &pose_tolerance_deg, "same for rotation (deg), > 0");
+}
+
+std::string ValidateLabelsOptions::Check() const {
+  if (auto why = sim.Check(); !why.empty()) return why;
+  if (!(pose_tolerance_m > 0) || !(pose_tolerance_deg > 0)) return "pose tolerances must be > 0";
+  return {};
+}
+
+std::vector<LabelSample> ReadLabelManifest(const fs::path& manifest) {
+  std::ifstream in(manifest);
+  if (!in) throw InputError(manifest, "cannot open the manifest");
+  std::vector<LabelSample> out;
+  std::string line;
+  int number = 0;
+  const fs::path dir = manifest.parent_path();
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = "line " + std::to_string(number) + ": ";
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const std::exception& e) {
+      throw InputError(manifest, where + "not JSON (" + e.what() + ")");
+    }
+    LabelSample s;
+    try {
+      s.id = j.at("id").is_string() ? j.at("id").get<std::string>() : j.at("id").dump();
+      s.object = j.at("object").get<std::string>();
+      s.T_cam_obj = TransformFromJson(j.at("T_cam_obj"));
+      s.T_cam_grasp = TransformFromJson(j.at("T_cam_grasp"));
+      if (j.contains("T_robot_cam")) s.T_robot_cam = TransformFromJson(j.at("T_robot_cam"));
+      if (j.contains("T_obj_grasp")) s.T_obj_grasp = TransformFromJson(j.at("T_obj_grasp"));
+      if (j.contains("gripper") && j["gripper"].is_string()) s.gripper = j["gripper"].get<std::string>();
+      if (j.contains("mesh") && j["mesh"].is_string()) s.mesh = dir / j["mesh"].get<std::string>();
+    } catch (const std::exception& e) {
+      throw InputError(manifest, where + e.what());
+    }
+    out.push_back(std::move(s));
+  }
+  if (out.empty()) throw InputError(manifest, "no samples");
+  return out;
+}
+
+namespace {
+
+struct Trial {
+  std::string object, gripper;
+  Eigen::Isometry3d T_obj_grasp;
+  std::optional<Eigen::Matrix3d> R_world_obj;  // gravity tilted against the object frame
+  TrialResult result;
+};
+
+}  // namespace
+
+ValidateLabelsResult ValidateLabels(const std::vector<LabelSample>& samples,
+                                    const std::map<std::string, SimObject>& objects,
+                                    const std::map<std::string, GripperModel>& grippers,
+                                    const ValidateLabelsOptions& options, uint64_t seed, int threads,
+                                    const ProgressFn& progress) {
+  if (auto why = options.Check(); !why.empty()) throw UsageError(why);
+  ValidateLabelsResult result;
+  result.samples.resize(samples.size());
+  std::map<std::string, Eigen::Isometry3d> reference;
+  std::vector<Trial> trials;
+  std::vector<size_t> trial_of(samples.size());
+  const double tol_rad = options.pose_tolerance_deg * M_PI / 180;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const LabelSample& s = samples[i];
+    if (!objects.count(s.object)) throw InputError(s.mesh, "no mesh for object '" + s.object + "'");
+    if (!grippers.count(s.gripper)) throw InputError(s.gripper, "no gripper for sample " + s.id);
+    const Eigen::Isometry3d T_obj_grasp = s.T_cam_obj.inverse() * s.T_cam_grasp;
+    if (!reference.count(s.object)) reference[s.object] = s.T_obj_grasp ? *s.T_obj_grasp : T_obj_grasp;
+    const Eigen::Isometry3d& ref = reference[s.object];
+    LabelCheck& c = result.samples[i];
+    c.id = s.id;
+    c.object = s.object;
+    c.pose_error_m = (T_obj_grasp.translation() - ref.translation()).norm();
+    c.pose_error_deg = RotationAngle(T_obj_grasp.linear(), ref.linear()) * 180 / M_PI;
+    c.pose_outlier = c.pose_error_m > options.pose_tolerance_m || c.pose_error_deg > options.pose_tolerance_deg;
+    std::optional<Eigen::Matrix3d> R_world_obj;
+    if (s.T_robot_cam) {
+      const Eigen::Matrix3d R = (*s.T_robot_cam * s.T_cam_obj).linear();
+      // Only a tilt matters: a turn about the vertical leaves the physics unchanged.
+      if (std::acos(std::clamp(R.row(2).dot(Eigen::RowVector3d::UnitZ()), -1.0, 1.0)) > M_PI / 180) R_world_obj = R;
+    }
+    // Samples within the tolerance of an earlier trial (same object, gripper, gravity) share it.
+    size_t t = 0;
+    for (; t < trials.size(); ++t) {
+      const Trial& tr = trials[t];
+      if (tr.object != s.object || tr.gripper != s.gripper || tr.R_world_obj.has_value() != R_world_obj.has_value())
+        continue;
+      if (R_world_obj && RotationAngle(*tr.R_world_obj, *R_world_obj) > M_PI / 180) continue;
+      if ((tr.T_obj_grasp.translation() - T_obj_grasp.translation()).norm() <= 0.5 * options.pose_tolerance_m &&
+          RotationAngle(tr.T_obj_grasp.linear(), T_obj_grasp.linear()) <= 0.5 * tol_rad)
+        break;
+    }
+    if (t == trials.size()) trials.push_back({s.object, s.gripper, T_obj_grasp, R_world_obj, {}});
+    trial_of[i] = t;
+  }
+  std::atomic<size_t> done{0};
+  ParallelFor(trials.size(), threads, [&](size_t t) {
+    Trial& tr = trials[t];
+    const GripperModel& gripper = grippers.at(tr.gripper);
+    // One generator per object: identical labels get identical trials.
+    const uint64_t id = HashString(tr.object);
+    if (tr.R_world_obj) {
+      // Gravity along -z of the robot: simulate the object turned into the robot's orientation.
+      const SimObject& base = objects.at(tr.object);
+      TriMesh turned = base.mesh;
+      Eigen::Isometry3d R = Eigen::Isometry3d::Identity();
+      R.linear() = *tr.R_world_obj;
+      turned.Transform(R);
+      SimObjectOptions oo = options.sim.object;
+      oo.mass_kg = base.mass.mass_kg;
+      const SimObject object = MakeSimObject(turned, oo);
+      tr.result = SimulateGrasp(object, R * tr.T_obj_grasp, gripper, options.sim, seed, id);
+    } else {
+      tr.result = SimulateGrasp(objects.at(tr.object), tr.T_obj_grasp, gripper, options.sim, seed, id);
+    }
+    Report(progress, ++done, trials.size(), "validate-labels");
+  });
+  std::map<std::string, ObjectLabelSummary> summary;
+  std::map<std::string, std::map<bool, size_t>> outcomes;
+  for (size_t t = 0; t < trials.size(); ++t) ++summary[trials[t].object].trials;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    LabelCheck& c = result.samples[i];
+    const TrialResult& r = trials[trial_of[i]].result;
+    c.success = r.success;
+    c.reason = r.reason;
+    ObjectLabelSummary& o = summary[c.object];
+    o.object = c.object;
+    ++o.samples;
+    o.successes += c.success;
+    o.pose_outliers += c.pose_outlier;
+    ++outcomes[c.object][c.success];
+  }
+  for (auto& [name, o] : summary) {
+    o.consistent = o.pose_outliers == 0 && outcomes[name].size() == 1;
+    result.consistent &= o.consistent;
+    result.objects.push_back(o);
+  }
+  return result;
+}
+
+}  // namespace gf

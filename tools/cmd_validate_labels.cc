@@ -1,0 +1,155 @@
+// `graspforge validate-labels`: executes every label of a labels folder (or merged dataset) in the
+// simulator (lib/sim) and reports the success rate per object; since all labels of an object derive
+// from one exemplar, any disagreement between them is reported as a label bug (exit 1).
+#include <cstdio>
+
+#include "cli.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/transform.h"
+#include "gripper/gripper.h"
+#include "io/mesh_io.h"
+#include "sim/validate_labels.h"
+
+namespace fs = std::filesystem;
+
+namespace gf::cli {
+namespace {
+
+struct Flags {
+  std::string labels, mesh, meshes, gripper, out, robot_cam;
+  double scale = 1.0;
+  std::string up = "z";
+};
+
+fs::path FindMeshIn(const fs::path& dir, const std::string& object) {
+  for (const char* ext : {".ply", ".obj", ".stl", ".off", ".glb"}) {
+    std::error_code ec;
+    if (fs::is_regular_file(dir / (object + ext), ec)) return dir / (object + ext);
+    if (fs::is_regular_file(dir / object / (std::string("mesh") + ext), ec)) return dir / object / (std::string("mesh") + ext);
+  }
+  throw InputError(dir, "no mesh for object '" + object + "' (<object>.ply or <object>/mesh.ply)");
+}
+
+std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
+  auto f = std::make_shared<Flags>();
+  app->add_option("--labels", f->labels, "labels folder (or merged dataset) with manifest.jsonl, or the manifest")
+      ->required();
+  app->add_option("--mesh", f->mesh, "the object's mesh, for every sample [default: each sample's own mesh]");
+  app->add_option("--meshes", f->meshes, "folder of meshes, <object>.ply or <object>/mesh.ply");
+  app->add_option("--gripper", f->gripper, "gripper name or YAML file [default: each sample's gripper]");
+  app->add_option("--robot-cam", f->robot_cam,
+                  "JSON file with T_robot_cam (gravity along -z of the robot) for samples that carry none");
+  app->add_option("--out", f->out, "write the full report (every sample) to this JSON file");
+  app->add_option("--scale", f->scale, "multiplies --mesh/--meshes coordinates (0.01 for centimetres)")
+      ->capture_default_str();
+  app->add_option("--up", f->up, "up axis of --mesh/--meshes: z or y")->capture_default_str();
+  const auto infos = DescribeOptions(ValidateLabelsOptions{});
+  AddCommonFlags(app, common);
+  AddOptionFlag(app, common, "--mass", "sim.object.mass_kg", infos);
+  AddOptionFlag(app, common, "--density", "sim.object.density_kg_m3", infos);
+  DescribeOptionsInHelp(app, infos);
+  return [=]() -> int {
+    ValidateLabelsOptions opts;
+    ResolveOptions(*common, &opts);
+    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+    MeshLoadOptions user_load;
+    user_load.scale = f->scale;
+    user_load.up = f->up;
+    if (auto why = user_load.Check(); !why.empty()) throw UsageError(why);
+    fs::path manifest(f->labels);
+    std::error_code ec;
+    if (fs::is_directory(manifest, ec)) manifest /= "manifest.jsonl";
+    std::vector<LabelSample> samples = ReadLabelManifest(manifest);
+    if (!f->robot_cam.empty()) {
+      const nlohmann::json j = ReadJsonFile(f->robot_cam);
+      Eigen::Isometry3d T;
+      try {
+        T = TransformFromJson(j.at("T_robot_cam"));
+      } catch (const std::exception& e) {
+        throw InputError(f->robot_cam, std::string("T_robot_cam: ") + e.what());
+      }
+      for (auto& s : samples)
+        if (!s.T_robot_cam) s.T_robot_cam = T;
+    }
+    // One SimObject per object, one gripper per name.
+    std::map<std::string, SimObject> objects;
+    std::map<std::string, GripperModel> grippers;
+    for (auto& s : samples) {
+      if (!f->gripper.empty()) s.gripper = f->gripper;
+      if (!grippers.count(s.gripper))
+        grippers[s.gripper] = LoadGripper(FindGripperFile(s.gripper.empty() ? "robotiq_2f85" : s.gripper));
+      if (objects.count(s.object)) continue;
+      fs::path mesh_file;
+      MeshLoadOptions load;  // a labels folder's own mesh is in metres, z up
+      if (!f->mesh.empty()) {
+        mesh_file = f->mesh;
+        load = user_load;
+      } else if (!f->meshes.empty()) {
+        mesh_file = FindMeshIn(f->meshes, s.object);
+        load = user_load;
+      } else if (!s.mesh.empty()) {
+        mesh_file = s.mesh;
+      } else {
+        throw InputError(manifest, "sample " + s.id + " names no mesh: give --mesh or --meshes");
+      }
+      SimObjectOptions oo = opts.sim.object;
+      try {
+        objects[s.object] = MakeSimObject(LoadMesh(mesh_file, load), oo);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(mesh_file, e.what());
+      }
+    }
+    const ValidateLabelsResult r =
+        ValidateLabels(samples, objects, grippers, opts, common->seed, common->threads, MakeProgressBar(common->quiet));
+
+    size_t ok = 0;
+    for (const auto& c : r.samples) ok += c.success;
+    for (const auto& o : r.objects)
+      std::printf("validate-labels: %-20s %zu/%zu lift (%.1f%%) from %zu distinct grasps%s\n", o.object.c_str(),
+                  o.successes, o.samples, 100.0 * o.successes / std::max<size_t>(1, o.samples), o.trials,
+                  o.consistent ? "" : "  <- LABEL BUG: its samples disagree");
+    size_t listed = 0;
+    for (const auto& c : r.samples) {
+      if (c.success && !c.pose_outlier) continue;
+      if (listed++ < 20)
+        std::printf("  %s %s: %s%s\n", c.object.c_str(), c.id.c_str(), c.success ? "lifts" : c.reason.c_str(),
+                    c.pose_outlier ? (" (grasp " + std::to_string(c.pose_error_m * 1000).substr(0, 6) + " mm / " +
+                                      std::to_string(c.pose_error_deg).substr(0, 5) + " deg off the exemplar)")
+                                         .c_str()
+                                   : "");
+    }
+    if (listed > 20) std::printf("  ... %zu more (see --out)\n", listed - 20);
+    if (!f->out.empty()) {
+      nlohmann::json j;
+      j["consistent"] = r.consistent;
+      j["objects"] = nlohmann::json::array();
+      for (const auto& o : r.objects)
+        j["objects"].push_back({{"object", o.object}, {"samples", o.samples}, {"successes", o.successes},
+                                {"success_rate", double(o.successes) / std::max<size_t>(1, o.samples)},
+                                {"distinct_grasps", o.trials}, {"pose_outliers", o.pose_outliers},
+                                {"consistent", o.consistent}});
+      j["samples"] = nlohmann::json::array();
+      for (const auto& c : r.samples)
+        j["samples"].push_back({{"id", c.id}, {"object", c.object}, {"success", c.success}, {"reason", c.reason},
+                                {"pose_error_m", c.pose_error_m}, {"pose_error_deg", c.pose_error_deg},
+                                {"pose_outlier", c.pose_outlier}});
+      j["manifest"] = manifest.string();
+      j["seed"] = common->seed;
+      const fs::path out(f->out);
+      WriteJsonFile(out, j);
+      WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "validate-labels",
+                           OptionsToYaml(opts), *common);
+    }
+    std::printf("validate-labels: %zu/%zu samples lift over %zu objects%s\n", ok, r.samples.size(), r.objects.size(),
+                r.consistent ? ", labels consistent" : "");
+    if (!r.consistent)
+      throw WorkError("label bug: samples of one object disagree (every label derives from one exemplar)");
+    return 0;
+  };
+}
+
+}  // namespace
+GF_REGISTER_COMMAND("validate-labels", "execute every label in simulation; report success per object and label bugs",
+                    Setup);
+}  // namespace gf::cli
