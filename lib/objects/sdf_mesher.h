@@ -1,4 +1,4 @@
-// Meshing of implicit surfaces (internal to lib/objects): CGAL's surface mesher behind a plain
+// Meshing of implicit surfaces (internal to lib/objects): CGAL Mesh_3 behind a plain
 // interface, so that CGAL stays in sdf_mesher.cc.
 #pragma once
 
