@@ -2,6 +2,7 @@
 // agreement between the planner's epsilon > 0 and "lifts in simulation" over planned and random
 // grasps (when the build has the grasps and objects stages).
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 
@@ -20,6 +21,13 @@
 
 namespace gf::cli {
 namespace {
+
+/// Process CPU time (s): with other work on the machine, wall-clock rates understate the simulator.
+double CpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -54,7 +62,7 @@ TriMesh BenchMug() {
 /// Trials per second of top-down grasps near the centre of `mesh` (a mix of lifts and failures, as
 /// a planner's output would be), with `threads` threads.
 double TrialsPerSecond(const SimObject& object, const GripperModel& gripper, int n, int threads, double z_grasp,
-                       double r_xy, int* successes) {
+                       double r_xy, int* successes, double* cpu_per_trial = nullptr) {
   std::vector<GraspRecord> grasps(n);
   Rng rng(1, {77});
   for (auto& g : grasps) {
@@ -62,8 +70,10 @@ double TrialsPerSecond(const SimObject& object, const GripperModel& gripper, int
     g.T_obj_grasp = TopDown({r * std::cos(a), r * std::sin(a), z_grasp}, rng.Uniform(-0.2, 0.2));
   }
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = CpuSeconds();
   const auto res = SimulateGrasps(object, grasps, gripper, SimOptions{}, 0, threads);
   const double s = Seconds(t0);
+  if (cpu_per_trial) *cpu_per_trial = (CpuSeconds() - c0) / n;
   *successes = 0;
   for (const auto& r : res) *successes += r.success;
   return n / s;
@@ -80,8 +90,11 @@ bool RunSpeed(const BenchContext& c) {
     const int n = c.quick ? 20 : 400;
     int lifts = 0;
     const double one = TrialsPerSecond(box, gripper, c.quick ? 10 : 100, 1, 0.185, 0.01, &lifts);
-    const double rate = TrialsPerSecond(box, gripper, n, threads, 0.185, 0.01, &lifts);
-    ReportFigure("box trial, 1 thread", 1000.0 / one, "ms");
+    double cpu = 0;
+    const double rate = TrialsPerSecond(box, gripper, n, threads, 0.185, 0.01, &lifts, &cpu);
+    ReportFigure("box trial, 1 thread (wall)", 1000.0 / one, "ms");
+    ReportFigure("box trial CPU time", cpu * 1000, "ms");
+    ReportFigure("box trials per second, 2 cores from CPU time", 2.0 / cpu, "1/s");
     ReportFigure("box lifts", double(lifts) / n, "fraction");
     ok &= ReportFigure("box trials per second (" + std::to_string(threads) + " threads)", rate, "1/s", ">=", 100);
   }
@@ -102,8 +115,12 @@ bool RunSpeed(const BenchContext& c) {
       grasps[i].T_obj_grasp = TopDown({r * std::cos(a), r * std::sin(a), mp.height_m - 0.015}, a);
     }
     const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = CpuSeconds();
     const auto res = SimulateGrasps(mug, grasps, gripper, SimOptions{}, 0, threads);
     const double rate = n / Seconds(t1);
+    const double cpu = (CpuSeconds() - c1) / n;
+    ReportFigure("mug trial CPU time", cpu * 1000, "ms");
+    ReportFigure("mug trials per second, 2 cores from CPU time", 2.0 / cpu, "1/s");
     int lifts = 0;
     for (const auto& r : res) lifts += r.success;
     ReportFigure("mug rim lifts", double(lifts) / n, "fraction");
