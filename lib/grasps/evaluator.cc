@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <btBulletCollisionCommon.h>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 
@@ -60,12 +61,17 @@ struct ContactAccum {
 struct SatCallback : btTriangleCallback {
   const Eigen::MatrixX3d* V = nullptr;
   const Eigen::MatrixX3i* F = nullptr;
+  const Eigen::MatrixX4d* spheres = nullptr;  // per triangle: centre, radius
   Eigen::Isometry3d T_box_obj;
   Eigen::Vector3d h;
   ContactAccum* acc = nullptr;  // null: yes/no only
   bool hit = false;
   void processTriangle(btVector3*, int, int index) override {
     if (hit && !acc) return;
+    // Bounding-sphere rejection first: one point transformed instead of three.
+    const Eigen::Vector4d sp = spheres->row(index).transpose();
+    const Eigen::Vector3d c_box = T_box_obj * sp.head<3>();
+    if ((c_box.cwiseAbs() - h).maxCoeff() > sp[3]) return;
     const Eigen::Vector3d a = T_box_obj * V->row((*F)(index, 0)).transpose();
     const Eigen::Vector3d b = T_box_obj * V->row((*F)(index, 1)).transpose();
     const Eigen::Vector3d c = T_box_obj * V->row((*F)(index, 2)).transpose();
@@ -105,7 +111,8 @@ struct GraspEvaluator::Impl {
   GraspObjectInfo info;
   Eigen::MatrixX3d V;
   Eigen::MatrixX3i F;
-  Eigen::MatrixX3d face_normals;  // unit, as the faces are wound (may be inconsistent in a soup)
+  Eigen::MatrixX3d face_normals;
+  Eigen::MatrixX4d tri_spheres;  // bounding sphere of each face: centroid, radius  // unit, as the faces are wound (may be inconsistent in a soup)
   std::vector<float> bt_vertices;
   std::vector<int> bt_indices;
   std::unique_ptr<btTriangleIndexVertexArray> mesh_array;
@@ -113,6 +120,11 @@ struct GraspEvaluator::Impl {
   std::unique_ptr<btStaticPlaneShape> table_shape;
   std::vector<GripperBox> box_layout;  // at the full opening; only the y offsets change with width
   std::vector<std::unique_ptr<btBoxShape>> box_shapes;
+  // The object's convex hull: a box separated from it misses the mesh, found without visiting the
+  // triangles in the box's (often large, for the palm) bounding box.
+  bool have_hull = false;
+  std::vector<Eigen::Vector4d> hull_planes;
+  std::vector<Eigen::Vector3d> hull_vertices;
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
 
@@ -174,14 +186,40 @@ struct GraspEvaluator::Impl {
     const Eigen::Vector3d lo = T_obj_box.translation() - ext, hi = T_obj_box.translation() + ext;
     if ((lo.array() > info.bounds.max().array()).any() || (hi.array() < info.bounds.min().array()).any())
       return false;
+    if (have_hull && SeparatedFromHull(T_obj_box, h)) return false;
     SatCallback cb;
     cb.V = &V;
     cb.F = &F;
+    cb.spheres = &tri_spheres;
     cb.T_box_obj = T_obj_box.inverse();
     cb.h = h;
     cb.acc = acc;
     mesh_shape->processAllTriangles(&cb, Bt(lo), Bt(hi));
     return cb.hit;
+  }
+
+  // Separating axes among the hull's face normals and the box's axes (edge-edge axes skipped: the
+  // test may miss a separation, never invent one).
+  bool SeparatedFromHull(const Eigen::Isometry3d& T_obj_box, const Eigen::Vector3d& h) const {
+    const Eigen::Vector3d c = T_obj_box.translation();
+    const Eigen::Matrix3d R = T_obj_box.linear();
+    for (const auto& pl : hull_planes) {
+      const Eigen::Vector3d n = pl.head<3>();
+      const double r = h.dot((R.transpose() * n).cwiseAbs());
+      if (n.dot(c) + pl[3] - r > 1e-9) return true;
+    }
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d a = R.col(i);
+      const double cc = a.dot(c);
+      double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+      for (const auto& v : hull_vertices) {
+        const double d = a.dot(v);
+        mn = std::min(mn, d);
+        mx = std::max(mx, d);
+      }
+      if (mn > cc + h[i] + 1e-9 || mx < cc - h[i] - 1e-9) return true;
+    }
+    return false;
   }
 
   bool BoxHitsTable(Workspace* ws, size_t i, const Eigen::Isometry3d& T_obj_box) const {
@@ -192,8 +230,9 @@ struct GraspEvaluator::Impl {
     return tcb.hit;
   }
 
-  // Whether any box collides, pads' inner faces at y_lo / y_hi.
-  bool AnyCollision(Workspace* ws, const Eigen::Isometry3d& T, double y_lo, double y_hi, bool* table_hit = nullptr) const {
+  // Whether any box collides, pads' inner faces at y_lo / y_hi (pads left out with skip_pads).
+  bool AnyCollision(Workspace* ws, const Eigen::Isometry3d& T, double y_lo, double y_hi, bool* table_hit = nullptr,
+                    bool skip_pads = false) const {
     // Table first: it is the cheapest test and rejects many approaches from below.
     for (size_t i = 0; i < box_layout.size(); ++i) {
       if (BoxHitsTable(ws, i, BoxPose(T, i, y_lo, y_hi))) {
@@ -202,8 +241,10 @@ struct GraspEvaluator::Impl {
       }
     }
     // Palm first among the object tests: it is the box most often in collision.
-    for (size_t k = box_layout.size(); k-- > 0;)
+    for (size_t k = box_layout.size(); k-- > 0;) {
+      if (skip_pads && box_layout[k].part == GripperBox::Part::kPad) continue;
       if (BoxHitsObject(ws, k, BoxPose(T, k, y_lo, y_hi), nullptr)) return true;
+    }
     return false;
   }
 
@@ -241,6 +282,7 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
   m.V = mesh.V;
   m.F = mesh.F;
   m.face_normals.resize(mesh.num_faces(), 3);
+  m.tri_spheres.resize(mesh.num_faces(), 4);
   std::vector<double> areas(mesh.num_faces());
   Eigen::Vector3d area_centroid = Eigen::Vector3d::Zero();
   double area = 0;
@@ -249,6 +291,8 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
     const Eigen::Vector3d n = (b - a).cross(c - a);
     const double len = n.norm();
     m.face_normals.row(f) = len > 0 ? (n / len).transpose() : Eigen::RowVector3d(0, 0, 1);
+    const Eigen::Vector3d cen = (a + b + c) / 3.0;
+    m.tri_spheres.row(f) << cen.transpose(), std::max({(a - cen).norm(), (b - cen).norm(), (c - cen).norm()}) * (1 + 1e-9);
     area += 0.5 * len;
     area_centroid += 0.5 * len * (a + b + c) / 3.0;
   }
@@ -289,6 +333,8 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
     s->setMargin(btScalar(std::min(gripper.collision_margin_m, 0.5 * b.half_extents_m.minCoeff())));
     m.box_shapes.push_back(std::move(s));
   }
+
+  m.have_hull = ConvexHull3(mesh.V, &m.hull_planes, &m.hull_vertices);
 
   m.device = rtcNewDevice("threads=1");
   if (!m.device) throw std::runtime_error("Embree device creation failed");
@@ -458,7 +504,8 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
   }
   // Re-centre the tool frame midway between the pads at contact (DESIGN.md).
   c.T_obj_grasp.translation() += y_obj * (0.5 * (inner[0] + inner[1]));
-  if (m.AnyCollision(ws.get(), c.T_obj_grasp, -0.5 * c.width_m, 0.5 * c.width_m)) {
+  // The pads are free there by the bisection; the palm moved with the re-centring, the fingers closed.
+  if (m.AnyCollision(ws.get(), c.T_obj_grasp, -0.5 * c.width_m, 0.5 * c.width_m, nullptr, true)) {
     c.failure = "closed_collision";
     return c;
   }

@@ -50,6 +50,34 @@ bool RunHull(const std::vector<double>& points, int n, const char* flags, double
 
 }  // namespace
 
+bool ConvexHull3(const Eigen::MatrixX3d& V, std::vector<Eigen::Vector4d>* planes, std::vector<Eigen::Vector3d>* vertices) {
+  planes->clear();
+  vertices->clear();
+  if (V.rows() < 4) return false;
+  std::vector<double> pts(3 * V.rows());
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    for (int k = 0; k < 3; ++k) pts[3 * i + k] = V(i, k);
+  qhT qh_storage;
+  qhT* qh = &qh_storage;
+  qh_zero(qh, NullStream());
+  const int exitcode = qh_new_qhull(qh, 3, int(V.rows()), pts.data(), False, const_cast<char*>("qhull Qt"), nullptr,
+                                    NullStream());
+  if (exitcode == 0) {
+    facetT* facet;
+    FORALLfacets {
+      planes->emplace_back(facet->normal[0], facet->normal[1], facet->normal[2], facet->offset);
+    }
+    vertexT* vertex;
+    FORALLvertices {
+      vertices->emplace_back(vertex->point[0], vertex->point[1], vertex->point[2]);
+    }
+  }
+  qh_freeqhull(qh, !qh_ALL);
+  int curlong, totlong;
+  qh_memfreeshort(qh, &curlong, &totlong);
+  return exitcode == 0 && !planes->empty();
+}
+
 WrenchQuality EvaluateWrenches(const std::vector<Wrench>& wrenches) {
   WrenchQuality q;
   const int n = static_cast<int>(wrenches.size());

@@ -25,4 +25,8 @@ std::vector<Wrench> SoftFingerWrenches(const Eigen::Vector3d& p, const Eigen::Ve
                                        const Eigen::Vector3d& center, double radius_m, double mu,
                                        int cone_edges, double torsion_m);
 
+/// Convex hull of the points (qhull): outward face planes (n, offset: n.x + offset <= 0 inside) and
+/// vertices. False when qhull fails (flat or too few points).
+bool ConvexHull3(const Eigen::MatrixX3d& V, std::vector<Eigen::Vector4d>* planes, std::vector<Eigen::Vector3d>* vertices);
+
 }  // namespace gf
