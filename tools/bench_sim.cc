@@ -222,7 +222,16 @@ bool RunAgreement(const BenchContext& c) {
   const double precision = counts[1][1] + counts[1][0] ? double(counts[1][1]) / (counts[1][1] + counts[1][0]) : 0;
   ReportFigure("agreement", agree, "fraction");
   ReportFigure("P(lifts | eps>0)", precision, "fraction");
-  ReportFigure("planned grasps lifting", by_source[1][1][1] + by_source[1][0][1], "");
+  for (int src : {1, 0}) {
+    const auto& b = by_source[src];
+    std::printf("  %s grasps: eps>0 lift %ld, eps>0 fail %ld, eps=0 lift %ld, eps=0 fail %ld\n",
+                src ? "planned" : "random ", b[1][1], b[1][0], b[0][1], b[0][0]);
+  }
+  for (const auto& [name, m] : per_object.items())
+    std::printf("  %-12s %3d grasps: eps>0 lift %d / fail %d, eps=0 lift %d / fail %d\n", name.c_str(),
+                m["grasps"].get<int>(), m["eps_pos_lift"].get<int>(), m["eps_pos_fail"].get<int>(),
+                m["eps_zero_lift"].get<int>(), m["eps_zero_fail"].get<int>());
+  std::printf("  (sim_agreement.json in the work folder; keep it with --keep)\n");
   ReportFigure("agreement run time", Seconds(t0), "s");
   nlohmann::json j = {{"confusion", {{"eps_pos_lift", counts[1][1]}, {"eps_pos_fail", counts[1][0]},
                                      {"eps_zero_lift", counts[0][1]}, {"eps_zero_fail", counts[0][0]}}},

@@ -7,6 +7,18 @@
 // Frames (docs/formats.md): the simulation world is the object frame with gravity along -z_obj and the
 // table under the object's lowest point, so a grasp is given as T_obj_grasp (tool frame: origin midway
 // between the pads, +z approach, +y closing).
+//
+// Model (measured on the YCB boxes and the objects stage's mug, see sim_test.cc and bench_sim.cc):
+// the palm is kinematic (a position-controlled arm); each finger (link + pad boxes) is a dynamic body
+// on a powered prismatic joint (btSliderConstraint) whose motor is limited to the grip force, the two
+// coupled to stay symmetric about the palm like the 2F-85's linkage. Bullet at 240 Hz, 50 iterations,
+// SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_ENABLE_FRICTION_DIRECTION_CACHING, stepSimulation(dt, 0),
+// 1 mm margins. Bullet's point contacts give a pad almost no torsional friction (a box held off its
+// centre pivots out at a third of the torque a pad patch holds) and its spinning friction locks at
+// any setting, so the pads' soft-finger torsion (pad_torsion_m) is applied explicitly each step.
+// Concave objects: HACD clusters surface patches whose hulls fill a mug's cavity (measured: a rim
+// grasp closes at 22 mm instead of 5, and HACD takes seconds), so "auto" uses a voxel solid merged
+// into boxes instead; HACD and GImpact remain selectable.
 #pragma once
 
 #include <Eigen/Geometry>
