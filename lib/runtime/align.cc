@@ -6,6 +6,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/icp.h>
+#include <pcl/search/kdtree.h>
 #include <pcl/registration/transformation_estimation_point_to_plane_lls.h>
 
 #include <Eigen/Eigenvalues>
@@ -175,6 +176,10 @@ AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::Matri
   CloudN::Ptr source = ToCloudN(vis, nullptr), source_coarse = ToCloudN(vis_coarse, nullptr);
   pcl::IterativeClosestPoint<PointN, PointN> icp;
   icp.setInputTarget(target);
+  // One kd-tree for every candidate: by default PCL rebuilds it at each align().
+  pcl::search::KdTree<PointN>::Ptr target_tree(new pcl::search::KdTree<PointN>);
+  target_tree->setInputCloud(target);
+  icp.setSearchMethodTarget(target_tree, true);
   icp.setMaxCorrespondenceDistance(o.max_correspondence_m);
   icp.setTransformationEpsilon(1e-10);
   icp.setEuclideanFitnessEpsilon(1e-12);

@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -280,16 +282,24 @@ TEST(Refine, OrientFindsAntipodalYawOnTrueMesh) {
 }
 
 TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
+  const int kViews = std::getenv("GF_ALIGN_VIEWS") ? std::atoi(std::getenv("GF_ALIGN_VIEWS")) : 8;
   const TriMesh mesh = LObjectMesh();
   const Eigen::MatrixX3d dense = SampleMeshSurface(mesh, 150000, 3);
   const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 3000, 4);
   AlignOptions global, centroid;
   centroid.init = "centroid";
+  if (const char* e = std::getenv("GF_ALIGN_SET")) {  // experiments: "refine_best=3,visibility_weight=2"
+    std::map<std::string, std::string> kv;
+    std::stringstream ss(e);
+    std::string item;
+    while (std::getline(ss, item, ',')) kv[item.substr(0, item.find('='))] = item.substr(item.find('=') + 1);
+    ApplyOptionOverrides(kv, &global);
+  }
   int views = 0, ok_global = 0, ok_centroid = 0;
   std::vector<double> et, er;
   for (double elev : {25.0, 45.0, 65.0})
-    for (int k = 0; k < 8; ++k) {
-      const SyntheticView v = RenderSyntheticView(mesh, dense, elev, 45.0 * k + 5, 0.001, k);
+    for (int k = 0; k < kViews; ++k) {
+      const SyntheticView v = RenderSyntheticView(mesh, dense, elev, 360.0 / kViews * k + 5, 0.001, k);
       if (v.visible_fraction < 0.30) continue;
       ++views;
       const Eigen::MatrixX3d vis = VisibleCloud(v.image);
@@ -299,6 +309,9 @@ TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
         const double deg = RotationAngle(a.T_cam_obj.linear(), v.T_cam_obj.linear()) * 180 / M_PI;
         const bool ok = t <= 0.003 && deg <= 2.0;
         (pass ? ok_centroid : ok_global) += ok;
+        if (!ok && !pass)
+          std::printf("  global miss: elevation %.0f turntable %.0f visible %.2f: %.1f mm %.1f deg fitness %.2f violation %.3f\n",
+                      elev, 360.0 / kViews * k + 5, v.visible_fraction, t * 1000, deg, a.fitness, a.violation);
         if (!pass) {
           et.push_back(t);
           er.push_back(deg);
