@@ -1,6 +1,7 @@
 #include "fuse/fuse.h"
 
 #include <pcl/filters/statistical_outlier_removal.h>
+#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -310,6 +311,33 @@ FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, 
     r.bounds.extend(r.cloud.points.row(static_cast<Eigen::Index>(i)).transpose());
   }
   return r;
+}
+
+std::vector<double> NearestPointDistances(const Eigen::MatrixX3d& queries, const Eigen::MatrixX3d& points,
+                                          int threads) {
+  std::vector<double> d(static_cast<size_t>(queries.rows()), std::numeric_limits<double>::infinity());
+  if (points.rows() == 0) return d;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr pc(new pcl::PointCloud<pcl::PointXYZ>);
+  for (Eigen::Index i = 0; i < points.rows(); ++i)
+    pc->push_back(pcl::PointXYZ(static_cast<float>(points(i, 0)), static_cast<float>(points(i, 1)),
+                                static_cast<float>(points(i, 2))));
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(pc);
+  const size_t n = d.size(), block = 4096;
+  ParallelFor((n + block - 1) / block, threads, [&](size_t b) {
+    std::vector<int> idx(1);
+    std::vector<float> d2(1);
+    for (size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) {
+      const Eigen::Index r = static_cast<Eigen::Index>(i);
+      const pcl::PointXYZ q(static_cast<float>(queries(r, 0)), static_cast<float>(queries(r, 1)),
+                            static_cast<float>(queries(r, 2)));
+      if (tree.nearestKSearch(q, 1, idx, d2) == 1) {
+        const Eigen::Vector3d p = points.row(idx[0]).transpose();
+        d[i] = (p - queries.row(r).transpose()).norm();
+      }
+    }
+  });
+  return d;
 }
 
 }  // namespace gf

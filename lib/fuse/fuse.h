@@ -66,4 +66,8 @@ struct FuseResult {
 FuseResult FuseCapture(const Capture& capture, const FuseOptions& options, int threads = 0,
                        const ProgressFn& progress = {});
 
+/// For each row of `queries`, the distance to the nearest row of `points` (PCL kd-tree).
+std::vector<double> NearestPointDistances(const Eigen::MatrixX3d& queries, const Eigen::MatrixX3d& points,
+                                          int threads = 0);
+
 }  // namespace gf

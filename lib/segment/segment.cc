@@ -89,7 +89,7 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& seed_points, const 
   sac.setAxis(Eigen::Vector3f::UnitZ());
   sac.setEpsAngle(o.plane_max_tilt_deg * M_PI / 180.0);
   sac.setDistanceThreshold(o.plane_ransac_m);
-  sac.setMaxIterations(200);
+  sac.setMaxIterations(100);
   sac.setOptimizeCoefficients(true);
   sac.setInputCloud(cloud);
   pcl::PointIndices inliers;
@@ -125,28 +125,30 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
   const Eigen::Vector3f t = camera.T_table_cam.translation().cast<float>();
   const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy);
   const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
+  const float scale = static_cast<float>(depth_scale);
+  auto to_table = [&](int u, int v, float z) {
+    return Eigen::Vector3f(R * Eigen::Vector3f((u - cx) / fx * z, (v - cy) / fy * z, z) + t);
+  };
 
-  std::vector<Eigen::Vector3f> p_table(static_cast<size_t>(W) * H);
-  std::vector<float> z_cam(p_table.size(), 0.f);
+  // Pass 1, every 4th pixel each way: table candidates near the calibrated plane. A few thousand
+  // points pin a plane down; more only slow RANSAC.
   std::vector<Eigen::Vector3f> seed;
-  seed.reserve(p_table.size() / 4);
   const float search = static_cast<float>(o.plane_search_m);
   const float seed_r2 = static_cast<float>(std::pow(3.0 * o.workspace_radius_m, 2));
-  for (int v = 0; v < H; ++v) {
+  for (int v = 0; v < H; v += 4) {
     const uint16_t* row = depth.ptr<uint16_t>(v);
-    for (int u = 0; u < W; ++u) {
+    for (int u = 0; u < W; u += 4) {
       if (row[u] == 0) continue;
-      const float z = static_cast<float>(row[u] * depth_scale);
-      const Eigen::Vector3f p_cam((u - cx) / fx * z, (v - cy) / fy * z, z);
-      const Eigen::Vector3f p = R * p_cam + t;
-      const size_t i = static_cast<size_t>(v) * W + u;
-      p_table[i] = p;
-      z_cam[i] = z;
-      // Every other pixel in each direction is plenty for a plane fit.
-      if ((u & 1) == 0 && (v & 1) == 0 && std::abs(p.z()) < search &&
-          p.x() * p.x() + p.y() * p.y() < seed_r2)
-        seed.push_back(p);
+      const Eigen::Vector3f p = to_table(u, v, row[u] * scale);
+      if (std::abs(p.z()) < search && p.x() * p.x() + p.y() * p.y() < seed_r2) seed.push_back(p);
     }
+  }
+  constexpr size_t kMaxSeed = 6000;
+  if (seed.size() > kMaxSeed) {
+    const size_t stride = (seed.size() + kMaxSeed - 1) / kMaxSeed;
+    size_t k = 0;
+    for (size_t i = 0; i < seed.size(); i += stride) seed[k++] = seed[i];
+    seed.resize(k);
   }
 
   FrameSegmentation out;
@@ -155,39 +157,58 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
     out.warning = "table plane not confirmed (" + std::to_string(seed.size()) +
                   " points near it), used the calibrated plane";
 
+  // Pass 2: height above the fitted plane, inside the working volume.
   const double noise_k = o.stereo_subpixel / (K.fx * o.stereo_baseline_m);
   const float r2_max = static_cast<float>(o.workspace_radius_m * o.workspace_radius_m);
+  const Eigen::Vector3f n = out.plane.normal.cast<float>();
+  const float d0 = static_cast<float>(out.plane.offset);
+  const float hmax = static_cast<float>(o.workspace_height_m);
   cv::Mat core(H, W, CV_8U, cv::Scalar(0)), grow(H, W, CV_8U, cv::Scalar(0));
+  int u0 = W, v0 = H, u1 = -1, v1 = -1;
   for (int v = 0; v < H; ++v) {
+    const uint16_t* row = depth.ptr<uint16_t>(v);
     uint8_t* c = core.ptr<uint8_t>(v);
     uint8_t* g = grow.ptr<uint8_t>(v);
     for (int u = 0; u < W; ++u) {
-      const size_t i = static_cast<size_t>(v) * W + u;
-      const float z = z_cam[i];
-      if (z <= 0) continue;
-      const Eigen::Vector3f& p = p_table[i];
+      if (row[u] == 0) continue;
+      const float z = row[u] * scale;
+      const Eigen::Vector3f p = to_table(u, v, z);
       if (p.x() * p.x() + p.y() * p.y() > r2_max) continue;
-      const double h = out.plane.Height(p.cast<double>());
-      if (h > o.workspace_height_m) continue;
+      const float h = n.dot(p) + d0;
+      if (h > hmax) continue;
       const double sigma = noise_k * z * z;
-      if (h > std::max(o.margin_m, o.noise_sigmas * sigma)) c[u] = 255;
       if (h > std::max(o.grow_margin_m, o.grow_sigmas * sigma)) g[u] = 255;
+      if (h > std::max(o.margin_m, o.noise_sigmas * sigma)) {
+        c[u] = 255;
+        u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+      }
     }
   }
+  cv::Mat mask(H, W, CV_8U, cv::Scalar(0));
+  if (u1 < 0) {
+    out.mask = mask;
+    out.warning = "no object above the table: empty mask";
+    return out;
+  }
+  // Everything below happens in the candidates' bounding box (plus room to grow).
+  const int pad = o.grow_px + 2;
+  const cv::Rect roi = cv::Rect(u0 - pad, v0 - pad, u1 - u0 + 1 + 2 * pad, v1 - v0 + 1 + 2 * pad) & cv::Rect(0, 0, W, H);
+  const cv::Mat core_r = core(roi), grow_r = grow(roi), depth_r = depth(roi);
+  cv::Mat m = mask(roi);
+  const int rw = roi.width, rh = roi.height;
 
   // Keep the object's component(s): the largest and any of comparable size (a handle seen apart).
   cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(core, labels, stats, centroids, 8, CV_32S);
+  const int nc = cv::connectedComponentsWithStats(core_r, labels, stats, centroids, 8, CV_32S);
   int largest = 0;
-  for (int k = 1; k < n; ++k) largest = std::max(largest, stats.at<int>(k, cv::CC_STAT_AREA));
+  for (int k = 1; k < nc; ++k) largest = std::max(largest, stats.at<int>(k, cv::CC_STAT_AREA));
   const double keep_px = std::max<double>(o.min_component_px, o.min_component_fraction * largest);
-  std::vector<uint8_t> keep(n, 0);
-  for (int k = 1; k < n; ++k) keep[k] = stats.at<int>(k, cv::CC_STAT_AREA) >= keep_px ? 255 : 0;
-  cv::Mat mask(H, W, CV_8U, cv::Scalar(0));
-  for (int v = 0; v < H; ++v) {
+  std::vector<uint8_t> keep(nc, 0);
+  for (int k = 1; k < nc; ++k) keep[k] = stats.at<int>(k, cv::CC_STAT_AREA) >= keep_px ? 255 : 0;
+  for (int v = 0; v < rh; ++v) {
     const int* l = labels.ptr<int>(v);
-    uint8_t* m = mask.ptr<uint8_t>(v);
-    for (int u = 0; u < W; ++u) m[u] = keep[l[u]];
+    uint8_t* mm = m.ptr<uint8_t>(v);
+    for (int u = 0; u < rw; ++u) mm[u] = keep[l[u]];
   }
 
   // Geodesic growth: the object's lowest rows sit within the noise margin of the table, so they are
@@ -195,27 +216,27 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
   for (int k = 0; k < o.grow_px; ++k) {
     cv::Mat dilated;
-    cv::dilate(mask, dilated, kernel);
-    cv::bitwise_and(dilated, grow, dilated);
-    cv::bitwise_or(mask, dilated, mask);
+    cv::dilate(m, dilated, kernel);
+    cv::bitwise_and(dilated, grow_r, dilated);
+    cv::bitwise_or(m, dilated, m);
   }
 
   // Enclosed holes without depth (grazing angles, specular spots) belong to the object; enclosed
-  // holes that show the table (through a handle) do not.
+  // holes that show the table (through a handle) do not. The ROI border counts as the outside.
   cv::Mat background;
-  cv::bitwise_not(mask, background);
+  cv::bitwise_not(m, background);
   cv::Mat hlabels, hstats, hcent;
   const int nh = cv::connectedComponentsWithStats(background, hlabels, hstats, hcent, 4, CV_32S);
   if (nh > 2) {
     std::vector<int> invalid(nh, 0);
     std::vector<uint8_t> border(nh, 0);
-    for (int v = 0; v < H; ++v) {
+    for (int v = 0; v < rh; ++v) {
       const int* l = hlabels.ptr<int>(v);
-      const uint16_t* d = depth.ptr<uint16_t>(v);
-      for (int u = 0; u < W; ++u) {
+      const uint16_t* d = depth_r.ptr<uint16_t>(v);
+      for (int u = 0; u < rw; ++u) {
         if (l[u] == 0) continue;
         if (d[u] == 0) ++invalid[l[u]];
-        if (u == 0 || v == 0 || u == W - 1 || v == H - 1) border[l[u]] = 1;
+        if (u == 0 || v == 0 || u == rw - 1 || v == rh - 1) border[l[u]] = 1;
       }
     }
     std::vector<uint8_t> fill(nh, 0);
@@ -226,11 +247,11 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
       any = any || fill[k];
     }
     if (any) {
-      for (int v = 0; v < H; ++v) {
+      for (int v = 0; v < rh; ++v) {
         const int* l = hlabels.ptr<int>(v);
-        uint8_t* m = mask.ptr<uint8_t>(v);
-        for (int u = 0; u < W; ++u)
-          if (fill[l[u]]) m[u] = 255;
+        uint8_t* mm = m.ptr<uint8_t>(v);
+        for (int u = 0; u < rw; ++u)
+          if (fill[l[u]]) mm[u] = 255;
       }
     }
   }

@@ -1,0 +1,72 @@
+// Acceptance figures of segment -> fuse -> mesh on rendered D435 captures (lib/render) of a YCB box and
+// a mug with its cavity and handle, at a reduced frame count so it fits CI. The full measurement over
+// eight objects at 216 frames is `graspforge bench fuse`.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+
+#include "fuse/fuse.h"
+#include "mesh/evaluate.h"
+#include "mesh/mesh.h"
+#include "objects/objects.h"
+#include "render/render.h"
+#include "segment/segment.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+namespace {
+
+struct Outcome {
+  std::vector<double> ious;
+  CloudScores cloud;
+  MeshScores mesh;
+  MeshResult result;
+};
+
+Outcome Reconstruct(const std::string& name, const TriMesh& truth, int steps) {
+  const fs::path dir = fs::temp_directory_path() / ("gf_recon_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  RenderOptions ro;
+  ro.steps = steps;
+  ro.turntable_step_deg = 360.0 / steps;
+  RenderCapture(truth, DefaultRig(), ro, dir, 7, 2);
+  SegmentCapture(dir, {}, 2);
+  const Capture c = ReadCapture(dir);
+  Outcome o;
+  o.ious = MaskIoUs(c);
+  const FuseResult f = FuseCapture(c, {}, 2);
+  o.cloud = ScoreCloud(f.cloud, truth, 2);
+  o.result = BuildMesh(f.cloud, {}, 2);
+  o.mesh = ScoreMesh(o.result.mesh, truth, 2);
+  fs::remove_all(dir);
+  return o;
+}
+
+void ExpectAccurate(const Outcome& o, bool box) {
+  EXPECT_GE(Percentile(o.ious, 0.5), 0.95);
+  EXPECT_GE(Percentile(o.ious, 0.05), 0.90);
+  EXPECT_LE(o.cloud.median_m, 0.001);
+  EXPECT_LE(o.cloud.p95_m, 0.003);
+  EXPECT_GE(o.cloud.coverage, 0.98);
+  EXPECT_TRUE(o.mesh.watertight);
+  EXPECT_TRUE(o.mesh.manifold);
+  EXPECT_TRUE(o.result.topology.watertight());
+  EXPECT_LE(o.mesh.chamfer_m, 0.0015);
+  if (box) {
+    EXPECT_LE(o.mesh.volume_error, 0.03);
+    EXPECT_LE(o.mesh.com_error_m, 0.002);
+  }
+  std::printf("IoU median %.3f p05 %.3f | cloud median %.2f mm p95 %.2f mm coverage %.3f | chamfer %.2f mm "
+              "volume error %.2f%% COM %.2f mm\n",
+              Percentile(o.ious, 0.5), Percentile(o.ious, 0.05), o.cloud.median_m * 1e3, o.cloud.p95_m * 1e3,
+              o.cloud.coverage, o.mesh.chamfer_m * 1e3, o.mesh.volume_error * 100, o.mesh.com_error_m * 1e3);
+}
+
+TEST(Reconstruction, GelatinBox) { ExpectAccurate(Reconstruct("gelatin", MakeYcbBox("gelatin"), 24), true); }
+
+TEST(Reconstruction, MugWithCavityAndHandle) { ExpectAccurate(Reconstruct("mug", MakeMug(), 24), false); }
+
+}  // namespace
+}  // namespace gf
