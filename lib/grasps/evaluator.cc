@@ -72,6 +72,21 @@ struct SatCallback : btTriangleCallback {
     const Eigen::Vector4d sp = spheres->row(index).transpose();
     const Eigen::Vector3d c_box = T_box_obj * sp.head<3>();
     if ((c_box.cwiseAbs() - h).maxCoeff() > sp[3]) return;
+    const bool small = sp[3] < 0.25 * std::min(h.x(), h.z());
+    if (acc && small) {
+      // The contact patch of a fine mesh: triangles counted by their centroids (clipping thousands of
+      // them per patch is the cost that matters there).
+      if ((c_box.cwiseAbs() - h).maxCoeff() > 0) return;
+      const Eigen::Vector3d pa = V->row((*F)(index, 0)).transpose(), pb = V->row((*F)(index, 1)).transpose(),
+                            pc = V->row((*F)(index, 2)).transpose();
+      const double area = 0.5 * (pb - pa).cross(pc - pa).norm();
+      hit = true;
+      acc->hit = true;
+      acc->point_sum += area * sp.head<3>();
+      acc->weight += area;
+      acc->triangles.push_back({index, area});
+      return;
+    }
     const Eigen::Vector3d a = T_box_obj * V->row((*F)(index, 0)).transpose();
     const Eigen::Vector3d b = T_box_obj * V->row((*F)(index, 1)).transpose();
     const Eigen::Vector3d c = T_box_obj * V->row((*F)(index, 2)).transpose();
@@ -263,7 +278,7 @@ struct GraspEvaluator::Impl {
         continue;
       }
       ContactAccum acc;
-      if (BoxHitsObject(ws, i, T_box, is_pad ? &acc : nullptr)) {
+      if (BoxHitsObject(ws, i, T_box, is_pad && pad_acc ? &acc : nullptr)) {
         any = true;
         if (is_pad && pad_acc) *pad_acc = acc;
         if (!is_pad && finger_hit) *finger_hit = true;
