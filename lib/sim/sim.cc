@@ -2,6 +2,7 @@
 
 #include <BulletCollision/Gimpact/btGImpactCollisionAlgorithm.h>
 #include <BulletCollision/Gimpact/btGImpactShape.h>
+#include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
 #include <HACD/hacdHACD.h>
 #include <LinearMath/btConvexHullComputer.h>
 #include <LinearMath/btQuickprof.h>
@@ -560,28 +561,32 @@ struct Trial {
 
   /// Soft-finger torsional friction, which Bullet's point contacts lack (measured: a box held off
   /// its centre pivots between the pads at a third of the torque a pad patch holds; Bullet's own
-  /// spinning friction locks at any setting). Before each step, the object's spin relative to each
-  /// touching pad about the closing axis is removed up to mu * grip force * pad_torsion_m * dt.
-  void ApplyPadTorsion() {
+  /// spinning friction locks at any setting; a torque applied between steps only slows the pivot).
+  /// Once the pads hold the object, each pad gets a joint to the object that leaves every motion
+  /// free but the twist about the closing axis, which a motor with zero target velocity resists up
+  /// to mu * grip force * pad_torsion_m: Coulomb friction inside the solver.
+  void AddPadTorsion() {
     if (o.pad_torsion_m <= 0) return;
-    const double mu = gripper.friction * o.object_friction;
-    const double limit = mu * force_n * o.pad_torsion_m * o.time_step_s;
-    const btVector3 n = palm->getWorldTransform().getBasis().getColumn(1);  // closing axis
-    const btVector3 inv_i_n = body->getInvInertiaTensorWorld() * n;
-    const double k_inv = n.dot(inv_i_n);
-    if (k_inv <= 0) return;
+    const double torque = gripper.friction * o.object_friction * force_n * o.pad_torsion_m;
     for (int k = 0; k < 2; ++k) {
-      if (!Touches(finger[k], body)) continue;
-      const double w_rel = (body->getAngularVelocity() - finger[k]->getAngularVelocity()).dot(n);
-      const double J = std::clamp(w_rel / k_inv, -limit, limit);
-      body->applyTorqueImpulse(-btScalar(J) * n);
+      Eigen::Isometry3d R_axis = Eigen::Isometry3d::Identity();  // frame x = the closing axis (tool y)
+      R_axis.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const btTransform frame_finger = ToBt(R_axis);
+      const btTransform frame_body = body->getWorldTransform().inverse() * finger[k]->getWorldTransform() * frame_finger;
+      auto c = std::make_unique<btGeneric6DofSpring2Constraint>(*finger[k], *body, frame_finger, frame_body);
+      c->setLinearLowerLimit(btVector3(1, 1, 1));  // lower > upper: free
+      c->setLinearUpperLimit(btVector3(-1, -1, -1));
+      c->setAngularLowerLimit(btVector3(1, 1, 1));
+      c->setAngularUpperLimit(btVector3(-1, -1, -1));
+      c->enableMotor(3, true);
+      c->setTargetVelocity(3, 0);
+      c->setMaxMotorForce(3, btScalar(torque));
+      w.world->addConstraint(c.get(), false);  // the pads must keep colliding with the object
+      w.constraints.push_back(std::move(c));
     }
   }
 
-  void Step() {
-    ApplyPadTorsion();
-    w.world->stepSimulation(btScalar(o.time_step_s), 0);
-  }
+  void Step() { w.world->stepSimulation(btScalar(o.time_step_s), 0); }
 
   bool Touches(const btRigidBody* a, const btRigidBody* b, double within = 0.002) {
     return MinContactDistance(w.dispatcher.get(), a, b) < within;
@@ -717,6 +722,7 @@ TrialResult SimulateGrasp(const SimObject& object, const Eigen::Isometry3d& T_ob
     result.reason = "nothing_between_pads";
     return result;
   }
+  t.AddPadTorsion();
 
   // Lift straight up, shake, hold; track the object in the tool frame.
   const Eigen::Isometry3d T_world_tool_grasp = ToEigen(t.palm->getWorldTransform());

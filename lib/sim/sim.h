@@ -15,7 +15,9 @@
 // SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_ENABLE_FRICTION_DIRECTION_CACHING, stepSimulation(dt, 0),
 // 1 mm margins. Bullet's point contacts give a pad almost no torsional friction (a box held off its
 // centre pivots out at a third of the torque a pad patch holds) and its spinning friction locks at
-// any setting, so the pads' soft-finger torsion (pad_torsion_m) is applied explicitly each step.
+// any setting, so once the pads hold the object each pad gets a joint to it that is free except for
+// the twist about the closing axis, resisted by a zero-velocity motor up to mu * force * pad_torsion_m
+// (Coulomb torsion inside the solver; a 0.3 kg bar at 20 N then holds 0.18 N m and twists out at 0.29).
 // Concave objects: HACD clusters surface patches whose hulls fill a mug's cavity (measured: a rim
 // grasp closes at 22 mm instead of 5, and HACD takes seconds), so "auto" uses a voxel solid merged
 // into boxes instead; HACD and GImpact remain selectable.
