@@ -64,7 +64,7 @@ struct AnnealOptions {
 
 struct GraspPlanOptions {
   int count = 100;                 ///< grasps returned (at most), >= 1
-  int antipodal_samples = 1500;    ///< surface points for antipodal sampling, >= 0
+  int antipodal_samples = 800;     ///< surface points for antipodal sampling, >= 0
   int approach_samples = 120;      ///< approach directions (besides the object's 6 axes), >= 0
   int rotations = 8;               ///< rotations about the grasp (antipodal) or approach axis, >= 1
   std::vector<double> depths_m{-0.01, 0.0, 0.01};  ///< antipodal: tool origin offsets along the approach (m)
