@@ -285,7 +285,20 @@ AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::Matri
   } else {
     std::vector<Candidate> coarse;
     for (const auto& g : guesses) coarse.push_back(score(run_icp(g, o.coarse_iterations, false, true), vis_coarse));
-    std::sort(coarse.begin(), coarse.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+    auto by_score = [](const Candidate& a, const Candidate& b) { return a.score > b.score; };
+    std::sort(coarse.begin(), coarse.end(), by_score);
+    // A partial view of a nearly symmetric object often fits best turned half way round, with the
+    // distinguishing part hidden; the true pose is then a half turn about the up axis (the table normal,
+    // else the visible cloud's main axis) from the best candidates, which their own ICP may have missed.
+    const Eigen::Vector3d up = table ? Eigen::Vector3d(table->T_cam_table.linear().col(2)) : Eigen::Vector3d(E_vis.col(2));
+    const int n_best = std::min<int>(o.refine_best, int(coarse.size()));
+    for (int k = 0; k < n_best; ++k) {
+      const Eigen::Isometry3d& T = coarse[k].T_cam_obj;
+      const Eigen::Vector3d c = T * c_model;
+      Eigen::Isometry3d flip = Eigen::Translation3d(c) * Eigen::AngleAxisd(M_PI, up) * Eigen::Translation3d(-c) * T;
+      coarse.push_back(score(run_icp(flip, o.coarse_iterations, false, true), vis_coarse));
+    }
+    std::sort(coarse.begin(), coarse.end(), by_score);
     for (int k = 0; k < std::min<int>(o.refine_best, int(coarse.size())); ++k) {
       Candidate c = score(run_icp(coarse[k].T_cam_obj, o.icp_iterations, o.final_point_to_plane, false), vis);
       if (c.score > best.score) best = c;

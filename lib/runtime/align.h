@@ -26,12 +26,12 @@ struct AlignOptions {
   std::string init = "global";
   double voxel_m = 0.003;         ///< voxel grid applied to the visible cloud before ICP (m), >= 0
   double max_correspondence_m = 0.02;  ///< ICP correspondence distance (m), > 0
-  int icp_iterations = 25;        ///< ICP iterations of the final refinement, > 0
-  int coarse_iterations = 20;     ///< ICP iterations per candidate, > 0
-  int yaw_candidates = 12;        ///< yaws tried when the table normal is known, >= 1
+  int icp_iterations = 15;        ///< ICP iterations of the final refinement, > 0
+  int coarse_iterations = 10;     ///< ICP iterations per candidate, > 0
+  int yaw_candidates = 8;         ///< yaws tried when the table normal is known, >= 1
   int refine_best = 2;            ///< candidates refined fully, >= 1
-  int coarse_points = 300;        ///< visible points used per candidate, >= 10
-  int max_points = 800;           ///< visible points used by the final ICP, >= 10
+  int coarse_points = 150;        ///< visible points used per candidate, >= 10
+  int max_points = 400;           ///< visible points used by the final ICP, >= 10
   double inlier_m = 0.004;        ///< a visible point within this of the model fits (m), > 0
   double free_space_margin_m = 0.006;  ///< model points this far in front of the measured depth violate it
   double visibility_weight = 1.0;  ///< weight of the visibility violations in the score, >= 0
