@@ -524,6 +524,20 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
     c.failure = "closed_collision";
     return c;
   }
+  // The open gripper must also reach the pose straight along its approach axis (as it is executed),
+  // from approach_check_m back; steps of 2 cm are shorter than every box's extent along z.
+  if (m.options.approach_check_m > 0) {
+    const Eigen::Vector3d z_obj = c.T_obj_grasp.linear().col(2);
+    const int n = int(std::ceil(m.options.approach_check_m / 0.02));
+    for (int s = 0; s <= n; ++s) {
+      Eigen::Isometry3d T_back = c.T_obj_grasp;
+      T_back.translation() -= z_obj * (m.options.approach_check_m * s / n);
+      if (m.AnyCollision(ws.get(), T_back, -0.5 * W, 0.5 * W)) {
+        c.failure = "approach_collision";
+        return c;
+      }
+    }
+  }
   c.quality = Quality(c.contacts);
   return c;
 }

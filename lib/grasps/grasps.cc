@@ -53,6 +53,7 @@ void GraspPlanOptions::Serialize(OptionsVisitor* v) {
   v->Visit("contact_tolerance_m", &contact_tolerance_m, "bisection tolerance of a pad's contact (m), > 0");
   v->Visit("pad_clearance_m", &pad_clearance_m, "the pads stop this far before the bisected contact (m), >= 0");
   v->Visit("pad_compliance_m", &pad_compliance_m, "contact patch: the surface within this depth of the pad's face at first touch (m), >= 0");
+  v->Visit("approach_check_m", &approach_check_m, "the open gripper must be free along its approach from this far back (m), >= 0; 0 = off");
   v->Visit("table", &table, "collide with the table plane under the mesh's lowest vertex");
   v->Visit("table_clearance_m", &table_clearance_m, "the table sits this far below the lowest vertex (m), >= 0");
   v->Visit("min_width_m", &min_width_m, "narrower contacts are rejected (m), >= 0");
@@ -83,6 +84,7 @@ std::string GraspPlanOptions::Check() const {
   if (!(table_clearance_m >= 0) || !(min_width_m >= 0)) return "table_clearance_m and min_width_m must be >= 0";
   if (!(pad_clearance_m >= 0 && pad_clearance_m < 0.0005)) return "pad_clearance_m must be in [0, 0.0005)";
   if (!(pad_compliance_m >= 0 && pad_compliance_m < 0.02)) return "pad_compliance_m must be in [0, 0.02)";
+  if (!(approach_check_m >= 0 && approach_check_m <= 1)) return "approach_check_m must be in [0, 1]";
   if (cone_edges < 3) return "cone_edges must be >= 3";
   if (!(torsion_m >= 0)) return "torsion_m must be >= 0";
   if (!(nms_translation_m >= 0) || !(nms_rotation_deg >= 0)) return "nms thresholds must be >= 0";

@@ -77,6 +77,8 @@ struct GraspPlanOptions {
   double contact_tolerance_m = 0.0002;  ///< bisection tolerance of a pad's contact (m), > 0
   double pad_clearance_m = 0.0001;   ///< pads stop this far before the bisected contact (m)
   double pad_compliance_m = 0.0015;  ///< contact patch: surface within this of the pad face at touch (m)
+  /// The open gripper must be free along its approach axis from this far back (m); 0 = not checked.
+  double approach_check_m = 0.10;
   bool table = true;               ///< collide with the table plane at the mesh's lowest z
   double table_clearance_m = 0.0;  ///< the table plane sits this far below the lowest vertex (m)
   double min_width_m = 0.002;      ///< narrower contacts are rejected (m)
@@ -112,7 +114,7 @@ struct GraspQuality {
 /// One evaluated pose.
 struct GraspCandidate {
   /// Why it failed, "" when it is a grasp: "open_collision", "table_collision", "pad_missed",
-  /// "too_narrow", "too_wide", "closed_collision".
+  /// "too_narrow", "too_wide", "closed_collision", "approach_collision".
   std::string failure;
   Eigen::Isometry3d T_obj_grasp = Eigen::Isometry3d::Identity();  ///< re-centred between the contacts
   double width_m = 0;

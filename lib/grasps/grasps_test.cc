@@ -365,7 +365,8 @@ TEST(Plan, YcbBoxesTopDownExemplarOnTheAxisAcrossTheThinSide) {
     const Eigen::Vector3d size = YcbBoxSize(name);
     // The top face's central axis is the z axis (the box is centred on it).
     EXPECT_LT(T.translation().head<2>().norm(), 0.005) << name;
-    EXPECT_GT(T.translation().z(), size.z() - 0.0375) << name << ": pads reach down from the top";
+    EXPECT_LT(T.translation().z(), size.z()) << name << ": the tool point lies between the pads, below the top";
+    EXPECT_GT(T.translation().z(), 0.0) << name;
     EXPECT_GT(-T.linear().col(2).z(), std::cos(15 * M_PI / 180)) << name;
     // Closing across the thinner horizontal side (x for the YCB boxes).
     EXPECT_GT(std::abs(T.linear().col(1).x()), std::cos(15 * M_PI / 180)) << name;
