@@ -44,6 +44,10 @@ void SegmentOptions::Serialize(OptionsVisitor* v) {
   v->Visit("min_component_px", &min_component_px, "drop image components with fewer pixels, >= 1");
   v->Visit("fill_hole_invalid_fraction", &fill_hole_invalid_fraction,
            "fill enclosed holes when at least this fraction has no depth reading, [0, 1]");
+  v->Visit("grazing_fill_px", &grazing_fill_px,
+           "grow into pixels without depth (grazing faces) by up to this many pixels, >= 0 (0 = off)");
+  v->Visit("table_grazing_deg", &table_grazing_deg,
+           "no-depth pixels where the table would be seen beyond this incidence are table (deg), (0, 90]");
   v->Visit("max_empty_fraction", &max_empty_fraction,
            "fail when more than this fraction of frames is empty, [0, 1]");
 }
@@ -67,6 +71,8 @@ std::string SegmentOptions::Check() const {
   if (min_component_px < 1) return "min_component_px must be >= 1";
   if (!(fill_hole_invalid_fraction >= 0 && fill_hole_invalid_fraction <= 1))
     return "fill_hole_invalid_fraction must be in [0, 1]";
+  if (grazing_fill_px < 0) return "grazing_fill_px must be >= 0";
+  if (!(table_grazing_deg > 0 && table_grazing_deg <= 90)) return "table_grazing_deg must be in (0, 90]";
   if (!(max_empty_fraction >= 0 && max_empty_fraction <= 1)) return "max_empty_fraction must be in [0, 1]";
   return "";
 }
@@ -191,7 +197,7 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
     return out;
   }
   // Everything below happens in the candidates' bounding box (plus room to grow).
-  const int pad = o.grow_px + 2;
+  const int pad = std::max(o.grow_px, o.grazing_fill_px) + 2;
   const cv::Rect roi = cv::Rect(u0 - pad, v0 - pad, u1 - u0 + 1 + 2 * pad, v1 - v0 + 1 + 2 * pad) & cv::Rect(0, 0, W, H);
   const cv::Mat core_r = core(roi), grow_r = grow(roi), depth_r = depth(roi);
   cv::Mat m = mask(roi);
@@ -253,6 +259,49 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
         for (int u = 0; u < rw; ++u)
           if (fill[l[u]]) mm[u] = 255;
       }
+    }
+  }
+
+  if (o.grazing_fill_px > 0) {
+    // Candidates: no reading, and neither the stereo shadow nor the table's own grazing explains it.
+    const double fB = K.fx * o.stereo_baseline_m;
+    const double cos_table = std::cos(o.table_grazing_deg * M_PI / 180.0);
+    const Eigen::Vector3f t_n = n;  // plane normal (table frame)
+    cv::Mat cand(rh, rw, CV_8U, cv::Scalar(0));
+    for (int v = 0; v < rh; ++v) {
+      const uint16_t* d = depth_r.ptr<uint16_t>(v);
+      const uint16_t* full = depth.ptr<uint16_t>(v + roi.y);
+      uint8_t* c = cand.ptr<uint8_t>(v);
+      for (int u = 0; u < rw; ++u) {
+        if (d[u] != 0) continue;
+        const int uf = u + roi.x, vf = v + roi.y;
+        const Eigen::Vector3f ray = R * Eigen::Vector3f((uf - cx) / fx, (vf - cy) / fy, 1.f);
+        const float denom = t_n.dot(ray);
+        const float zt = denom < 0 ? -(t_n.dot(t) + d0) / denom : -1.f;  // table depth along this pixel
+        if (zt > 0) {
+          const Eigen::Vector3f p = t + zt * ray;
+          if (p.x() * p.x() + p.y() * p.y() > r2_max) continue;
+          if (std::abs(denom) / ray.norm() < cos_table) continue;  // table at grazing: its own dropout
+          // Stereo shadow: a closer reading to the right lands at or left of this table point in the
+          // right image.
+          const double xr = uf - fB / zt;
+          bool shadow = false;
+          const int reach = static_cast<int>(std::ceil(fB / 0.1));
+          for (int q = uf + 1; q < std::min(W, uf + reach) && !shadow; ++q) {
+            if (full[q] == 0) continue;
+            const double zq = full[q] * depth_scale;
+            shadow = zq < zt && q - fB / zq <= xr + 0.5;
+          }
+          if (shadow) continue;
+        }
+        c[u] = 255;
+      }
+    }
+    for (int k = 0; k < o.grazing_fill_px; ++k) {
+      cv::Mat dilated;
+      cv::dilate(m, dilated, kernel);
+      cv::bitwise_and(dilated, cand, dilated);
+      cv::bitwise_or(m, dilated, m);
     }
   }
 

@@ -47,6 +47,12 @@ struct SegmentOptions {
   /// Holes inside the object region with no depth reading (grazing angles) are filled when at least
   /// this fraction of their pixels have no reading; holes showing the table (a handle) stay open.
   double fill_hole_invalid_fraction = 0.8;
+  /// Faces seen at grazing incidence give no depth yet are object: the region is grown by up to
+  /// grazing_fill_px pixels into pixels without a reading, except where the table seen there would be
+  /// hidden from the right imager by the object (the stereo shadow, right imager at +x) or seen at more
+  /// than table_grazing_deg incidence (the table's own dropouts). 0 turns it off.
+  int grazing_fill_px = 20;
+  double table_grazing_deg = 76.0;
   /// The capture fails when more than this fraction of frames come out empty, in [0, 1].
   double max_empty_fraction = 0.5;
 
