@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -77,8 +78,13 @@ bool Run(const BenchContext& c) {
     in.srnet = &srnet;
     in.T_cam_table = v.T_cam_table;
     in.seed = k;
+    timespec c0, c1;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
     const InferResult r = RunInfer(in, opts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
     if (k == 0 && views > 1) continue;  // warm-up
+    // CPU time of all threads: on a shared machine the wall time includes waiting for the cores.
+    ms["cpu_time_all_threads"].push_back((c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6);
     for (const auto& [name, t] : r.stage_ms) ms[name].push_back(t);
   }
   for (const auto& [name, v] : ms)
