@@ -1,6 +1,7 @@
 // graspforge infer: the paper's online system on one segmented RGB-D image (or one labels sample).
 #include <cstdio>
 #include <fstream>
+#include <opencv2/core.hpp>
 
 #include "cli.h"
 #include "core/error.h"
@@ -81,6 +82,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   return [f, common]() -> int {
     InferOptions opts;
     ResolveOptions(*common, &opts);
+    if (common->threads > 0) cv::setNumThreads(common->threads);  // OpenCV DNN's worker threads
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
     InferInputs in;
     in.seed = common->seed;
