@@ -544,8 +544,12 @@ def setup(args):
     os.makedirs(args.out, exist_ok=True)
     args.labels = resolve_manifests(args.labels)
     try:
-        train = read_manifests(args.labels, {"train"})
-        test = read_manifests(args.labels, {"test"})
+        samples = read_manifests(args.labels)  # every split, so that all offenders are listed at once
+        train = [s for s in samples if s["split"] == "train"]
+        test = [s for s in samples if s["split"] == "test"]
+        if not train or not test:
+            raise ManifestError(f"{', '.join(args.labels)}: {len(train)} train and {len(test)} test samples; "
+                                "both splits are needed")
     except ManifestError as e:
         sys.stderr.write(f"error: {e}\n")
         raise SystemExit(3)

@@ -26,3 +26,10 @@ ${GF_SYSTEM_PYTHON3} ${scripts}/train_srnet.py --labels ${tiny_labels_args} --ou
   set_tests_properties(runtime_trained_tiny PROPERTIES FIXTURES_REQUIRED gf_tiny_weights
                        ENVIRONMENT GF_RUNTIME_WEIGHTS=${tiny_dir}/weights TIMEOUT 300)
 endif()
+
+if(GF_SYSTEM_PYTHON3)
+  add_test(NAME train_bad_manifest
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/fixtures/runtime/check_bad_manifest.sh ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_BINARY_DIR})
+  set_tests_properties(train_bad_manifest PROPERTIES TIMEOUT 120)
+endif()
