@@ -145,7 +145,10 @@ bool RunBench(const BenchContext& ctx) {
   // Open3D on the same masked depth and poses.
   if (mug_capture.empty()) return false;
   const fs::path o3d_mesh = fs::path(ctx.work_dir) / "mug" / "open3d.ply";
-  const Timed o = Run("/usr/bin/python3 " + FindOpen3dScript().string() + " --capture " + mug_capture.string() +
+  // Open3D's OpenMP threads spin while waiting by default, which on a shared 2-core machine only
+  // burns time; both tools get the same thread count and a passive wait.
+  const std::string omp = ctx.threads > 0 ? "OMP_NUM_THREADS=" + std::to_string(ctx.threads) + " " : "";
+  const Timed o = Run(omp + "OMP_WAIT_POLICY=PASSIVE /usr/bin/python3 " + FindOpen3dScript().string() + " --capture " + mug_capture.string() +
                           " --out " + o3d_mesh.string(),
                       fs::path(ctx.work_dir) / "mug" / "open3d.log");
   nlohmann::json oj;

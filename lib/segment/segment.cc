@@ -278,7 +278,10 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
         const Eigen::Vector3f ray = R * Eigen::Vector3f((uf - cx) / fx, (vf - cy) / fy, 1.f);
         const float denom = t_n.dot(ray);
         const float zt = denom < 0 ? -(t_n.dot(t) + d0) / denom : -1.f;  // table depth along this pixel
-        if (zt > 0) {
+        // Only where the table would be seen: a grazing face in front of nothing cannot be told
+        // from nothing.
+        if (!(zt > 0)) continue;
+        {
           const Eigen::Vector3f p = t + zt * ray;
           if (p.x() * p.x() + p.y() * p.y() > r2_max) continue;
           if (std::abs(denom) / ray.norm() < cos_table) continue;  // table at grazing: its own dropout
