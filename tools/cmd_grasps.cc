@@ -17,7 +17,7 @@ namespace gf::cli {
 namespace {
 
 struct GraspsFlags {
-  std::string mesh, out, gripper = "robotiq_2f85";
+  std::string mesh, out, gripper = "robotiq_2f85", object;
   double scale = 1.0;
   std::string up = "z";
   bool verify = false;
@@ -27,6 +27,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<GraspsFlags>();
   app->add_option("--mesh", f->mesh, "object mesh (any format assimp reads; object frame, z up)")->required();
   app->add_option("--out", f->out, "output grasps.json")->required();
+  app->add_option("--object", f->object, "object name recorded in grasps.json (default: the mesh file's stem)");
   app->add_option("--gripper", f->gripper, "gripper name (configs/grippers/<name>.yaml) or YAML file")
       ->capture_default_str();
   app->add_option("--scale", f->scale, "multiplies the mesh's coordinates (0.01 for centimetres)")
@@ -53,7 +54,8 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     const TriMesh mesh = LoadMesh(f->mesh, load);
     const GraspPlanResult plan = PlanGrasps(mesh, gripper, opts, common->seed, common->threads,
                                             MakeProgressBar(common->quiet));
-    GraspFile file = ToGraspFile(plan, gripper.name, fs::path(f->mesh).stem().string());
+    GraspFile file = ToGraspFile(plan, gripper.name,
+                                 f->object.empty() ? fs::path(f->mesh).stem().string() : f->object);
     file.extra["mesh"] = f->mesh;
     file.extra["seed"] = common->seed;
     std::string verified;

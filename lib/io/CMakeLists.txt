@@ -1,6 +1,6 @@
 find_package(assimp REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-graspforge_library(gf_io capture.cc grasp_file.cc mesh_io.cc)
+graspforge_library(gf_io capture.cc grasp_file.cc manifest.cc mesh_io.cc)
 target_link_libraries(gf_io PUBLIC gf_core opencv_core PRIVATE assimp::assimp opencv_imgcodecs)
 target_include_directories(gf_io SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 graspforge_test(io_test io_test.cc)

@@ -677,26 +677,6 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   return result;
 }
 
-std::vector<nlohmann::json> ReadManifest(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file, "missing manifest");
-  std::vector<nlohmann::json> out;
-  std::string line;
-  size_t n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    try {
-      out.push_back(nlohmann::json::parse(line));
-    } catch (const nlohmann::json::exception& e) {
-      throw InputError(file, "line " + std::to_string(n) + " is not JSON");
-    }
-    if (!out.back().is_object() || !out.back().contains("id"))
-      throw InputError(file, "line " + std::to_string(n) + " is not a sample (no id)");
-  }
-  return out;
-}
-
 MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out_dir) {
   if (inputs.empty()) throw UsageError("labels merge: no inputs");
   MergeResult result;

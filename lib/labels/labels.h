@@ -26,6 +26,7 @@
 #include "core/options.h"
 #include "core/progress.h"
 #include "io/mesh_io.h"
+#include "io/manifest.h"  // ReadManifest, used with these labels
 
 namespace gf {
 
@@ -101,8 +102,6 @@ struct MergeResult {
 /// rewritten. @throws InputError for a missing or malformed input, or two inputs of the same name.
 MergeResult MergeLabels(const std::vector<std::filesystem::path>& inputs, const std::filesystem::path& out_dir);
 
-/// Reads manifest.jsonl (one JSON object a line). @throws InputError naming the file and line.
-std::vector<nlohmann::json> ReadManifest(const std::filesystem::path& file);
 
 /// The figures of the acceptance checks, over every sample of a manifest.
 struct LabelsCheck {

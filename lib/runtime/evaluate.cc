@@ -14,25 +14,6 @@ namespace fs = std::filesystem;
 
 namespace gf {
 
-std::vector<nlohmann::json> ReadManifest(const fs::path& manifest) {
-  std::ifstream in(manifest);
-  if (!in) throw InputError(manifest, "cannot open the manifest");
-  std::vector<nlohmann::json> out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    try {
-      out.push_back(nlohmann::json::parse(line));
-    } catch (const nlohmann::json::exception&) {
-      throw InputError(manifest, "line " + std::to_string(n) + ": not JSON");
-    }
-  }
-  if (out.empty()) throw InputError(manifest, "no samples");
-  return out;
-}
-
 InferInputs InferInputsFromSample(const nlohmann::json& s, const fs::path& manifest) {
   const fs::path base = manifest.parent_path();
   return WithJsonErrors(manifest, [&] {
@@ -81,7 +62,9 @@ double Median(std::vector<double> v) {
 EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, const EvaluateOptions& o,
                                 const ProgressFn& progress) {
   std::vector<nlohmann::json> samples;
-  for (auto& s : ReadManifest(manifest))
+  auto all = ReadManifest(manifest);
+  if (all.empty()) throw InputError(manifest, "no samples");
+  for (auto& s : all)
     if (o.split.empty() || s.value("split", "") == o.split) samples.push_back(std::move(s));
   if (o.max_samples > 0 && int(samples.size()) > o.max_samples) samples.resize(o.max_samples);
   if (samples.empty()) throw InputError(manifest, "no samples in split '" + o.split + "'");

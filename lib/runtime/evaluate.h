@@ -9,6 +9,7 @@
 
 #include "core/options.h"
 #include "core/progress.h"
+#include "io/manifest.h"  // ReadManifest
 #include "runtime/runtime.h"
 
 namespace gf {
@@ -17,8 +18,6 @@ namespace gf {
 /// @throws InputError naming the manifest for a malformed line or bad images.
 InferInputs InferInputsFromSample(const nlohmann::json& sample, const std::filesystem::path& manifest);
 
-/// Every line of a manifest. @throws InputError naming the file.
-std::vector<nlohmann::json> ReadManifest(const std::filesystem::path& manifest);
 
 struct EvaluateOptions {
   std::vector<std::string> proposals{"gpnet", "naive"};

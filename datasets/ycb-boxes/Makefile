@@ -1,0 +1,82 @@
+# The default dataset: the paper's five YCB boxes, carried through the whole pipeline.
+#   make -C datasets/ycb-boxes GRASPFORGE=/path/to/graspforge OUT=/path/to/out
+# Every stage is a file target, so an interrupted run resumes where it stopped and `make -j` works on
+# several objects at once. The sugar box is held out as the test object, as in the paper.
+#
+# Per object <o> under $(OUT)/<o>/:
+#   capture/    render (synthetic D435 turntable capture, 216 frames) then segment (mask/)
+#   cloud.ply   fuse        mesh.ply, mesh.json   mesh
+#   grasps.json grasps      sim.json              sim (physics check of the planned grasps)
+#   exemplar.json exemplar  labels/               labels (GPNet/SRNet samples, contact_sheet.png)
+# and $(OUT)/dataset/ (labels merge of all objects) with validate_labels.json.
+GRASPFORGE ?= ../../build/bin/graspforge
+OUT ?= out
+SEED ?= 1
+THREADS ?= 0
+OBJECTS ?= cracker sugar pudding gelatin potted_meat
+TEST_OBJECTS ?= sugar
+CATEGORY ?= box
+GRASP_COUNT ?= 50
+AUGMENT ?= 4
+FLAGS = --seed $(SEED) --threads $(THREADS) --quiet
+GF = $(GRASPFORGE)
+# The object's published mass, from the objects stage's <name>.json.
+mass = $$(python3 -c "import json;print(json.load(open('$(OUT)/objects/$(1).json'))['mass_kg'])")
+
+.PHONY: all objects captures segment clouds meshes grasps sims exemplars labels dataset validate clean
+.SECONDARY:
+.DELETE_ON_ERROR:
+
+all: validate
+
+objects: $(OUT)/objects/.done
+$(OUT)/objects/.done: objects.yaml
+	$(GF) objects --spec objects.yaml --out $(OUT)/objects $(FLAGS)
+	touch $@
+$(OUT)/objects/%.ply: $(OUT)/objects/.done ;
+
+captures: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/capture.json)
+$(OUT)/%/capture/capture.json: $(OUT)/objects/%.ply
+	$(GF) render --mesh $< --out $(OUT)/$*/capture $(FLAGS)
+
+# segment rewrites capture.json in place (adding masks) and leaves segment.options.yaml beside it.
+segment: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/segment.options.yaml)
+$(OUT)/%/capture/segment.options.yaml: $(OUT)/%/capture/capture.json
+	$(GF) segment --capture $(OUT)/$*/capture $(FLAGS)
+
+clouds: $(foreach o,$(OBJECTS),$(OUT)/$(o)/cloud.ply)
+$(OUT)/%/cloud.ply: $(OUT)/%/capture/segment.options.yaml
+	$(GF) fuse --capture $(OUT)/$*/capture --out $@ $(FLAGS)
+
+meshes: $(foreach o,$(OBJECTS),$(OUT)/$(o)/mesh.ply)
+$(OUT)/%/mesh.ply: $(OUT)/%/cloud.ply $(OUT)/objects/%.ply
+	$(GF) mesh --cloud $< --out $@ --mass $(call mass,$*) $(FLAGS)
+
+grasps: $(foreach o,$(OBJECTS),$(OUT)/$(o)/grasps.json)
+$(OUT)/%/grasps.json: $(OUT)/%/mesh.ply
+	$(GF) grasps --mesh $< --object $* --out $@ --count $(GRASP_COUNT) $(FLAGS)
+
+sims: $(foreach o,$(OBJECTS),$(OUT)/$(o)/sim.json)
+$(OUT)/%/sim.json: $(OUT)/%/grasps.json $(OUT)/%/mesh.ply
+	$(GF) sim --mesh $(OUT)/$*/mesh.ply --grasps $< --out $@ --mass $(call mass,$*) --shake $(FLAGS)
+
+exemplars: $(foreach o,$(OBJECTS),$(OUT)/$(o)/exemplar.json)
+$(OUT)/%/exemplar.json: $(OUT)/%/grasps.json $(OUT)/%/sim.json
+	$(GF) exemplar --grasps $< --category $(CATEGORY) --mesh $(OUT)/$*/mesh.ply --out $@ $(FLAGS)
+
+labels: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl)
+$(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply
+	$(GF) labels --capture $(OUT)/$*/capture --exemplar $< --mesh $(OUT)/$*/mesh.ply \
+	  --out $(OUT)/$*/labels --augment $(AUGMENT) \
+	  --split $(if $(filter $*,$(TEST_OBJECTS)),test,auto) $(FLAGS)
+
+dataset: $(OUT)/dataset/manifest.jsonl
+$(OUT)/dataset/manifest.jsonl: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl)
+	$(GF) labels merge --out $(OUT)/dataset $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels)
+
+validate: $(OUT)/dataset/validate_labels.json
+$(OUT)/dataset/validate_labels.json: $(OUT)/dataset/manifest.jsonl
+	$(GF) validate-labels --labels $(OUT)/dataset --out $@ $(FLAGS)
+
+clean:
+	rm -rf $(OUT)
