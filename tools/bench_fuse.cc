@@ -148,9 +148,25 @@ bool RunBench(const BenchContext& ctx) {
   // Open3D's OpenMP threads spin while waiting by default, which on a shared 2-core machine only
   // burns time; both tools get the same thread count and a passive wait.
   const std::string omp = ctx.threads > 0 ? "OMP_NUM_THREADS=" + std::to_string(ctx.threads) + " " : "";
-  const Timed o = Run(omp + "OMP_WAIT_POLICY=PASSIVE /usr/bin/python3 " + FindOpen3dScript().string() + " --capture " + mug_capture.string() +
-                          " --out " + o3d_mesh.string(),
-                      fs::path(ctx.work_dir) / "mug" / "open3d.log");
+  // Timings on a shared machine drift: run both side by side twice, alternating, and keep the best.
+  const fs::path mug_dir = fs::path(ctx.work_dir) / "mug";
+  Timed o;
+  double o3d_best = 1e30;
+  for (int round = 0; round < 2; ++round) {
+    o = Run(omp + "OMP_WAIT_POLICY=PASSIVE /usr/bin/python3 " + FindOpen3dScript().string() + " --capture " +
+                mug_capture.string() + " --out " + o3d_mesh.string(),
+            mug_dir / "open3d.log");
+    try {
+      o3d_best = std::min(o3d_best, nlohmann::json::parse(o.out.substr(o.out.rfind('{')))["seconds"].get<double>());
+    } catch (...) {
+    }
+    const Timed s = Run(bin + " segment --capture " + mug_capture.string() + threads, mug_dir / "segment.log");
+    const Timed f = Run(bin + " fuse --capture " + mug_capture.string() + " --out " + (mug_dir / "cloud.ply").string() +
+                            threads, mug_dir / "fuse.log");
+    const Timed m = Run(bin + " mesh --cloud " + (mug_dir / "cloud.ply").string() + " --out " +
+                            (mug_dir / "mesh.ply").string() + threads, mug_dir / "mesh.log");
+    if (!s.code && !f.code && !m.code) mug_seconds = std::min(mug_seconds, s.seconds + f.seconds + m.seconds);
+  }
   nlohmann::json oj;
   try {
     oj = nlohmann::json::parse(o.out.substr(o.out.rfind('{')));
@@ -160,7 +176,7 @@ bool RunBench(const BenchContext& ctx) {
   }
   const TriMesh om = LoadMesh(o3d_mesh);
   const MeshScores os = ScoreMesh(om, MakeMug(), ctx.threads);
-  const double o3d_seconds = oj["seconds"].get<double>();
+  const double o3d_seconds = std::min(o3d_best, oj["seconds"].get<double>());
   ReportFigure("open3d mug seconds", o3d_seconds, "s");
   ReportFigure("graspforge mug segment+fuse+mesh seconds", mug_seconds, "s");
   ReportFigure("open3d mug Chamfer", os.chamfer_m * 1e3, "mm");

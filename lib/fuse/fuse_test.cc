@@ -115,7 +115,6 @@ TEST(Fuse, BoxCloudLiesOnTheSurfaceCoversItAndPointsOut) {
         ++covered;
         return;
       }
-    if (std::getenv("GF_DEBUG")) std::printf("uncovered %g %g %g\n", s.x(), s.y(), s.z());
   };
   for (double a = 0.05; a < 1; a += 0.1)
     for (double b = 0.05; b < 1; b += 0.1) {
@@ -180,23 +179,4 @@ TEST(Fuse, FrameWithoutMaskAndAllEmptyMasksAreInputErrors) {
 }
 
 }  // namespace
-}  // namespace gf
-namespace gf {
-TEST(FuseDebug, MinZ) {
-  if (!std::getenv("GF_DEBUG")) GTEST_SKIP();
-  for (int erode : {0, 1}) {
-    testing::SynthOptions so;
-    so.steps = 12;
-    FuseOptions fo;
-    fo.mask_erode_px = erode;
-    const fs::path dir = TempDir("minz");
-    testing::WriteSyntheticCapture(dir, {kBox}, so);
-    SegmentCapture(dir, {}, 2);
-    const FuseResult r = FuseCapture(ReadCapture(dir), fo, 2);
-    std::vector<double> zs;
-    for (Eigen::Index i = 0; i < r.cloud.size(); ++i) zs.push_back(r.cloud.points(i, 2));
-    std::sort(zs.begin(), zs.end());
-    std::printf("erode %d: min z %g, 1%% %g\n", erode, zs[0], zs[zs.size() / 100]);
-  }
-}
 }  // namespace gf

@@ -43,15 +43,17 @@ std::vector<double> MaskIoUs(const Capture& c) {
 }
 
 namespace {
-// Surface samples without the underside (faces looking down within 3 mm of the lowest point): the
-// turntable hides it, so neither the cloud nor the flat base can be held to it.
+// Surface samples without the underside: what looks down (normal 30 deg or more below horizontal)
+// within 3 mm of the lowest point, i.e. the bottom face and the lower half of a bottom fillet. The
+// turntable hides the first and the second lies inside the table's depth-noise band, so neither the
+// cloud nor the flat base can be held to it.
 Eigen::MatrixX3d SidesAndTop(const TriMesh& mesh, size_t count, uint64_t seed) {
   Eigen::MatrixX3d p, n;
   SampleSurface(mesh, count, seed, &p, &n);
   const double z0 = mesh.Bounds().min().z();
   std::vector<Eigen::Index> keep;
   for (Eigen::Index i = 0; i < p.rows(); ++i)
-    if (!(n(i, 2) < -0.9 && p(i, 2) < z0 + 0.003)) keep.push_back(i);
+    if (!(n(i, 2) < -0.5 && p(i, 2) < z0 + 0.003)) keep.push_back(i);
   Eigen::MatrixX3d out(static_cast<Eigen::Index>(keep.size()), 3);
   for (size_t k = 0; k < keep.size(); ++k) out.row(static_cast<Eigen::Index>(k)) = p.row(keep[k]);
   return out;

@@ -17,7 +17,7 @@ std::vector<double> MaskIoUs(const Capture& capture);
 struct CloudScores {
   double median_m = 0;    ///< cloud points' distance to the true surface
   double p95_m = 0;
-  double coverage = 0;    ///< fraction of the true surface (underside excluded) within 3 mm of the cloud
+  double coverage = 0;    ///< fraction of the true surface (underside excluded, see evaluate.cc) within 3 mm of the cloud
 };
 CloudScores ScoreCloud(const OrientedCloud& cloud, const TriMesh& truth, int threads = 0);
 

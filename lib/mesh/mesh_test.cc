@@ -144,8 +144,6 @@ TEST(Mesh, CupKeepsItsCavity) {
   const double r_out = 0.04, wall = 0.005, height = 0.09, floor = 0.008;
   const OrientedCloud c = CupCloud(r_out, wall, height, floor, 0.0015);
   const MeshResult r = BuildMesh(c, {}, 2);
-  for (const auto& [k, v] : r.seconds) std::printf("%s %.3f s\n", k.c_str(), v);
-  std::printf("faces %lld grid %d %d %d points %lld\n", (long long)r.mesh.num_faces(), r.grid.x(), r.grid.y(), r.grid.z(), (long long)c.size());
   EXPECT_TRUE(r.topology.watertight());
   const double r_in = r_out - wall;
   const double volume = M_PI * (r_out * r_out * height - r_in * r_in * (height - floor));
@@ -160,7 +158,6 @@ TEST(Mesh, DecimationKeepsWatertightnessAndShape) {
   MeshOptions o;
   o.faces = 2000;
   const MeshResult r = BuildMesh(c, o, 2);
-  for (const auto& [k, v] : r.seconds) std::printf("%s %.3f s\n", k.c_str(), v);
   EXPECT_FALSE(r.decimation_reverted);
   EXPECT_LE(r.mesh.num_faces(), 2200);
   EXPECT_TRUE(r.topology.watertight());
@@ -214,21 +211,4 @@ TEST(SampleSurface, UniformByArea) {
 }
 
 }  // namespace
-}  // namespace gf
-namespace gf {
-TEST(MeshDebug, Decimate) {
-  if (!std::getenv("GF_DEBUG")) GTEST_SKIP();
-  const Eigen::Vector3d size(0.05, 0.05, 0.08);
-  const OrientedCloud c = BoxCloud(size, 0.0015, 0.0, 3);
-  MeshResult r = BuildMesh(c, {}, 2);
-  auto t0 = std::chrono::steady_clock::now();
-  MeshTopology t = CheckMeshTopology(r.mesh, false);
-  std::printf("check without SI %.3f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  t0 = std::chrono::steady_clock::now();
-  t = CheckMeshTopology(r.mesh);
-  std::printf("check %.3f s  faces %lld\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), (long long)r.mesh.num_faces());
-  DecimateMesh(&r.mesh, 2000);
-  t = CheckMeshTopology(r.mesh);
-  std::printf("faces %lld closed %d manifold %d si %d outward %d comps %zu\n", (long long)r.mesh.num_faces(), t.closed, t.manifold, t.self_intersecting, t.outward, t.components);
-}
 }  // namespace gf

@@ -63,11 +63,11 @@ void ExpectAccurate(const Outcome& o, bool box) {
               o.cloud.coverage, o.mesh.chamfer_m * 1e3, o.mesh.volume_error * 100, o.mesh.com_error_m * 1e3);
 }
 
-// Half the turntable steps (the thin gelatin box needs that many views for its surface coverage) and a
-// third for the mug; the IoU criterion ("0.90 in 95% of frames") is over all frames of both, as in the
+// All 72 turntable steps for the thin gelatin box (its surface coverage needs every view) and a third
+// for the mug; the IoU criterion ("0.90 in 95% of frames") is over all frames of both, as in the
 // benchmark.
 TEST(Reconstruction, GelatinBoxAndMug) {
-  const Outcome box = Reconstruct("gelatin", MakeYcbBox("gelatin"), 36);
+  const Outcome box = Reconstruct("gelatin", MakeYcbBox("gelatin"), 72);
   ExpectAccurate(box, true);
   const Outcome mug = Reconstruct("mug", MakeMug(), 24);
   ExpectAccurate(mug, false);

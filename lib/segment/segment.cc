@@ -300,6 +300,29 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
         c[u] = 255;
       }
     }
+    // Left of the object the stereo shadow and a grazing face both read nothing. Along a row, the
+    // shadow cast by the object's edge pixel q on the table is fB (1/z_q - 1/z_table) pixels wide:
+    // a run of missing readings longer than that is a grazing face first, then the face's shadow.
+    for (int v = 0; v < rh; ++v) {
+      const uint16_t* d = depth_r.ptr<uint16_t>(v);
+      uint8_t* mm = m.ptr<uint8_t>(v);
+      for (int u = 1; u < rw; ++u) {
+        if (!mm[u] || mm[u - 1] || d[u] == 0 || d[u - 1] != 0) continue;
+        int end = u - 1;
+        while (end > 0 && d[end - 1] == 0 && !mm[end - 1]) --end;
+        if (end == 0) continue;  // the run leaves the region: no table seen beyond it
+        const int uf = end + roi.x, vf = v + roi.y;
+        const Eigen::Vector3f ray = R * Eigen::Vector3f((uf - cx) / fx, (vf - cy) / fy, 1.f);
+        const float denom = t_n.dot(ray);
+        if (!(denom < 0)) continue;
+        const double zt = -(t_n.dot(t) + d0) / denom;
+        const double zq = d[u] * depth_scale;
+        if (!(zt > zq)) continue;
+        const double shadow_px = fB * (1.0 / zq - 1.0 / zt);
+        const int face_px = static_cast<int>(std::floor((u - end) - shadow_px - 1.0));
+        for (int k = 1; k <= std::min(face_px, o.grazing_fill_px); ++k) mm[u - k] = 255;
+      }
+    }
     for (int k = 0; k < o.grazing_fill_px; ++k) {
       cv::Mat dilated;
       cv::dilate(m, dilated, kernel);
