@@ -4,6 +4,9 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 DEMO_OUT ?= datasets/ycb-boxes/out
 CMAKE_FLAGS ?=
+# Compiler cache hits across checkouts (CI builds a fresh clone in another folder).
+export CCACHE_BASEDIR := $(CURDIR)
+export CCACHE_NOHASHDIR := 1
 
 .PHONY: all deps build demo test bench clean
 
