@@ -69,14 +69,7 @@ View LoadView(const Capture& capture, size_t index, const FuseOptions& o,
                                ") has no mask: run graspforge segment first");
   const cv::Mat depth = ReadDepthImage(capture.path_of(f.depth), cam.intrinsics);
   cv::Mat mask = ReadMaskImage(capture.path_of(f.mask), cam.intrinsics);
-  if (!f.rgb.empty()) {
-    const fs::path rgb_file = capture.path_of(f.rgb);
-    const cv::Size s = ReadImageSize(rgb_file);
-    if (s.width != depth.cols || s.height != depth.rows)
-      throw InputError(rgb_file, "RGB image is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-                                     " but its depth image " + f.depth + " is " + std::to_string(depth.cols) +
-                                     "x" + std::to_string(depth.rows));
-  }
+  CheckRgbMatchesDepth(capture, f, depth);
   if (o.mask_erode_px > 0)
     cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, {2 * o.mask_erode_px + 1, 2 * o.mask_erode_px + 1}));
   View view;

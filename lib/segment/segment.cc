@@ -337,6 +337,16 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
   return out;
 }
 
+void CheckRgbMatchesDepth(const Capture& capture, const CaptureFrame& f, const cv::Mat& depth) {
+  if (f.rgb.empty()) return;
+  const fs::path rgb_file = capture.path_of(f.rgb);
+  const cv::Size s = ReadImageSize(rgb_file);
+  if (s.width != depth.cols || s.height != depth.rows)
+    throw InputError(rgb_file, "RGB image is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                                   " but its depth image " + f.depth + " is " + std::to_string(depth.cols) + "x" +
+                                   std::to_string(depth.rows));
+}
+
 cv::Size ReadImageSize(const fs::path& file) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw InputError(file, "missing image");
@@ -390,14 +400,7 @@ SegmentResult SegmentCapture(const fs::path& dir_or_file, const SegmentOptions& 
     const CaptureCamera& cam = capture.camera(f.camera);
     const fs::path depth_file = capture.path_of(f.depth);
     const cv::Mat depth = ReadDepthImage(depth_file, cam.intrinsics);
-    if (!f.rgb.empty()) {
-      const fs::path rgb_file = capture.path_of(f.rgb);
-      const cv::Size s = ReadImageSize(rgb_file);
-      if (s.width != depth.cols || s.height != depth.rows)
-        throw InputError(rgb_file, "RGB image is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-                                       " but its depth image " + f.depth + " is " + std::to_string(depth.cols) +
-                                       "x" + std::to_string(depth.rows));
-    }
+    CheckRgbMatchesDepth(capture, f, depth);
     FrameSegmentation seg = SegmentDepth(depth, capture.depth_scale, cam, options);
     WritePng(staging.path() / names[i], seg.mask);
     seg.mask.release();

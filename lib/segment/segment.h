@@ -104,4 +104,8 @@ SegmentResult SegmentCapture(const std::filesystem::path& dir_or_file, const Seg
 /// @throws InputError when missing or unreadable.
 cv::Size ReadImageSize(const std::filesystem::path& file);
 
+/// Checks that a frame's RGB image (if it has one) is the size of its depth image, reading only the
+/// RGB header. @throws InputError naming the RGB file.
+void CheckRgbMatchesDepth(const Capture& capture, const CaptureFrame& frame, const cv::Mat& depth);
+
 }  // namespace gf
