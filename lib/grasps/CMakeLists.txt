@@ -1,3 +1,4 @@
+find_package(TBB REQUIRED)
 # Bullet single precision (as lib/sim: one Bullet per binary), Embree, qhull_r and NLopt stay PRIVATE.
 find_path(GF_GRASPS_BULLET_INCLUDE_DIR btBulletCollisionCommon.h PATH_SUFFIXES bullet REQUIRED)
 foreach(lib BulletCollision LinearMath)
@@ -10,7 +11,7 @@ find_package(NLopt REQUIRED)
 
 graspforge_library(gf_grasps grasps.cc evaluator.cc wrench.cc box_tri.cc exemplar.cc)
 target_link_libraries(gf_grasps PUBLIC gf_core gf_io gf_gripper
-                      PRIVATE ${GF_GRASPS_BULLET_LIBS} embree ${GF_QHULL_R} NLopt::nlopt)
+                      PRIVATE ${GF_GRASPS_BULLET_LIBS} embree ${GF_QHULL_R} NLopt::nlopt TBB::tbb)
 target_include_directories(gf_grasps SYSTEM PRIVATE ${GF_GRASPS_BULLET_INCLUDE_DIR})
 target_compile_definitions(gf_grasps PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 graspforge_commands(cmd_grasps.cc cmd_exemplar.cc bench_grasps.cc)

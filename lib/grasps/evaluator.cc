@@ -1,5 +1,6 @@
 // GraspEvaluator: Bullet collision tests and pad closing, Embree ray casts, contact quality.
 #include <embree3/rtcore.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <btBulletCollisionCommon.h>
@@ -351,7 +352,8 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
 
   m.have_hull = ConvexHull3(mesh.V, &m.hull_planes, &m.hull_vertices);
 
-  m.device = rtcNewDevice("threads=1");
+  // No "threads=N": with Embree's TBB tasking it caps TBB for the whole process (see render.cc).
+  m.device = rtcNewDevice(nullptr);
   if (!m.device) throw std::runtime_error("Embree device creation failed");
   m.scene = rtcNewScene(m.device);
   rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
@@ -365,7 +367,8 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
   rtcCommitGeometry(geom);
   rtcAttachGeometry(m.scene, geom);
   rtcReleaseGeometry(geom);
-  rtcCommitScene(m.scene);
+  tbb::task_arena single(1);  // a deterministic single-threaded BVH build, without a global cap
+  single.execute([&] { rtcCommitScene(m.scene); });
 }
 
 GraspEvaluator::~GraspEvaluator() {

@@ -1,6 +1,7 @@
 #include "render/render.h"
 
 #include <embree3/rtcore.h>
+#include <tbb/task_arena.h>
 #include <xmmintrin.h>
 #include <pmmintrin.h>
 
@@ -248,8 +249,9 @@ Renderer::Renderer(const TriMesh& mesh_obj, const Rig& rig, const RenderOptions&
   m.cameras = rig.Cameras();
   m.T_table_obj = T_table_obj;
   m.box_obj = mesh_obj.Bounds();
-  // One builder thread: the BVH (and so every hit on exact ties) does not depend on the machine.
-  m.device = rtcNewDevice("threads=1,set_affinity=0");
+  // No "threads=N" here: with Embree's TBB tasking that caps TBB for the whole process (a
+  // tbb::global_control), which silently serialised every ParallelFor while the device lived.
+  m.device = rtcNewDevice("set_affinity=0");
   if (!m.device) throw WorkError("render: cannot create an Embree device");
   m.scene = rtcNewScene(m.device);
   rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
@@ -266,7 +268,10 @@ Renderer::Renderer(const TriMesh& mesh_obj, const Rig& rig, const RenderOptions&
   rtcCommitGeometry(geom);
   rtcAttachGeometry(m.scene, geom);
   rtcReleaseGeometry(geom);
-  rtcCommitScene(m.scene);
+  // One builder thread, inside an arena of its own: the BVH (and so every hit on exact ties) does
+  // not depend on the machine or on --threads.
+  tbb::task_arena single(1);
+  single.execute([&] { rtcCommitScene(m.scene); });
 }
 
 Renderer::~Renderer() = default;
