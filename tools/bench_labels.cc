@@ -21,16 +21,7 @@ bool BenchLabels(const BenchContext& c) {
   spec.fx = 540;
   spec.steps = c.quick ? 8 : 72;
   WriteSyntheticCapture(dir / "capture", spec);
-  ExemplarFile e;
-  e.rule = "box";
-  e.object = spec.object;
-  e.gripper = "robotiq_2f85";
-  e.grasp.width_m = spec.size_m.x();
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d::UnitY();
-  R.col(1) = Eigen::Vector3d::UnitX();
-  R.col(2) = -Eigen::Vector3d::UnitZ();
-  e.grasp.T_obj_grasp = NearestRigid(R, Eigen::Vector3d(0, 0, spec.size_m.z() - 0.015));
+  const ExemplarFile e = SyntheticBoxExemplar(spec);
   WriteExemplarFile(dir / "exemplar.json", e);
   LabelsOptions o;
   o.size = 224;

@@ -32,19 +32,9 @@ fs::path TempRoot() {
   return root;
 }
 
-// A top grasp across the box's thin (x) side, 15 mm below its top.
+// A top grasp across the box's thin (x) side, 15 mm below its top, off the axis.
 ExemplarFile BoxExemplar(const SyntheticCaptureSpec& spec) {
-  ExemplarFile e;
-  e.rule = "box";
-  e.object = spec.object;
-  e.gripper = "robotiq_2f85";
-  e.grasp.width_m = spec.size_m.x();
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d::UnitY();
-  R.col(1) = Eigen::Vector3d::UnitX();
-  R.col(2) = -Eigen::Vector3d::UnitZ();
-  e.grasp.T_obj_grasp = NearestRigid(R, Eigen::Vector3d(0.003, -0.01, spec.size_m.z() - 0.015));
-  return e;
+  return SyntheticBoxExemplar(spec, Eigen::Vector2d(0.003, -0.01));
 }
 
 SyntheticCaptureSpec SmallSpec(const std::string& object = "box") {

@@ -28,6 +28,21 @@ TriMesh SyntheticBoxMesh(const SyntheticCaptureSpec& spec) {
   return m;
 }
 
+ExemplarFile SyntheticBoxExemplar(const SyntheticCaptureSpec& spec, const Eigen::Vector2d& offset_xy_m) {
+  ExemplarFile e;
+  e.rule = "box";
+  e.object = spec.object;
+  e.gripper = "robotiq_2f85";
+  e.grasp.width_m = spec.size_m.x();
+  Eigen::Matrix3d R;
+  R.col(0) = Eigen::Vector3d::UnitY();
+  R.col(1) = Eigen::Vector3d::UnitX();
+  R.col(2) = -Eigen::Vector3d::UnitZ();
+  e.grasp.T_obj_grasp =
+      NearestRigid(R, Eigen::Vector3d(offset_xy_m.x(), offset_xy_m.y(), spec.size_m.z() - 0.015));
+  return e;
+}
+
 void WriteSyntheticCapture(const fs::path& dir, const SyntheticCaptureSpec& spec) {
   Capture c;
   c.dir = dir;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/mesh.h"
+#include "io/grasp_file.h"
 
 namespace gf {
 
@@ -23,6 +24,11 @@ struct SyntheticCaptureSpec {
 
 /// The box as a closed 12-triangle mesh.
 TriMesh SyntheticBoxMesh(const SyntheticCaptureSpec& spec);
+
+/// A top-down exemplar across the box's thin (x) side, 15 mm below its top, its tool point moved by
+/// `offset_xy_m` in the top face (tests use an off-axis point so that errors do not cancel).
+ExemplarFile SyntheticBoxExemplar(const SyntheticCaptureSpec& spec,
+                                  const Eigen::Vector2d& offset_xy_m = Eigen::Vector2d::Zero());
 
 /// Writes `<dir>/capture.json`, rgb/, depth/, mask/ and truth/{mask/,mesh.ply}. The object is
 /// textured with a 1 cm checker so that image warps can be checked.
