@@ -1,3 +1,7 @@
+// PCL's precompiled kd-tree and ICP (libpcl_*.so, built with OpenMP) enter an OpenMP parallel region on
+// every single-point query: 2.6 us against 0.33 us for the same FLANN search instantiated here, where
+// the pragmas are inert. Alignment makes tens of thousands of such queries per image.
+#define PCL_NO_PRECOMPILE
 #include "runtime/align.h"
 
 #include <pcl/features/normal_3d.h>
@@ -143,6 +147,22 @@ int PointIndex::Nearest(const Eigen::Vector3d& p, double* sq_dist) const {
   return idx[0];
 }
 
+Eigen::Isometry3d RefineByIcp(const Eigen::MatrixX3d& source, const Eigen::MatrixX3d& target,
+                              const Eigen::Isometry3d& T_target_source, int iterations, double max_correspondence_m) {
+  if (source.rows() < 3 || target.rows() < 3) throw WorkError("ICP needs at least 3 points in each cloud");
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setInputSource(ToXyz(source));
+  icp.setInputTarget(ToXyz(target));
+  icp.setMaxCorrespondenceDistance(max_correspondence_m);
+  icp.setMaximumIterations(iterations);
+  icp.setTransformationEpsilon(1e-12);
+  icp.setEuclideanFitnessEpsilon(1e-14);
+  pcl::PointCloud<pcl::PointXYZ> out;
+  icp.align(out, T_target_source.matrix().cast<float>());
+  const Eigen::Isometry3d T(icp.getFinalTransformation().cast<double>());
+  return NearestRigid(T.linear(), T.translation());
+}
+
 AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::MatrixX3d& visible_cam,
                            const AlignOptions& o, const std::optional<TablePrior>& table, const RgbdImage* image) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -248,13 +268,30 @@ AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::Matri
   Eigen::Vector3d c_model, c_vis;
   const Eigen::Matrix3d E_model = PrincipalAxes(model_obj, &c_model);
   const Eigen::Matrix3d E_vis = PrincipalAxes(vis, &c_vis);
+  // The visible cloud's centroid is that of the model's camera-facing side, not of the whole model:
+  // matching it to the whole model's centroid would start every candidate half a depth too close.
+  // (The centroid baseline keeps the plain centroid match, as the paper.)
   auto place = [&](const Eigen::Matrix3d& R_cam_obj) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = R_cam_obj;
-    T.translation() = c_vis - R_cam_obj * c_model;
-    if (table) {  // the object's origin rests on the table plane
-      const Eigen::Vector3d n = table->T_cam_table.linear().col(2), o_t = table->T_cam_table.translation();
-      T.translation() -= (T.translation() - o_t).dot(n) * n;
+    Eigen::Vector3d c_facing = c_model;
+    for (int pass = 0; pass < (o.init == "centroid" ? 1 : 2); ++pass) {
+      T.translation() = c_vis - R_cam_obj * c_facing;
+      if (table) {  // the object's origin rests on the table plane
+        const Eigen::Vector3d n = table->T_cam_table.linear().col(2), o_t = table->T_cam_table.translation();
+        T.translation() -= (T.translation() - o_t).dot(n) * n;
+      }
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      int count = 0;
+      for (Eigen::Index i = 0; i < model_obj.rows(); ++i) {
+        const Eigen::Vector3d p = T * Eigen::Vector3d(model_obj.row(i).transpose());
+        if ((R_cam_obj * Eigen::Vector3d(model_n.row(i).transpose())).dot(p) < 0) {
+          sum += model_obj.row(i).transpose();
+          ++count;
+        }
+      }
+      if (count < 10 || o.init == "centroid") break;
+      c_facing = sum / count;
     }
     return T;
   };

@@ -65,6 +65,11 @@ AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::Matri
                            const AlignOptions& options, const std::optional<TablePrior>& table = std::nullopt,
                            const RgbdImage* image = nullptr);
 
+/// Point-to-point ICP (PCL) of `source` onto `target` from `T_target_source`; the refined transform.
+Eigen::Isometry3d RefineByIcp(const Eigen::MatrixX3d& source, const Eigen::MatrixX3d& target,
+                              const Eigen::Isometry3d& T_target_source, int iterations = 30,
+                              double max_correspondence_m = 0.01);
+
 /// Per-point unit normals (PCL, k nearest neighbours), signs pointing away from the cloud's centroid.
 Eigen::MatrixX3d EstimateNormals(const Eigen::MatrixX3d& points, int k = 12);
 

@@ -1,0 +1,145 @@
+// graspforge bench registration: the object's mesh registered to the visible cloud of every source view
+// of the demo dataset (no augmentation) showing >= 30% of the object, with the global initialisation and
+// with plain ICP from the centroid (the paper's baseline). Errors are up to the object's symmetries: a
+// box seen in depth alone looks the same turned half way round.
+// The dataset: $GF_DEMO_DATASET, else datasets/ycb-boxes/out beside the sources (`make demo` builds it).
+// GF_REG_DEBUG=1 prints every view the global initialisation gets wrong.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+
+#include "bench.h"
+#include "core/options.h"
+#include "io/manifest.h"
+#include "io/mesh_io.h"
+#include "runtime/evaluate.h"
+#include "runtime/registration.h"
+#include "runtime/runtime.h"
+
+namespace fs = std::filesystem;
+
+namespace gf::cli {
+namespace {
+
+fs::path DemoDataset() {
+  if (const char* env = std::getenv("GF_DEMO_DATASET")) return env;
+  std::error_code ec;
+  fs::path p = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  for (int i = 0; i < 5 && !p.empty(); ++i, p = p.parent_path())
+    if (fs::exists(p / "datasets/ycb-boxes/Makefile")) return p / "datasets/ycb-boxes/out";
+  return "datasets/ycb-boxes/out";
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, size_t(q * double(v.size())))];
+}
+
+struct Tally {
+  std::vector<double> t_mm, r_deg, ms;
+  int ok = 0;
+  void Add(const PoseError& e, double seconds) {
+    t_mm.push_back(e.t_m * 1000);
+    r_deg.push_back(e.r_deg);
+    ms.push_back(seconds * 1000);
+    ok += e.t_m <= 0.003 && e.r_deg <= 2;
+  }
+};
+
+void PrintDistribution(const std::string& name, const Tally& t) {
+  std::printf("  %-10s t error mm  p50 %6.2f  p90 %6.2f  p95 %6.2f  max %7.1f | R error deg  p50 %5.2f  p90 %5.2f  "
+              "p95 %5.2f  max %6.1f | %5.1f ms\n",
+              name.c_str(), Quantile(t.t_mm, 0.5), Quantile(t.t_mm, 0.9), Quantile(t.t_mm, 0.95), Quantile(t.t_mm, 1),
+              Quantile(t.r_deg, 0.5), Quantile(t.r_deg, 0.9), Quantile(t.r_deg, 0.95), Quantile(t.r_deg, 1),
+              Quantile(t.ms, 0.5));
+}
+
+bool Run(const BenchContext& c) {
+  const fs::path root = DemoDataset();
+  std::vector<fs::path> objects;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(root, ec))
+    if (fs::exists(e.path() / "labels/manifest.jsonl")) objects.push_back(e.path());
+  std::sort(objects.begin(), objects.end());
+  if (objects.empty()) {
+    std::printf("  (no demo dataset under %s: run `make demo` or set GF_DEMO_DATASET)\n", root.string().c_str());
+    return false;
+  }
+  AlignOptions global, centroid;
+  centroid.init = "centroid";
+  // GF_ALIGN_SET="key=value;key=value" overrides the global alignment's options, for studies.
+  if (const char* env = std::getenv("GF_ALIGN_SET")) {
+    std::map<std::string, std::string> kv;
+    std::string all(env);
+    for (size_t a = 0; a < all.size();) {
+      size_t b = all.find(';', a);
+      if (b == std::string::npos) b = all.size();
+      const std::string item = all.substr(a, b - a);
+      if (const size_t eq = item.find('='); eq != std::string::npos) kv[item.substr(0, eq)] = item.substr(eq + 1);
+      a = b + 1;
+    }
+    ApplyOptionOverrides(kv, &global);
+  }
+  InferOptions defaults;
+  Tally all_g, all_c;
+  int skipped = 0;
+  for (const auto& dir : objects) {
+    const fs::path manifest = dir / "labels/manifest.jsonl";
+    const TriMesh mesh = LoadMesh(dir / "labels/mesh.ply");
+    const Eigen::MatrixX3d model = SampleMeshSurface(mesh, defaults.library_points, 0);
+    const SurfaceSample surface = SampleMeshSurfaceWithNormals(mesh, 20000, 1);
+    const auto symmetries = ModelSymmetries(model);
+    Tally g, cen;
+    int n = 0;
+    for (const auto& s : ReadManifest(manifest)) {
+      if (s.value("augmentation", nlohmann::json::object()).value("augmented", false)) continue;
+      if (c.quick && n >= 6) break;
+      ++n;
+      const InferInputs in = InferInputsFromSample(s, manifest);
+      if (VisibleFraction(surface, *in.T_cam_obj_true, in.image) < 0.3) {
+        ++skipped;
+        continue;
+      }
+      const Eigen::MatrixX3d vis = VisibleCloud(in.image);
+      const TablePrior table{*in.T_cam_table};
+      for (int pass = 0; pass < 2; ++pass) {
+        const AlignResult a = AlignToVisible(model, vis, pass ? centroid : global, table, &in.image);
+        const PoseError e = SymmetricPoseError(a.T_cam_obj, *in.T_cam_obj_true, symmetries);
+        (pass ? cen : g).Add(e, a.seconds);
+        if (std::getenv("GF_REG_DEBUG") && !pass && !(e.t_m <= 0.003 && e.r_deg <= 2)) {
+          const Eigen::Isometry3d T_table_cam = in.T_cam_table->inverse();
+          const Eigen::Vector3d dt = T_table_cam.linear() * (a.T_cam_obj.translation() - in.T_cam_obj_true->translation());
+          const Eigen::AngleAxisd aa(in.T_cam_obj_true->linear().transpose() * a.T_cam_obj.linear());
+          std::printf("    %s t %.1f mm (table %.1f %.1f %.1f) r %.1f deg axis_obj %.2f %.2f %.2f fit %.2f viol %.2f\n",
+                      s.value("id", "").c_str(), e.t_m * 1000, dt.x() * 1000, dt.y() * 1000, dt.z() * 1000, e.r_deg,
+                      aa.axis().x(), aa.axis().y(), aa.axis().z(), a.fitness, a.violation);
+        }
+        (pass ? all_c : all_g).Add(e, a.seconds);
+      }
+    }
+    std::printf("  %s: %zu views >= 30%% visible, %zu symmetries; within 3 mm & 2 deg: global %d, plain ICP %d\n",
+                dir.filename().c_str(), g.t_mm.size(), symmetries.size(), g.ok, cen.ok);
+    PrintDistribution("global", g);
+    PrintDistribution("plain ICP", cen);
+  }
+  const double n = double(all_g.t_mm.size());
+  std::printf("  all objects (%d views under 30%% visible left out):\n", skipped);
+  PrintDistribution("global", all_g);
+  PrintDistribution("plain ICP", all_c);
+  ReportFigure("registration views (>= 30% visible)", n, "views");
+  bool ok = ReportFigure("registration global: within 3 mm, 2 deg", n ? 100.0 * all_g.ok / n : 0, "%", ">=", 95);
+  ReportFigure("registration plain ICP: within 3 mm, 2 deg", n ? 100.0 * all_c.ok / n : 0, "%");
+  ReportFigure("registration global time (median)", Quantile(all_g.ms, 0.5), "ms");
+  ReportFigure("registration plain ICP time (median)", Quantile(all_c.ms, 0.5), "ms");
+  return ok;
+}
+
+}  // namespace
+
+GF_REGISTER_BENCH("registration", "true mesh registered on the demo dataset's views (>= 30% visible): global vs plain ICP",
+                  Run);
+
+}  // namespace gf::cli
