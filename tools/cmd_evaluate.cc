@@ -30,6 +30,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   AddCommonFlags(app, common);
   AddOptionFlag(app, common, "--split", "split", infos);
   AddOptionFlag(app, common, "--max-samples", "max_samples", infos);
+  AddOptionFlag(app, common, "--mass", "sim.object.mass_kg", infos);
   DescribeOptionsInHelp(app, infos);
   return [=]() -> int {
     EvaluateOptions opts;
@@ -52,7 +53,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       shared.library_mesh = &m;
     }
     if (!exemplar->empty()) shared.T_obj_exemplar = ReadExemplarFile(*exemplar).grasp.T_obj_grasp;
-    const EvaluateResult r = EvaluateManifest(manifest, shared, opts, MakeProgressBar(common->quiet));
+    const EvaluateResult r = EvaluateManifest(manifest, shared, opts, MakeProgressBar(common->quiet), common->threads);
     StagingDir staging(*out);
     WriteJsonFile(staging.path() / "report.json", r.report);
     WriteFileAtomic(staging.path() / "report.md", r.markdown);
@@ -60,12 +61,16 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     staging.Commit();
     std::printf("evaluate: %d samples x %zu proposals x %zu refinements -> %s/report.md\n", r.samples,
                 opts.proposals.size(), opts.refines.size(), out->c_str());
+    for (const auto& [key, v] : r.report["summary"].items())
+      if (v.contains("physics"))
+        std::printf("  %-28s median t error %6.1f mm, grasp success %5.1f%%\n", key.c_str(),
+                    v.value("median_t_err_m", 0.0) * 1000, 100 * v["physics"].value("success_rate", 0.0));
     return 0;
   };
 }
 
 }  // namespace
 
-GF_REGISTER_COMMAND("evaluate", "compare proposals x refinements on a labels manifest (errors, times)", Setup);
+GF_REGISTER_COMMAND("evaluate", "compare proposals x refinements on a labels manifest (errors, times, grasp success in physics)", Setup);
 
 }  // namespace gf::cli

@@ -520,6 +520,15 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   const fs::path root = staging.path();
   for (const char* d : {"images/gray", "images/depth", "images/mask"}) fs::create_directories(root / d);
   SaveMesh(root / "mesh.ply", mesh);
+  // The mesh stage's mass properties travel with the mesh, so that physics on the labels alone
+  // (evaluate, merged datasets) uses the object's mass.
+  if (const fs::path props = fs::path(mesh_file).replace_extension(".json"); fs::is_regular_file(props, ec)) {
+    try {
+      const nlohmann::json j = ReadJsonFile(props);
+      if (j.contains("mass_kg")) WriteJsonFile(root / "mesh.json", j);
+    } catch (const std::exception&) {
+    }
+  }
   {
     Rng rng(seed, {HashString(object), HashString("srnet")});
     WriteNpyPoints(root / "srnet_target.npy", internal::SampleSurface(mesh, o.srnet_points, &rng));

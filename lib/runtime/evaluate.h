@@ -1,5 +1,6 @@
 // graspforge evaluate: every proposal x refinement on the samples of a labels manifest, with errors
-// against the labels and per-stage times (success rates in physics are not wired in yet).
+// against the labels, per-stage times, and, as the paper's tables, the success rate of executing each
+// final grasp in the physics simulation (lib/sim) on the sample's object placed by its true pose.
 #pragma once
 
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "core/progress.h"
 #include "io/manifest.h"  // ReadManifest
 #include "runtime/runtime.h"
+#include "sim/sim.h"
 
 namespace gf {
 
@@ -25,6 +27,11 @@ struct EvaluateOptions {
   std::string split = "test";  ///< samples of this split ("" = all)
   int max_samples = 0;         ///< 0 = all
   InferOptions infer;          ///< proposal/refine are overridden per combination
+  /// Execute every final grasp in the simulator: the sample's mesh (manifest field `mesh`) in the
+  /// object frame, its mass from `sim.object.mass_kg`, else the `mass_kg` of a mesh.json beside the
+  /// mesh or one folder up (the pipeline's), else the density.
+  bool physics = true;
+  SimOptions sim;
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;
@@ -36,7 +43,8 @@ struct EvaluateResult {
   int samples = 0;
 };
 
+/// @param threads physics trials in parallel (0 = all cores); results are the same for any number.
 EvaluateResult EvaluateManifest(const std::filesystem::path& manifest, InferInputs shared,
-                                const EvaluateOptions& options, const ProgressFn& progress);
+                                const EvaluateOptions& options, const ProgressFn& progress, int threads = 0);
 
 }  // namespace gf

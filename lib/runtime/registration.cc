@@ -35,20 +35,26 @@ SurfaceSample SampleMeshSurfaceWithNormals(const TriMesh& mesh, int n, uint64_t 
   return s;
 }
 
-double VisibleFraction(const SurfaceSample& s, const Eigen::Isometry3d& T_cam_obj, const RgbdImage& im, double tol) {
+double VisibleFraction(const SurfaceSample& s, const Eigen::Isometry3d& T_cam_obj, const RgbdImage& im, double tol,
+                       double max_angle_deg) {
+  const double min_cos = std::cos(max_angle_deg * M_PI / 180);
   if (s.points.rows() == 0) return 0;
   Eigen::Index seen = 0;
   for (Eigen::Index i = 0; i < s.points.rows(); ++i) {
     const Eigen::Vector3d p = T_cam_obj * Eigen::Vector3d(s.points.row(i).transpose());
     const Eigen::Vector3d n = T_cam_obj.linear() * Eigen::Vector3d(s.normals.row(i).transpose());
-    if (p.z() <= 0 || n.dot(p) >= 0) continue;
+    const double cos_theta = -n.dot(p.normalized());
+    if (p.z() <= 0 || cos_theta < min_cos || cos_theta <= 0) continue;
     const Eigen::Vector2d uv = im.camera.Project(p);
     if (!im.camera.Contains(uv)) continue;
     const int u = std::clamp(int(std::lround(uv.x())), 0, im.depth.cols - 1);
     const int v = std::clamp(int(std::lround(uv.y())), 0, im.depth.rows - 1);
     const uint16_t d = im.depth.at<uint16_t>(v, u);
     if (d == 0 || im.mask.at<uint8_t>(v, u) < 128) continue;
-    seen += std::abs(d * im.depth_scale - p.z()) <= tol;
+    // The nearest pixel centre sees the surface up to a pixel's footprint away: on a face turned
+    // away by theta the depth there differs by up to footprint * tan(theta).
+    const double footprint = p.z() / im.camera.fx;
+    seen += std::abs(d * im.depth_scale - p.z()) <= tol + footprint * std::sqrt(1 - cos_theta * cos_theta) / cos_theta;
   }
   return double(seen) / double(s.points.rows());
 }

@@ -17,9 +17,11 @@ struct SurfaceSample {
 SurfaceSample SampleMeshSurfaceWithNormals(const TriMesh& mesh, int n, uint64_t seed);
 
 /// Fraction of the object's surface the image shows: samples (object frame) placed by `T_cam_obj`
-/// that face the camera, project into the mask and agree with the measured depth within `tolerance_m`.
+/// that face the camera within `max_angle_deg` (a depth sensor gets nothing from grazing surfaces),
+/// project into the mask and agree with the measured depth within `tolerance_m` (plus what a pixel's
+/// footprint allows at that angle).
 double VisibleFraction(const SurfaceSample& surface_obj, const Eigen::Isometry3d& T_cam_obj, const RgbdImage& image,
-                       double tolerance_m = 0.005);
+                       double tolerance_m = 0.005, double max_angle_deg = 80);
 
 /// The proper rotations about the principal axes through the centroid (quarter and half turns) that
 /// map `points_obj` onto itself: their mean nearest distance exceeds the sampling's own by at most

@@ -18,6 +18,7 @@ void InferOptions::Serialize(OptionsVisitor* v) {
   v->Visit("naive_height_m", &naive_height_m, "Naive proposal: height above the table (m)");
   v->Visit("naive_offset_m", &naive_offset_m, "Naive proposal: uniform offset in the table plane (m), >= 0");
   v->Visit("library_points", &library_points, "points sampled on the library mesh, >= 10");
+  v->Visit("library_pose", &library_pose, "library mesh placed by the true pose when known (truth) or always registered (registered)");
   v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud, >= 1");
   v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
   v->Visit("snap", &snap, "snapping refinement");
@@ -32,6 +33,7 @@ std::string InferOptions::Check() const {
   if (!(pregrasp_m >= 0) || !(naive_offset_m >= 0) || !std::isfinite(naive_height_m))
     return "pregrasp_m and naive_offset_m must be >= 0";
   if (visible_stride < 1) return "visible_stride must be >= 1";
+  if (library_pose != "truth" && library_pose != "registered") return "library_pose must be truth or registered";
   if (auto why = align.Check(); !why.empty()) return why;
   return snap.Check();
 }
@@ -112,7 +114,7 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
     if (T_cam_obj_library) return;
     if (!in.library_mesh) throw UsageError("proposal/refine 'library' needs the object's mesh (--mesh)");
     library_obj = time("library_sample", [&] { return SampleMeshSurface(*in.library_mesh, o.library_points, in.seed); });
-    if (in.T_cam_obj_true) {
+    if (in.T_cam_obj_true && o.library_pose == "truth") {
       T_cam_obj_library = *in.T_cam_obj_true;
     } else {
       r.library_alignment = time("library_align", [&] { return AlignToVisible(library_obj, visible, o.align, table, &in.image); });

@@ -26,6 +26,9 @@ struct InferOptions {
   double naive_height_m = 0.20;    ///< Naive proposal height above the table (m)
   double naive_offset_m = 0.02;    ///< Naive proposal uniform offset in the table plane (m), >= 0
   int library_points = 4096;       ///< points sampled on the library mesh, >= 10
+  /// How the library mesh is placed: "truth" (the true pose when the input has it, else registered)
+  /// or "registered" (always registered to the visible cloud, as on a robot).
+  std::string library_pose = "truth";
   int visible_stride = 1;          ///< pixel stride of the visible cloud, >= 1
   AlignOptions align;
   SnapOptions snap;

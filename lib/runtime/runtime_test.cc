@@ -216,6 +216,11 @@ TEST(Hof, SpherePointsAreUnitAndSeeded) {
 #include "core/random.h"
 #include "runtime/runtime.h"
 #include "runtime/synthetic.h"
+#include "runtime/evaluate.h"
+#include "runtime/registration.h"
+#include "io/mesh_io.h"
+#include <opencv2/imgcodecs.hpp>
+#include <unistd.h>
 
 namespace gf {
 namespace {
@@ -326,6 +331,127 @@ TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
               et.back() * 1000, er.back());
   EXPECT_GE(ok_global, std::ceil(0.95 * views));
   EXPECT_GT(ok_global, ok_centroid);
+}
+
+// Symmetries and visibility on known shapes: a box has the four half-turns about its axes (a box with
+// two equal sides would have more), the L-object none; a view's visible fraction of a box is the
+// area of the faces turned to the camera.
+TEST(Registration, SymmetriesAndVisibleFraction) {
+  const Eigen::Vector3d size(0.06, 0.04, 0.12);
+  const TriMesh box = BoxObjectMesh(size);
+  const auto sym_box = ModelSymmetries(SampleMeshSurface(box, 4000, 1));
+  EXPECT_EQ(sym_box.size(), 4u);
+  for (size_t i = 1; i < sym_box.size(); ++i) {  // half turns about the centre; the first is the identity
+    EXPECT_NEAR(RotationAngle(sym_box[i].linear(), Eigen::Matrix3d::Identity()), M_PI, 0.01);
+    const Eigen::Vector3d centre(0, 0, 0.06);
+    EXPECT_LT((sym_box[i] * centre - centre).norm(), 0.001);
+  }
+  EXPECT_TRUE(sym_box[0].isApprox(Eigen::Isometry3d::Identity()));
+  const TriMesh l = LObjectMesh();
+  const Eigen::MatrixX3d l_points = SampleMeshSurface(l, 4000, 1);
+  EXPECT_EQ(ModelSymmetries(l_points).size(), 1u);
+  // An estimate a half turn off is exact up to the box's symmetry, and not for the L.
+  const Eigen::Isometry3d T_true = Eigen::Translation3d(0.01, 0.02, 0.5) * Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitX());
+  const Eigen::Isometry3d flipped = T_true * Eigen::Translation3d(0, 0, 0.06) * RotZ(M_PI) * Eigen::Translation3d(0, 0, -0.06);
+  EXPECT_LT(SymmetricPoseError(flipped, T_true, sym_box).r_deg, 0.5);
+  EXPECT_LT(SymmetricPoseError(flipped, T_true, sym_box).t_m, 0.001);
+  EXPECT_GT(SymmetricPoseError(flipped, T_true, ModelSymmetries(l_points)).r_deg, 170);
+
+  // A convex box shows exactly the faces that face the camera: the analytic fraction.
+  const Eigen::MatrixX3d dense = SampleMeshSurface(box, 150000, 3);
+  const SurfaceSample surface = SampleMeshSurfaceWithNormals(box, 20000, 5);
+  // (Views whose faces are all well inside VisibleFraction's 80 degree limit, or well outside it.)
+  for (double elevation : {25.0, 45.0})
+    for (double turntable : {30.0, 55.0}) {
+      const SyntheticView v = RenderSyntheticView(box, dense, elevation, turntable, 0.0005, 1);
+      const Eigen::Vector3d cam_obj = v.T_cam_obj.inverse().translation();
+      const Eigen::Vector3d h = size / 2;
+      double facing = 0;
+      const double area[3] = {size.y() * size.z(), size.x() * size.z(), size.x() * size.y()};
+      for (int axis = 0; axis < 3; ++axis)
+        for (int sign : {-1, 1}) {
+          Eigen::Vector3d centre(0, 0, h.z());
+          centre[axis] += sign * h[axis];
+          if (sign * (cam_obj - centre)[axis] > 0) facing += area[axis];
+        }
+      const double analytic = facing / (2 * (area[0] + area[1] + area[2]));
+      EXPECT_NEAR(VisibleFraction(surface, v.T_cam_obj, v.image), analytic, 0.03) << elevation << " " << turntable;
+      EXPECT_LT(VisibleFraction(surface, v.T_cam_obj * Eigen::Translation3d(0.03, 0, 0), v.image), analytic - 0.1);
+    }
+}
+
+// Evaluate on a small labels set written here (a standing box, four views): the exemplar executed in
+// physics lifts every time, the Naive proposal alone (20 cm above the table) never closes on anything,
+// and snapping it onto the visible cloud brings it down onto the box; trials are the same for any
+// thread count.
+TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("gf_eval_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "images");
+  const Eigen::Vector3d size(0.06, 0.04, 0.12);
+  const TriMesh box = BoxObjectMesh(size);
+  SaveMesh(dir / "mesh.ply", box);
+  std::ofstream(dir / "mesh.json") << R"({"mass_kg": 0.3})";
+  // Top-down, closing across the 4 cm side: tool z = -z_obj, y = y_obj.
+  Eigen::Isometry3d T_obj_exemplar = Eigen::Isometry3d::Identity();
+  T_obj_exemplar.linear() << -1, 0, 0, 0, 1, 0, 0, 0, -1;
+  T_obj_exemplar.translation() = Eigen::Vector3d(0, 0, size.z() - 0.012);
+  const Eigen::MatrixX3d dense = SampleMeshSurface(box, 150000, 3);
+  {
+    std::ofstream manifest(dir / "manifest.jsonl");
+    for (int k = 0; k < 4; ++k) {
+      const double turntable = 20 + 80 * k;
+      const SyntheticView v = RenderSyntheticView(box, dense, 45, turntable, 0.0005, k);
+      const std::string id = "box_" + std::to_string(k);
+      cv::imwrite((dir / "images" / (id + "_gray.png")).string(), v.image.gray);
+      cv::imwrite((dir / "images" / (id + "_depth.png")).string(), v.image.depth);
+      cv::imwrite((dir / "images" / (id + "_mask.png")).string(), v.image.mask);
+      const auto& c = v.image.camera;
+      nlohmann::json s{{"id", id}, {"object", "box"}, {"split", "test"}, {"turntable_deg", turntable},
+                       {"gray", "images/" + id + "_gray.png"}, {"depth", "images/" + id + "_depth.png"},
+                       {"mask", "images/" + id + "_mask.png"}, {"depth_scale", v.image.depth_scale},
+                       {"intrinsics", {{"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}, {"width", c.width}, {"height", c.height}}},
+                       {"T_cam_obj", TransformToJson(v.T_cam_obj)}, {"T_cam_grasp", TransformToJson(v.T_cam_obj * T_obj_exemplar)},
+                       {"mesh", "mesh.ply"}};
+      manifest << s.dump() << "\n";
+    }
+  }
+  InferInputs shared;
+  shared.gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  const TriMesh library = LoadMesh(dir / "mesh.ply");
+  shared.library_mesh = &library;
+  shared.T_obj_exemplar = T_obj_exemplar;
+  EvaluateOptions o;
+  o.proposals = {"library", "naive"};
+  o.refines = {"none", "visible"};
+  const EvaluateResult r1 = EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 1);
+  const EvaluateResult r2 = EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 2);
+  const auto& sum = r1.report["summary"];
+  auto rate = [&](const std::string& k) { return sum.at(k).at("physics").at("success_rate").get<double>(); };
+  EXPECT_EQ(rate("library + none"), 1.0);
+  EXPECT_EQ(rate("naive + none"), 0.0);
+  EXPECT_EQ(sum.at("naive + none").at("physics").at("failures").value("nothing_between_pads", 0), 4);
+  EXPECT_GE(rate("naive + visible"), 0.75);
+  EXPECT_EQ(sum.at("library + none").at("physics").at("trials").get<int>(), 4);
+  ASSERT_EQ(r1.report["results"].size(), r2.report["results"].size());
+  for (size_t i = 0; i < r1.report["results"].size(); ++i)
+    EXPECT_EQ(r1.report["results"][i].at("success"), r2.report["results"][i].at("success")) << i;
+  EXPECT_NE(r1.markdown.find("grasp success in physics"), std::string::npos);
+  // A sample without a mesh is an input error naming the manifest, unless physics is off.
+  {
+    std::ofstream(dir / "nomesh.jsonl") << [&] {
+      std::ifstream in(dir / "manifest.jsonl");
+      std::string line;
+      std::getline(in, line);
+      auto j = nlohmann::json::parse(line);
+      j.erase("mesh");
+      return j.dump() + "\n";
+    }();
+    EXPECT_THROW(EvaluateManifest(dir / "nomesh.jsonl", shared, o, {}, 1), InputError);
+    o.physics = false;
+    EXPECT_NO_THROW(EvaluateManifest(dir / "nomesh.jsonl", shared, o, {}, 1));
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -33,6 +33,11 @@ TriMesh LObjectMesh() {
   return m;
 }
 
+TriMesh BoxObjectMesh(const Eigen::Vector3d& size) {
+  TriMesh m;
+  AddBox(&m, {-size.x() / 2, -size.y() / 2, 0}, {size.x() / 2, size.y() / 2, size.z()});
+  return m;
+}
 
 // Point-splat z-buffer rendering of a densely sampled surface, depth in mm with Gaussian noise.
 SyntheticView RenderSyntheticView(const TriMesh& mesh, const Eigen::MatrixX3d& dense_obj, double elevation_deg, double turntable_deg,
