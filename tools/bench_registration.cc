@@ -84,7 +84,7 @@ bool Run(const BenchContext& c) {
     ApplyOptionOverrides(kv, &global);
   }
   InferOptions defaults;
-  Tally all_g, all_c;
+  Tally all_g, all_c, low_g, low_c;  // low: views under 30% visible, for the record
   int skipped = 0;
   for (const auto& dir : objects) {
     const fs::path manifest = dir / "labels/manifest.jsonl";
@@ -99,12 +99,17 @@ bool Run(const BenchContext& c) {
       if (c.quick && n >= 6) break;
       ++n;
       const InferInputs in = InferInputsFromSample(s, manifest);
-      if (VisibleFraction(surface, *in.T_cam_obj_true, in.image) < 0.3) {
-        ++skipped;
-        continue;
-      }
+      const bool low = VisibleFraction(surface, *in.T_cam_obj_true, in.image) < 0.3;
+      skipped += low;
       const Eigen::MatrixX3d vis = VisibleCloud(in.image);
       const TablePrior table{*in.T_cam_table};
+      if (low) {
+        for (int pass = 0; pass < 2; ++pass) {
+          const AlignResult a = AlignToVisible(model, vis, pass ? centroid : global, table, &in.image);
+          (pass ? low_c : low_g).Add(SymmetricPoseError(a.T_cam_obj, *in.T_cam_obj_true, symmetries), a.seconds);
+        }
+        continue;
+      }
       for (int pass = 0; pass < 2; ++pass) {
         const AlignResult a = AlignToVisible(model, vis, pass ? centroid : global, table, &in.image);
         const PoseError e = SymmetricPoseError(a.T_cam_obj, *in.T_cam_obj_true, symmetries);
@@ -125,6 +130,10 @@ bool Run(const BenchContext& c) {
     PrintDistribution("global", g);
     PrintDistribution("plain ICP", cen);
   }
+  std::printf("  views under 30%% visible (not in the target): within 3 mm & 2 deg: global %d, plain ICP %d of %zu\n",
+              low_g.ok, low_c.ok, low_g.t_mm.size());
+  PrintDistribution("global", low_g);
+  PrintDistribution("plain ICP", low_c);
   const double n = double(all_g.t_mm.size());
   std::printf("  all objects (%d views under 30%% visible left out):\n", skipped);
   PrintDistribution("global", all_g);
