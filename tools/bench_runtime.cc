@@ -91,7 +91,8 @@ bool Run(const BenchContext& c) {
     if (name != "total") ReportFigure("infer " + name, Median(v), "ms");
   ok &= ReportFigure("infer total (gpnet+srnet+align+snap)", Median(ms["total"]), "ms", "<=", 150);
 
-  // Registration of the true mesh on demo-like views: global initialisation against plain ICP.
+  // Registration of the true mesh on synthetic views of an asymmetric L-object (the demo dataset's own
+  // views: bench registration): global initialisation against plain ICP.
   const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 3000, 2);
   AlignOptions global, centroid;
   centroid.init = "centroid";
@@ -111,11 +112,11 @@ bool Run(const BenchContext& c) {
         (pass ? tc : tg).push_back(a.seconds * 1000);
       }
     }
-  ReportFigure("registration views (>= 30% visible)", n, "views");
-  ok &= ReportFigure("registration global: within 3 mm, 2 deg", n ? 100.0 * ok_g / n : 0, "%", ">=", 95);
-  ReportFigure("registration plain ICP from centroid", n ? 100.0 * ok_c / n : 0, "%");
-  ReportFigure("registration global time (median)", Median(tg), "ms");
-  ReportFigure("registration plain ICP time (median)", Median(tc), "ms");
+  ReportFigure("L-object registration views (>= 30% visible)", n, "views");
+  ok &= ReportFigure("L-object global: within 3 mm, 2 deg", n ? 100.0 * ok_g / n : 0, "%", ">=", 95);
+  ReportFigure("L-object plain ICP from centroid", n ? 100.0 * ok_c / n : 0, "%");
+  ReportFigure("L-object global time (median)", Median(tg), "ms");
+  ReportFigure("L-object plain ICP time (median)", Median(tc), "ms");
   return ok;
 }
 
