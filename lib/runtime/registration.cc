@@ -24,7 +24,7 @@ SurfaceSample SampleMeshSurfaceWithNormals(const TriMesh& mesh, int n, uint64_t 
   s.points.resize(n, 3);
   s.normals.resize(n, 3);
   for (int i = 0; i < n; ++i) {
-    Rng rng(seed, {0x4e4f524dULL, uint64_t(i)});
+    Rng rng(seed, {0x4d455348ULL, uint64_t(i)});  // the stream SampleMeshSurface has always used
     const double r = rng.Uniform() * total;
     const Eigen::Index f = std::min<Eigen::Index>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), mesh.F.rows() - 1);
     const double u = std::sqrt(rng.Uniform()), t = rng.Uniform();

@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "core/transform.h"
+#include "runtime/registration.h"
 
 namespace gf {
 
@@ -39,24 +40,7 @@ std::string InferOptions::Check() const {
 }
 
 Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed) {
-  std::vector<double> cum(mesh.F.rows());
-  double total = 0;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    total += 0.5 * (b - a).cross(c - a).norm();
-    cum[f] = total;
-  }
-  if (!(total > 0)) throw WorkError("the mesh has no area to sample");
-  Eigen::MatrixX3d p(n, 3);
-  for (int i = 0; i < n; ++i) {
-    Rng rng(seed, {0x4d455348ULL, uint64_t(i)});
-    const double r = rng.Uniform() * total;
-    const Eigen::Index f = std::min<Eigen::Index>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), mesh.F.rows() - 1);
-    const double s = std::sqrt(rng.Uniform()), t = rng.Uniform();
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    p.row(i) = ((1 - s) * a + s * (1 - t) * b + s * t * c).transpose();
-  }
-  return p;
+  return SampleMeshSurfaceWithNormals(mesh, n, seed).points;
 }
 
 Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& source) {

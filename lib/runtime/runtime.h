@@ -67,7 +67,8 @@ struct InferResult {
 /// choice lacks its input (gpnet without a model, naive without the table...), WorkError otherwise.
 InferResult RunInfer(const InferInputs& inputs, const InferOptions& options);
 
-/// `n` points uniform on the mesh surface (area weighted), from Rng(seed).
+/// `n` points uniform on the mesh surface (area weighted), from Rng(seed): the points of
+/// SampleMeshSurfaceWithNormals (registration.h).
 Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed);
 
 /// The nearest rigid transform of a GPNet 12-vector [t, R row-major]. @throws InputError(source) when
