@@ -13,6 +13,7 @@ import os
 
 # OpenMP threads that spin while waiting make PyTorch ~10x slower on a shared machine.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+import ctypes
 import random
 import sys
 import time
@@ -24,6 +25,23 @@ import torchvision
 from PIL import Image
 
 CONTRACT_VERSION = 1
+
+
+def keep_freed_memory():
+    """glibc returns freed blocks above 32 MB (the largest mmap threshold) and the top of the heap to
+    the system, so every training step faults the same memory in again; on the CI machine (a sandbox
+    where page faults are slow) that made a tiny SRNet step 20x slower. Keep it instead."""
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:
+        return
+    M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_THRESHOLD = -1, -2, -3
+    libc.mallopt(M_MMAP_THRESHOLD, 1 << 25)
+    libc.mallopt(M_TRIM_THRESHOLD, 1 << 30)
+    libc.mallopt(M_TOP_PAD, 1 << 26)
+
+
+keep_freed_memory()
 
 
 class ManifestError(Exception):
@@ -296,58 +314,83 @@ def srnet_targets(samples, n_points, mesh_override=None, seed=0):
 # Dataset
 
 
-class LabelsDataset(torch.utils.data.Dataset):
-    """Preprocessed network inputs of every sample (cached in memory: demo datasets are small),
-    the 12-vector label and, for SRNet, the target points."""
+def load_images(samples, threads=2):
+    """(gray, depth, mask) arrays of every sample, decoded once (PIL's decoder releases the GIL)."""
+    from concurrent.futures import ThreadPoolExecutor
 
-    def __init__(self, samples, input_specs, targets=None, frame="obj"):
+    def one(s):
+        return read_png(s["_gray"]), read_png(s["_depth"]), read_png(s["_mask"])
+    if threads <= 1 or len(samples) < 64:
+        return [one(s) for s in samples]
+    with ThreadPoolExecutor(threads) as ex:
+        return list(ex.map(one, samples, chunksize=32))
+
+
+class LabelsDataset:
+    """Every sample's preprocessed network inputs (one N x 1 x H x W float32 tensor per contract input,
+    decoded and resized once: the demo datasets fit in memory), 12-vector labels (N x 12) and, for
+    SRNet, the target points (N x P x 3). `images` are the decoded PNGs (load_images) when the caller
+    already has them."""
+
+    def __init__(self, samples, input_specs, targets=None, frame="obj", images=None):
         self.samples = samples
-        self.inputs = []
-        for s in samples:
-            g, d, m = read_png(s["_gray"]), read_png(s["_depth"]), read_png(s["_mask"])
+        images = images if images is not None else load_images(samples)
+        xs = [np.empty((len(samples), 1, sp["height"], sp["width"]), np.float32) for sp in input_specs]
+        for i, (s, (g, d, m)) in enumerate(zip(samples, images)):
             if not np.any(m >= 128):
                 raise ManifestError(f"{s['id']}: empty mask {s['_mask']}")
-            self.inputs.append([torch.from_numpy(preprocess(g, d, m, s["depth_scale"], sp))
-                                for sp in input_specs])
-        self.labels = [torch.tensor(s["label12"], dtype=torch.float32) for s in samples]
+            for x, sp in zip(xs, input_specs):
+                x[i] = preprocess(g, d, m, s["depth_scale"], sp)
+        self.x = [torch.from_numpy(x) for x in xs]
+        self.labels = torch.tensor([s["label12"] for s in samples], dtype=torch.float32).reshape(-1, 12)
         self.targets = None
         if targets is not None:
-            self.targets = []
+            pts = []
             for s, p in zip(samples, targets):
                 if frame == "cam":
                     T = np.asarray(s["T_cam_obj"], dtype=np.float64)
                     p = (p.astype(np.float64) @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
-                self.targets.append(torch.from_numpy(p))
+                pts.append(p)
+            self.targets = torch.from_numpy(np.stack(pts).astype(np.float32))
 
     def __len__(self):
         return len(self.samples)
 
-    def __getitem__(self, i):
-        item = {"inputs": self.inputs[i], "label12": self.labels[i]}
+    def batch(self, idx):
+        out = {"inputs": [x[idx] for x in self.x], "label12": self.labels[idx]}
         if self.targets is not None:
-            item["target"] = self.targets[i]
-        return item
+            out["target"] = self.targets[idx]
+        return out
 
 
-def collate(batch):
-    out = {"inputs": [torch.stack([b["inputs"][k] for b in batch]) for k in range(len(batch[0]["inputs"]))],
-           "label12": torch.stack([b["label12"] for b in batch])}
-    if "target" in batch[0]:
-        out["target"] = torch.stack([b["target"] for b in batch])
-    return out
+def batched(model, ds, fn, dev, size=128):
+    """fn(model_output, batch) over ds in chunks, results concatenated (eval mode, no grad)."""
+    outs = []
+    for a in range(0, len(ds), size):
+        b = ds.batch(slice(a, a + size))
+        b = {k: ([t.to(dev) for t in v] if k == "inputs" else v.to(dev)) for k, v in b.items()}
+        outs.append(fn(model(*b["inputs"]), b))
+    return outs
 
 
-def input_specs_from_data(samples, size):
-    """Contract input specs with normalisation from the masked pixels of the training samples."""
+def input_specs_from_data(samples, size, background=0.0, images=None):
+    """Contract input specs with normalisation from the masked pixels of (up to 200 of) the training
+    samples, spread over the whole list. `background` is the value of pixels off the object, in
+    normalised units (0 = the object's mean value; far outside the object's values, the silhouette
+    stands out)."""
+    pick = np.unique(np.linspace(0, len(samples) - 1, min(len(samples), 200)).astype(np.int64))
     gv, dv = [], []
-    for s in samples[:200]:
-        g, d, m = read_png(s["_gray"]), read_png(s["_depth"]), read_png(s["_mask"])
+    for i in pick:
+        s = samples[i]
+        g, d, m = images[i] if images is not None else (read_png(s["_gray"]), read_png(s["_depth"]),
+                                                        read_png(s["_mask"]))
         sel = m >= 128
         gv.append(g[sel].astype(np.float64) / 255.0)
         dd = d[sel & (d > 0)].astype(np.float64) * s["depth_scale"]
         dv.append(dd)
     gv, dv = np.concatenate(gv), np.concatenate(dv)
-    common = {"height": size, "width": size, "resize": "nearest", "mask_threshold": 128, "background": 0.0}
+    common = {"height": size, "width": size, "resize": "nearest", "mask_threshold": 128,
+              "background": float(background)}
     return [dict(name="gray", source="gray", offset=float(gv.mean()), divisor=float(max(gv.std(), 1e-3)),
                  **common),
             dict(name="depth", source="depth", offset=float(dv.mean()), divisor=float(max(dv.std(), 1e-3)),
@@ -397,14 +440,16 @@ def make_trunk(arch, in_ch=1):
 class GPNet(nn.Module):
     """Two parallel trunks (masked gray, masked depth), embeddings concatenated, two FC layers to
     the 12-vector [t, R row-major] in the camera frame; the output is de-normalised in the graph
-    (label mean and spread of the training set) so the ONNX output is the label itself."""
+    (label mean and spread of the training set) so the ONNX output is the label itself. `dropout`
+    on the concatenated embedding (training only; not in the exported graph) is off by default."""
 
-    def __init__(self, arch, hidden=256, label_mean=None, label_std=None):
+    def __init__(self, arch, hidden=256, label_mean=None, label_std=None, dropout=0.0):
         super().__init__()
         self.gray = make_trunk(arch)
         self.depth = make_trunk(arch)
         f = self.gray.out_features * 2
-        self.head = nn.Sequential(nn.Linear(f, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, 12))
+        drop = [nn.Dropout(dropout)] if dropout > 0 else []
+        self.head = nn.Sequential(*drop, nn.Linear(f, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, 12))
         self.register_buffer("label_mean", torch.zeros(12) if label_mean is None else label_mean.clone())
         self.register_buffer("label_std", torch.ones(12) if label_std is None else label_std.clone())
 
@@ -466,8 +511,14 @@ def sphere_points(b, n, generator=None):
     return p / p.norm(dim=2, keepdim=True).clamp_min(1e-9)
 
 
-def chamfer(a, b):
+def chamfer(a, b, chunk_elems=1 << 21):
     """Symmetric Chamfer distance (mean squared nearest distances both ways), per batch item."""
+    # Distance matrices of at most chunk_elems floats (8 MB), below glibc's mmap threshold: bigger
+    # temporaries are mapped and unmapped on every use, and the page faults cost more than the
+    # arithmetic (20x on the CI machine).
+    step = max(1, chunk_elems // max(a.shape[1] * b.shape[1], 1))
+    if a.shape[0] > step:
+        return torch.cat([chamfer(a[i:i + step], b[i:i + step], chunk_elems) for i in range(0, a.shape[0], step)])
     # |a|^2 + |b|^2 - 2 a.b by one batched product: torch.cdist's backward is ~50x slower on CPU.
     d = (a.pow(2).sum(2, keepdim=True) + b.pow(2).sum(2).unsqueeze(1) - 2 * torch.bmm(a, b.transpose(1, 2))).clamp_min(0)
     return d.min(2).values.mean(1) + d.min(1).values.mean(1)
@@ -492,29 +543,41 @@ def nearest_rotation(M):
 # Training loop shared by both scripts
 
 
-def common_args(description, default_epochs):
+def common_args(description):
+    """Arguments of both scripts. Those left unset take the script's defaults, or with --tiny its
+    CI preset (see setup())."""
     ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--labels", nargs="+", required=True,
                     help="labels/manifest.jsonl file(s), or folders holding labels/manifest.jsonl")
     ap.add_argument("--out", required=True, help="output folder (weights, checkpoints, logs)")
-    ap.add_argument("--arch", default="resnet34", choices=["resnet34", "resnet18", "tiny"],
+    ap.add_argument("--arch", choices=["resnet34", "resnet18", "tiny"],
                     help="trunk (default resnet34 as the paper; tiny = ResNet-10 width 16)")
-    ap.add_argument("--size", type=int, default=128, help="network input size, pixels (square)")
-    ap.add_argument("--epochs", type=int, default=default_epochs)
-    ap.add_argument("--batch", type=int, default=16)
-    ap.add_argument("--lr", type=float, default=1e-3)
+    ap.add_argument("--size", type=int, help="network input size, pixels (square; default 128)")
+    ap.add_argument("--epochs", type=int, help="passes over the training split (default 30)")
+    ap.add_argument("--batch", type=int, help="batch size (default 16)")
+    ap.add_argument("--lr", type=float, help="Adam learning rate (default 1e-3)")
+    ap.add_argument("--lr-schedule", choices=["const", "cosine"],
+                    help="constant, or cosine decay to 0 over the run (default const)")
+    ap.add_argument("--background", type=float,
+                    help="input value off the object, in normalised units (default 0 = the object mean)")
+    ap.add_argument("--validate-every", type=int,
+                    help="validate every N epochs (0 = only after the last; default 1)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=0,
                     help="torch CPU threads (0 = all cores; 1 with --tiny, robust on shared CI machines)")
     ap.add_argument("--device", default="cpu", help="cpu or cuda")
     ap.add_argument("--resume", action="store_true", help="continue from OUT/<net>.ckpt.pt")
-    ap.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (0 = no limit)")
+    ap.add_argument("--max-steps", type=int, help="stop after this many steps (0 = no limit)")
     ap.add_argument("--tiny", action="store_true",
-                    help="CI preset: --arch tiny --size 64, short schedule (docs/weights.md)")
+                    help="CI preset: tiny trunk, small inputs, a fixed step budget (docs/weights.md)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     ap.add_argument("--reference-count", type=int, default=2,
                     help="test samples whose inputs and outputs are saved for the C++ check")
     return ap
+
+
+DEFAULTS = {"arch": "resnet34", "size": 128, "epochs": 30, "batch": 16, "lr": 1e-3, "lr_schedule": "const",
+            "background": 0.0, "validate_every": 1, "max_steps": 0}
 
 
 def resolve_manifests(paths):
@@ -528,10 +591,14 @@ def resolve_manifests(paths):
     return out
 
 
-def setup(args):
-    if args.tiny:
-        args.arch = "tiny"
-        args.size = 64
+def setup(args, tiny_preset, defaults=None):
+    """Fills unset arguments (the script's `defaults` over DEFAULTS, or `tiny_preset` first with
+    --tiny), seeds, threads; reads every split. Returns the train, val (maybe empty) and test samples."""
+    tiny_preset = {"arch": "tiny", **tiny_preset}
+    for k, v in DEFAULTS.items():
+        if getattr(args, k) is None:
+            v = (tiny_preset if args.tiny else {}).get(k, (defaults or {}).get(k, v))
+            setattr(args, k, v)
     threads = args.threads or (1 if args.tiny else os.cpu_count() or 1)
     torch.set_num_threads(threads)
     random.seed(args.seed)
@@ -546,6 +613,7 @@ def setup(args):
     try:
         samples = read_manifests(args.labels)  # every split, so that all offenders are listed at once
         train = [s for s in samples if s["split"] == "train"]
+        val = [s for s in samples if s["split"] == "val"]
         test = [s for s in samples if s["split"] == "test"]
         if not train or not test:
             raise ManifestError(f"{', '.join(args.labels)}: {len(train)} train and {len(test)} test samples; "
@@ -553,7 +621,7 @@ def setup(args):
     except ManifestError as e:
         sys.stderr.write(f"error: {e}\n")
         raise SystemExit(3)
-    return train, test
+    return train, val, test
 
 
 class Progress:
@@ -588,62 +656,73 @@ def atomic_torch_save(obj, path):
     os.replace(tmp, path)
 
 
-def fit(args, name, model, train_ds, test_ds, step_loss, validate):
-    """Adam over train_ds with a checkpoint every epoch and validation on test_ds. `step_loss(model,
-    batch, generator)` returns the mean loss; `validate(model)` a dict of figures. Returns the log."""
+def fit(args, name, model, train_ds, step_loss, validate):
+    """Adam over train_ds (in-memory tensors, a fresh permutation each epoch), a checkpoint every
+    epoch, `validate(model)` (a dict of figures) every --validate-every epochs and after the last.
+    `step_loss(model, batch, generator)` returns the mean loss. --max-steps caps the run (the cosine
+    schedule spans min(epochs x steps an epoch, max-steps)). Returns the log."""
     dev = torch.device(args.device)
     model.to(dev)
     opt = torch.optim.Adam(model.parameters(), lr=args.lr)
+    bs = min(args.batch, len(train_ds))
+    per_epoch = max(len(train_ds) // bs, 1)  # drop the last partial batch: BatchNorm on 1 sample fails
+    total_steps = args.epochs * per_epoch
+    if args.max_steps:
+        total_steps = min(total_steps, args.max_steps)
+    epochs = -(-total_steps // per_epoch)
+    if args.lr_schedule == "cosine":
+        sched = torch.optim.lr_scheduler.LambdaLR(
+            opt, lambda k: 0.5 * (1 + math.cos(math.pi * min(k, total_steps) / max(total_steps, 1))))
+    else:
+        sched = None
     ckpt_path = os.path.join(args.out, f"{name}.ckpt.pt")
-    start_epoch, log = 0, []
+    start_epoch, steps, log = 0, 0, []
     gen = torch.Generator().manual_seed(args.seed)
+    perm_gen = torch.Generator().manual_seed(args.seed + 1)
     if args.resume and os.path.isfile(ckpt_path):
         ck = torch.load(ckpt_path, map_location=dev)
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["opt"])
-        start_epoch, log = ck["epoch"], ck["log"]
+        if sched is not None and ck.get("sched"):
+            sched.load_state_dict(ck["sched"])
+        start_epoch, steps, log = ck["epoch"], ck.get("steps", 0), ck["log"]
         gen.set_state(ck["gen"])
+        perm_gen.set_state(ck["perm_gen"])
         sys.stderr.write(f"{name}: resumed from {ckpt_path} at epoch {start_epoch}\n")
-    loader_gen = torch.Generator().manual_seed(args.seed + 1)
-    if args.resume and start_epoch:
-        loader_gen.set_state(ck["loader_gen"])
-    loader = torch.utils.data.DataLoader(train_ds, batch_size=min(args.batch, len(train_ds)), shuffle=True,
-                                         drop_last=len(train_ds) > args.batch, collate_fn=collate,
-                                         generator=loader_gen, num_workers=0)
     progress = Progress(args.quiet)
-    steps = 0
-    for epoch in range(start_epoch, args.epochs):
+    for epoch in range(start_epoch, epochs):
         model.train()
         t0, total, n = time.time(), 0.0, 0
-        for i, batch in enumerate(loader):
-            batch["inputs"] = [x.to(dev) for x in batch["inputs"]]
-            for k in ("label12", "target"):
-                if k in batch:
-                    batch[k] = batch[k].to(dev)
+        perm = torch.randperm(len(train_ds), generator=perm_gen)
+        for i in range(per_epoch):
+            if steps >= total_steps:
+                break
+            batch = train_ds.batch(perm[i * bs:(i + 1) * bs])
+            batch = {k: ([t.to(dev) for t in v] if k == "inputs" else v.to(dev)) for k, v in batch.items()}
             opt.zero_grad()
             loss = step_loss(model, batch, gen)
             loss.backward()
             opt.step()
+            if sched is not None:
+                sched.step()
             total += float(loss)
             n += 1
             steps += 1
-            progress(i + 1, len(loader), f"{name} epoch {epoch + 1}/{args.epochs}")
-            if args.max_steps and steps >= args.max_steps:
-                break
+            progress(i + 1, per_epoch, f"{name} epoch {epoch + 1}/{epochs}")
         dt = time.time() - t0
-        model.eval()
-        with torch.no_grad():
-            figures = validate(model)
-        entry = {"epoch": epoch + 1, "train_loss": total / max(n, 1), "steps_per_s": n / max(dt, 1e-9),
-                 **figures}
+        entry = {"epoch": epoch + 1, "steps": steps, "train_loss": total / max(n, 1),
+                 "steps_per_s": n / max(dt, 1e-9)}
+        last = epoch + 1 == epochs
+        if last or (args.validate_every and (epoch + 1) % args.validate_every == 0):
+            model.eval()
+            with torch.no_grad():
+                entry.update(validate(model))
         log.append(entry)
         sys.stderr.write(f"{name} epoch {epoch + 1}: " + ", ".join(
             f"{k} {v:.5g}" for k, v in entry.items() if k != "epoch") + "\n")
         atomic_torch_save({"model": model.state_dict(), "opt": opt.state_dict(), "epoch": epoch + 1,
-                           "log": log, "gen": gen.get_state(), "loader_gen": loader_gen.get_state()},
-                          ckpt_path)
-        if args.max_steps and steps >= args.max_steps:
-            break
+                           "steps": steps, "log": log, "gen": gen.get_state(), "perm_gen": perm_gen.get_state(),
+                           "sched": sched.state_dict() if sched is not None else None}, ckpt_path)
     model.to("cpu").eval()
     return log
 
@@ -664,7 +743,7 @@ def write_contract(path, contract):
 
 def reference_inputs(test_ds, count):
     idx = list(range(min(count, len(test_ds))))
-    return [(test_ds.samples[i], [x.unsqueeze(0) for x in test_ds.inputs[i]]) for i in idx]
+    return [(test_ds.samples[i], [x[i:i + 1] for x in test_ds.x]) for i in idx]
 
 
 def flat(t):

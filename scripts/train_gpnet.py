@@ -10,6 +10,7 @@ inputs and PyTorch outputs for the C++ check), OUT/gpnet.log.json and OUT/gpnet.
 import json
 import os
 import sys
+import time
 
 import numpy as np
 import torch
@@ -18,47 +19,77 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import graspforge_nets as gn  # noqa: E402
 
 
+# --tiny (CI, docs/weights.md): the tiny trunk at 32x32, a fixed budget of 1,000 steps with cosine
+# decay, validation only at the end, and heavy dropout on the embedding: with four training objects a
+# network otherwise learns which box it sees and extrapolates badly to a held-out one (measured
+# leaving one training object out, docs/weights.md).
+TINY = {"size": 32, "batch": 32, "lr": 2e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 1000,
+        "validate_every": 0}
+TINY_DROPOUT, TINY_LAMBDA_R = 0.8, 0.001
+
+
 def main():
-    ap = gn.common_args(__doc__.splitlines()[1], default_epochs=30)
+    ap = gn.common_args(__doc__.splitlines()[1])
     ap.add_argument("--lambda-t", type=float, default=1.0, help="weight of the translation loss (per m^2)")
-    ap.add_argument("--lambda-r", type=float, default=0.01, help="weight of the rotation loss")
+    ap.add_argument("--lambda-r", type=float, help="weight of the rotation loss (default 0.01; 0.001 with --tiny)")
     ap.add_argument("--hidden", type=int, default=256, help="width of the first FC layer")
+    ap.add_argument("--dropout", type=float, help=f"dropout on the embedding (default 0; {TINY_DROPOUT} with --tiny)")
     ap.add_argument("--check-baseline", action="store_true",
                     help="exit 1 unless the final test figure beats the baseline (CI)")
     args = ap.parse_args()
-    if args.tiny and args.epochs == 30:
-        args.epochs = 25
-    train, test = gn.setup(args)
-    specs = gn.input_specs_from_data(train, args.size)
-    train_ds, test_ds = gn.LabelsDataset(train, specs), gn.LabelsDataset(test, specs)
-    labels = torch.stack(train_ds.labels)
+    train, val, test = gn.setup(args, TINY)
+    if args.dropout is None:
+        args.dropout = TINY_DROPOUT if args.tiny else 0.0
+    if args.lambda_r is None:
+        args.lambda_r = TINY_LAMBDA_R if args.tiny else 0.01
+    t0 = time.time()
+    images = gn.load_images(train)
+    specs = gn.input_specs_from_data(train, args.size, args.background, images)
+    train_ds = gn.LabelsDataset(train, specs, images=images)
+    del images
+    test_ds = gn.LabelsDataset(test, specs)
+    val_ds = gn.LabelsDataset(val, specs) if val else None
+    labels = train_ds.labels
     std = labels.std(0).clamp_min(1e-2) if len(labels) > 1 else torch.ones(12)
-    model = gn.GPNet(args.arch, args.hidden, labels.mean(0), std)
+    model = gn.GPNet(args.arch, args.hidden, labels.mean(0), std, args.dropout)
     naive_rng = np.random.default_rng(args.seed)
-    naive_err = [float(np.linalg.norm(gn.naive_translation(s, naive_rng) - np.asarray(s["label12"][:3])))
-                 for s in test]
+    naive_err = {split: [float(np.linalg.norm(gn.naive_translation(s, naive_rng) - np.asarray(s["label12"][:3])))
+                         for s in ss] for split, ss in (("test", test), ("val", val))}
+    if not args.quiet:
+        sys.stderr.write(f"gpnet: {len(train)} train, {len(val)} val, {len(test)} test samples read in "
+                         f"{time.time() - t0:.1f} s\n")
 
     def step_loss(m, batch, gen):
         return gn.gpnet_loss(m(*batch["inputs"]), batch["label12"], args.lambda_t, args.lambda_r).mean()
 
     dev = torch.device(args.device)
 
-    def validate(m):
-        te, re, loss = [], [], []
-        for i in range(len(test_ds)):
-            x = [t.unsqueeze(0).to(dev) for t in test_ds.inputs[i]]
-            y = test_ds.labels[i].unsqueeze(0).to(dev)
-            p = m(*x)
-            loss.append(float(gn.gpnet_loss(p, y, args.lambda_t, args.lambda_r)))
-            p, y = p[0].cpu().numpy().astype(np.float64), y[0].cpu().numpy().astype(np.float64)
-            te.append(np.linalg.norm(p[:3] - y[:3]))
-            R = gn.nearest_rotation(p[3:].reshape(3, 3))
-            c = (np.trace(R @ y[3:].reshape(3, 3).T) - 1) / 2
+    def figures(m, ds, split):
+        def one(p, b):
+            loss = gn.gpnet_loss(p, b["label12"], args.lambda_t, args.lambda_r)
+            return p.cpu().double().numpy(), b["label12"].cpu().double().numpy(), loss.cpu().numpy()
+        parts = gn.batched(m, ds, one, dev)
+        p, y, loss = (np.concatenate([q[k] for q in parts]) for k in range(3))
+        te = np.linalg.norm(p[:, :3] - y[:, :3], axis=1)
+        re = []
+        for pi, yi in zip(p, y):
+            R = gn.nearest_rotation(pi[3:].reshape(3, 3))
+            c = (np.trace(R @ yi[3:].reshape(3, 3).T) - 1) / 2
             re.append(np.degrees(np.arccos(np.clip(c, -1, 1))))
-        return {"test_loss": float(np.mean(loss)), "test_median_t_err_m": float(np.median(te)),
-                "test_median_r_err_deg": float(np.median(re)), "naive_median_t_err_m": float(np.median(naive_err))}
+        return {f"{split}_loss": float(np.mean(loss)), f"{split}_median_t_err_m": float(np.median(te)),
+                f"{split}_median_r_err_deg": float(np.median(re))}
 
-    log = gn.fit(args, "gpnet", model, train_ds, test_ds, step_loss, validate)
+    def validate(m):
+        out = figures(m, test_ds, "test")
+        out["naive_median_t_err_m"] = float(np.median(naive_err["test"]))
+        if val_ds is not None:
+            out.update(figures(m, val_ds, "val"))
+            out["val_naive_median_t_err_m"] = float(np.median(naive_err["val"]))
+        return out
+
+    t1 = time.time()
+    log = gn.fit(args, "gpnet", model, train_ds, step_loss, validate)
+    train_s = time.time() - t1
 
     onnx_path = os.path.join(args.out, "gpnet.onnx")
     gn.export_onnx(model, onnx_path, specs, "label12")
@@ -67,8 +98,9 @@ def main():
         "inputs": specs,
         "output": {"name": "label12", "size": 12, "frame": "cam", "units": "m",
                    "layout": "tx ty tz r00 r01 r02 r10 r11 r12 r20 r21 r22"},
-        "training": {"epochs": len(log), "seed": args.seed, "lambda_t": args.lambda_t,
-                     "lambda_r": args.lambda_r, "train_samples": len(train), "test_samples": len(test),
+        "training": {"epochs": len(log), "steps": log[-1]["steps"] if log else 0, "seed": args.seed,
+                     "lambda_t": args.lambda_t, "lambda_r": args.lambda_r, "dropout": args.dropout,
+                     "train_samples": len(train), "val_samples": len(val), "test_samples": len(test),
                      "final": log[-1] if log else {}},
     }
     gn.write_contract(os.path.join(args.out, "gpnet.json"), contract)
@@ -82,11 +114,13 @@ def main():
     gn.atomic_write(os.path.join(args.out, "gpnet.reference.json"), json.dumps({"samples": refs}) + "\n")
     gn.atomic_write(os.path.join(args.out, "gpnet.log.json"), json.dumps(log, indent=1) + "\n")
     f = log[-1] if log else {}
-    print(f"train_gpnet: {args.arch} {args.size}px, {len(log)} epochs, test median translation error "
-          f"{f.get('test_median_t_err_m', float('nan')) * 1000:.1f} mm (naive "
-          f"{f.get('naive_median_t_err_m', float('nan')) * 1000:.1f} mm), rotation "
-          f"{f.get('test_median_r_err_deg', float('nan')):.1f} deg, {f.get('steps_per_s', 0):.2f} steps/s "
-          f"-> {onnx_path}")
+    nan = float("nan")
+    print(f"train_gpnet: {args.arch} {args.size}px, {f.get('steps', 0)} steps in {train_s:.0f} s "
+          f"({time.time() - t0:.0f} s in all), test median translation error "
+          f"{f.get('test_median_t_err_m', nan) * 1000:.1f} mm (naive "
+          f"{f.get('naive_median_t_err_m', nan) * 1000:.1f} mm), rotation "
+          f"{f.get('test_median_r_err_deg', nan):.1f} deg; val {f.get('val_median_t_err_m', nan) * 1000:.1f} mm "
+          f"(naive {f.get('val_naive_median_t_err_m', nan) * 1000:.1f} mm) -> {onnx_path}")
 
     if args.check_baseline and not (f.get("test_median_t_err_m", float("inf")) < f.get("naive_median_t_err_m", 0.0)):
         sys.stderr.write("error: GPNet median translation error is not below the Naive proposal's\n")

@@ -11,6 +11,7 @@ OUT/srnet.json (contract with the θ layout), OUT/srnet.reference.json, OUT/srne
 import json
 import os
 import sys
+import time
 
 import numpy as np
 import torch
@@ -19,14 +20,22 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import graspforge_nets as gn  # noqa: E402
 
 
+# --tiny (CI, docs/weights.md): the tiny trunk at 32x32, 512 sphere points, a fixed step budget with
+# cosine decay, validation only at the end.
+TINY = {"size": 32, "batch": 32, "lr": 2e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 600,
+        "validate_every": 0}
+
+
 def main():
-    ap = gn.common_args(__doc__.splitlines()[1], default_epochs=30)
+    ap = gn.common_args(__doc__.splitlines()[1])
     ap.add_argument("--frame", default="obj", choices=["obj", "cam"],
                     help="frame of the reconstruction (obj as the paper)")
     ap.add_argument("--mlp", default="3,56,56,56,3", help="mapping MLP layer sizes (3,...,3); "
                     "the default has 6,779 parameters, as the HOF paper's smallest")
     ap.add_argument("--points", type=int, default=1024, help="sphere points per sample and step")
     ap.add_argument("--target-points", type=int, default=2048, help="target points kept per sample")
+    ap.add_argument("--eval-points", type=int, default=1024,
+                    help="sphere points and target points per sample when validating")
     ap.add_argument("--mesh", default="", help="mesh (PLY) to sample targets from when the manifest has none")
     ap.add_argument("--check-baseline", action="store_true",
                     help="exit 1 unless the final test figure beats the baseline (CI)")
@@ -36,18 +45,24 @@ def main():
         raise SystemExit("error: --mlp must start and end with 3")
     if args.tiny:
         args.points = min(args.points, 512)
-        if args.epochs == 30:
-            args.epochs = 25
-    train, test = gn.setup(args)
-    specs = gn.input_specs_from_data(train, args.size)
+    train, val, test = gn.setup(args, TINY)
+    t0 = time.time()
     try:
         tr_t = gn.srnet_targets(train, args.target_points, args.mesh or None, args.seed)
         te_t = gn.srnet_targets(test, args.target_points, args.mesh or None, args.seed + 1)
+        va_t = gn.srnet_targets(val, args.target_points, args.mesh or None, args.seed + 2) if val else None
     except gn.ManifestError as e:
         sys.stderr.write(f"error: {e}\n")
         raise SystemExit(3)
-    train_ds = gn.LabelsDataset(train, specs, tr_t, args.frame)
+    images = gn.load_images(train)
+    specs = gn.input_specs_from_data(train, args.size, args.background, images)
+    train_ds = gn.LabelsDataset(train, specs, tr_t, args.frame, images=images)
+    del images
     test_ds = gn.LabelsDataset(test, specs, te_t, args.frame)
+    val_ds = gn.LabelsDataset(val, specs, va_t, args.frame) if val else None
+    if not args.quiet:
+        sys.stderr.write(f"srnet: {len(train)} train, {len(val)} val, {len(test)} test samples read in "
+                         f"{time.time() - t0:.1f} s\n")
     model = gn.SRNet(args.arch, layers)
     if args.frame == "cam":
         # camera-frame outputs are far from the origin: start the mean shape at the mean centroid
@@ -67,24 +82,38 @@ def main():
 
     dev = torch.device(args.device)
     eval_gen = torch.Generator().manual_seed(12345)
-    eval_pts = gn.sphere_points(1, 2048, eval_gen)
+    eval_pts = gn.sphere_points(1, args.eval_points, eval_gen)
+    ne = min(args.eval_points, args.target_points)  # targets are random picks: the first ne are too
 
-    sphere_cd = []
-    for t in test_ds.targets:
-        c = t.mean(0)
-        r = (t - c).norm(dim=1).pow(2).mean().sqrt()
-        sphere_cd.append(float(gn.chamfer((eval_pts * r + c), t.unsqueeze(0))))
+    def sphere_chamfer(ds):
+        """Chamfer of a sphere with each target's centroid and RMS radius: the object-sized baseline."""
+        c = ds.targets.mean(1, keepdim=True)
+        r = (ds.targets - c).norm(dim=2).pow(2).mean(1).sqrt()
+        out = []
+        for a in range(0, len(ds), 16):
+            sph = eval_pts * r[a:a + 16, None, None] + c[a:a + 16]
+            out.append(gn.chamfer(sph, ds.targets[a:a + 16, :ne]))
+        return torch.cat(out).numpy()
+    sphere_cd = {"test": sphere_chamfer(test_ds), "val": sphere_chamfer(val_ds) if val_ds is not None else None}
+
+    def figures(m, ds, split):
+        def one(theta, b):
+            y = gn.hof_apply(theta, eval_pts.to(dev).expand(theta.shape[0], -1, -1), layers)
+            return gn.chamfer(y, b["target"][:, :ne]).cpu().numpy()
+        cd = np.concatenate(gn.batched(m, ds, one, dev, size=16))
+        return {f"{split}_chamfer_m2": float(np.mean(cd)), f"{split}_median_chamfer_m2": float(np.median(cd)),
+                f"{split}_sphere_median_chamfer_m2": float(np.median(sphere_cd[split]))}
 
     def validate(m):
-        cd = []
-        for i in range(len(test_ds)):
-            x = [t.unsqueeze(0).to(dev) for t in test_ds.inputs[i]]
-            y = gn.hof_apply(m(*x), eval_pts.to(dev), layers)
-            cd.append(float(gn.chamfer(y, test_ds.targets[i].unsqueeze(0).to(dev))))
-        return {"test_chamfer_m2": float(np.mean(cd)), "test_median_chamfer_m2": float(np.median(cd)),
-                "sphere_median_chamfer_m2": float(np.median(sphere_cd))}
+        out = figures(m, test_ds, "test")
+        out["sphere_median_chamfer_m2"] = out.pop("test_sphere_median_chamfer_m2")
+        if val_ds is not None:
+            out.update(figures(m, val_ds, "val"))
+        return out
 
-    log = gn.fit(args, "srnet", model, train_ds, test_ds, step_loss, validate)
+    t1 = time.time()
+    log = gn.fit(args, "srnet", model, train_ds, step_loss, validate)
+    train_s = time.time() - t1
 
     onnx_path = os.path.join(args.out, "srnet.onnx")
     gn.export_onnx(model, onnx_path, specs, "theta")
@@ -96,8 +125,9 @@ def main():
         "mlp": {"layers": layers, "activation": "relu", "final_activation": "none",
                 "layout": "per layer: weights out x in row-major, then biases",
                 "input": "points uniform on the unit sphere", "points": 2048},
-        "training": {"epochs": len(log), "seed": args.seed, "points": args.points,
-                     "train_samples": len(train), "test_samples": len(test), "final": log[-1] if log else {}},
+        "training": {"epochs": len(log), "steps": log[-1]["steps"] if log else 0, "seed": args.seed,
+                     "points": args.points, "train_samples": len(train), "val_samples": len(val),
+                     "test_samples": len(test), "final": log[-1] if log else {}},
     }
     gn.write_contract(os.path.join(args.out, "srnet.json"), contract)
     refs = []
@@ -112,10 +142,13 @@ def main():
     gn.atomic_write(os.path.join(args.out, "srnet.reference.json"), json.dumps({"samples": refs}) + "\n")
     gn.atomic_write(os.path.join(args.out, "srnet.log.json"), json.dumps(log, indent=1) + "\n")
     f = log[-1] if log else {}
-    print(f"train_srnet: {args.arch} {args.size}px, MLP {args.mlp} ({n_theta} parameters), {len(log)} epochs, "
-          f"test median Chamfer {f.get('test_median_chamfer_m2', float('nan')) * 1e6:.1f} mm^2 (sphere "
-          f"{f.get('sphere_median_chamfer_m2', float('nan')) * 1e6:.1f} mm^2), {f.get('steps_per_s', 0):.2f} "
-          f"steps/s -> {onnx_path}")
+    nan = float("nan")
+    print(f"train_srnet: {args.arch} {args.size}px, MLP {args.mlp} ({n_theta} parameters), {f.get('steps', 0)} "
+          f"steps in {train_s:.0f} s ({time.time() - t0:.0f} s in all), test median Chamfer "
+          f"{f.get('test_median_chamfer_m2', nan) * 1e6:.1f} mm^2 (sphere "
+          f"{f.get('sphere_median_chamfer_m2', nan) * 1e6:.1f} mm^2); val "
+          f"{f.get('val_median_chamfer_m2', nan) * 1e6:.1f} mm^2 (sphere "
+          f"{f.get('val_sphere_median_chamfer_m2', nan) * 1e6:.1f} mm^2) -> {onnx_path}")
 
     if args.check_baseline and not (f.get("test_median_chamfer_m2", float("inf")) < f.get("sphere_median_chamfer_m2", 0.0)):
         sys.stderr.write("error: SRNet median Chamfer distance is not below an object-sized sphere's\n")
