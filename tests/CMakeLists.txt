@@ -1,18 +1,44 @@
 # Tests that span stages or need external tools.
 
-# Tiny GPNet/SRNet training (issue 8): `make test` trains both networks with --tiny, exports them, and
-# the C++ runtime must reproduce PyTorch's outputs on the saved inputs within 1e-4. GF_TINY_LABELS names
-# the manifests (or labels folders) to train on, e.g. the demo dataset's; empty = a synthetic dataset made
-# by scripts/make_fixture_labels.py. Debian's torch lives in /usr/bin/python3's dist-packages.
+# Tiny GPNet/SRNet training (issue 8): `make test` trains both networks with --tiny on the demo
+# dataset (datasets/ycb-boxes, built into the build folder by the `demo_dataset` fixture, ~2 min on
+# 2 cores; the sugar box is the held-out test object), exports them, and the C++ runtime must
+# reproduce PyTorch's outputs on the saved inputs within 1e-4. GF_TINY_LABELS: `demo` (default),
+# `synthetic` (a 72-view set made by scripts/make_fixture_labels.py, seconds), or manifests/labels
+# folders to train on. Debian's torch lives in /usr/bin/python3's dist-packages.
 find_program(GF_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
-set(GF_TINY_LABELS "" CACHE STRING "labels manifests/folders for the tiny training test (empty = synthetic)")
+set(GF_TINY_LABELS "demo" CACHE STRING "tiny training test data: demo, synthetic, or manifests/labels folders")
+set(demo_stages objects render segment fuse mesh grasps sim labels)
+set(have_demo_stages TRUE)
+foreach(stage IN LISTS demo_stages)
+  if(NOT TARGET gf_${stage})
+    set(have_demo_stages FALSE)
+  endif()
+endforeach()
 if(GF_SYSTEM_PYTHON3 AND TARGET runtime_test)
   set(tiny_dir ${PROJECT_BINARY_DIR}/tiny_training)
   set(scripts ${PROJECT_SOURCE_DIR}/scripts)
-  if(GF_TINY_LABELS)
-    set(tiny_labels ${GF_TINY_LABELS})
-    set(make_labels "true")
-  else()
+  set(tiny_fixtures gf_tiny_weights)
+  set(tiny_labels ${GF_TINY_LABELS})
+  if(NOT tiny_labels)  # a cache from before `demo` was the default
+    set(tiny_labels demo)
+  endif()
+  set(make_labels "true")
+  if(tiny_labels STREQUAL "demo" AND NOT have_demo_stages)
+    message(STATUS "train_tiny: the demo dataset needs the stages ${demo_stages}; training on the synthetic set")
+    set(tiny_labels synthetic)
+  endif()
+  if(tiny_labels STREQUAL "demo")
+    # The dataset's own Makefile (file targets: a rerun only redoes what is missing), into the build folder;
+    # the parent make's job server is not ours to use.
+    set(demo_out ${PROJECT_BINARY_DIR}/demo_dataset)
+    add_test(NAME demo_dataset
+             COMMAND sh -c "env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s -C ${PROJECT_SOURCE_DIR}/datasets/ycb-boxes \
+GRASPFORGE=${PROJECT_BINARY_DIR}/bin/graspforge OUT=${demo_out} THREADS=2")
+    set_tests_properties(demo_dataset PROPERTIES FIXTURES_SETUP gf_demo_dataset TIMEOUT 1200 RUN_SERIAL TRUE)
+    set(tiny_labels ${demo_out}/dataset/manifest.jsonl)
+    set(tiny_requires gf_demo_dataset)
+  elseif(tiny_labels STREQUAL "synthetic")
     set(tiny_labels ${tiny_dir}/labels/box_a ${tiny_dir}/labels/box_b)
     set(make_labels "${GF_SYSTEM_PYTHON3} ${scripts}/make_fixture_labels.py --out ${tiny_dir}/labels")
   endif()
@@ -22,6 +48,9 @@ if(GF_SYSTEM_PYTHON3 AND TARGET runtime_test)
 ${GF_SYSTEM_PYTHON3} ${scripts}/train_gpnet.py --labels ${tiny_labels_args} --out ${tiny_dir}/weights --tiny --quiet --check-baseline && \
 ${GF_SYSTEM_PYTHON3} ${scripts}/train_srnet.py --labels ${tiny_labels_args} --out ${tiny_dir}/weights --tiny --quiet --check-baseline")
   set_tests_properties(train_tiny PROPERTIES FIXTURES_SETUP gf_tiny_weights TIMEOUT 900)
+  if(tiny_requires)
+    set_tests_properties(train_tiny PROPERTIES FIXTURES_REQUIRED ${tiny_requires})
+  endif()
   add_test(NAME runtime_trained_tiny COMMAND runtime_test --gtest_filter=Weights.*Reference*)
   set_tests_properties(runtime_trained_tiny PROPERTIES FIXTURES_REQUIRED gf_tiny_weights
                        ENVIRONMENT GF_RUNTIME_WEIGHTS=${tiny_dir}/weights TIMEOUT 300)
