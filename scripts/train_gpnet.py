@@ -115,12 +115,13 @@ def main():
     gn.atomic_write(os.path.join(args.out, "gpnet.log.json"), json.dumps(log, indent=1) + "\n")
     f = log[-1] if log else {}
     nan = float("nan")
+    val_note = (f"; val {f['val_median_t_err_m'] * 1000:.1f} mm (naive {f['val_naive_median_t_err_m'] * 1000:.1f} mm)"
+                if "val_median_t_err_m" in f else "")
     print(f"train_gpnet: {args.arch} {args.size}px, {f.get('steps', 0)} steps in {train_s:.0f} s "
           f"({time.time() - t0:.0f} s in all), test median translation error "
           f"{f.get('test_median_t_err_m', nan) * 1000:.1f} mm (naive "
           f"{f.get('naive_median_t_err_m', nan) * 1000:.1f} mm), rotation "
-          f"{f.get('test_median_r_err_deg', nan):.1f} deg; val {f.get('val_median_t_err_m', nan) * 1000:.1f} mm "
-          f"(naive {f.get('val_naive_median_t_err_m', nan) * 1000:.1f} mm) -> {onnx_path}")
+          f"{f.get('test_median_r_err_deg', nan):.1f} deg{val_note} -> {onnx_path}")
 
     if args.check_baseline and not (f.get("test_median_t_err_m", float("inf")) < f.get("naive_median_t_err_m", 0.0)):
         sys.stderr.write("error: GPNet median translation error is not below the Naive proposal's\n")

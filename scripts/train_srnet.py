@@ -143,12 +143,12 @@ def main():
     gn.atomic_write(os.path.join(args.out, "srnet.log.json"), json.dumps(log, indent=1) + "\n")
     f = log[-1] if log else {}
     nan = float("nan")
+    val_note = (f"; val {f['val_median_chamfer_m2'] * 1e6:.1f} mm^2 (sphere "
+                f"{f['val_sphere_median_chamfer_m2'] * 1e6:.1f} mm^2)" if "val_median_chamfer_m2" in f else "")
     print(f"train_srnet: {args.arch} {args.size}px, MLP {args.mlp} ({n_theta} parameters), {f.get('steps', 0)} "
           f"steps in {train_s:.0f} s ({time.time() - t0:.0f} s in all), test median Chamfer "
           f"{f.get('test_median_chamfer_m2', nan) * 1e6:.1f} mm^2 (sphere "
-          f"{f.get('sphere_median_chamfer_m2', nan) * 1e6:.1f} mm^2); val "
-          f"{f.get('val_median_chamfer_m2', nan) * 1e6:.1f} mm^2 (sphere "
-          f"{f.get('val_sphere_median_chamfer_m2', nan) * 1e6:.1f} mm^2) -> {onnx_path}")
+          f"{f.get('sphere_median_chamfer_m2', nan) * 1e6:.1f} mm^2){val_note} -> {onnx_path}")
 
     if args.check_baseline and not (f.get("test_median_chamfer_m2", float("inf")) < f.get("sphere_median_chamfer_m2", 0.0)):
         sys.stderr.write("error: SRNet median Chamfer distance is not below an object-sized sphere's\n")
