@@ -314,6 +314,31 @@ def srnet_targets(samples, n_points, mesh_override=None, seed=0):
 # Dataset
 
 
+def view_rotation(intr):
+    """R_view_cam (gf::ViewRotation): the smallest rotation taking the ray through the image centre
+    onto the optical axis. A crop re-centred on its object looks the same wherever it lay in the
+    original image; only its intrinsics say where, and the network never sees them."""
+    r = np.array([((intr["width"] - 1) / 2.0 - intr["cx"]) / intr["fx"],
+                  ((intr["height"] - 1) / 2.0 - intr["cy"]) / intr["fy"], 1.0])
+    r /= np.linalg.norm(r)
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(r, z)
+    s, c = np.linalg.norm(axis), float(r @ z)
+    if s < 1e-12:
+        return np.eye(3)
+    k = axis / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def label12_in_view(s):
+    """The sample's label T_cam_grasp expressed in the view frame: T_view_grasp = R_view_cam T_cam_grasp."""
+    R = view_rotation(s["intrinsics"])
+    y = np.asarray(s["label12"], dtype=np.float64)
+    t, Rl = R @ y[:3], R @ y[3:].reshape(3, 3)
+    return list(np.concatenate([t, Rl.reshape(-1)]))
+
+
 def load_images(samples, threads=2):
     """(gray, depth, mask) arrays of every sample, decoded once (PIL's decoder releases the GIL)."""
     from concurrent.futures import ThreadPoolExecutor
@@ -332,7 +357,7 @@ class LabelsDataset:
     SRNet, the target points (N x P x 3). `images` are the decoded PNGs (load_images) when the caller
     already has them."""
 
-    def __init__(self, samples, input_specs, targets=None, frame="obj", images=None):
+    def __init__(self, samples, input_specs, targets=None, frame="obj", images=None, label_frame="cam"):
         self.samples = samples
         images = images if images is not None else load_images(samples)
         xs = [np.empty((len(samples), 1, sp["height"], sp["width"]), np.float32) for sp in input_specs]
@@ -342,7 +367,8 @@ class LabelsDataset:
             for x, sp in zip(xs, input_specs):
                 x[i] = preprocess(g, d, m, s["depth_scale"], sp)
         self.x = [torch.from_numpy(x) for x in xs]
-        self.labels = torch.tensor([s["label12"] for s in samples], dtype=torch.float32).reshape(-1, 12)
+        labels = [s["label12"] if label_frame == "cam" else label12_in_view(s) for s in samples]
+        self.labels = torch.tensor(labels, dtype=torch.float32).reshape(-1, 12)
         self.targets = None
         if targets is not None:
             pts = []
@@ -524,12 +550,18 @@ def chamfer(a, b, chunk_elems=1 << 21):
     return d.min(2).values.mean(1) + d.min(1).values.mean(1)
 
 
-def gpnet_loss(pred, label, lam_t, lam_r):
+def gpnet_loss(pred, label, lam_t, lam_r, half_turn=False):
+    """lam_t |t - t*|^2 + lam_r |R R*^T - I|_F^2. With `half_turn`, against the nearer of R* and R* Rz(pi):
+    a parallel-jaw grasp turned half way about its approach axis is the same grasp, and a symmetric
+    object (a box) shows both in the same image, so the plain loss would teach their average."""
     t, R = pred[:, :3], pred[:, 3:].view(-1, 3, 3)
     t_star, R_star = label[:, :3], label[:, 3:].view(-1, 3, 3)
     eye = torch.eye(3, dtype=pred.dtype).expand_as(R)
     lt = ((t - t_star) ** 2).sum(1)
     lr = ((R @ R_star.transpose(1, 2) - eye) ** 2).sum((1, 2))
+    if half_turn:
+        flip = torch.tensor([-1.0, -1.0, 1.0], dtype=pred.dtype, device=pred.device)  # R* Rz(pi): columns x, y negated
+        lr = torch.minimum(lr, ((R @ (R_star * flip).transpose(1, 2) - eye) ** 2).sum((1, 2)))
     return lam_t * lt + lam_r * lr
 
 

@@ -34,6 +34,12 @@ def main():
     ap.add_argument("--lambda-r", type=float, help="weight of the rotation loss (default 0.01; 0.001 with --tiny)")
     ap.add_argument("--hidden", type=int, default=256, help="width of the first FC layer")
     ap.add_argument("--dropout", type=float, help=f"dropout on the embedding (default 0; {TINY_DROPOUT} with --tiny)")
+    ap.add_argument("--label-frame", choices=("view", "cam"), default="view",
+                    help="frame of the regressed pose: view (the camera turned to look through the image "
+                         "centre, which a crop's pixels determine) or cam (docs/weights.md)")
+    ap.add_argument("--grasp-symmetry", choices=("half-turn", "none"), default="half-turn",
+                    help="rotation loss and error against the nearer of the label and its half turn about the "
+                         "approach axis (the same parallel-jaw grasp), or the label alone")
     ap.add_argument("--check-baseline", action="store_true",
                     help="exit 1 unless the final test figure beats the baseline (CI)")
     args = ap.parse_args()
@@ -42,13 +48,14 @@ def main():
         args.dropout = TINY_DROPOUT if args.tiny else 0.0
     if args.lambda_r is None:
         args.lambda_r = TINY_LAMBDA_R if args.tiny else 0.01
+    half_turn = args.grasp_symmetry == "half-turn"
     t0 = time.time()
     images = gn.load_images(train)
     specs = gn.input_specs_from_data(train, args.size, args.background, images)
-    train_ds = gn.LabelsDataset(train, specs, images=images)
+    train_ds = gn.LabelsDataset(train, specs, images=images, label_frame=args.label_frame)
     del images
-    test_ds = gn.LabelsDataset(test, specs)
-    val_ds = gn.LabelsDataset(val, specs) if val else None
+    test_ds = gn.LabelsDataset(test, specs, label_frame=args.label_frame)
+    val_ds = gn.LabelsDataset(val, specs, label_frame=args.label_frame) if val else None
     labels = train_ds.labels
     std = labels.std(0).clamp_min(1e-2) if len(labels) > 1 else torch.ones(12)
     model = gn.GPNet(args.arch, args.hidden, labels.mean(0), std, args.dropout)
@@ -60,13 +67,13 @@ def main():
                          f"{time.time() - t0:.1f} s\n")
 
     def step_loss(m, batch, gen):
-        return gn.gpnet_loss(m(*batch["inputs"]), batch["label12"], args.lambda_t, args.lambda_r).mean()
+        return gn.gpnet_loss(m(*batch["inputs"]), batch["label12"], args.lambda_t, args.lambda_r, half_turn).mean()
 
     dev = torch.device(args.device)
 
     def figures(m, ds, split):
         def one(p, b):
-            loss = gn.gpnet_loss(p, b["label12"], args.lambda_t, args.lambda_r)
+            loss = gn.gpnet_loss(p, b["label12"], args.lambda_t, args.lambda_r, half_turn)
             return p.cpu().double().numpy(), b["label12"].cpu().double().numpy(), loss.cpu().numpy()
         parts = gn.batched(m, ds, one, dev)
         p, y, loss = (np.concatenate([q[k] for q in parts]) for k in range(3))
@@ -74,7 +81,10 @@ def main():
         re = []
         for pi, yi in zip(p, y):
             R = gn.nearest_rotation(pi[3:].reshape(3, 3))
-            c = (np.trace(R @ yi[3:].reshape(3, 3).T) - 1) / 2
+            Y = yi[3:].reshape(3, 3)
+            c = (np.trace(R @ Y.T) - 1) / 2
+            if half_turn:
+                c = max(c, (np.trace(R @ (Y * [-1, -1, 1]).T) - 1) / 2)
             re.append(np.degrees(np.arccos(np.clip(c, -1, 1))))
         return {f"{split}_loss": float(np.mean(loss)), f"{split}_median_t_err_m": float(np.median(te)),
                 f"{split}_median_r_err_deg": float(np.median(re))}
@@ -96,10 +106,11 @@ def main():
     contract = {
         "graspforge_weights": gn.CONTRACT_VERSION, "model": "gpnet", "onnx": "gpnet.onnx", "arch": args.arch,
         "inputs": specs,
-        "output": {"name": "label12", "size": 12, "frame": "cam", "units": "m",
+        "output": {"name": "label12", "size": 12, "frame": args.label_frame, "units": "m",
                    "layout": "tx ty tz r00 r01 r02 r10 r11 r12 r20 r21 r22"},
         "training": {"epochs": len(log), "steps": log[-1]["steps"] if log else 0, "seed": args.seed,
                      "lambda_t": args.lambda_t, "lambda_r": args.lambda_r, "dropout": args.dropout,
+                     "label_frame": args.label_frame, "grasp_symmetry": args.grasp_symmetry,
                      "train_samples": len(train), "val_samples": len(val), "test_samples": len(test),
                      "final": log[-1] if log else {}},
     }

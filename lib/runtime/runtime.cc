@@ -111,6 +111,11 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
     if (!in.gpnet) throw UsageError("proposal gpnet needs GPNet weights (--gpnet)");
     const Eigen::VectorXf y = time("gpnet", [&] { return in.gpnet->Run(in.image); });
     r.T_cam_proposal = PoseFromLabel12(y, in.image.source);
+    if (in.gpnet->contract().output_frame == "view") {
+      Eigen::Isometry3d T_cam_view = Eigen::Isometry3d::Identity();
+      T_cam_view.linear() = ViewRotation(in.image.camera).transpose();
+      r.T_cam_proposal = T_cam_view * r.T_cam_proposal;
+    }
   } else if (o.proposal == "naive") {
     if (!in.T_cam_table) throw UsageError("proposal naive needs the table (a labels sample or --table)");
     r.T_cam_proposal = time("naive", [&] {

@@ -333,6 +333,25 @@ TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
   EXPECT_GT(ok_global, ok_centroid);
 }
 
+// The view frame of GPNet labels (training: graspforge_nets.view_rotation): the ray through the image
+// centre becomes the optical axis, by the smallest rotation; the figures are the Python function's.
+TEST(Weights, ViewRotationMatchesTrainingAndCentresTheImage) {
+  PinholeCamera cam;
+  cam.fx = cam.fy = 490.119658119658;
+  cam.cx = 111.5;
+  cam.cy = 140.25;
+  cam.width = cam.height = 224;
+  const Eigen::Matrix3d R = ViewRotation(cam);
+  Eigen::Matrix3d python;
+  python << 1, 0, 0, 0, 0.998283979582, 0.05855848452, 0, -0.05855848452, 0.998283979582;
+  EXPECT_LT((R - python).cwiseAbs().maxCoeff(), 1e-9);
+  const Eigen::Vector3d centre_ray(((cam.width - 1) / 2.0 - cam.cx) / cam.fx, ((cam.height - 1) / 2.0 - cam.cy) / cam.fy, 1);
+  EXPECT_LT((R * centre_ray.normalized() - Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+  cam.cx = 111.5;
+  cam.cy = 111.5;  // a centred principal point: the view frame is the camera frame
+  EXPECT_TRUE(ViewRotation(cam).isApprox(Eigen::Matrix3d::Identity(), 1e-12));
+}
+
 // Symmetries and visibility on known shapes: a box has the four half-turns about its axes (a box with
 // two equal sides would have more), the L-object none; a view's visible fraction of a box is the
 // area of the faces turned to the camera.

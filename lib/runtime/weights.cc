@@ -80,8 +80,8 @@ NetContract ReadNetContract(const fs::path& json_file) {
         throw std::invalid_argument("output.frame must be obj or cam");
     } else if (c.model != "gpnet") {
       throw std::invalid_argument("model must be gpnet or srnet");
-    } else if (c.output_frame != "cam") {
-      throw std::invalid_argument("a gpnet output frame must be cam");
+    } else if (c.output_frame != "cam" && c.output_frame != "view") {
+      throw std::invalid_argument("a gpnet output frame must be cam or view");
     }
     return c;
   });
@@ -411,6 +411,12 @@ Eigen::MatrixX3d EvaluateHof(const Eigen::VectorXf& theta, const std::vector<int
     x = std::move(y);
   }
   return x;
+}
+
+Eigen::Matrix3d ViewRotation(const PinholeCamera& c) {
+  const Eigen::Vector3d ray =
+      Eigen::Vector3d(((c.width - 1) / 2.0 - c.cx) / c.fx, ((c.height - 1) / 2.0 - c.cy) / c.fy, 1).normalized();
+  return Eigen::Quaterniond::FromTwoVectors(ray, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
 }  // namespace gf

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -36,7 +37,9 @@ struct NetContract {
   std::vector<NetInputSpec> inputs;
   std::string output_name;
   int output_size = 0;
-  std::string output_frame;  ///< "cam" or "obj"
+  /// "cam", "obj" (SRNet) or "view" (GPNet: the camera turned to look through the image centre,
+  /// ViewRotation; a crop's label then depends only on what the crop shows).
+  std::string output_frame;
   // SRNet only: the mapping MLP f_θ (θ = per layer weights out x in row-major, then biases).
   std::vector<int> mlp_layers;
   std::string mlp_activation = "relu";  ///< between layers; none after the last
@@ -111,5 +114,11 @@ Eigen::MatrixX3d UnitSpherePoints(int n, uint64_t seed);
 /// @throws std::invalid_argument when theta's size does not match the layout.
 Eigen::MatrixX3d EvaluateHof(const Eigen::VectorXf& theta, const std::vector<int>& layers,
                              const Eigen::MatrixX3d& points, const std::string& activation = "relu");
+
+/// R_view_cam: the smallest rotation taking the ray through the image centre ((W-1)/2, (H-1)/2) onto
+/// the optical axis. A crop re-centred on an object shows the same thing wherever it lay in the
+/// original image; only its intrinsics say where, and a network never sees them. In this frame the
+/// label no longer depends on them: T_view_grasp = R_view_cam * T_cam_grasp.
+Eigen::Matrix3d ViewRotation(const PinholeCamera& camera);
 
 }  // namespace gf
