@@ -9,10 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <map>
 
 #include "bench.h"
-#include "core/options.h"
 #include "io/manifest.h"
 #include "io/mesh_io.h"
 #include "runtime/evaluate.h"
@@ -77,19 +75,6 @@ bool Run(const BenchContext& c) {
   }
   AlignOptions global, centroid;
   centroid.init = "centroid";
-  // GF_ALIGN_SET="key=value;key=value" overrides the global alignment's options, for studies.
-  if (const char* env = std::getenv("GF_ALIGN_SET")) {
-    std::map<std::string, std::string> kv;
-    std::string all(env);
-    for (size_t a = 0; a < all.size();) {
-      size_t b = all.find(';', a);
-      if (b == std::string::npos) b = all.size();
-      const std::string item = all.substr(a, b - a);
-      if (const size_t eq = item.find('='); eq != std::string::npos) kv[item.substr(0, eq)] = item.substr(eq + 1);
-      a = b + 1;
-    }
-    ApplyOptionOverrides(kv, &global);
-  }
   InferOptions defaults;
   Tally all_g, all_c, low_g, low_c;  // low: views under 30% visible, for the record
   int skipped = 0;

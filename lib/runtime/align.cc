@@ -79,19 +79,19 @@ CloudN::Ptr ToCloudN(const Eigen::MatrixX3d& p, const Eigen::MatrixX3d* n) {
   return c;
 }
 
-Eigen::Matrix3d PrincipalAxes(const Eigen::MatrixX3d& p, Eigen::Vector3d* centroid) {
-  *centroid = p.colwise().mean().transpose();
-  const Eigen::MatrixX3d c = p.rowwise() - centroid->transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c.transpose() * c / double(p.rows()));
-  return es.eigenvectors();  // columns, ascending eigenvalues
-}
-
 struct Candidate {
   Eigen::Isometry3d T_cam_obj;
   double score = -1e9, fitness = 0, rmse = 0, violation = 0;
 };
 
 }  // namespace
+
+Eigen::Matrix3d PrincipalAxes(const Eigen::MatrixX3d& p, Eigen::Vector3d* centroid) {
+  *centroid = p.colwise().mean().transpose();
+  const Eigen::MatrixX3d c = p.rowwise() - centroid->transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c.transpose() * c / double(p.rows()));
+  return es.eigenvectors();
+}
 
 Eigen::MatrixX3d VisibleCloud(const RgbdImage& im, int stride) {
   std::vector<Eigen::Vector3d> pts;

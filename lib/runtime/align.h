@@ -70,6 +70,9 @@ Eigen::Isometry3d RefineByIcp(const Eigen::MatrixX3d& source, const Eigen::Matri
                               const Eigen::Isometry3d& T_target_source, int iterations = 30,
                               double max_correspondence_m = 0.01);
 
+/// The principal axes of `points` (columns, by ascending variance) and, in `centroid`, their mean.
+Eigen::Matrix3d PrincipalAxes(const Eigen::MatrixX3d& points, Eigen::Vector3d* centroid);
+
 /// Per-point unit normals (PCL, k nearest neighbours), signs pointing away from the cloud's centroid.
 Eigen::MatrixX3d EstimateNormals(const Eigen::MatrixX3d& points, int k = 12);
 

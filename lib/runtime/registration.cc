@@ -1,6 +1,5 @@
 #include "runtime/registration.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -62,9 +61,8 @@ double VisibleFraction(const SurfaceSample& s, const Eigen::Isometry3d& T_cam_ob
 std::vector<Eigen::Isometry3d> ModelSymmetries(const Eigen::MatrixX3d& p, double tol) {
   std::vector<Eigen::Isometry3d> out{Eigen::Isometry3d::Identity()};
   if (p.rows() < 20) return out;
-  const Eigen::Vector3d c = p.colwise().mean().transpose();
-  const Eigen::MatrixX3d q = p.rowwise() - c.transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(q.transpose() * q / double(p.rows()));
+  Eigen::Vector3d c;
+  const Eigen::Matrix3d axes = PrincipalAxes(p, &c);
   // The even points are indexed, the odd ones queried: the identity's mean distance is then the
   // sampling's own spacing, and a symmetry may exceed it by at most `tol`.
   Eigen::MatrixX3d even((p.rows() + 1) / 2, 3);
@@ -86,7 +84,7 @@ std::vector<Eigen::Isometry3d> ModelSymmetries(const Eigen::MatrixX3d& p, double
       // Principal axes are only approximate (two nearly equal extents mix their axes): each guess is
       // refined by ICP of the model onto itself before it is judged.
       const Eigen::Isometry3d guess = Eigen::Translation3d(c) *
-                                      Eigen::AngleAxisd(quarter * M_PI / 2, es.eigenvectors().col(axis)) *
+                                      Eigen::AngleAxisd(quarter * M_PI / 2, axes.col(axis)) *
                                       Eigen::Translation3d(-c);
       const Eigen::Isometry3d S = RefineByIcp(p, even, guess, 30, 0.01);
       if (mean_distance(S) > base + tol) continue;
