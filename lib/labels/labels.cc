@@ -523,11 +523,8 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   // The mesh stage's mass properties travel with the mesh, so that physics on the labels alone
   // (evaluate, merged datasets) uses the object's mass.
   if (const fs::path props = fs::path(mesh_file).replace_extension(".json"); fs::is_regular_file(props, ec)) {
-    try {
-      const nlohmann::json j = ReadJsonFile(props);
-      if (j.contains("mass_kg")) WriteJsonFile(root / "mesh.json", j);
-    } catch (const std::exception&) {
-    }
+    const nlohmann::json j = ReadJsonFile(props);  // a corrupt file is an InputError naming it
+    if (j.contains("mass_kg")) WriteJsonFile(root / "mesh.json", j);
   }
   {
     Rng rng(seed, {HashString(object), HashString("srnet")});

@@ -71,11 +71,11 @@ double MassBeside(const fs::path& mesh) {
   for (const fs::path& j : {mesh.parent_path() / "mesh.json", mesh.parent_path().parent_path() / "mesh.json"}) {
     std::error_code ec;
     if (!fs::is_regular_file(j, ec)) continue;
-    try {
-      const nlohmann::json m = ReadJsonFile(j);
-      if (m.contains("mass_kg") && m["mass_kg"].is_number() && m["mass_kg"].get<double>() > 0) return m["mass_kg"];
-    } catch (const std::exception&) {
-    }
+    const nlohmann::json m = ReadJsonFile(j);  // a corrupt file is an InputError naming it
+    if (!m.contains("mass_kg")) continue;
+    if (!m["mass_kg"].is_number() || !(m["mass_kg"].get<double>() > 0))
+      throw InputError(j, "mass_kg must be a positive number");
+    return m["mass_kg"];
   }
   return 0;
 }

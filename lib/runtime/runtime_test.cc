@@ -470,6 +470,10 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
     o.physics = false;
     EXPECT_NO_THROW(EvaluateManifest(dir / "nomesh.jsonl", shared, o, {}, 1));
   }
+  // A corrupt mesh.json beside the mesh is an input error, not a silent fallback to the density.
+  std::ofstream(dir / "mesh.json") << "{not json";
+  o.physics = true;
+  EXPECT_THROW(EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 1), InputError);
   fs::remove_all(dir);
 }
 
