@@ -69,6 +69,7 @@ foreach(stage_list ${GF_STAGE_LISTS})
 endforeach()
 
 add_subdirectory(tools)
+add_subdirectory(bench)
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/CMakeLists.txt)
   add_subdirectory(tests)
 endif()

@@ -7,4 +7,5 @@ target_include_directories(graspforge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspforge PRIVATE CLI11::CLI11 ${GF_STAGE_TARGETS})
 
 graspforge_test(cli_test cli_test.cc)
-add_dependencies(cli_test graspforge)
+# `graspforge bench --help` runs graspforge-bench.
+add_dependencies(cli_test graspforge graspforge-bench)

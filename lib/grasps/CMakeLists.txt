@@ -14,7 +14,7 @@ target_link_libraries(gf_grasps PUBLIC gf_core gf_io gf_gripper
                       PRIVATE ${GF_GRASPS_BULLET_LIBS} embree ${GF_QHULL_R} NLopt::nlopt TBB::tbb)
 target_include_directories(gf_grasps SYSTEM PRIVATE ${GF_GRASPS_BULLET_INCLUDE_DIR})
 target_compile_definitions(gf_grasps PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
-graspforge_commands(cmd_grasps.cc cmd_exemplar.cc bench_grasps.cc)
+graspforge_commands(cmd_grasps.cc cmd_exemplar.cc)
 # `grasps --verify` and the lift test use lib/sim when this build has it (resolved at generate time,
 # so the order in which stages are added does not matter); users of gf_grasps see GF_HAVE_SIM.
 target_compile_definitions(gf_grasps INTERFACE $<$<TARGET_EXISTS:gf_sim>:GF_HAVE_SIM=1>)

@@ -8,10 +8,7 @@ endforeach()
 graspforge_library(gf_sim sim.cc sim_options.cc validate_labels.cc)
 target_link_libraries(gf_sim PUBLIC gf_core gf_io gf_gripper PRIVATE ${GF_BULLET_LIBS})
 target_include_directories(gf_sim SYSTEM PRIVATE ${GF_BULLET_INCLUDE_DIR})
-graspforge_commands(cmd_sim.cc cmd_validate_labels.cc bench_sim.cc)
-# bench_sim uses the objects' YCB boxes and mug, and the planner's epsilon, when the build has them.
-target_compile_definitions(gf_sim INTERFACE $<$<TARGET_EXISTS:gf_objects>:GF_SIM_HAVE_OBJECTS=1>
-                           $<$<TARGET_EXISTS:gf_grasps>:GF_SIM_HAVE_GRASPS=1>)
+graspforge_commands(cmd_sim.cc cmd_validate_labels.cc)
 
 graspforge_test(sim_test sim_test.cc)
 target_link_libraries(sim_test PRIVATE gf_sim)

@@ -1,13 +1,22 @@
-// `graspforge bench`: benchmarks registered by each stage in tools/bench_<stage>.cc. A benchmark
-// prints its own figures (one "name: value unit" line each) to stdout and returns true when every
-// target it checks is met, so `make bench` shows at a glance what holds.
+// graspforge-bench (`graspforge bench` runs it): the benchmarks, one bench/bench_<stage>.cc each,
+// registered with GF_REGISTER_BENCH. A benchmark prints its own figures (one "name: value unit" line
+// each) to stdout and returns true when every target it checks is met, so `make bench` shows at a
+// glance what holds. Built only when the stages it measures are; never part of the graspforge binary.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
 
-namespace gf::cli {
+namespace gf::bench {
+
+/// The source tree this binary was built from (scripts/, bench/, datasets/).
+std::filesystem::path SourceDir();
+/// The build folder this binary was built in (bin/, the `demo_dataset` test's output).
+std::filesystem::path BinaryDir();
+/// The graspforge binary of this build (BinaryDir()/bin/graspforge), for benchmarks that time commands.
+std::filesystem::path GraspforgeBinary();
 
 struct BenchContext {
   std::string work_dir;  ///< scratch folder for inputs and outputs (removed afterwards unless --keep)
@@ -32,9 +41,9 @@ bool ReportFigure(const std::string& name, double value, const std::string& unit
 /// Prints an informational figure with no target.
 void ReportFigure(const std::string& name, double value, const std::string& unit);
 
-}  // namespace gf::cli
+}  // namespace gf::bench
 
 #define GF_BENCH_CONCAT2(a, b) a##b
 #define GF_BENCH_CONCAT(a, b) GF_BENCH_CONCAT2(a, b)
 #define GF_REGISTER_BENCH(name, help, fn) \
-  static ::gf::cli::RegisterBench GF_BENCH_CONCAT(gf_bench_, __LINE__)({name, help, fn})
+  static ::gf::bench::RegisterBench GF_BENCH_CONCAT(gf_bench_, __LINE__)({name, help, fn})

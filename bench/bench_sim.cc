@@ -19,7 +19,7 @@
 #include "grasps/grasps.h"
 #endif
 
-namespace gf::cli {
+namespace gf::bench {
 namespace {
 
 /// Process CPU time (s): with other work on the machine, wall-clock rates understate the simulator.
@@ -255,4 +255,4 @@ GF_REGISTER_BENCH("sim_agreement",
                   "confusion matrix of epsilon > 0 against lifting in simulation (planned + random grasps)",
                   RunAgreement);
 #endif
-}  // namespace gf::cli
+}  // namespace gf::bench

@@ -2,7 +2,7 @@
 // of the demo dataset (no augmentation) showing >= 30% of the object, with the global initialisation and
 // with plain ICP from the centroid (the paper's baseline). Errors are up to the object's symmetries: a
 // box seen in depth alone looks the same turned half way round.
-// The dataset: $GF_DEMO_DATASET, else datasets/ycb-boxes/out beside the sources (`make demo` builds it),
+// The dataset: $GF_DEMO_DATASET, else datasets/ycb-boxes/out in the source tree (`make demo` builds it),
 // else the build folder's demo_dataset (`make test` builds it).
 // GF_REG_DEBUG=1 prints every view the global initialisation gets wrong.
 #include <algorithm>
@@ -19,22 +19,17 @@
 
 namespace fs = std::filesystem;
 
-namespace gf::cli {
+namespace gf::bench {
 namespace {
 
 fs::path DemoDataset() {
   if (const char* env = std::getenv("GF_DEMO_DATASET")) return env;
   std::error_code ec;
-  const fs::path bin = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  const fs::path demo = SourceDir() / "datasets/ycb-boxes/out";
   // `make test`'s copy (the demo_dataset test builds it into the build folder) when `make demo` has not run.
-  fs::path p = bin;
-  for (int i = 0; i < 5 && !p.empty(); ++i, p = p.parent_path())
-    if (fs::exists(p / "datasets/ycb-boxes/Makefile")) {
-      if (!fs::exists(p / "datasets/ycb-boxes/out/dataset", ec) && fs::exists(bin.parent_path() / "demo_dataset/dataset", ec))
-        return bin.parent_path() / "demo_dataset";
-      return p / "datasets/ycb-boxes/out";
-    }
-  return "datasets/ycb-boxes/out";
+  if (!fs::exists(demo / "dataset", ec) && fs::exists(BinaryDir() / "demo_dataset/dataset", ec))
+    return BinaryDir() / "demo_dataset";
+  return demo;
 }
 
 double Quantile(std::vector<double> v, double q) {
@@ -143,4 +138,4 @@ bool Run(const BenchContext& c) {
 GF_REGISTER_BENCH("registration", "true mesh registered on the demo dataset's views (>= 30% visible): global vs plain ICP",
                   Run);
 
-}  // namespace gf::cli
+}  // namespace gf::bench

@@ -8,7 +8,7 @@
 #include "objects/objects.h"
 #include "render/render.h"
 
-namespace gf::cli {
+namespace gf::bench {
 namespace {
 
 bool RunRenderBench(const BenchContext& c) {
@@ -34,4 +34,4 @@ bool RunRenderBench(const BenchContext& c) {
 
 }  // namespace
 GF_REGISTER_BENCH("render", "216 frames of a 25k-triangle mesh with noise and PNG writing", RunRenderBench);
-}  // namespace gf::cli
+}  // namespace gf::bench

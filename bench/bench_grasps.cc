@@ -9,7 +9,7 @@
 #include "bench.h"
 #include "grasps/grasps.h"
 
-namespace gf::cli {
+namespace gf::bench {
 namespace {
 
 // A closed can (radius r, height h) with `around` x `along` quads on the side and fan caps.
@@ -122,4 +122,4 @@ bool Run(const BenchContext& c) {
 
 }  // namespace
 GF_REGISTER_BENCH("grasps", "grasp candidates per second, distinct force-closure grasps on a box", Run);
-}  // namespace gf::cli
+}  // namespace gf::bench

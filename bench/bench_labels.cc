@@ -9,7 +9,7 @@
 #include "labels/labels.h"
 #include "labels/synthetic_capture.h"
 
-namespace gf::cli {
+namespace gf::bench {
 namespace {
 
 bool BenchLabels(const BenchContext& c) {
@@ -40,4 +40,4 @@ bool BenchLabels(const BenchContext& c) {
 
 }  // namespace
 GF_REGISTER_BENCH("labels", "labels: samples/s at 224x224 with augmentation and image writing", BenchLabels);
-}  // namespace gf::cli
+}  // namespace gf::bench

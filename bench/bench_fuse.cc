@@ -1,4 +1,4 @@
-// `graspforge bench fuse`: segment -> fuse -> mesh on rendered D435 captures of the five YCB boxes, a
+// `graspforge bench fuse` (graspforge-bench fuse): segment -> fuse -> mesh on rendered D435 captures of the five YCB boxes, a
 // mug, a can and a shoe, measured against the truth (masks, mesh), and Open3D's ScalableTSDFVolume fed
 // the same masked depth and poses on the mug (bench/open3d_fuse.py), side by side.
 #include <sys/resource.h>
@@ -12,7 +12,6 @@
 #include <sstream>
 
 #include "bench.h"
-#include "cli.h"
 #include "core/json_io.h"
 #include "fuse/cloud_io.h"
 #include "io/mesh_io.h"
@@ -23,16 +22,10 @@
 
 namespace fs = std::filesystem;
 
-namespace gf::cli {
+namespace gf::bench {
 namespace {
 
-fs::path Self() { return fs::read_symlink("/proc/self/exe"); }
-
-fs::path FindOpen3dScript() {
-  for (fs::path d = Self().parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
-    if (fs::exists(d / "bench" / "open3d_fuse.py")) return d / "bench" / "open3d_fuse.py";
-  return "bench/open3d_fuse.py";
-}
+fs::path FindOpen3dScript() { return SourceDir() / "bench" / "open3d_fuse.py"; }
 
 struct Timed {
   int code = -1;
@@ -69,7 +62,7 @@ bool RunBench(const BenchContext& ctx) {
     objects.push_back({"can", false, MakeCylinder(0.033, 0.12)});
     objects.push_back({"shoe", false, MakeShoe()});
   }
-  const std::string bin = Self().string();
+  const std::string bin = GraspforgeBinary().string();
   const std::string threads = " --threads " + std::to_string(ctx.threads) + " --quiet";
   std::vector<double> ious;
   double worst_median = 0, worst_p95 = 0, worst_coverage = 1, worst_chamfer = 0, worst_volume = 0, worst_com = 0;
@@ -191,4 +184,4 @@ bool RunBench(const BenchContext& ctx) {
 
 GF_REGISTER_BENCH("fuse", "segment+fuse+mesh accuracy on 8 rendered objects; Open3D TSDF side by side", RunBench);
 
-}  // namespace gf::cli
+}  // namespace gf::bench

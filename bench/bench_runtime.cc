@@ -21,17 +21,13 @@
 
 namespace fs = std::filesystem;
 
-namespace gf::cli {
+namespace gf::bench {
 namespace {
 
-// The scripts folder: $GF_SOURCE_DIR/scripts, else found upward from the executable.
+// The scripts folder: $GF_SOURCE_DIR/scripts, else the source tree's.
 fs::path ScriptsDir() {
   if (const char* env = std::getenv("GF_SOURCE_DIR")) return fs::path(env) / "scripts";
-  std::error_code ec;
-  fs::path p = fs::read_symlink("/proc/self/exe", ec).parent_path();
-  for (int i = 0; i < 5 && !p.empty(); ++i, p = p.parent_path())
-    if (fs::exists(p / "scripts/graspforge_nets.py")) return p / "scripts";
-  return "scripts";
+  return SourceDir() / "scripts";
 }
 
 double Median(std::vector<double> v) {
@@ -124,4 +120,4 @@ bool Run(const BenchContext& c) {
 
 GF_REGISTER_BENCH("runtime", "GPNet + SRNet + alignment + snapping per image; training steps/s; registration", Run);
 
-}  // namespace gf::cli
+}  // namespace gf::bench

@@ -1,0 +1,41 @@
+#include "bench.h"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace gf::bench {
+
+namespace {
+std::vector<Benchmark>& BenchTable() {
+  static std::vector<Benchmark> table;
+  return table;
+}
+}  // namespace
+
+std::filesystem::path SourceDir() { return GF_SOURCE_DIR; }
+std::filesystem::path BinaryDir() { return GF_BINARY_DIR; }
+std::filesystem::path GraspforgeBinary() { return BinaryDir() / "bin" / "graspforge"; }
+
+RegisterBench::RegisterBench(Benchmark bench) { BenchTable().push_back(std::move(bench)); }
+
+const std::vector<Benchmark>& Benchmarks() {
+  auto& t = BenchTable();
+  std::sort(t.begin(), t.end(), [](const Benchmark& a, const Benchmark& b) { return a.name < b.name; });
+  return t;
+}
+
+bool ReportFigure(const std::string& name, double value, const std::string& unit, const std::string& op,
+                  double target) {
+  const bool ok = op == "<=" ? value <= target : op == ">=" ? value >= target : false;
+  std::printf("  %-40s %12.4g %-10s (target %s %g: %s)\n", (name + ":").c_str(), value, unit.c_str(),
+              op.c_str(), target, ok ? "ok" : "MISSED");
+  std::fflush(stdout);
+  return ok;
+}
+
+void ReportFigure(const std::string& name, double value, const std::string& unit) {
+  std::printf("  %-40s %12.4g %s\n", (name + ":").c_str(), value, unit.c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace gf::bench
