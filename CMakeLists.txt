@@ -28,10 +28,11 @@ find_package(GTest REQUIRED)
 enable_testing()
 include(GoogleTest)
 
-# One test executable per stage, registered with CTest; tests read data from the source tree.
+# One test executable per stage, registered with CTest; tests read data from the source tree and use
+# the fixtures of lib/testing (gf_testing).
 function(graspforge_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE gf_testing GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              GF_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
@@ -62,11 +63,13 @@ file(GLOB GF_STAGE_LISTS RELATIVE ${PROJECT_SOURCE_DIR}/lib ${PROJECT_SOURCE_DIR
 list(SORT GF_STAGE_LISTS)
 foreach(stage_list ${GF_STAGE_LISTS})
   get_filename_component(stage_dir ${stage_list} DIRECTORY)
-  if(GF_STAGES AND NOT stage_dir IN_LIST GF_STAGES)
+  if(stage_dir STREQUAL "testing" OR (GF_STAGES AND NOT stage_dir IN_LIST GF_STAGES))
     continue()
   endif()
   add_subdirectory(lib/${stage_dir})
 endforeach()
+# lib/testing is not a stage: test and benchmark fixtures, after the stages whose targets it uses.
+add_subdirectory(lib/testing)
 
 add_subdirectory(tools)
 add_subdirectory(bench)

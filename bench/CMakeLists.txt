@@ -1,8 +1,8 @@
 # graspforge-bench: the benchmarks, their own binary beside graspforge (build/bin/); `graspforge bench`
-# runs it. Each bench_<stage>.cc is built when the stages it measures are; the product binary never
-# links them.
+# runs it. Each bench_<stage>.cc is built when the stages it measures are. Benchmarks use the fixtures
+# of lib/testing; the product binary never links them.
 set(GF_BENCH_SOURCES main.cc bench.cc)
-set(GF_BENCH_LIBS)
+set(GF_BENCH_LIBS gf_testing)
 macro(graspforge_bench source)
   set(have TRUE)
   foreach(stage ${ARGN})

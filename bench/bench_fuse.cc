@@ -15,15 +15,22 @@
 #include "core/json_io.h"
 #include "fuse/cloud_io.h"
 #include "io/mesh_io.h"
-#include "mesh/evaluate.h"
 #include "mesh/mesh.h"
 #include "objects/objects.h"
 #include "render/render.h"
+#include "testing/reconstruction_accuracy.h"
 
 namespace fs = std::filesystem;
 
 namespace gf::bench {
 namespace {
+
+using testing::CloudScores;
+using testing::MaskIoUs;
+using testing::MeshScores;
+using testing::Percentile;
+using testing::ScoreCloud;
+using testing::ScoreMesh;
 
 fs::path FindOpen3dScript() { return SourceDir() / "bench" / "open3d_fuse.py"; }
 

@@ -7,10 +7,14 @@
 #include "core/transform.h"
 #include "io/grasp_file.h"
 #include "labels/labels.h"
-#include "labels/synthetic_capture.h"
+#include "testing/exact_box_capture.h"
 
 namespace gf::bench {
 namespace {
+
+using testing::SyntheticBoxExemplar;
+using testing::SyntheticCaptureSpec;
+using testing::WriteSyntheticCapture;
 
 bool BenchLabels(const BenchContext& c) {
   namespace fs = std::filesystem;

@@ -17,12 +17,17 @@
 #include "core/json_io.h"
 #include "core/transform.h"
 #include "runtime/runtime.h"
-#include "runtime/synthetic.h"
+#include "testing/meshes.h"
+#include "testing/synthetic_view.h"
 
 namespace fs = std::filesystem;
 
 namespace gf::bench {
 namespace {
+
+using testing::LObjectMesh;
+using testing::RenderSyntheticView;
+using testing::SyntheticView;
 
 // The scripts folder: $GF_SOURCE_DIR/scripts, else the source tree's.
 fs::path ScriptsDir() {

@@ -11,7 +11,7 @@
 #include "core/random.h"
 #include "gripper/gripper.h"
 #include "sim/sim.h"
-#include "sim/test_shapes.h"
+#include "testing/meshes.h"
 #ifdef GF_SIM_HAVE_OBJECTS
 #include "objects/objects.h"
 #endif
@@ -47,7 +47,7 @@ TriMesh BenchBox() {
 #ifdef GF_SIM_HAVE_OBJECTS
   return MakeYcbBox("cracker");
 #else
-  return sim_test::MakeBox({0.060, 0.158, 0.210});
+  return testing::MakeBox({0.060, 0.158, 0.210}, 4);
 #endif
 }
 
@@ -55,7 +55,7 @@ TriMesh BenchMug() {
 #ifdef GF_SIM_HAVE_OBJECTS
   return MakeMug(MugParams{});
 #else
-  return sim_test::MakeCup();
+  return testing::MakeCup();
 #endif
 }
 

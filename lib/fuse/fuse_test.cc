@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "fuse/cloud_io.h"
 #include "segment/segment.h"
-#include "segment/synthetic_capture.h"
+#include "testing/noisy_box_capture.h"
 
 namespace fs = std::filesystem;
 

@@ -15,12 +15,17 @@
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "labels/labels_internal.h"
-#include "labels/synthetic_capture.h"
+#include "testing/exact_box_capture.h"
+#include "testing/meshes.h"
 
 namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
+
+using testing::SyntheticBoxExemplar;
+using testing::SyntheticCaptureSpec;
+using testing::WriteSyntheticCapture;
 
 fs::path TempRoot() {
   static const fs::path root = [] {
@@ -327,7 +332,7 @@ TEST(Labels, OutOfViewAugmentationIsRedrawnOrRejected) {
 
 TEST(Labels, UsersMeshInCentimetresYUp) {
   const auto& f = F();
-  TriMesh m = SyntheticBoxMesh(f.spec);
+  TriMesh m = testing::MakeBox(f.spec.size_m);
   // Object frame (z up, metres) -> y-up centimetres: y_file = z, z_file = -y.
   for (Eigen::Index i = 0; i < m.num_vertices(); ++i) {
     const Eigen::Vector3d p = m.vertex(i);

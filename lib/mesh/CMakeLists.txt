@@ -1,7 +1,7 @@
 find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree search)
 find_package(CGAL REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core)
-graspforge_library(gf_mesh mesh.cc mesh_cgal.cc evaluate.cc)
+graspforge_library(gf_mesh mesh.cc mesh_cgal.cc)
 target_link_libraries(gf_mesh PUBLIC gf_core gf_io gf_fuse PRIVATE ${PCL_LIBRARIES} CGAL::CGAL)
 target_include_directories(gf_mesh SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 graspforge_commands(cmd_mesh.cc)

@@ -215,15 +215,20 @@ TEST(Hof, SpherePointsAreUnitAndSeeded) {
 
 #include "core/random.h"
 #include "runtime/runtime.h"
-#include "runtime/synthetic.h"
 #include "runtime/evaluate.h"
 #include "runtime/registration.h"
+#include "testing/meshes.h"
+#include "testing/synthetic_view.h"
 #include "io/mesh_io.h"
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 namespace gf {
 namespace {
+
+using testing::LObjectMesh;
+using testing::RenderSyntheticView;
+using testing::SyntheticView;
 
 TEST(Refine, ExactLabelOnTrueMeshMovesAtMostOneMillimetre) {
   const TriMesh mesh = LObjectMesh();
@@ -357,7 +362,7 @@ TEST(Weights, ViewRotationMatchesTrainingAndCentresTheImage) {
 // area of the faces turned to the camera.
 TEST(Registration, SymmetriesAndVisibleFraction) {
   const Eigen::Vector3d size(0.06, 0.04, 0.12);
-  const TriMesh box = BoxObjectMesh(size);
+  const TriMesh box = testing::MakeBox(size);
   const auto sym_box = ModelSymmetries(SampleMeshSurface(box, 4000, 1));
   EXPECT_EQ(sym_box.size(), 4u);
   for (size_t i = 1; i < sym_box.size(); ++i) {  // half turns about the centre; the first is the identity
@@ -408,7 +413,7 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   const fs::path dir = fs::temp_directory_path() / ("gf_eval_" + std::to_string(::getpid()));
   fs::create_directories(dir / "images");
   const Eigen::Vector3d size(0.06, 0.04, 0.12);
-  const TriMesh box = BoxObjectMesh(size);
+  const TriMesh box = testing::MakeBox(size);
   SaveMesh(dir / "mesh.ply", box);
   std::ofstream(dir / "mesh.json") << R"({"mass_kg": 0.3})";
   // Top-down, closing across the 4 cm side: tool z = -z_obj, y = y_obj.

@@ -7,16 +7,23 @@
 #include <algorithm>
 
 #include "fuse/fuse.h"
-#include "mesh/evaluate.h"
 #include "mesh/mesh.h"
 #include "objects/objects.h"
 #include "render/render.h"
 #include "segment/segment.h"
+#include "testing/reconstruction_accuracy.h"
 
 namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
+
+using testing::CloudScores;
+using testing::MaskIoUs;
+using testing::MeshScores;
+using testing::Percentile;
+using testing::ScoreCloud;
+using testing::ScoreMesh;
 
 struct Outcome {
   std::vector<double> ious;

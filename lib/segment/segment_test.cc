@@ -9,7 +9,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_io.h"
-#include "segment/synthetic_capture.h"
+#include "testing/noisy_box_capture.h"
 
 namespace fs = std::filesystem;
 

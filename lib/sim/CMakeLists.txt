@@ -13,7 +13,7 @@ graspforge_commands(cmd_sim.cc cmd_validate_labels.cc)
 graspforge_test(sim_test sim_test.cc)
 target_link_libraries(sim_test PRIVATE gf_sim)
 # The acceptance tests run on the objects stage's YCB boxes and mug when this build has it, else on
-# the small shapes of test_shapes.h.
+# the small shapes of testing/meshes.h.
 target_link_libraries(sim_test PRIVATE $<TARGET_NAME_IF_EXISTS:gf_objects>)
 target_compile_definitions(sim_test PRIVATE $<$<TARGET_EXISTS:gf_objects>:GF_HAVE_OBJECTS=1>)
 add_dependencies(sim_test graspforge)

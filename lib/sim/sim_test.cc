@@ -10,8 +10,8 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "io/mesh_io.h"
-#include "sim/test_shapes.h"
 #include "sim/validate_labels.h"
+#include "testing/meshes.h"
 #include "core/transform.h"
 #include "core/random.h"
 #ifdef GF_HAVE_OBJECTS
@@ -59,7 +59,7 @@ std::vector<BoxCase> YcbBoxes() {
       {"gelatin", {0.028, 0.085, 0.073}}, {"potted_meat", {0.050, 0.097, 0.082}}};
   const double masses[] = {0.411, 0.514, 0.187, 0.097, 0.370};
   for (size_t i = 0; i < sizes.size(); ++i)
-    out.push_back({sizes[i].first, sizes[i].second, masses[i], sim_test::MakeBox(sizes[i].second)});
+    out.push_back({sizes[i].first, sizes[i].second, masses[i], testing::MakeBox(sizes[i].second, 4)});
 #endif
   return out;
 }
@@ -109,7 +109,7 @@ TriMesh Mug() {
 #ifdef GF_HAVE_OBJECTS
   return MakeMug(MugParams{});
 #else
-  return sim_test::MakeCup();
+  return testing::MakeCup();
 #endif
 }
 
@@ -150,7 +150,7 @@ TEST(Sim, Mug) {
 
 TEST(Sim, DeterministicForAnyThreadCount) {
   const GripperModel g = Gripper();
-  const SimObject object = MakeSimObject(sim_test::MakeBox({0.05, 0.12, 0.10}));
+  const SimObject object = MakeSimObject(testing::MakeBox({0.05, 0.12, 0.10}, 4));
   std::vector<Eigen::Isometry3d> poses;
   for (int i = 0; i < 8; ++i) poses.push_back(TopDown({0.004 * i - 0.016, 0.01 * i - 0.04, 0.075}, {1, 0.1 * i, 0}));
   const auto grasps = Records(poses);
@@ -170,7 +170,7 @@ TEST(Sim, ShakeDropsAnOffCentreGrasp) {
   SimObjectOptions oo;
   oo.mass_kg = 1.0;
   // A long bar gripped near one end: it holds still but pivots out while shaking.
-  const SimObject object = MakeSimObject(sim_test::MakeBox({0.04, 0.40, 0.05}), oo);
+  const SimObject object = MakeSimObject(testing::MakeBox({0.04, 0.40, 0.05}, 4), oo);
   SimOptions so;
   so.force_n = 20;
   so.shake = true;
@@ -187,7 +187,7 @@ TEST(Sim, TorsionalFrictionOfThePads) {
   const GripperModel g = Gripper();
   SimObjectOptions oo;
   oo.mass_kg = 0.3;
-  const SimObject bar = MakeSimObject(sim_test::MakeBox({0.04, 0.40, 0.05}), oo);
+  const SimObject bar = MakeSimObject(testing::MakeBox({0.04, 0.40, 0.05}, 4), oo);
   SimOptions so;
   so.force_n = 20;
   // 0.3 kg at 4 cm: 0.12 N m (holds); at 10 cm: 0.29 N m (twists out).
@@ -201,7 +201,7 @@ TEST(Sim, TorsionalFrictionOfThePads) {
 
 TEST(Sim, MeshesItDidNotMake) {
   // An open box (top face missing): mass from its hull, still graspable.
-  TriMesh open = sim_test::MakeBox({0.05, 0.10, 0.10}, 1);
+  TriMesh open = testing::MakeBox({0.05, 0.10, 0.10}, 1);
   TriMesh cut;
   cut.V = open.V;
   std::vector<int> keep;
@@ -217,11 +217,11 @@ TEST(Sim, MeshesItDidNotMake) {
   const auto r = SimulateGrasps(object, Records({TopDown({0, 0, 0.075}, {1, 0, 0})}), Gripper(), SimOptions{}, 0, 1);
   EXPECT_TRUE(r[0].success) << r[0].reason;
   // An inside-out closed mesh is flipped.
-  TriMesh inverted = sim_test::MakeBox({0.05, 0.10, 0.10});
+  TriMesh inverted = testing::MakeBox({0.05, 0.10, 0.10}, 4);
   inverted.F.col(1).swap(inverted.F.col(2));
   EXPECT_NEAR(MakeSimObject(inverted).mass.volume_m3, 0.0005, 1e-7);
   // A flat mesh has no volume.
-  TriMesh flat = sim_test::MakeBox({0.05, 0.10, 0.10});
+  TriMesh flat = testing::MakeBox({0.05, 0.10, 0.10}, 4);
   flat.V.col(2).setZero();
   EXPECT_THROW(MakeSimObject(flat), std::invalid_argument);
 }
@@ -232,7 +232,7 @@ TEST(Sim, Command) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   // A box in centimetres, y up: the command converts it.
-  TriMesh box_cm = sim_test::MakeBox({0.05, 0.12, 0.10});
+  TriMesh box_cm = testing::MakeBox({0.05, 0.12, 0.10}, 4);
   Eigen::MatrixX3d V = box_cm.V * 100.0;
   box_cm.V.col(0) = V.col(0);
   box_cm.V.col(1) = V.col(2);   // file y = up
@@ -268,7 +268,7 @@ TEST(Sim, Command) {
   EXPECT_EQ(WEXITSTATUS(rc), 3);
   EXPECT_FALSE(fs::exists(dir / "bad_sim.json"));
   // A flat mesh: exit 3.
-  TriMesh flat = sim_test::MakeBox({0.05, 0.12, 0.10});
+  TriMesh flat = testing::MakeBox({0.05, 0.12, 0.10}, 4);
   flat.V.col(2).setZero();
   SaveMesh(dir / "flat.ply", flat);
   rc = std::system((exe + " sim --mesh " + (dir / "flat.ply").string() + " --grasps " +
@@ -284,7 +284,7 @@ TEST(Sim, ValidateLabels) {
   const fs::path dir = fs::path(GF_BINARY_DIR) / "sim_test_labels";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  SaveMesh(dir / "mesh.ply", sim_test::MakeBox({0.05, 0.12, 0.10}));
+  SaveMesh(dir / "mesh.ply", testing::MakeBox({0.05, 0.12, 0.10}, 4));
   const Eigen::Isometry3d T_obj_grasp = TopDown({0, 0, 0.075}, {1, 0, 0});
   auto write = [&](const fs::path& file, bool with_bug) {
     std::ofstream out(file);
@@ -307,7 +307,7 @@ TEST(Sim, ValidateLabels) {
   write(dir / "buggy.jsonl", true);
   const auto samples = ReadLabelManifest(dir / "buggy.jsonl");
   ASSERT_EQ(samples.size(), 12u);
-  std::map<std::string, SimObject> objects{{"box", MakeSimObject(sim_test::MakeBox({0.05, 0.12, 0.10}))}};
+  std::map<std::string, SimObject> objects{{"box", MakeSimObject(testing::MakeBox({0.05, 0.12, 0.10}, 4))}};
   std::map<std::string, GripperModel> grippers{{"robotiq_2f85", Gripper()}};
   const auto r = ValidateLabels(samples, objects, grippers, ValidateLabelsOptions{}, 0, 2);
   EXPECT_FALSE(r.consistent);

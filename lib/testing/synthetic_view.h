@@ -8,7 +8,7 @@
 #include "core/mesh.h"
 #include "runtime/weights.h"
 
-namespace gf {
+namespace gf::testing {
 
 struct SyntheticView {
   RgbdImage image;
@@ -17,15 +17,9 @@ struct SyntheticView {
   double visible_fraction = 0;  ///< fraction of `dense_obj` points seen
 };
 
-/// An asymmetric object standing on z = 0 (an 8 x 5 x 12 cm box with a 3 x 3 x 5 cm block on one side).
-TriMesh LObjectMesh();
-
-/// A box of `size` (m) centred on the z axis, standing on z = 0.
-TriMesh BoxObjectMesh(const Eigen::Vector3d& size);
-
 /// The view from elevation `elevation_deg` at turntable angle `turntable_deg` of the surface sampled
 /// densely by `dense_obj` (object frame, e.g. SampleMeshSurface(mesh, 150000, seed)).
 SyntheticView RenderSyntheticView(const TriMesh& mesh, const Eigen::MatrixX3d& dense_obj, double elevation_deg,
                                   double turntable_deg, double noise_m, uint64_t seed);
 
-}  // namespace gf
+}  // namespace gf::testing

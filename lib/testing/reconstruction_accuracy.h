@@ -1,5 +1,5 @@
 // Accuracy figures of segment / fuse / mesh against a synthetic capture's truth (truth/ masks and
-// mesh), shared by the acceptance test and `graspforge bench fuse`.
+// mesh), shared by the reconstruction test (tests/) and `graspforge bench fuse`.
 #pragma once
 
 #include <vector>
@@ -8,7 +8,7 @@
 #include "fuse/cloud_io.h"
 #include "io/capture.h"
 
-namespace gf {
+namespace gf::testing {
 
 /// IoU of each frame's mask against the truth mask listed in capture.json's "truth"."masks".
 /// @throws InputError when the capture has no masks or no truth masks.
@@ -17,7 +17,7 @@ std::vector<double> MaskIoUs(const Capture& capture);
 struct CloudScores {
   double median_m = 0;    ///< cloud points' distance to the true surface
   double p95_m = 0;
-  double coverage = 0;    ///< fraction of the true surface (underside excluded, see evaluate.cc) within 3 mm of the cloud
+  double coverage = 0;    ///< fraction of the true surface (underside excluded, see reconstruction_accuracy.cc) within 3 mm of the cloud
 };
 CloudScores ScoreCloud(const OrientedCloud& cloud, const TriMesh& truth, int threads = 0);
 
@@ -32,4 +32,4 @@ MeshScores ScoreMesh(const TriMesh& mesh, const TriMesh& truth, int threads = 0)
 
 double Percentile(std::vector<double> values, double q);
 
-}  // namespace gf
+}  // namespace gf::testing

@@ -1,4 +1,4 @@
-#include "labels/synthetic_capture.h"
+#include "testing/exact_box_capture.h"
 
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
@@ -7,26 +7,11 @@
 #include "core/transform.h"
 #include "io/capture.h"
 #include "io/mesh_io.h"
+#include "testing/meshes.h"
 
 namespace fs = std::filesystem;
 
-namespace gf {
-
-TriMesh SyntheticBoxMesh(const SyntheticCaptureSpec& spec) {
-  const Eigen::Vector3d h = 0.5 * spec.size_m;
-  TriMesh m;
-  m.V.resize(8, 3);
-  for (int i = 0; i < 8; ++i)
-    m.V.row(i) << ((i & 1) ? h.x() : -h.x()), ((i & 2) ? h.y() : -h.y()), ((i & 4) ? spec.size_m.z() : 0.0);
-  m.F.resize(12, 3);
-  m.F << 0, 2, 1, 1, 2, 3,  // bottom (-z)
-      4, 5, 6, 5, 7, 6,     // top (+z)
-      0, 1, 4, 1, 5, 4,     // -y
-      2, 6, 3, 3, 6, 7,     // +y
-      0, 4, 2, 2, 4, 6,     // -x
-      1, 3, 5, 3, 7, 5;     // +x
-  return m;
-}
+namespace gf::testing {
 
 ExemplarFile SyntheticBoxExemplar(const SyntheticCaptureSpec& spec, const Eigen::Vector2d& offset_xy_m) {
   ExemplarFile e;
@@ -122,7 +107,7 @@ void WriteSyntheticCapture(const fs::path& dir, const SyntheticCaptureSpec& spec
     }
   }
   WriteCapture(c);
-  SaveMesh(dir / "truth/mesh.ply", SyntheticBoxMesh(spec));
+  SaveMesh(dir / "truth/mesh.ply", MakeBox(spec.size_m));
 }
 
-}  // namespace gf
+}  // namespace gf::testing

@@ -1,4 +1,4 @@
-#include "runtime/synthetic.h"
+#include "testing/synthetic_view.h"
 
 #include <cmath>
 #include <opencv2/core.hpp>
@@ -6,38 +6,7 @@
 #include "core/random.h"
 #include "core/transform.h"
 
-namespace gf {
-namespace {
-
-void AddBox(TriMesh* m, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  const Eigen::Index base = m->V.rows();
-  m->V.conservativeResize(base + 8, 3);
-  for (int i = 0; i < 8; ++i)
-    m->V.row(base + i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
-  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  const Eigen::Index f0 = m->F.rows();
-  m->F.conservativeResize(f0 + 12, 3);
-  for (int k = 0; k < 6; ++k) {
-    m->F.row(f0 + 2 * k) << base + q[k][0], base + q[k][1], base + q[k][2];
-    m->F.row(f0 + 2 * k + 1) << base + q[k][0], base + q[k][2], base + q[k][3];
-  }
-}
-
-}  // namespace
-
-// An asymmetric object standing on z = 0: a box with a smaller block on one side (an "L").
-TriMesh LObjectMesh() {
-  TriMesh m;
-  AddBox(&m, {-0.04, -0.025, 0}, {0.04, 0.025, 0.12});
-  AddBox(&m, {0.04, -0.015, 0}, {0.07, 0.015, 0.05});
-  return m;
-}
-
-TriMesh BoxObjectMesh(const Eigen::Vector3d& size) {
-  TriMesh m;
-  AddBox(&m, {-size.x() / 2, -size.y() / 2, 0}, {size.x() / 2, size.y() / 2, size.z()});
-  return m;
-}
+namespace gf::testing {
 
 // Point-splat z-buffer rendering of a densely sampled surface, depth in mm with Gaussian noise.
 SyntheticView RenderSyntheticView(const TriMesh& mesh, const Eigen::MatrixX3d& dense_obj, double elevation_deg, double turntable_deg,
@@ -98,4 +67,4 @@ SyntheticView RenderSyntheticView(const TriMesh& mesh, const Eigen::MatrixX3d& d
   return v;
 }
 
-}  // namespace gf
+}  // namespace gf::testing

@@ -1,18 +1,30 @@
-// Small closed meshes for the simulator's tests and benchmark, so they do not depend on the objects
-// stage: an axis-aligned box and a revolved cup (closed bottom, open cavity).
-#pragma once
+#include "testing/meshes.h"
 
-#include <Eigen/Core>
 #include <cmath>
 #include <utility>
 #include <vector>
 
-#include "core/mesh.h"
+namespace gf::testing {
+namespace {
 
-namespace gf::sim_test {
+// Appends the 8 corners and 12 triangles of the box [lo, hi].
+void AddBox(TriMesh* m, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const Eigen::Index base = m->V.rows();
+  m->V.conservativeResize(base + 8, 3);
+  for (int i = 0; i < 8; ++i)
+    m->V.row(base + i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const Eigen::Index f0 = m->F.rows();
+  m->F.conservativeResize(f0 + 12, 3);
+  for (int k = 0; k < 6; ++k) {
+    m->F.row(f0 + 2 * k) << base + q[k][0], base + q[k][1], base + q[k][2];
+    m->F.row(f0 + 2 * k + 1) << base + q[k][0], base + q[k][2], base + q[k][3];
+  }
+}
 
-/// A box of `size` (x, y, z) resting on z = 0, centred on the z axis; each face split into a grid.
-inline TriMesh MakeBox(const Eigen::Vector3d& size, int divisions = 4) {
+}  // namespace
+
+TriMesh MakeBox(const Eigen::Vector3d& size, int divisions) {
   TriMesh m;
   std::vector<Eigen::Vector3d> V;
   std::vector<Eigen::Vector3i> F;
@@ -63,9 +75,7 @@ inline TriMesh MakeBox(const Eigen::Vector3d& size, int divisions = 4) {
   return m;
 }
 
-/// A cup: outer radius R, height H, wall and bottom thickness, revolved with `segments` around z.
-inline TriMesh MakeCup(double R = 0.045, double H = 0.10, double wall = 0.005, double bottom = 0.008,
-                       int segments = 48) {
+TriMesh MakeCup(double R, double H, double wall, double bottom, int segments) {
   // Profile from the axis at the bottom, out, up, over the rim, down the inside, back to the axis.
   const std::vector<std::pair<double, double>> profile = {
       {0, 0}, {0.5 * R, 0}, {R, 0}, {R, 0.25 * H}, {R, 0.5 * H}, {R, 0.75 * H}, {R, H}, {R - wall, H},
@@ -103,4 +113,12 @@ inline TriMesh MakeCup(double R = 0.045, double H = 0.10, double wall = 0.005, d
   return m;
 }
 
-}  // namespace gf::sim_test
+// An asymmetric object standing on z = 0: a box with a smaller block on one side (an "L").
+TriMesh LObjectMesh() {
+  TriMesh m;
+  AddBox(&m, {-0.04, -0.025, 0}, {0.04, 0.025, 0.12});
+  AddBox(&m, {0.04, -0.015, 0}, {0.07, 0.015, 0.05});
+  return m;
+}
+
+}  // namespace gf::testing

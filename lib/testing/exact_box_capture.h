@@ -1,5 +1,6 @@
 // A small analytic turntable capture of a box (exact depth, masks and truth mesh), for the tests and
 // the benchmark of lib/labels: it needs no renderer, so labels can be checked against known truth.
+// The truth mesh is MakeBox(spec.size_m) (testing/meshes.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -7,10 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "core/mesh.h"
 #include "io/grasp_file.h"
 
-namespace gf {
+namespace gf::testing {
 
 struct SyntheticCaptureSpec {
   std::string object = "box";
@@ -22,9 +22,6 @@ struct SyntheticCaptureSpec {
   double fx = 300;
 };
 
-/// The box as a closed 12-triangle mesh.
-TriMesh SyntheticBoxMesh(const SyntheticCaptureSpec& spec);
-
 /// A top-down exemplar across the box's thin (x) side, 15 mm below its top, its tool point moved by
 /// `offset_xy_m` in the top face (tests use an off-axis point so that errors do not cancel).
 ExemplarFile SyntheticBoxExemplar(const SyntheticCaptureSpec& spec,
@@ -34,4 +31,4 @@ ExemplarFile SyntheticBoxExemplar(const SyntheticCaptureSpec& spec,
 /// textured with a 1 cm checker so that image warps can be checked.
 void WriteSyntheticCapture(const std::filesystem::path& dir, const SyntheticCaptureSpec& spec);
 
-}  // namespace gf
+}  // namespace gf::testing

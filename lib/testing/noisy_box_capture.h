@@ -1,4 +1,4 @@
-// Test fixture shared by the segment, fuse and mesh tests: a tiny analytic turntable capture of
+// Test fixture shared by the segment, fuse and reconstruction tests: a tiny analytic turntable capture of
 // axis-aligned boxes on a table, ray cast by hand, with D435-like axial noise and 1 mm quantisation.
 // Independent of lib/render on purpose, so these stages are tested on captures they did not make.
 #pragma once

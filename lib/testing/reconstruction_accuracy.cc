@@ -1,4 +1,4 @@
-#include "mesh/evaluate.h"
+#include "testing/reconstruction_accuracy.h"
 
 #include <algorithm>
 #include <numeric>
@@ -9,7 +9,7 @@
 
 namespace fs = std::filesystem;
 
-namespace gf {
+namespace gf::testing {
 
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -94,4 +94,4 @@ MeshScores ScoreMesh(const TriMesh& mesh, const TriMesh& truth, int threads) {
   return s;
 }
 
-}  // namespace gf
+}  // namespace gf::testing

@@ -1,0 +1,20 @@
+# gf_testing: fixtures for tests and benchmarks only (synthetic scenes with known truth, meshes); never
+# linked into a product target or the graspforge binary. Added after every stage, so each part is
+# built only when the stages it uses are.
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+add_library(gf_testing STATIC meshes.cc)
+target_include_directories(gf_testing PUBLIC ${PROJECT_SOURCE_DIR}/lib)
+target_link_libraries(gf_testing PUBLIC gf_core)
+if(TARGET gf_io)
+  # exact_box_capture (lib/labels' fixture) and noisy_box_capture.h (segment, fuse, reconstruction).
+  target_sources(gf_testing PRIVATE exact_box_capture.cc)
+  target_link_libraries(gf_testing PUBLIC gf_io PRIVATE opencv_imgcodecs)
+endif()
+if(TARGET gf_runtime)
+  target_sources(gf_testing PRIVATE synthetic_view.cc)
+  target_link_libraries(gf_testing PUBLIC gf_runtime)
+endif()
+if(TARGET gf_mesh AND TARGET gf_fuse)
+  target_sources(gf_testing PRIVATE reconstruction_accuracy.cc)
+  target_link_libraries(gf_testing PUBLIC gf_mesh gf_fuse)
+endif()
