@@ -1,28 +1,21 @@
 // The command contract (DESIGN.md): --help everywhere, exit 2 for a bad command line.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
-#include <memory>
 #include <sstream>
 #include <string>
+
+#include "testing/run_graspforge.h"
 
 namespace {
 
 struct RunResult {
   int code;
-  std::string out;
+  std::string out;  ///< stdout, then stderr
 };
 
 RunResult Graspforge(const std::string& args) {
-  const std::string cmd = std::string(GF_BINARY_DIR) + "/bin/graspforge " + args + " 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), pipe.get())) out.append(buf.data(), n);
-  const int status = pclose(pipe.release());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const gf::testing::CliResult r = gf::testing::RunGraspforge(args);
+  return {r.code, r.out + r.err};
 }
 
 }  // namespace

@@ -13,18 +13,14 @@
 #include "core/parallel.h"
 #include "core/random.h"
 #include "core/transform.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace gf;
 
 namespace {
 
-fs::path TempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("gf_core_test_" + name + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using gf::testing::TempDir;
 
 struct Inner {
   double radius_m = 0.5;

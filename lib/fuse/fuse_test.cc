@@ -1,7 +1,6 @@
 #include "fuse/fuse.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
@@ -10,18 +9,12 @@
 #include "fuse/cloud_io.h"
 #include "segment/segment.h"
 #include "testing/noisy_box_capture.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
-
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gf_fuse_test_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 const testing::SynthBox kBox{{-0.03, -0.04, 0.0}, {0.03, 0.04, 0.08}};
 
@@ -39,7 +32,7 @@ TEST(FuseOptions, RejectsTruncationBelowVoxel) {
 }
 
 TEST(CloudIo, RoundTripAndErrors) {
-  const fs::path dir = TempDir("io");
+  const fs::path dir = testing::TempDir("io");
   OrientedCloud c;
   c.points.resize(3, 3);
   c.points << 0, 0, 0, 1, 0, 0, 0, 1, 0.5;
@@ -75,7 +68,7 @@ struct Fused {
 };
 
 Fused SegmentAndFuse(const std::string& name, testing::SynthOptions so, FuseOptions fo = {}) {
-  const fs::path dir = TempDir(name);
+  const fs::path dir = testing::TempDir(name);
   testing::WriteSyntheticCapture(dir, {kBox}, so);
   SegmentCapture(dir, {}, 2);
   Fused f;
@@ -131,7 +124,7 @@ TEST(Fuse, BoxCloudLiesOnTheSurfaceCoversItAndPointsOut) {
 TEST(Fuse, DeterministicForAnyThreadCount) {
   testing::SynthOptions so;
   so.steps = 4;
-  const fs::path dir = TempDir("det");
+  const fs::path dir = testing::TempDir("det");
   testing::WriteSyntheticCapture(dir, {kBox}, so);
   SegmentCapture(dir, {}, 2);
   const Capture c = ReadCapture(dir);
@@ -161,7 +154,7 @@ TEST(Fuse, IcpRefinementReducesTheResidualOfAMiscalibratedCamera) {
 TEST(Fuse, FrameWithoutMaskAndAllEmptyMasksAreInputErrors) {
   testing::SynthOptions so;
   so.steps = 2;
-  const fs::path dir = TempDir("nomask");
+  const fs::path dir = testing::TempDir("nomask");
   Capture c = testing::WriteSyntheticCapture(dir, {kBox}, so);
   EXPECT_THROW(FuseCapture(ReadCapture(dir), {}, 1), InputError);  // not segmented
   fs::create_directories(dir / "mask");

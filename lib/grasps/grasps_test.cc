@@ -13,6 +13,7 @@
 #include "grasps/wrench.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "testing/run_graspforge.h"
 #ifdef GF_HAVE_OBJECTS
 #include "objects/objects.h"
 #endif
@@ -337,16 +338,15 @@ TEST(Exemplar, RulesChooseAsDocumented) {
 }
 
 TEST(Cli, NonRigidGraspFileExitsThree) {
-  const fs::path bin = fs::path(GF_BINARY_DIR) / "bin" / "graspforge";
-  if (!fs::exists(bin)) GTEST_SKIP() << "graspforge not built";
+  if (!fs::exists(testing::GraspforgeBinary())) GTEST_SKIP() << "graspforge not built";
   const fs::path dir = fs::path(GF_BINARY_DIR) / "grasps_test_tmp";
   fs::create_directories(dir);
   std::ofstream(dir / "bad.json") << R"({"gripper":"robotiq_2f85","object":"x","grasps":[{"T_obj_grasp":)"
                                   << R"([[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],"width_m":0.05}]})";
-  const std::string cmd = bin.string() + " exemplar --grasps " + (dir / "bad.json").string() +
-                          " --category max_quality --out " + (dir / "ex.json").string() + " 2>/dev/null";
-  const int rc = std::system(cmd.c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 3);
+  const int rc = testing::RunGraspforge("exemplar --grasps " + (dir / "bad.json").string() +
+                                        " --category max_quality --out " + (dir / "ex.json").string())
+                     .code;
+  EXPECT_EQ(rc, 3);
   EXPECT_FALSE(fs::exists(dir / "ex.json"));
 }
 

@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -11,18 +10,14 @@
 #include "io/capture.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace gf;
 
 namespace {
 
-fs::path TempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("gf_io_test_" + name + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using gf::testing::TempDir;
 
 void WriteText(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
 

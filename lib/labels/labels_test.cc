@@ -1,8 +1,6 @@
 #include "labels/labels.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -17,6 +15,8 @@
 #include "labels/labels_internal.h"
 #include "testing/exact_box_capture.h"
 #include "testing/meshes.h"
+#include "testing/run_graspforge.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -28,12 +28,7 @@ using testing::SyntheticCaptureSpec;
 using testing::WriteSyntheticCapture;
 
 fs::path TempRoot() {
-  static const fs::path root = [] {
-    const fs::path p = fs::temp_directory_path() / ("gf-labels-test-" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
+  static const fs::path root = testing::TempDir("labels");
   return root;
 }
 
@@ -362,39 +357,33 @@ TEST(Labels, UsersMeshInCentimetresYUp) {
   }
 }
 
-int Graspforge(const std::string& args) {
-  const std::string cmd = std::string(GF_BINARY_DIR) + "/bin/graspforge " + args + " > /dev/null 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 TEST(LabelsCommand, ExitCodesAndMerge) {
   const auto& f = F();
   const std::string common = " --capture " + f.capture.string() + " --mesh " + f.mesh.string() + " --quiet";
   const fs::path a = Out("cli_a"), b = Out("cli_b");
-  EXPECT_EQ(Graspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + a.string() +
-                       " --augment 1 --seed 3"), 0);
+  EXPECT_EQ(testing::RunGraspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + a.string() +
+                       " --augment 1 --seed 3").code, 0);
   EXPECT_TRUE(fs::is_regular_file(a / "labels.options.yaml"));
   // The resolved options read back give the same labels.
-  EXPECT_EQ(Graspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + b.string() +
-                       " --seed 3 --config " + (a / "labels.options.yaml").string()), 0);
+  EXPECT_EQ(testing::RunGraspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + b.string() +
+                       " --seed 3 --config " + (a / "labels.options.yaml").string()).code, 0);
   EXPECT_EQ(ReadManifest(a / "manifest.jsonl"), ReadManifest(b / "manifest.jsonl"));
-  EXPECT_EQ(Graspforge("labels check " + a.string() + " --mesh " + f.mesh.string()), 0);
+  EXPECT_EQ(testing::RunGraspforge("labels check " + a.string() + " --mesh " + f.mesh.string()).code, 0);
   ExemplarFile e = BoxExemplar(f.spec);
   e.object = "sugar";
   WriteExemplarFile(TempRoot() / "cli_sugar.json", e);
-  EXPECT_EQ(Graspforge("labels" + common + " --exemplar " + (TempRoot() / "cli_sugar.json").string() + " --out " +
-                       Out("cli_bad").string()), 3);
-  EXPECT_EQ(Graspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + Out("cli_bad").string() +
+  EXPECT_EQ(testing::RunGraspforge("labels" + common + " --exemplar " + (TempRoot() / "cli_sugar.json").string() + " --out " +
+                       Out("cli_bad").string()).code, 3);
+  EXPECT_EQ(testing::RunGraspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + Out("cli_bad").string() +
                        " --augment 1 --set augmentation.shift=0.5 --set augmentation.scale_min=1.3 "
-                       "--set augmentation.scale_max=1.3"), 3);
-  EXPECT_EQ(Graspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + Out("cli_bad").string() +
-                       " --set augmentation.shift=0.9"), 2);
-  EXPECT_EQ(Graspforge("labels --out " + Out("cli_bad").string()), 2);
+                       "--set augmentation.scale_max=1.3").code, 3);
+  EXPECT_EQ(testing::RunGraspforge("labels" + common + " --exemplar " + f.exemplar.string() + " --out " + Out("cli_bad").string() +
+                       " --set augmentation.shift=0.9").code, 2);
+  EXPECT_EQ(testing::RunGraspforge("labels --out " + Out("cli_bad").string()).code, 2);
   EXPECT_FALSE(fs::exists(Out("cli_bad")));
-  EXPECT_EQ(Graspforge("labels merge --out " + Out("cli_merged").string() + " " + a.string()), 0);
+  EXPECT_EQ(testing::RunGraspforge("labels merge --out " + Out("cli_merged").string() + " " + a.string()).code, 0);
   EXPECT_EQ(ReadManifest(Out("cli_merged") / "manifest.jsonl").size(), 72u);
-  EXPECT_EQ(Graspforge("labels merge --out " + Out("cli_merged2").string() + " " + (TempRoot() / "nowhere").string()), 3);
+  EXPECT_EQ(testing::RunGraspforge("labels merge --out " + Out("cli_merged2").string() + " " + (TempRoot() / "nowhere").string()).code, 3);
 }
 
 struct CleanUp : ::testing::Environment {

@@ -7,8 +7,8 @@
 
 #include "core/error.h"
 #include "io/mesh_io.h"
-#include <sys/wait.h>
-#include <unistd.h>
+#include "testing/run_graspforge.h"
+#include "testing/temp_dir.h"
 
 namespace gf {
 namespace {
@@ -148,9 +148,8 @@ TEST(Objects, MeshCheckFindsHolesAndFlips) {
 }
 
 TEST(Objects, CommandWritesMeshesAndJson) {
-  const std::string out = ::testing::TempDir() + "/objects_cli_" + std::to_string(::getpid());
-  const std::string cmd = std::string(GF_BINARY_DIR) + "/bin/graspforge objects --quiet --out " + out + " > /dev/null";
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string out = (testing::TempDir("objects_cli") / "out").string();
+  ASSERT_EQ(testing::RunGraspforge("objects --quiet --out " + out).code, 0);
   for (const auto& name : YcbBoxNames()) {
     std::ifstream j(out + "/" + name + ".json");
     EXPECT_TRUE(j.good()) << name;
@@ -158,9 +157,7 @@ TEST(Objects, CommandWritesMeshesAndJson) {
     ExpectWatertight(mesh, name + ".ply");
     EXPECT_TRUE(mesh.Bounds().sizes().isApprox(YcbBoxSize(name), 1e-6));
   }
-  const std::string bad = std::string(GF_BINARY_DIR) + "/bin/graspforge objects --quiet --spec /nonexistent.yaml --out " +
-                          out + "2 > /dev/null 2>&1";
-  EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 3);
+  EXPECT_EQ(testing::RunGraspforge("objects --quiet --spec /nonexistent.yaml --out " + out + "2").code, 3);
 }
 
 }  // namespace

@@ -1,7 +1,6 @@
 #include "render/render.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,26 +13,21 @@
 #include "io/capture.h"
 #include "io/mesh_io.h"
 #include "objects/objects.h"
+#include "testing/run_graspforge.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
 
-fs::path TestRoot() { return fs::temp_directory_path() / ("gf_render_test_" + std::to_string(::getpid())); }
+using testing::TempDir;
 
 // Captures are tens of MB: remove them when the test binary ends.
 struct CleanUp : ::testing::Environment {
-  void TearDown() override { fs::remove_all(TestRoot()); }
+  void TearDown() override { fs::remove_all(testing::TempRoot()); }
 };
 const auto* const kCleanUp = ::testing::AddGlobalTestEnvironment(new CleanUp);
-
-fs::path TempDir(const std::string& name) {
-  const fs::path p = TestRoot() / name;
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
 
 // Ray parameter of the first hit of o + t d with an axis-aligned box (slab method); inf if none.
 double RayBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::AlignedBox3d& box) {
@@ -311,17 +305,8 @@ TEST(Render, SameSeedGivesIdenticalPngsAtAnyThreadCount) {
   EXPECT_EQ(differing_seed, 12u) << "only the depth images depend on the seed";
 }
 
-int RunCli(const std::string& args, std::string* output) {
-  const fs::path log = fs::temp_directory_path() / ("gf_render_cli_" + std::to_string(::getpid()) + ".log");
-  const std::string cmd = std::string(GF_BINARY_DIR) + "/bin/graspforge " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  *output = ReadBytes(log);
-  fs::remove(log);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 TEST(Render, BadMeshesExit3WithTheFileAndTheReason) {
-  ASSERT_TRUE(fs::is_regular_file(fs::path(GF_BINARY_DIR) / "bin" / "graspforge")) << "build the graspforge binary";
+  ASSERT_TRUE(fs::is_regular_file(testing::GraspforgeBinary())) << "build the graspforge binary";
   const fs::path dir = TempDir("bad");
   std::ofstream(dir / "empty.obj");
   std::ofstream(dir / "nan.obj") << "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n";
@@ -337,9 +322,11 @@ TEST(Render, BadMeshesExit3WithTheFileAndTheReason) {
   }
   for (const char* name : {"empty.obj", "nan.obj", "inf.obj", "degenerate.obj", "text.stl", "truncated.ply",
                            "missing.obj"}) {
-    std::string output;
     const fs::path out = dir / (std::string(name) + ".capture");
-    const int rc = RunCli("render --quiet --steps 1 --mesh " + (dir / name).string() + " --out " + out.string(), &output);
+    const testing::CliResult r =
+        testing::RunGraspforge("render --quiet --steps 1 --mesh " + (dir / name).string() + " --out " + out.string());
+    const int rc = r.code;
+    const std::string output = r.out + r.err;
     EXPECT_EQ(rc, 3) << name << ": " << output;
     EXPECT_NE(output.find(name), std::string::npos) << "message names the file: " << output;
     EXPECT_FALSE(fs::exists(out)) << name << ": no output on failure";
@@ -391,12 +378,9 @@ TEST(Render, CentimetreYUpTriangleSoupRendersLikeTheBox) {
   EXPECT_GT(object_pixels, 3 * 2000u);
   EXPECT_LT(max_err_true, 1e-5);
   // The CLI takes the same file with --scale/--up.
-  std::string output;
-  EXPECT_EQ(RunCli("render --quiet --steps 2 --scale 0.01 --up y --mesh " + (dir / "soup.obj").string() + " --out " +
-                       (dir / "capture").string(),
-                   &output),
-            0)
-      << output;
+  const testing::CliResult cli = testing::RunGraspforge("render --quiet --steps 2 --scale 0.01 --up y --mesh " +
+                                                         (dir / "soup.obj").string() + " --out " + (dir / "capture").string());
+  EXPECT_EQ(cli.code, 0) << cli.out << cli.err;
   const Capture soup_capture = ReadCapture(dir / "capture");
   EXPECT_EQ(soup_capture.frames.size(), 6u);
   EXPECT_EQ(soup_capture.extra.value("object", ""), "soup");

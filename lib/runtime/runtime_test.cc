@@ -11,6 +11,7 @@
 #include "core/json_io.h"
 #include "core/transform.h"
 #include "runtime/weights.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -104,16 +105,10 @@ TEST(Weights, GpnetMatchesPytorchReference) { CheckNetAgainstReference("gpnet");
 TEST(Weights, SrnetMatchesPytorchReference) { CheckNetAgainstReference("srnet"); }
 
 // Errors: a contract that disagrees with its ONNX file.
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gf_runtime_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 void ExpectContractRejected(const std::function<void(nlohmann::json*)>& edit, const std::string& what) {
   const fs::path src = WeightsDir();
-  const fs::path d = TempDir("bad");
+  const fs::path d = testing::TempDir("bad");
   fs::copy_file(src / "gpnet.onnx", d / "gpnet.onnx");
   auto j = ReadJsonFile(src / "gpnet.json");
   edit(&j);
@@ -138,7 +133,7 @@ TEST(Weights, ContractNotMatchingOnnxIsInputError) {
 }
 
 TEST(Weights, CorruptOnnxIsInputError) {
-  const fs::path d = TempDir("corrupt");
+  const fs::path d = testing::TempDir("corrupt");
   fs::copy_file(WeightsDir() / "gpnet.json", d / "gpnet.json");
   std::ofstream(d / "gpnet.onnx") << "not a model";
   EXPECT_THROW(OnnxNet(d / "gpnet.json"), InputError);
@@ -217,6 +212,7 @@ TEST(Hof, SpherePointsAreUnitAndSeeded) {
 #include "runtime/runtime.h"
 #include "runtime/evaluate.h"
 #include "runtime/registration.h"
+#include "testing/eigen_matchers.h"
 #include "testing/meshes.h"
 #include "testing/synthetic_view.h"
 #include "io/mesh_io.h"
@@ -257,8 +253,7 @@ TEST(Refine, ExactLabelOnTrueMeshMovesAtMostOneMillimetre) {
     const Eigen::Isometry3d T = T_cam_obj * grasps_obj[gi];
     const SnapResult r = SnapGrasp(T, cloud_cam, gripper, opts);
     EXPECT_EQ(r.how, "contacts");
-    EXPECT_LE((r.T_cam_grasp.translation() - T.translation()).norm(), 0.001);
-    EXPECT_LE(RotationAngle(r.T_cam_grasp.linear(), T.linear()), 1e-12);
+    EXPECT_THAT(r.T_cam_grasp, testing::IsNearTransform(T, 0.001, 1e-12));
     if (gi != 1) continue;  // elsewhere a 1.5 cm offset puts a face beyond the stroke
     // Off by 1.5 cm along the closing axis: snapping brings it back.
     const Eigen::Isometry3d off = T * Eigen::Translation3d(0, 0.015, 0);

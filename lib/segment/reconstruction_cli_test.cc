@@ -1,8 +1,6 @@
 // Bad input through the real binary: every case exits 3 with the file and the reason on stderr, and
 // writes nothing.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -12,39 +10,21 @@
 #include "core/json_io.h"
 #include "fuse/cloud_io.h"
 #include "testing/noisy_box_capture.h"
+#include "testing/run_graspforge.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
 
-const fs::path kBinary = fs::path(GF_BINARY_DIR) / "bin" / "graspforge";
 const testing::SynthBox kBox{{-0.03, -0.04, 0.0}, {0.03, 0.04, 0.08}};
 
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gf_recon_cli_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using testing::CliResult;
+using testing::TempDir;
 
-struct CliRun {
-  int code = -1;
-  std::string err;
-};
-
-CliRun Graspforge(const std::string& args, const fs::path& dir) {
-  const fs::path err = dir.parent_path() / (dir.filename().string() + ".stderr");
-  const std::string cmd = kBinary.string() + " " + args + " --quiet > /dev/null 2> " + err.string();
-  const int status = std::system(cmd.c_str());
-  CliRun r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err);
-  std::stringstream s;
-  s << in.rdbuf();
-  r.err = s.str();
-  return r;
-}
+// Every command quietly: its stderr then holds only the error line.
+CliResult Graspforge(const std::string& args) { return testing::RunGraspforge(args + " --quiet"); }
 
 fs::path Capture2(const std::string& name) {
   const fs::path dir = TempDir(name);
@@ -63,14 +43,16 @@ std::string Slurp(const fs::path& file) {
 
 void ExpectSegmentFails(const fs::path& dir, const std::string& needle) {
   const std::string before = Slurp(dir / "capture.json");
-  const CliRun r = Graspforge("segment --capture " + dir.string(), dir);
+  const CliResult r = Graspforge("segment --capture " + dir.string());
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "mask"));
   EXPECT_EQ(Slurp(dir / "capture.json"), before);
 }
 
-TEST(ReconstructionCli, BinaryExists) { ASSERT_TRUE(fs::exists(kBinary)) << kBinary; }
+TEST(ReconstructionCli, BinaryExists) {
+  ASSERT_TRUE(fs::exists(testing::GraspforgeBinary())) << testing::GraspforgeBinary();
+}
 
 TEST(ReconstructionCli, MissingDepthImage) {
   const fs::path dir = Capture2("missing");
@@ -105,7 +87,7 @@ TEST(ReconstructionCli, NanAndNonRigidCameraPoses) {
     }
     WriteFileAtomic(dir / "capture.json", text);
     ExpectSegmentFails(dir, "capture.json");
-    const CliRun f = Graspforge("fuse --capture " + dir.string() + " --out " + (dir / "cloud.ply").string(), dir);
+    const CliResult f = Graspforge("fuse --capture " + dir.string() + " --out " + (dir / "cloud.ply").string());
     EXPECT_EQ(f.code, 3) << f.err;
     EXPECT_FALSE(fs::exists(dir / "cloud.ply"));
   }
@@ -114,7 +96,7 @@ TEST(ReconstructionCli, NanAndNonRigidCameraPoses) {
 TEST(ReconstructionCli, UnsegmentedAndAllEmptyMasks) {
   const fs::path dir = Capture2("empty");
   const fs::path cloud = dir / "cloud.ply";
-  CliRun r = Graspforge("fuse --capture " + dir.string() + " --out " + cloud.string(), dir);
+  CliResult r = Graspforge("fuse --capture " + dir.string() + " --out " + cloud.string());
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find("segment"), std::string::npos) << r.err;
   Capture c = ReadCapture(dir);
@@ -123,7 +105,7 @@ TEST(ReconstructionCli, UnsegmentedAndAllEmptyMasks) {
     WritePng(dir / f.mask, cv::Mat(240, 320, CV_8U, cv::Scalar(0)));
   }
   WriteCapture(c);
-  r = Graspforge("fuse --capture " + dir.string() + " --out " + cloud.string(), dir);
+  r = Graspforge("fuse --capture " + dir.string() + " --out " + cloud.string());
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find("capture.json: every mask is empty"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(cloud));
@@ -141,12 +123,12 @@ TEST(ReconstructionCli, CloudWithTooFewPoints) {
   c.points = Eigen::MatrixX3d::Random(20, 3) * 0.05;
   c.normals = Eigen::MatrixX3d::Random(20, 3);
   WriteCloud(dir / "cloud.ply", c);
-  const CliRun r = Graspforge("mesh --cloud " + (dir / "cloud.ply").string() + " --out " + (dir / "mesh.ply").string(), dir);
+  const CliResult r = Graspforge("mesh --cloud " + (dir / "cloud.ply").string() + " --out " + (dir / "mesh.ply").string());
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find("cloud.ply: too few points"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "mesh.ply"));
   EXPECT_FALSE(fs::exists(dir / "mesh.json"));
-  const CliRun m = Graspforge("mesh --cloud " + (dir / "nothere.ply").string() + " --out " + (dir / "mesh.ply").string(), dir);
+  const CliResult m = Graspforge("mesh --cloud " + (dir / "nothere.ply").string() + " --out " + (dir / "mesh.ply").string());
   EXPECT_EQ(m.code, 3) << m.err;
   EXPECT_NE(m.err.find("nothere.ply: missing"), std::string::npos) << m.err;
 }
@@ -156,12 +138,11 @@ TEST(ReconstructionCli, SegmentFuseMeshSucceedOnAGoodCapture) {
   testing::SynthOptions so;
   so.steps = 8;
   testing::WriteSyntheticCapture(dir, {kBox}, so);
-  EXPECT_EQ(Graspforge("segment --capture " + dir.string(), dir).code, 0);
+  EXPECT_EQ(Graspforge("segment --capture " + dir.string()).code, 0);
   EXPECT_TRUE(fs::exists(dir / "segment.options.yaml"));
-  EXPECT_EQ(Graspforge("fuse --capture " + dir.string() + " --out " + (dir / "cloud.ply").string(), dir).code, 0);
-  const CliRun m = Graspforge("mesh --cloud " + (dir / "cloud.ply").string() + " --out " + (dir / "mesh.ply").string() +
-                               " --mass 0.3",
-                           dir);
+  EXPECT_EQ(Graspforge("fuse --capture " + dir.string() + " --out " + (dir / "cloud.ply").string()).code, 0);
+  const CliResult m = Graspforge("mesh --cloud " + (dir / "cloud.ply").string() + " --out " + (dir / "mesh.ply").string() +
+                                 " --mass 0.3");
   EXPECT_EQ(m.code, 0) << m.err;
   const nlohmann::json j = ReadJsonFile(dir / "mesh.json");
   EXPECT_TRUE(j["watertight"].get<bool>());

@@ -1,7 +1,6 @@
 #include "segment/segment.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <opencv2/imgcodecs.hpp>
@@ -10,18 +9,12 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "testing/noisy_box_capture.h"
+#include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
-
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("gf_segment_test_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 const std::vector<testing::SynthBox> kBox = {{{-0.03, -0.04, 0.0}, {0.03, 0.04, 0.08}}};
 
@@ -53,7 +46,7 @@ double Median(std::vector<double> v) {
 }
 
 TEST(Segment, MatchesTruthWithCalibrationError) {
-  const fs::path dir = TempDir("calib");
+  const fs::path dir = testing::TempDir("calib");
   testing::SynthOptions so;
   so.steps = 6;
   so.calib_offset_z_m = 0.004;  // a few mm of calibration error: RANSAC must absorb it
@@ -74,7 +67,7 @@ TEST(Segment, MatchesTruthWithCalibrationError) {
 TEST(Segment, WithoutPlaneFitCalibrationErrorHurts) {
   // The same error with the RANSAC search window too small to find the table: the calibrated
   // plane is used, which shows the fit above is what makes segmentation tolerant.
-  const fs::path dir = TempDir("nofit");
+  const fs::path dir = testing::TempDir("nofit");
   testing::SynthOptions so;
   so.steps = 2;
   so.calib_offset_z_m = 0.008;  // the table then looks 8 mm high
@@ -89,7 +82,7 @@ TEST(Segment, WithoutPlaneFitCalibrationErrorHurts) {
 }
 
 TEST(Segment, EmptySceneIsAnErrorAndWritesNothing) {
-  const fs::path dir = TempDir("empty");
+  const fs::path dir = testing::TempDir("empty");
   testing::SynthOptions so;
   so.steps = 2;
   testing::WriteSyntheticCapture(dir, {}, so);
@@ -105,12 +98,12 @@ TEST(Segment, EmptySceneIsAnErrorAndWritesNothing) {
 }
 
 TEST(Segment, SomeEmptyFramesGiveWarnings) {
-  const fs::path dir = TempDir("someempty");
+  const fs::path dir = testing::TempDir("someempty");
   testing::SynthOptions so;
   so.steps = 2;
   testing::WriteSyntheticCapture(dir, kBox, so);
   // Replace one frame's depth by a view of the bare table.
-  const fs::path other = TempDir("someempty_bare");
+  const fs::path other = testing::TempDir("someempty_bare");
   testing::WriteSyntheticCapture(other, {}, so);
   fs::copy_file(other / "depth/cam0_000.png", dir / "depth/cam0_000.png", fs::copy_options::overwrite_existing);
   const SegmentResult r = SegmentCapture(dir, {}, 1);
@@ -120,7 +113,7 @@ TEST(Segment, SomeEmptyFramesGiveWarnings) {
 }
 
 TEST(Segment, RgbOfAnotherSizeIsAnInputError) {
-  const fs::path dir = TempDir("rgbsize");
+  const fs::path dir = testing::TempDir("rgbsize");
   testing::SynthOptions so;
   so.steps = 2;
   testing::WriteSyntheticCapture(dir, kBox, so);
@@ -156,7 +149,7 @@ TEST(Segment, KeepsHandleHoleOpenAndFillsInvalidHoles) {
 }
 
 TEST(ReadImageSize, ReadsPngHeaderAndRejectsGarbage) {
-  const fs::path dir = TempDir("size");
+  const fs::path dir = testing::TempDir("size");
   cv::imwrite((dir / "a.png").string(), cv::Mat(7, 9, CV_8U, cv::Scalar(0)));
   EXPECT_EQ(ReadImageSize(dir / "a.png"), cv::Size(9, 7));
   WriteFileAtomic(dir / "b.png", "not an image at all");

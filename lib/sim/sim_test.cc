@@ -12,6 +12,7 @@
 #include "io/mesh_io.h"
 #include "sim/validate_labels.h"
 #include "testing/meshes.h"
+#include "testing/run_graspforge.h"
 #include "core/transform.h"
 #include "core/random.h"
 #ifdef GF_HAVE_OBJECTS
@@ -243,12 +244,11 @@ TEST(Sim, Command) {
   gf.object = "box";
   gf.grasps = Records({TopDown({0, 0, 0.075}, {1, 0, 0}), TopDown({0, 0.12, 0.075}, {1, 0, 0})});
   WriteGraspFile(dir / "grasps.json", gf);
-  const std::string exe = std::string(GF_BINARY_DIR) + "/bin/graspforge";
   const std::string common = " --quiet --threads 2 --scale 0.01 --up y --mass 0.3";
-  int rc = std::system((exe + " sim --mesh " + (dir / "box.ply").string() + " --grasps " +
-                        (dir / "grasps.json").string() + " --out " + (dir / "sim.json").string() + common)
-                           .c_str());
-  ASSERT_EQ(WEXITSTATUS(rc), 0);
+  int rc = testing::RunGraspforge("sim --mesh " + (dir / "box.ply").string() + " --grasps " +
+                                  (dir / "grasps.json").string() + " --out " + (dir / "sim.json").string() + common)
+               .code;
+  ASSERT_EQ(rc, 0);
   const nlohmann::json j = ReadJsonFile(dir / "sim.json");
   ASSERT_EQ(j["results"].size(), 2u);
   EXPECT_EQ(j["results"][0]["index"], 0);
@@ -262,19 +262,19 @@ TEST(Sim, Command) {
   nlohmann::json bad = ReadJsonFile(dir / "grasps.json");
   bad["grasps"][0]["T_obj_grasp"][0][0] = 2.0;
   std::ofstream(dir / "bad.json") << bad.dump();
-  rc = std::system((exe + " sim --mesh " + (dir / "box.ply").string() + " --grasps " + (dir / "bad.json").string() +
-                    " --out " + (dir / "bad_sim.json").string() + common + " 2>/dev/null")
-                       .c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 3);
+  rc = testing::RunGraspforge("sim --mesh " + (dir / "box.ply").string() + " --grasps " + (dir / "bad.json").string() +
+                              " --out " + (dir / "bad_sim.json").string() + common)
+           .code;
+  EXPECT_EQ(rc, 3);
   EXPECT_FALSE(fs::exists(dir / "bad_sim.json"));
   // A flat mesh: exit 3.
   TriMesh flat = testing::MakeBox({0.05, 0.12, 0.10}, 4);
   flat.V.col(2).setZero();
   SaveMesh(dir / "flat.ply", flat);
-  rc = std::system((exe + " sim --mesh " + (dir / "flat.ply").string() + " --grasps " +
-                    (dir / "grasps.json").string() + " --out " + (dir / "flat_sim.json").string() + " --quiet 2>/dev/null")
-                       .c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 3);
+  rc = testing::RunGraspforge("sim --mesh " + (dir / "flat.ply").string() + " --grasps " +
+                              (dir / "grasps.json").string() + " --out " + (dir / "flat_sim.json").string() + " --quiet")
+           .code;
+  EXPECT_EQ(rc, 3);
   EXPECT_FALSE(fs::exists(dir / "flat_sim.json"));
 }
 
@@ -318,17 +318,17 @@ TEST(Sim, ValidateLabels) {
   EXPECT_NEAR(r.samples[7].pose_error_m, 0.1, 1e-6);
   EXPECT_EQ(r.samples[7].reason, "nothing_between_pads");
 
-  const std::string exe = std::string(GF_BINARY_DIR) + "/bin/graspforge validate-labels --quiet --labels ";
-  int rc = std::system((exe + dir.string() + " --out " + (dir / "report.json").string() + " > /dev/null").c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 0);
+  const std::string validate = "validate-labels --quiet --labels ";
+  int rc = testing::RunGraspforge(validate + dir.string() + " --out " + (dir / "report.json").string()).code;
+  EXPECT_EQ(rc, 0);
   EXPECT_TRUE(ReadJsonFile(dir / "report.json")["consistent"].get<bool>());
-  rc = std::system((exe + (dir / "buggy.jsonl").string() + " > /dev/null 2>&1").c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 1);
+  rc = testing::RunGraspforge(validate + (dir / "buggy.jsonl").string()).code;
+  EXPECT_EQ(rc, 1);
   // A manifest line that is not rigid: exit 3.
   std::ofstream(dir / "bad.jsonl") << R"({"id": "x", "object": "box", "T_cam_obj": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "T_cam_grasp": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "mesh": "mesh.ply"})"
                                    << "\n";
-  rc = std::system((exe + (dir / "bad.jsonl").string() + " > /dev/null 2>&1").c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 3);
+  rc = testing::RunGraspforge(validate + (dir / "bad.jsonl").string()).code;
+  EXPECT_EQ(rc, 3);
 }
 
 }  // namespace

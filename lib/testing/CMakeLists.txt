@@ -1,10 +1,11 @@
-# gf_testing: fixtures for tests and benchmarks only (synthetic scenes with known truth, meshes); never
-# linked into a product target or the graspforge binary. Added after every stage, so each part is
-# built only when the stages it uses are.
+# gf_testing: fixtures for tests and benchmarks only (synthetic scenes with known truth, meshes, scratch
+# folders, running the CLI, Eigen matchers); never linked into a product target or the graspforge
+# binary. Added after every stage, so each part is built only when the stages it uses are.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_library(gf_testing STATIC meshes.cc)
+add_library(gf_testing STATIC meshes.cc temp_dir.cc run_graspforge.cc)
 target_include_directories(gf_testing PUBLIC ${PROJECT_SOURCE_DIR}/lib)
-target_link_libraries(gf_testing PUBLIC gf_core)
+target_link_libraries(gf_testing PUBLIC gf_core GTest::gmock)
+target_compile_definitions(gf_testing PRIVATE GF_GRASPFORGE="$<TARGET_FILE:graspforge>")
 if(TARGET gf_io)
   # exact_box_capture (lib/labels' fixture) and noisy_box_capture.h (segment, fuse, reconstruction).
   target_sources(gf_testing PRIVATE exact_box_capture.cc)

@@ -1,0 +1,46 @@
+#include "testing/run_graspforge.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "testing/temp_dir.h"
+
+namespace fs = std::filesystem;
+
+namespace gf::testing {
+namespace {
+
+std::string Slurp(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+fs::path GraspforgeBinary() { return GF_GRASPFORGE; }
+
+CliResult RunGraspforge(const std::string& args) {
+  static std::atomic<int> calls{0};
+  const fs::path dir = TempRoot() / "cli";
+  fs::create_directories(dir);
+  const std::string stem = std::to_string(calls++);
+  const fs::path out = dir / (stem + ".out"), err = dir / (stem + ".err");
+  const std::string cmd = GraspforgeBinary().string() + " " + args + " > " + out.string() + " 2> " + err.string();
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = Slurp(out);
+  r.err = Slurp(err);
+  fs::remove(out);
+  fs::remove(err);
+  return r;
+}
+
+}  // namespace gf::testing
