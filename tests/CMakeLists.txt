@@ -1,5 +1,19 @@
 # Tests that span stages or need external tools.
 
+# segment -> fuse -> mesh end to end: through the real binary on bad and good synthetic captures
+# (reconstruction_cli_test), and through the libraries on rendered captures against the true meshes
+# (reconstruction_test, which needs render and objects).
+if(TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_mesh)
+  find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+  graspforge_test(reconstruction_cli_test reconstruction_cli_test.cc)
+  target_link_libraries(reconstruction_cli_test PRIVATE gf_segment gf_fuse gf_mesh opencv_imgcodecs)
+  add_dependencies(reconstruction_cli_test graspforge)
+  if(TARGET gf_render AND TARGET gf_objects)
+    graspforge_test(reconstruction_test reconstruction_test.cc)
+    target_link_libraries(reconstruction_test PRIVATE gf_segment gf_fuse gf_mesh gf_render gf_objects)
+  endif()
+endif()
+
 # Tiny GPNet/SRNet training (issue 8): `make test` trains both networks with --tiny on the demo
 # dataset (datasets/ycb-boxes, built into the build folder by the `demo_dataset` fixture, ~2 min on
 # 2 cores; the sugar box is the held-out test object), exports them, and the C++ runtime must

@@ -6,15 +6,3 @@ target_include_directories(gf_segment SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 graspforge_commands(cmd_segment.cc)
 graspforge_test(segment_test segment_test.cc)
 target_link_libraries(segment_test PRIVATE gf_segment opencv_imgcodecs)
-
-# End-to-end checks of segment -> fuse -> mesh; they need the later stages (and render/objects for
-# true captures), so they live with the last of the three alphabetically.
-if(TARGET gf_fuse AND TARGET gf_mesh)
-  graspforge_test(reconstruction_cli_test reconstruction_cli_test.cc)
-  target_link_libraries(reconstruction_cli_test PRIVATE gf_segment gf_fuse gf_mesh opencv_imgcodecs)
-  add_dependencies(reconstruction_cli_test graspforge)
-  if(TARGET gf_render AND TARGET gf_objects)
-    graspforge_test(reconstruction_test reconstruction_test.cc)
-    target_link_libraries(reconstruction_test PRIVATE gf_segment gf_fuse gf_mesh gf_render gf_objects)
-  endif()
-endif()
