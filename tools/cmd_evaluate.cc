@@ -20,7 +20,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto mesh = std::make_shared<std::string>(), exemplar = std::make_shared<std::string>();
   auto gripper = std::make_shared<std::string>("robotiq_2f85");
   app->add_option("--labels", *labels, "labels folder or manifest.jsonl")->required();
-  app->add_option("--out", *out, "output folder (report.json, report.md)")->required();
+  app->add_option("--out", *out, "output folder (report.json, report.md, table3.png)")->required();
   app->add_option("--gpnet", *gpnet, "GPNet contract (gpnet.json)");
   app->add_option("--srnet", *srnet, "SRNet contract (srnet.json)");
   app->add_option("--mesh", *mesh, "the object's mesh (library proposal/refinement)");
@@ -30,6 +30,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   AddCommonFlags(app, common);
   AddOptionFlag(app, common, "--split", "split", infos);
   AddOptionFlag(app, common, "--max-samples", "max_samples", infos);
+  AddOptionFlag(app, common, "--max-per-object", "max_per_object", infos);
   AddOptionFlag(app, common, "--mass", "sim.object.mass_kg", infos);
   DescribeOptionsInHelp(app, infos);
   return [=]() -> int {
@@ -57,6 +58,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     StagingDir staging(*out);
     WriteJsonFile(staging.path() / "report.json", r.report);
     WriteFileAtomic(staging.path() / "report.md", r.markdown);
+    if (!r.chart_png.empty()) WriteFileAtomic(staging.path() / "table3.png", r.chart_png);
     WriteResolvedOptions(staging.path(), "evaluate", OptionsToYaml(opts), *common);
     staging.Commit();
     std::printf("evaluate: %d samples x %zu proposals x %zu refinements -> %s/report.md\n", r.samples,

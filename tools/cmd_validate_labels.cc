@@ -94,6 +94,8 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
         throw InputError(manifest, "sample " + s.id + " names no mesh: give --mesh or --meshes");
       }
       SimObjectOptions oo = opts.sim.object;
+      // The mass evaluate simulates too: the mesh stage's mesh.json, unless --mass says otherwise.
+      if (!(oo.mass_kg > 0)) oo.mass_kg = PipelineMass(mesh_file);
       try {
         objects[s.object] = MakeSimObject(LoadMesh(mesh_file, load), oo);
       } catch (const std::invalid_argument& e) {

@@ -15,4 +15,8 @@ finger_length_m: 0.045
 finger_thickness_m: 0.012
 palm_size_m: [0.07, 0.149, 0.09]
 collision_margin_m: 0.001
+# The grasp point (the point between the pads that should lie on the object's surface): on the axis,
+# 0.75 mm inside the pads' palm-side end, so that a grasp with it on the surface has the pads' whole
+# 37.5 mm length over the object. Snapping refinements move it onto the cloud.
+grasp_point_m: [0.0, 0.0, -0.018]
 visual_mesh: ""

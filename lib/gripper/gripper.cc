@@ -28,6 +28,7 @@ void GripperModel::Serialize(OptionsVisitor* v) {
   v->Visit("finger_thickness_m", &finger_thickness_m, "finger link extent along y (m)");
   v->Visit("palm_size_m", &palm_size_m, "palm box extents [x, y, z] (m), behind the fingers");
   v->Visit("collision_margin_m", &collision_margin_m, "Bullet convex margin for gripper shapes (m)");
+  v->Visit("grasp_point_m", &grasp_point_m, "the point between the pads that should lie on the object's surface, tool frame (m): x within the pad width, y = 0, z within the pad length");
   v->Visit("visual_mesh", &visual_mesh, "optional CAD mesh for visualisation (relative to the file)");
 }
 
@@ -44,6 +45,9 @@ std::string GripperModel::Check() const {
   if (!(palm_size_m.array() > 0).all()) return "palm sizes must be positive";
   if (!(collision_margin_m >= 0 && collision_margin_m < 0.01))
     return "collision_margin_m must be in [0, 0.01)";
+  if (!grasp_point_m.allFinite() || std::abs(grasp_point_m.x()) > 0.5 * pad_width_m || grasp_point_m.y() != 0 ||
+      std::abs(grasp_point_m.z()) > 0.5 * pad_length_m)
+    return "grasp_point_m must be between the pads: |x| <= pad_width_m / 2, y = 0, |z| <= pad_length_m / 2";
   return {};
 }
 

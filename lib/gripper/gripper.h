@@ -28,6 +28,10 @@ struct GripperModel {
   double finger_thickness_m = 0.012;  ///< link extent along y, outside the pad
   Eigen::Vector3d palm_size_m{0.07, 0.149, 0.09};  ///< palm box (x, y, z), behind the fingers
   double collision_margin_m = 0.001;  ///< Bullet convex margin for gripper shapes
+  /// The grasp point (tool frame, m): the point between the pads that should lie on the object's
+  /// surface when the gripper holds it. Refinement by snapping moves it onto the cloud (the paper's
+  /// "grasp point"). On the tool's y = 0 plane, with z within the pads' extent.
+  Eigen::Vector3d grasp_point_m{0, 0, -0.018};
   std::string visual_mesh;  ///< optional CAD mesh for visualisation only (path relative to the YAML)
 
   void Serialize(OptionsVisitor* v);

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/json_io.h"
 
 namespace fs = std::filesystem;
 
@@ -20,6 +21,19 @@ std::string MeshLoadOptions::Check() const {
   if (!(scale > 0) || !std::isfinite(scale)) return "scale must be a positive number";
   if (up != "z" && up != "y") return "up must be 'z' or 'y', not '" + up + "'";
   return {};
+}
+
+double PipelineMass(const fs::path& mesh) {
+  for (const fs::path& j : {mesh.parent_path() / "mesh.json", mesh.parent_path().parent_path() / "mesh.json"}) {
+    std::error_code ec;
+    if (!fs::is_regular_file(j, ec)) continue;
+    const nlohmann::json m = ReadJsonFile(j);  // a corrupt file is an InputError naming it
+    if (!m.contains("mass_kg")) continue;
+    if (!m["mass_kg"].is_number() || !(m["mass_kg"].get<double>() > 0))
+      throw InputError(j, "mass_kg must be a positive number");
+    return m["mass_kg"];
+  }
+  return 0;
 }
 
 namespace {

@@ -38,6 +38,12 @@ struct MeshLoadReport {
 TriMesh LoadMesh(const std::filesystem::path& file, const MeshLoadOptions& options = {},
                  MeshLoadReport* report = nullptr);
 
+/// The pipeline's mass of a mesh (kg): `mass_kg` of the mesh.json the mesh stage writes beside it, or
+/// one folder up (a labels folder's labels/mesh.ply); 0 when there is none. Evaluation and label
+/// validation both simulate with it, so that one dataset has one mass. @throws InputError naming a
+/// mesh.json that is corrupt or whose mass_kg is not a positive number.
+double PipelineMass(const std::filesystem::path& mesh);
+
 /// Writes a binary PLY (or any assimp export format picked by the extension: .ply, .stl, .obj),
 /// atomically.
 void SaveMesh(const std::filesystem::path& file, const TriMesh& mesh);

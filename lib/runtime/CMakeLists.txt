@@ -5,5 +5,7 @@ target_link_libraries(gf_runtime PUBLIC gf_core gf_io gf_gripper gf_sim opencv_c
                       PRIVATE opencv_dnn opencv_imgproc opencv_imgcodecs ${PCL_LIBRARIES})
 target_include_directories(gf_runtime SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 graspforge_test(runtime_test runtime_test.cc)
+graspforge_test(refine_test refine_test.cc)
+target_link_libraries(refine_test PRIVATE gf_runtime)
 target_link_libraries(runtime_test PRIVATE gf_runtime opencv_imgcodecs)
 graspforge_commands(cmd_infer.cc cmd_evaluate.cc bench_runtime.cc bench_registration.cc)

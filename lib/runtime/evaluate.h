@@ -24,8 +24,13 @@ InferInputs InferInputsFromSample(const nlohmann::json& sample, const std::files
 struct EvaluateOptions {
   std::vector<std::string> proposals{"gpnet", "naive"};
   std::vector<std::string> refines{"none", "visible", "srnet"};
-  std::string split = "test";  ///< samples of this split ("" = all)
+  /// Samples of these splits, comma-separated ("test,val": the paper's protocol, the held-out object
+  /// and held-out views of the training objects); "" = all. Table III lists the objects of the first
+  /// split first.
+  std::string split = "test";
   int max_samples = 0;         ///< 0 = all
+  /// At most this many samples per object and split, evenly spaced in manifest order (0 = all).
+  int max_per_object = 0;
   InferOptions infer;          ///< proposal/refine are overridden per combination
   /// Execute every final grasp in the simulator: the sample's mesh (manifest field `mesh`) in the
   /// object frame, its mass from `sim.object.mass_kg`, else the `mass_kg` of a mesh.json beside the
@@ -40,8 +45,17 @@ struct EvaluateOptions {
 struct EvaluateResult {
   nlohmann::json report;  ///< report.json
   std::string markdown;   ///< report.md
+  std::string chart_png;  ///< table3.png: success per system with its 95% interval (empty without physics)
   int samples = 0;
 };
+
+/// A success rate with its Wilson score interval (95%: z = 1.96).
+struct Rate {
+  int successes = 0, trials = 0;
+  double rate() const { return trials ? double(successes) / trials : 0.0; }
+  double lo = 0, hi = 0;
+};
+Rate WilsonRate(int successes, int trials, double z = 1.96);
 
 /// @param threads physics trials in parallel (0 = all cores); results are the same for any number.
 EvaluateResult EvaluateManifest(const std::filesystem::path& manifest, InferInputs shared,

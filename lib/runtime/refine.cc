@@ -1,7 +1,9 @@
 #include "runtime/refine.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 #include "core/random.h"
@@ -11,56 +13,152 @@
 namespace gf {
 
 void SnapOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("grasp_point_tool", &grasp_point_tool, "the grasp point in the tool frame (m); default the tool origin");
-  v->Visit("min_side_points", &min_side_points, "cloud points needed in the closing region per side, >= 1");
+  v->Visit("method", &method, "center (observed contacts, then depth) or nearest (the paper: grasp point to its nearest cloud point)");
+  v->Visit("min_side_points", &min_side_points, "center: observed contact points needed on each side, >= 1");
   v->Visit("region_slack_m", &region_slack_m, "widens the pads' region in x and z (m), >= 0");
-  v->Visit("orient_yaw_range_deg", &orient_yaw_range_deg, "srnet+orient: yaws in [-range, range] about the approach axis (deg)");
+  v->Visit("contact_band_m", &contact_band_m, "center: points this close to a side's extreme form its contact (m), > 0");
+  v->Visit("contact_normal_min", &contact_normal_min, "center: a contact point's outward normal . pad direction, in [0, 1]");
+  v->Visit("min_width_m", &min_width_m, "center: contacts closer than this are one surface (m), >= 0");
+  v->Visit("palm_clearance_m", &palm_clearance_m, "center: a grasp deeper than this short of the palm moves back (m), >= 0");
+  v->Visit("orient_yaw_range_deg", &orient_yaw_range_deg, "srnet+orient: yaws in [-range, range] about the approach axis (deg), >= 0");
   v->Visit("orient_yaw_steps", &orient_yaw_steps, "srnet+orient: number of yaws, >= 1");
   v->Visit("orient_tilt_deg", &orient_tilt_deg, "srnet+orient: tilts about the tool x and y axes (deg), >= 0");
   v->Visit("orient_change_penalty", &orient_change_penalty, "srnet+orient: score penalty per radian of rotation change, >= 0");
+  v->Visit("orient_keep_antipodal", &orient_keep_antipodal, "srnet+orient: a collision-free snapped grasp this antipodal is kept, in [0, 1]");
+  v->Visit("orient_min_gain", &orient_min_gain, "srnet+orient: a rotation must beat the snapped grasp's score by this, >= 0");
+  v->Visit("orient_clearance_m", &orient_clearance_m, "srnet+orient: jaw opening beyond the contacts in the collision test (m), >= 0");
 }
 
 std::string SnapOptions::Check() const {
-  if (!grasp_point_tool.allFinite()) return "snap.grasp_point_tool must be finite";
+  if (method != "center" && method != "nearest") return "snap.method must be center or nearest";
   if (min_side_points < 1) return "snap.min_side_points must be >= 1";
   if (!(region_slack_m >= 0)) return "snap.region_slack_m must be >= 0";
+  if (!(contact_band_m > 0)) return "snap.contact_band_m must be > 0";
+  if (!(contact_normal_min >= 0 && contact_normal_min <= 1)) return "snap.contact_normal_min must be in [0, 1]";
+  if (!(min_width_m >= 0)) return "snap.min_width_m must be >= 0";
+  if (!(palm_clearance_m >= 0)) return "snap.palm_clearance_m must be >= 0";
   if (orient_yaw_steps < 1 || !(orient_yaw_range_deg >= 0) || !(orient_tilt_deg >= 0) || !(orient_change_penalty >= 0))
     return "snap.orient_* must be >= 0 (yaw steps >= 1)";
+  if (!(orient_keep_antipodal >= 0 && orient_keep_antipodal <= 1)) return "snap.orient_keep_antipodal must be in [0, 1]";
+  if (!(orient_min_gain >= 0) || !(orient_clearance_m >= 0)) return "snap.orient_min_gain and orient_clearance_m must be >= 0";
   return "";
 }
 
 namespace {
 
-struct Contacts {
-  bool found = false;
-  double y_min = 0, y_max = 0;
-  std::vector<Eigen::Index> left, right;  ///< points near each extreme
+// Cloud points inside an axis-aligned box of the tool frame: their indices into the cloud and their
+// tool-frame coordinates.
+struct ToolSelection {
+  std::vector<Eigen::Index> index;
+  std::vector<Eigen::Vector3d> p_tool;
 };
 
-// Points of the closing region in the frame of the grasp point (tool axes).
-Contacts FindContacts(const Eigen::Isometry3d& T_cam_grasp, const Eigen::Vector3d& g_tool,
-                      const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr, const SnapOptions& o) {
-  const Eigen::Isometry3d T_grasp_cam = T_cam_grasp.inverse();
-  const double hx = gr.pad_width_m / 2 + o.region_slack_m, hz = gr.pad_length_m / 2 + o.region_slack_m;
-  const double hy = gr.stroke_max_m / 2;
-  Contacts c;
-  c.y_min = 1e9;
-  c.y_max = -1e9;
-  std::vector<std::pair<Eigen::Index, double>> in;
+ToolSelection SelectInToolBox(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam,
+                              const Eigen::Vector3d& lo_tool, const Eigen::Vector3d& hi_tool) {
+  ToolSelection s;
   for (Eigen::Index i = 0; i < cloud_cam.rows(); ++i) {
-    const Eigen::Vector3d q = T_grasp_cam * Eigen::Vector3d(cloud_cam.row(i).transpose()) - g_tool;
-    if (std::abs(q.x()) > hx || std::abs(q.z()) > hz || std::abs(q.y()) > hy) continue;
-    in.emplace_back(i, q.y());
-    c.y_min = std::min(c.y_min, q.y());
-    c.y_max = std::max(c.y_max, q.y());
+    const Eigen::Vector3d q = T_tool_cam * Eigen::Vector3d(cloud_cam.row(i).transpose());
+    if ((q.array() < lo_tool.array()).any() || (q.array() > hi_tool.array()).any()) continue;
+    s.index.push_back(i);
+    s.p_tool.push_back(q);
   }
-  if (int(in.size()) < 2 * o.min_side_points) return c;
-  const double band = 0.002;
-  for (const auto& [i, y] : in) {
-    if (y <= c.y_min + band) c.left.push_back(i);
-    if (y >= c.y_max - band) c.right.push_back(i);
+  return s;
+}
+
+// Where the normals of a cloud come from: given for every point (a reconstruction's), or estimated
+// on the selected points alone and turned toward the viewpoint (a visible cloud) or away from the
+// whole cloud's centroid.
+struct NormalSource {
+  const Eigen::MatrixX3d* normals_cam = nullptr;
+  std::optional<Eigen::Vector3d> viewpoint_cam;
+  Eigen::Vector3d centroid_cam = Eigen::Vector3d::Zero();
+};
+
+std::vector<Eigen::Vector3d> ToolNormals(const ToolSelection& sel, const Eigen::MatrixX3d& cloud_cam,
+                                         const Eigen::Isometry3d& T_tool_cam, const NormalSource& src) {
+  std::vector<Eigen::Vector3d> n_tool(sel.index.size());
+  Eigen::MatrixX3d n_cam;
+  if (src.normals_cam) {
+    n_cam.resize(Eigen::Index(sel.index.size()), 3);
+    for (size_t k = 0; k < sel.index.size(); ++k) n_cam.row(Eigen::Index(k)) = src.normals_cam->row(sel.index[k]);
+  } else {
+    Eigen::MatrixX3d p(Eigen::Index(sel.index.size()), 3);
+    for (size_t k = 0; k < sel.index.size(); ++k) p.row(Eigen::Index(k)) = cloud_cam.row(sel.index[k]);
+    n_cam = sel.index.size() >= 4 ? EstimateNormals(p) : Eigen::MatrixX3d::Zero(p.rows(), 3);
+    for (Eigen::Index k = 0; k < p.rows(); ++k) {
+      const Eigen::Vector3d out = src.viewpoint_cam ? Eigen::Vector3d(*src.viewpoint_cam - p.row(k).transpose())
+                                                    : Eigen::Vector3d(p.row(k).transpose() - src.centroid_cam);
+      if (n_cam.row(k).dot(out) < 0) n_cam.row(k) *= -1;
+    }
   }
-  c.found = true;
+  for (size_t k = 0; k < sel.index.size(); ++k) n_tool[k] = T_tool_cam.linear() * n_cam.row(Eigen::Index(k)).transpose();
+  return n_tool;
+}
+
+// The two contacts the closing pads would make, in the tool frame.
+struct Contacts {
+  bool observed = false;   ///< both sides seen as surfaces facing their pads
+  double y_left = 0, y_right = 0;
+  std::vector<Eigen::Index> left, right;  ///< cloud indices of each contact's points
+  double antipodal = 0;    ///< mean |n . y| over both contacts' facing points
+  /// The smaller side's extent across the pad (x), over the pad's width, at most 1: a face under the
+  /// pad covers it, an edge or corner (whose estimated normals face the pad too) is a thin line.
+  double coverage = 0;
+  double Quality() const { return observed ? antipodal * coverage : 0.0; }
+};
+
+// The closing region: the pads' extent in x and z (plus slack) about the tool origin, the whole stroke in y.
+ToolSelection ClosingRegion(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam,
+                            const GripperModel& gr, const SnapOptions& o) {
+  const Eigen::Vector3d half(gr.pad_width_m / 2 + o.region_slack_m, gr.stroke_max_m / 2, gr.pad_length_m / 2 + o.region_slack_m);
+  return SelectInToolBox(T_tool_cam, cloud_cam, -half, half);
+}
+
+// The space between the fingers, from the palm's face (less its clearance) to the fingertips.
+ToolSelection BetweenFingers(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam,
+                             const GripperModel& gr, const SnapOptions& o) {
+  const double hx = gr.pad_width_m / 2 + o.region_slack_m;
+  const double z_palm = -gr.pad_length_m / 2 - gr.finger_length_m + o.palm_clearance_m;
+  return SelectInToolBox(T_tool_cam, cloud_cam, Eigen::Vector3d(-hx, -gr.stroke_max_m / 2, z_palm),
+                         Eigen::Vector3d(hx, gr.stroke_max_m / 2, gr.pad_length_m / 2 + o.region_slack_m));
+}
+
+// `edges`: a side's extreme may also be the edge of a face toward the palm (the top face of a box seen
+// from above, whose far edge lies over the hidden far side); otherwise only faces toward the pads count.
+Contacts FindContacts(const ToolSelection& region, const std::vector<Eigen::Vector3d>& n_tool, double pad_width_m,
+                      const SnapOptions& o, bool edges = false) {
+  Contacts c;
+  if (region.index.empty()) return c;
+  double y_min = std::numeric_limits<double>::infinity(), y_max = -y_min;
+  for (const auto& p : region.p_tool) {
+    y_min = std::min(y_min, p.y());
+    y_max = std::max(y_max, p.y());
+  }
+  c.y_left = y_min;
+  c.y_right = y_max;
+  double anti = 0;
+  const double inf = std::numeric_limits<double>::infinity();
+  double x_lo[2] = {inf, inf}, x_hi[2] = {-inf, -inf};
+  for (size_t k = 0; k < region.index.size(); ++k) {
+    const double x = region.p_tool[k].x(), y = region.p_tool[k].y(), ny = n_tool[k].y();
+    // The left pad comes from -y: a surface it touches faces -y.
+    // A face toward the palm, not toward either pad (a face's blended normals at its edge face both).
+    const bool edge = edges && -n_tool[k].z() >= o.contact_normal_min && std::abs(ny) < o.contact_normal_min;
+    const bool left = y <= y_min + o.contact_band_m && (-ny >= o.contact_normal_min || edge);
+    const bool right = y >= y_max - o.contact_band_m && (ny >= o.contact_normal_min || edge);
+    for (int side = 0; side < 2; ++side) {
+      if (!(side ? right : left)) continue;
+      (side ? c.right : c.left).push_back(region.index[k]);
+      anti += std::abs(ny);
+      x_lo[side] = std::min(x_lo[side], x);
+      x_hi[side] = std::max(x_hi[side], x);
+    }
+  }
+  if (!c.left.empty() && !c.right.empty())
+    c.coverage = std::min(1.0, std::min(x_hi[0] - x_lo[0], x_hi[1] - x_lo[1]) / pad_width_m);
+  c.observed = int(c.left.size()) >= o.min_side_points && int(c.right.size()) >= o.min_side_points &&
+               y_max - y_min >= o.min_width_m;
+  if (!c.left.empty() || !c.right.empty()) c.antipodal = anti / double(c.left.size() + c.right.size());
   return c;
 }
 
@@ -70,100 +168,175 @@ Eigen::Isometry3d Shift(const Eigen::Isometry3d& T, const Eigen::Vector3d& d_too
   return out;
 }
 
-}  // namespace
+// The depth step along the approach axis: the surface between the pads nearest the palm (between the
+// contacts when they are known), searched from the palm's face to a pad length beyond the fingertips.
+// The grasp point is the pads' least reach: a grasp whose surface lies behind it (the pads reach
+// further over the object) with the palm still clear is left as it is; a shallower one moves in until
+// the grasp point is on the surface, one too deep for the palm moves back to it. 0 when no surface
+// lies between the pads.
+double DepthStep(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
+                 const SnapOptions& o, const Contacts& c) {
+  const double y_lo = c.observed ? c.y_left + o.contact_band_m : -gr.stroke_max_m / 2;
+  const double y_hi = c.observed ? c.y_right - o.contact_band_m : gr.stroke_max_m / 2;
+  const double hx = gr.pad_width_m / 2 + o.region_slack_m;
+  const double z_palm = -gr.pad_length_m / 2 - gr.finger_length_m;
+  const ToolSelection between = SelectInToolBox(T_tool_cam, cloud_cam, Eigen::Vector3d(-hx, y_lo, z_palm),
+                                                Eigen::Vector3d(hx, y_hi, 1.5 * gr.pad_length_m));
+  if (between.index.empty()) return 0;
+  double z_surface = std::numeric_limits<double>::infinity();
+  for (const auto& p : between.p_tool) z_surface = std::min(z_surface, p.z());
+  const double z_grasp = gr.grasp_point_m.z();
+  if (z_surface <= z_grasp && z_surface >= z_palm + o.palm_clearance_m) return 0;
+  return z_surface - z_grasp;
+}
 
-SnapResult SnapGrasp(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& cloud_cam,
-                     const GripperModel& gripper, const SnapOptions& o) {
-  if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
-  SnapResult r;
-  const Contacts c = FindContacts(T_cam_grasp, o.grasp_point_tool, cloud_cam, gripper, o);
-  if (c.found) {
-    const double mid = 0.5 * (c.y_min + c.y_max);
-    r.T_cam_grasp = Shift(T_cam_grasp, Eigen::Vector3d(0, mid, 0));
-    r.moved_m = std::abs(mid);
-    r.how = "contacts";
-    r.width_m = c.y_max - c.y_min;
-    return r;
-  }
-  const Eigen::Vector3d g_cam = T_cam_grasp * o.grasp_point_tool;
+// The paper's snap: the grasp point onto its nearest cloud point, orientation unchanged.
+SnapResult SnapNearest(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr) {
+  const Eigen::Vector3d g_cam = T_cam_tool * gr.grasp_point_m;
   PointIndex index(cloud_cam);
   const int k = index.Nearest(g_cam);
   const Eigen::Vector3d d_cam = cloud_cam.row(k).transpose() - g_cam;
-  r.T_cam_grasp = T_cam_grasp;
+  SnapResult r;
+  r.T_cam_grasp = T_cam_tool;
   r.T_cam_grasp.translation() += d_cam;
   r.moved_m = d_cam.norm();
   r.how = "nearest";
   return r;
 }
 
-SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& cloud_cam,
-                             const Eigen::MatrixX3d& normals_cam, const GripperModel& gripper, const SnapOptions& o) {
+// Centring on observed contacts, then depth, then centring again in the region the depth step moved to.
+SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
+                      const SnapOptions& o, const NormalSource& normals) {
+  Eigen::Isometry3d T = T_cam_tool;
+  bool centred = false, any_region = false;
+  double width = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::Isometry3d T_tool_cam = T.inverse();
+    const ToolSelection region = BetweenFingers(T_tool_cam, cloud_cam, gr, o);
+    if (region.index.empty()) continue;
+    any_region = true;
+    const Contacts c = FindContacts(region, ToolNormals(region, cloud_cam, T_tool_cam, normals), gr.pad_width_m, o, true);
+    Eigen::Vector3d d_tool = Eigen::Vector3d::Zero();
+    if (c.observed) {
+      d_tool.y() = 0.5 * (c.y_left + c.y_right);
+      width = c.y_right - c.y_left;
+      centred = true;
+    }
+    if (pass == 0) d_tool.z() = DepthStep(T_tool_cam, cloud_cam, gr, o, c);
+    T = Shift(T, d_tool);
+  }
+  if (!any_region) return SnapNearest(T_cam_tool, cloud_cam, gr);
+  SnapResult r;
+  r.T_cam_grasp = T;
+  r.moved_m = (T.translation() - T_cam_tool.translation()).norm();
+  r.how = centred ? "center" : "center depth";
+  r.width_m = width;
+  return r;
+}
+
+SnapResult Snap(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
+                const SnapOptions& o, const NormalSource& normals) {
   if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
-  // Bring the proposal onto the cloud first, so that the rotations are searched about a grasp point
-  // that has the object between the jaws.
-  const SnapResult start = SnapGrasp(T_cam_grasp, cloud_cam, gripper, o);
-  const Eigen::Vector3d g_tool = o.grasp_point_tool;
-  double best_score = -1e9;
-  SnapResult best = start;
-  best.how = "orient";
-  const double clearance = 0.005;
+  if (o.method == "nearest") return SnapNearest(T_cam_tool, cloud_cam, gr);
+  return SnapCenter(T_cam_tool, cloud_cam, gr, o, normals);
+}
+
+// True when a point of `cloud_cam` lies inside a gripper box, the jaws `opening_m` apart.
+bool Collides(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
+              double opening_m) {
+  const auto boxes = GripperBoxes(gr, opening_m);
+  std::vector<Eigen::Isometry3d> T_box_tool;
+  for (const auto& b : boxes) T_box_tool.push_back(b.T_grasp_box.inverse());
+  const Eigen::Isometry3d T_tool_cam = T_cam_tool.inverse();
+  for (Eigen::Index i = 0; i < cloud_cam.rows(); ++i) {
+    const Eigen::Vector3d q_tool = T_tool_cam * Eigen::Vector3d(cloud_cam.row(i).transpose());
+    for (size_t b = 0; b < boxes.size(); ++b)
+      if (((T_box_tool[b] * q_tool).cwiseAbs() - boxes[b].half_extents_m).maxCoeff() < 0) return true;
+  }
+  return false;
+}
+
+// A placement's quality on the reconstruction: its contacts, and whether it is collision-free against
+// both clouds with the jaws just open around them.
+struct Placement {
+  Contacts contacts;
+  bool free = false;
+};
+
+Placement Assess(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& recon_cam, const Eigen::MatrixX3d& visible_cam,
+                 const GripperModel& gr, const SnapOptions& o, const NormalSource& normals) {
+  Placement p;
+  const Eigen::Isometry3d T_tool_cam = T_cam_tool.inverse();
+  const ToolSelection region = ClosingRegion(T_tool_cam, recon_cam, gr, o);
+  p.contacts = FindContacts(region, ToolNormals(region, recon_cam, T_tool_cam, normals), gr.pad_width_m, o);
+  const double opening = p.contacts.observed ? p.contacts.y_right - p.contacts.y_left + 2 * o.orient_clearance_m : gr.stroke_max_m;
+  if (opening > gr.stroke_max_m) return p;
+  p.free = !Collides(T_cam_tool, visible_cam, gr, opening) && !Collides(T_cam_tool, recon_cam, gr, opening);
+  return p;
+}
+
+}  // namespace
+
+SnapResult SnapGrasp(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gripper,
+                     const SnapOptions& o, const std::optional<Eigen::Vector3d>& viewpoint_cam) {
+  if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
+  NormalSource normals;
+  normals.viewpoint_cam = viewpoint_cam;
+  normals.centroid_cam = cloud_cam.colwise().mean().transpose();
+  return Snap(T_cam_grasp, cloud_cam, gripper, o, normals);
+}
+
+SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& recon_cam,
+                             const Eigen::MatrixX3d& recon_normals_cam, const Eigen::MatrixX3d& visible_cam,
+                             const GripperModel& gr, const SnapOptions& o) {
+  if (recon_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
+  NormalSource normals;
+  normals.normals_cam = &recon_normals_cam;
+  // Step 1: the plain snap, and how good it already is.
+  const SnapResult snapped = Snap(T_cam_grasp, recon_cam, gr, o, normals);
+  const Placement here = Assess(snapped.T_cam_grasp, recon_cam, visible_cam, gr, o, normals);
+  SnapResult kept = snapped;
+  kept.how = "orient kept";
+  kept.antipodal = here.contacts.antipodal;
+  if (here.free && here.contacts.Quality() >= o.orient_keep_antipodal) return kept;
+  const double score_here = here.free ? here.contacts.Quality() : -1.0;
+
+  // Step 2: rotations about the grasp point, each snapped again and assessed.
+  const Eigen::Vector3d g_tool = gr.grasp_point_m;
   const std::vector<std::pair<double, double>> tilts{
       {0, 0}, {o.orient_tilt_deg, 0}, {-o.orient_tilt_deg, 0}, {0, o.orient_tilt_deg}, {0, -o.orient_tilt_deg}};
+  double best_score = -std::numeric_limits<double>::infinity();
+  SnapResult best;
   for (int yi = 0; yi < o.orient_yaw_steps; ++yi) {
-    const double yaw = o.orient_yaw_steps == 1 ? 0.0
-                                               : (-o.orient_yaw_range_deg + 2 * o.orient_yaw_range_deg * yi / (o.orient_yaw_steps - 1)) * M_PI / 180;
+    const double yaw_deg = o.orient_yaw_steps == 1 ? 0.0 : -o.orient_yaw_range_deg + 2 * o.orient_yaw_range_deg * yi / (o.orient_yaw_steps - 1);
     for (const auto& [tx, ty] : tilts) {
-      const Eigen::Matrix3d dR = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+      if (yaw_deg == 0 && tx == 0 && ty == 0) continue;  // the snapped grasp itself
+      const Eigen::Matrix3d dR = (Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()) *
                                   Eigen::AngleAxisd(tx * M_PI / 180, Eigen::Vector3d::UnitX()) *
                                   Eigen::AngleAxisd(ty * M_PI / 180, Eigen::Vector3d::UnitY()))
                                      .toRotationMatrix();
-      // Rotate about the grasp point.
-      Eigen::Isometry3d T = start.T_cam_grasp;
+      Eigen::Isometry3d T = snapped.T_cam_grasp;
       const Eigen::Vector3d g_cam = T * g_tool;
-      T.linear() = start.T_cam_grasp.linear() * dR;
+      T.linear() = snapped.T_cam_grasp.linear() * dR;
       T.translation() = g_cam - T.linear() * g_tool;
-      const Contacts c = FindContacts(T, g_tool, cloud_cam, gripper, o);
-      if (!c.found || c.left.empty() || c.right.empty()) continue;
-      const double width = c.y_max - c.y_min;
-      if (width + 2 * clearance > gripper.stroke_max_m) continue;
-      const double mid = 0.5 * (c.y_min + c.y_max);
-      const Eigen::Isometry3d Tc = Shift(T, Eigen::Vector3d(0, mid, 0));
-      const Eigen::Vector3d y_cam = Tc.linear().col(1);
-      double anti = 0;
-      for (auto i : c.left) anti += std::abs(normals_cam.row(i).dot(y_cam)) / (2.0 * c.left.size());
-      for (auto i : c.right) anti += std::abs(normals_cam.row(i).dot(y_cam)) / (2.0 * c.right.size());
-      // Collision: no cloud point inside a gripper box with the jaws just open around the contacts.
-      const auto boxes = GripperBoxes(gripper, width + 2 * clearance);
-      const Eigen::Isometry3d T_grasp_cam = (Tc * Eigen::Translation3d(g_tool)).inverse();
-      int hits = 0;
-      for (Eigen::Index i = 0; i < cloud_cam.rows() && hits == 0; ++i) {
-        const Eigen::Vector3d q = T_grasp_cam * Eigen::Vector3d(cloud_cam.row(i).transpose());
-        for (const auto& b : boxes) {
-          const Eigen::Vector3d qb = b.T_grasp_box.inverse() * q;
-          if ((qb.cwiseAbs() - b.half_extents_m).maxCoeff() < 0) {
-            ++hits;
-            break;
-          }
-        }
-      }
-      if (hits) continue;
-      const double angle = Eigen::AngleAxisd(dR).angle();
-      const double s = anti - o.orient_change_penalty * angle;
-      if (s > best_score) {
-        best_score = s;
-        best.T_cam_grasp = Tc;
-        best.antipodal = anti;
-        best.width_m = width;
+      const SnapResult cand = Snap(T, recon_cam, gr, o, normals);
+      const double angle = RotationAngle(cand.T_cam_grasp.linear(), snapped.T_cam_grasp.linear());
+      const Placement pl = Assess(cand.T_cam_grasp, recon_cam, visible_cam, gr, o, normals);
+      if (!pl.free || !pl.contacts.observed) continue;
+      const double score = pl.contacts.Quality() - o.orient_change_penalty * angle;
+      if (score > best_score) {
+        best_score = score;
+        best = cand;
+        best.antipodal = pl.contacts.antipodal;
+        best.width_m = pl.contacts.y_right - pl.contacts.y_left;
         best.rotated_rad = angle;
       }
     }
   }
+  // Step 3: adopt a rotation only when it is clearly better than the snapped grasp.
+  if (!(best_score >= score_here + o.orient_min_gain)) return kept;
+  best.how = "orient";
   best.moved_m = (best.T_cam_grasp * g_tool - T_cam_grasp * g_tool).norm();
-  if (best_score <= -1e9) {  // no collision-free antipodal placement: keep the plain snap
-    SnapResult r = start;
-    r.how = start.how + " (orient found no collision-free placement)";
-    return r;
-  }
   return best;
 }
 

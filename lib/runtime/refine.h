@@ -1,15 +1,29 @@
 // Refinement of a grasp proposal by snapping onto a point cloud (the paper's last step) and the
 // proposals that need no network (naive baseline).
 //
-// Snapping as the paper: the grasp moves by a translation only, orientation unchanged. Where the
-// closing region of the jaws (the pads' extent in x and z around the grasp point, the whole stroke in y)
-// holds cloud points on both sides, the grasp point moves along the closing axis to the midpoint of the
-// outermost points the pads would touch — an exact grasp, centred between its contacts, stays put.
-// Otherwise (the jaws would close on nothing, e.g. a proposal far from the object) the grasp point moves
-// onto the nearest cloud point (kd-tree), as in the paper.
+// The paper: "the grasp point of the proposed grasp is moved to the nearest point of the [aligned]
+// point cloud", orientation unchanged. The grasp point is the gripper's (`grasp_point_m` in its
+// YAML): the point between the pads that should lie on the object's surface. That is
+// `method = "nearest"`.
+//
+// `method = "center"` (beyond the paper) also moves by a translation only, in two named steps:
+//  1. Centre along the closing axis between the object's two sides, but only where both are observed:
+//     on each side, the outermost points between the fingers (the pads' width in x, the whole stroke in
+//     y, from the palm to the fingertips) whose surface normals face that pad, or face the palm (the
+//     edge of a top face, over a side the camera cannot see). A single camera rarely sees both faces a
+//     grasp closes on; centring on whatever is outermost pulled the grasp toward the camera and a pad
+//     into the object.
+//  2. Slide along the approach axis until the grasp point lies on the surface between the pads nearest
+//     the palm, when the pads reach less far over it than the grasp point says (too shallow) or the
+//     palm would touch it (too deep): the depth error of a proposal, which nearest-point snapping fixes
+//     too, without its sideways pull toward whichever face happens to be nearest. The grasp point is
+//     the least reach: a planned grasp reaching further stays where it is.
+// Where the jaws would close on nothing (a proposal far from the object) both methods fall back to the
+// paper's nearest-point snap.
 #pragma once
 
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,15 +33,28 @@
 namespace gf {
 
 struct SnapOptions {
-  /// The grasp point in the tool frame (m); default the tool origin (midway between the pads).
-  Eigen::Vector3d grasp_point_tool = Eigen::Vector3d::Zero();
-  int min_side_points = 3;  ///< cloud points needed on each side of the closing region, >= 1
+  /// "center" (observed contacts, then depth; the default: see docs/reproduce.md for the measured
+  /// comparison) or "nearest" (the paper: the grasp point to its nearest cloud point).
+  std::string method = "center";
+  int min_side_points = 3;        ///< center: observed contact points needed on each side, >= 1
   double region_slack_m = 0.002;  ///< widens the pads' region in x and z (m), >= 0
-  // srnet+orient: search of rotations about the approach axis and tilts.
+  double contact_band_m = 0.002;  ///< center: points this close to a side's extreme belong to its contact (m), > 0
+  /// center: a contact point's outward normal must face its pad: n . (pad direction) >= this, in [0, 1].
+  double contact_normal_min = 0.5;
+  double min_width_m = 0.004;     ///< center: contacts closer than this are one surface, not two (m), >= 0
+  /// center: a grasp whose surface lies closer than this to the palm's face moves back (m), >= 0.
+  double palm_clearance_m = 0.005;
+  // srnet+orient: rotations about the approach axis and tilts, adopted only when clearly better.
   double orient_yaw_range_deg = 90;  ///< yaws tried in [-range, +range] about the approach axis
   int orient_yaw_steps = 13;         ///< number of yaws, >= 1
   double orient_tilt_deg = 10;       ///< tilts tried about the tool x and y axes: -t, 0, +t
   double orient_change_penalty = 0.05;  ///< score penalty per radian of rotation change, >= 0
+  /// The snapped grasp is kept when it is collision-free and its contact quality on the reconstruction
+  /// (antipodal score x the pads' coverage by the contact faces) reaches this, in [0, 1].
+  double orient_keep_antipodal = 0.9;
+  /// A rotation replaces the snapped grasp only when its score beats the snapped grasp's by this, >= 0.
+  double orient_min_gain = 0.15;
+  double orient_clearance_m = 0.005;  ///< jaw opening beyond the contacts for the collision test (m), >= 0
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;
@@ -37,21 +64,30 @@ struct SnapResult {
   Eigen::Isometry3d T_cam_grasp = Eigen::Isometry3d::Identity();
   double moved_m = 0;       ///< translation of the grasp point
   double rotated_rad = 0;   ///< rotation change (srnet+orient only)
-  std::string how;          ///< "contacts", "nearest" or "orient"
+  /// "center" (both contacts observed), "center depth" (depth only: one side unobserved), "nearest",
+  /// "orient" (a rotation adopted) or "orient kept" (the snapped grasp kept).
+  std::string how;
   double width_m = 0;       ///< distance between the contacts when found
-  double antipodal = 0;     ///< mean |n . closing axis| at the contacts (orient)
+  double antipodal = 0;     ///< mean |n . closing axis| at the contacts on the reconstruction (orient)
 };
 
-/// Snaps `T_cam_grasp` onto `cloud_cam` (n x 3, camera frame). @throws WorkError for an empty cloud.
+/// Snaps `T_cam_grasp` (tool frame) onto `cloud_cam` (n x 3, camera frame) by `options.method`.
+/// `viewpoint_cam`: where the cloud was seen from (the camera origin for a visible cloud), so that
+/// normals point outward; none for a whole-object cloud (normals away from its centroid).
+/// @throws WorkError for an empty cloud.
 SnapResult SnapGrasp(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& cloud_cam,
-                     const GripperModel& gripper, const SnapOptions& options);
+                     const GripperModel& gripper, const SnapOptions& options,
+                     const std::optional<Eigen::Vector3d>& viewpoint_cam = std::nullopt);
 
-/// srnet+orient (the paper's future work): also searches rotations about the approach axis and small
-/// tilts for the most antipodal placement of the pads on the cloud with no cloud point inside the
-/// fingers or palm, then snaps. `normals_cam` are the cloud's unit normals.
-SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& cloud_cam,
-                             const Eigen::MatrixX3d& normals_cam, const GripperModel& gripper,
-                             const SnapOptions& options);
+/// srnet+orient (the paper's future work, made safe): snaps, then searches rotations about the approach
+/// axis and small tilts for a more antipodal placement of the pads on the reconstruction
+/// (`recon_cam`, outward unit normals `recon_normals_cam`). A rotation is adopted only when it is
+/// collision-free against the reconstruction and the visible cloud (`visible_cam`) and its score beats
+/// the snapped grasp's by `orient_min_gain`; a collision-free snapped grasp with an antipodal score of
+/// `orient_keep_antipodal` is kept as it is.
+SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& recon_cam,
+                             const Eigen::MatrixX3d& recon_normals_cam, const Eigen::MatrixX3d& visible_cam,
+                             const GripperModel& gripper, const SnapOptions& options);
 
 /// The Naive proposal: `height_m` above the table at the visible centroid (projected on the table) with a
 /// uniform +-offset_m offset in the table plane, approach straight down, jaws closing across the minor

@@ -21,6 +21,7 @@ void InferOptions::Serialize(OptionsVisitor* v) {
   v->Visit("library_points", &library_points, "points sampled on the library mesh, >= 10");
   v->Visit("library_pose", &library_pose, "library mesh placed by the true pose when known (truth) or always registered (registered)");
   v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud, >= 1");
+  v->Visit("srnet_with_visible", &srnet_with_visible, "srnet refinements snap onto the aligned reconstruction together with the visible cloud");
   v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
   v->Visit("snap", &snap, "snapping refinement");
 }
@@ -31,8 +32,8 @@ std::string InferOptions::Check() const {
   if (refine != "none" && refine != "visible" && refine != "srnet" && refine != "library" && refine != "srnet+orient")
     return "refine must be none, visible, srnet, library or srnet+orient";
   if (srnet_points < 10 || library_points < 10) return "srnet_points and library_points must be >= 10";
-  if (!(pregrasp_m >= 0) || !(naive_offset_m >= 0) || !std::isfinite(naive_height_m))
-    return "pregrasp_m and naive_offset_m must be >= 0";
+  if (!(pregrasp_m >= 0) || !(naive_offset_m >= 0)) return "pregrasp_m and naive_offset_m must be >= 0";
+  if (!std::isfinite(naive_height_m)) return "naive_height_m must be finite";
   if (visible_stride < 1) return "visible_stride must be >= 1";
   if (library_pose != "truth" && library_pose != "registered") return "library_pose must be truth or registered";
   if (auto why = align.Check(); !why.empty()) return why;
@@ -106,6 +107,26 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
     }
   };
 
+  // SRNet's reconstruction placed in the camera, computed once when a step needs it.
+  std::optional<Eigen::MatrixX3d> srnet_cam;
+  auto srnet_cloud = [&]() -> const Eigen::MatrixX3d& {
+    if (srnet_cam) return *srnet_cam;
+    if (!in.srnet) throw UsageError("refine " + o.refine + " needs SRNet weights (--srnet)");
+    const auto& c = in.srnet->contract();
+    const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(in.image); });
+    const Eigen::MatrixX3d sphere = UnitSpherePoints(o.srnet_points, in.seed);
+    const Eigen::MatrixX3d recon = time("srnet_mlp", [&] { return EvaluateHof(theta, c.mlp_layers, sphere, c.mlp_activation); });
+    if (!recon.allFinite()) throw InputError(in.image.source, "the SRNet reconstruction is not finite");
+    if (c.output_frame == "cam") {
+      srnet_cam = recon;
+    } else {
+      r.srnet_alignment = time("align", [&] { return AlignToVisible(recon, visible, o.align, table, &in.image); });
+      srnet_cam = Transformed(r.srnet_alignment->T_cam_obj, recon);
+    }
+    return *srnet_cam;
+  };
+  const bool refine_srnet = o.refine == "srnet" || o.refine == "srnet+orient";
+
   // Proposal.
   if (o.proposal == "gpnet") {
     if (!in.gpnet) throw UsageError("proposal gpnet needs GPNet weights (--gpnet)");
@@ -118,8 +139,11 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
     }
   } else if (o.proposal == "naive") {
     if (!in.T_cam_table) throw UsageError("proposal naive needs the table (a labels sample or --table)");
+    // The paper's Naive + SRNet bases the pose on "the alignment of the SRNet point cloud to the
+    // visible point cloud"; Naive alone on the visible cloud.
+    const Eigen::MatrixX3d& base = refine_srnet ? srnet_cloud() : visible;
     r.T_cam_proposal = time("naive", [&] {
-      return NaiveProposal(visible, *in.T_cam_table, o.naive_height_m, o.naive_offset_m, in.seed);
+      return NaiveProposal(base, *in.T_cam_table, o.naive_height_m, o.naive_offset_m, in.seed);
     });
   } else if (o.proposal == "library") {
     if (!in.T_obj_exemplar) throw UsageError("proposal library needs the object's exemplar (--exemplar)");
@@ -140,24 +164,25 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
       need_library();
       r.reconstruction_cam = Transformed(*T_cam_obj_library, library_obj);
     } else {  // srnet, srnet+orient
-      if (!in.srnet) throw UsageError("refine " + o.refine + " needs SRNet weights (--srnet)");
-      const auto& c = in.srnet->contract();
-      const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(in.image); });
-      const Eigen::MatrixX3d sphere = UnitSpherePoints(o.srnet_points, in.seed);
-      const Eigen::MatrixX3d recon = time("srnet_mlp", [&] { return EvaluateHof(theta, c.mlp_layers, sphere, c.mlp_activation); });
-      if (!recon.allFinite()) throw InputError(in.image.source, "the SRNet reconstruction is not finite");
-      if (c.output_frame == "cam") {
-        r.reconstruction_cam = recon;
+      if (o.srnet_with_visible) {
+        // The measured points where the camera saw the object, the reconstruction where it did not.
+        const Eigen::MatrixX3d& recon = srnet_cloud();
+        r.reconstruction_cam.resize(recon.rows() + visible.rows(), 3);
+        r.reconstruction_cam << recon, visible;
       } else {
-        r.srnet_alignment = time("align", [&] { return AlignToVisible(recon, visible, o.align, table, &in.image); });
-        r.reconstruction_cam = Transformed(r.srnet_alignment->T_cam_obj, recon);
+        r.reconstruction_cam = srnet_cloud();
       }
     }
     if (o.refine == "srnet+orient") {
       normals = time("normals", [&] { return EstimateNormals(r.reconstruction_cam); });
-      r.snap = time("snap", [&] { return SnapGraspOriented(r.T_cam_proposal, r.reconstruction_cam, normals, in.gripper, o.snap); });
+      r.snap = time("snap", [&] {
+        return SnapGraspOriented(r.T_cam_proposal, r.reconstruction_cam, normals, visible, in.gripper, o.snap);
+      });
     } else {
-      r.snap = time("snap", [&] { return SnapGrasp(r.T_cam_proposal, r.reconstruction_cam, in.gripper, o.snap); });
+      // The visible cloud was seen from the camera's origin: its normals face it.
+      const std::optional<Eigen::Vector3d> viewpoint =
+          o.refine == "visible" ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::Zero()) : std::nullopt;
+      r.snap = time("snap", [&] { return SnapGrasp(r.T_cam_proposal, r.reconstruction_cam, in.gripper, o.snap, viewpoint); });
     }
     r.T_cam_grasp = r.snap->T_cam_grasp;
   }

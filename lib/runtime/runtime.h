@@ -30,6 +30,10 @@ struct InferOptions {
   /// or "registered" (always registered to the visible cloud, as on a robot).
   std::string library_pose = "truth";
   int visible_stride = 1;          ///< pixel stride of the visible cloud, >= 1
+  /// srnet and srnet+orient snap onto the aligned reconstruction together with the visible cloud: the
+  /// measured surface where the camera saw the object, the reconstruction only where it did not (the
+  /// paper snaps onto the reconstruction alone: false).
+  bool srnet_with_visible = true;
   AlignOptions align;
   SnapOptions snap;
 

@@ -225,66 +225,7 @@ TEST(Hof, SpherePointsAreUnitAndSeeded) {
 namespace gf {
 namespace {
 
-TEST(Refine, ExactLabelOnTrueMeshMovesAtMostOneMillimetre) {
-  const TriMesh mesh = LObjectMesh();
-  const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 20000, 1);
-  const GripperModel gripper;
-  SnapOptions opts;
-  const Eigen::Isometry3d T_cam_obj = RenderSyntheticView(mesh, model.topRows(10), 40, 30, 0, 0).T_cam_obj;
-  const Eigen::MatrixX3d cloud_cam = ((T_cam_obj.linear() * model.transpose()).colwise() + T_cam_obj.translation()).transpose();
-  // Exact grasps: centred between the faces they close on (top-down across the main box's x, top-down
-  // across y, from the side across the small block).
-  std::vector<Eigen::Isometry3d> grasps_obj;
-  Eigen::Isometry3d g = Eigen::Isometry3d::Identity();
-  g.linear() << 0, 1, 0, 1, 0, 0, 0, 0, -1;  // columns x, y (closing along obj x), z (down)
-  g.translation() << 0, 0, 0.11;
-  grasps_obj.push_back(g);
-  g.linear() = Eigen::Matrix3d(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())) * g.linear();
-  grasps_obj.push_back(g);
-  Eigen::Isometry3d side = Eigen::Isometry3d::Identity();
-  side.linear() << 0, 0, -1, 0, 1, 0, 1, 0, 0;  // approach -x, closing along y... columns
-  side.linear().col(2) = -Eigen::Vector3d::UnitX();
-  side.linear().col(1) = Eigen::Vector3d::UnitY();
-  side.linear().col(0) = side.linear().col(1).cross(side.linear().col(2));
-  side.translation() << 0.06, 0, 0.03;
-  grasps_obj.push_back(side);
-  for (size_t gi = 0; gi < grasps_obj.size(); ++gi) {
-    const Eigen::Isometry3d T = T_cam_obj * grasps_obj[gi];
-    const SnapResult r = SnapGrasp(T, cloud_cam, gripper, opts);
-    EXPECT_EQ(r.how, "contacts");
-    EXPECT_LE((r.T_cam_grasp.translation() - T.translation()).norm(), 0.001);
-    EXPECT_LE(RotationAngle(r.T_cam_grasp.linear(), T.linear()), 1e-12);
-    if (gi != 1) continue;  // elsewhere a 1.5 cm offset puts a face beyond the stroke
-    // Off by 1.5 cm along the closing axis: snapping brings it back.
-    const Eigen::Isometry3d off = T * Eigen::Translation3d(0, 0.015, 0);
-    const SnapResult r2 = SnapGrasp(off, cloud_cam, gripper, opts);
-    EXPECT_LE((r2.T_cam_grasp.translation() - T.translation()).norm(), 0.001);
-  }
-  // Far from the object: the paper's nearest-point snap lands on the cloud.
-  Eigen::Isometry3d far = T_cam_obj * grasps_obj[0];
-  far.translation() = T_cam_obj * Eigen::Vector3d(0, 0, 0.3);
-  const SnapResult r3 = SnapGrasp(far, cloud_cam, gripper, opts);
-  EXPECT_EQ(r3.how, "nearest");
-  PointIndex index(cloud_cam);
-  double d2 = 1;
-  index.Nearest(r3.T_cam_grasp.translation(), &d2);
-  EXPECT_LE(std::sqrt(d2), 1e-6);
-}
-
-TEST(Refine, OrientFindsAntipodalYawOnTrueMesh) {
-  const TriMesh mesh = LObjectMesh();
-  const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 8000, 2);
-  const Eigen::MatrixX3d normals = EstimateNormals(model);
-  const GripperModel gripper;
-  Eigen::Isometry3d g = Eigen::Isometry3d::Identity();
-  g.linear() = Eigen::Matrix3d(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ())) *
-               (Eigen::Matrix3d() << 0, 1, 0, 1, 0, 0, 0, 0, -1).finished();
-  g.translation() << 0, 0, 0.11;
-  const SnapResult r = SnapGraspOriented(g, model, normals, gripper, SnapOptions{});
-  EXPECT_EQ(r.how, "orient");
-  EXPECT_GT(r.antipodal, 0.9);  // the closing axis ends up normal to a pair of faces
-  EXPECT_LE(r.width_m, gripper.stroke_max_m);
-}
+// Snapping and srnet+orient: refine_test.cc.
 
 TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
   const int kViews = std::getenv("GF_ALIGN_VIEWS") ? std::atoi(std::getenv("GF_ALIGN_VIEWS")) : 8;
