@@ -263,15 +263,18 @@ struct Placement {
   bool free = false;
 };
 
+// `against_recon`: the reconstruction's points count as obstacles too (for a rotation to adopt); the
+// snapped grasp itself is judged against the measured cloud alone, which a poor reconstruction cannot
+// put in its way.
 Placement Assess(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& recon_cam, const Eigen::MatrixX3d& visible_cam,
-                 const GripperModel& gr, const SnapOptions& o, const NormalSource& normals) {
+                 const GripperModel& gr, const SnapOptions& o, const NormalSource& normals, bool against_recon) {
   Placement p;
   const Eigen::Isometry3d T_tool_cam = T_cam_tool.inverse();
   const ToolSelection region = ClosingRegion(T_tool_cam, recon_cam, gr, o);
   p.contacts = FindContacts(region, ToolNormals(region, recon_cam, T_tool_cam, normals), gr.pad_width_m, o);
   const double opening = p.contacts.observed ? p.contacts.y_right - p.contacts.y_left + 2 * o.orient_clearance_m : gr.stroke_max_m;
   if (opening > gr.stroke_max_m) return p;
-  p.free = !Collides(T_cam_tool, visible_cam, gr, opening) && !Collides(T_cam_tool, recon_cam, gr, opening);
+  p.free = !Collides(T_cam_tool, visible_cam, gr, opening) && !(against_recon && Collides(T_cam_tool, recon_cam, gr, opening));
   return p;
 }
 
@@ -294,7 +297,7 @@ SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::
   normals.normals_cam = &recon_normals_cam;
   // Step 1: the plain snap, and how good it already is.
   const SnapResult snapped = Snap(T_cam_grasp, recon_cam, gr, o, normals);
-  const Placement here = Assess(snapped.T_cam_grasp, recon_cam, visible_cam, gr, o, normals);
+  const Placement here = Assess(snapped.T_cam_grasp, recon_cam, visible_cam, gr, o, normals, false);
   SnapResult kept = snapped;
   kept.how = "orient kept";
   kept.antipodal = here.contacts.antipodal;
@@ -321,7 +324,7 @@ SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::
       T.translation() = g_cam - T.linear() * g_tool;
       const SnapResult cand = Snap(T, recon_cam, gr, o, normals);
       const double angle = RotationAngle(cand.T_cam_grasp.linear(), snapped.T_cam_grasp.linear());
-      const Placement pl = Assess(cand.T_cam_grasp, recon_cam, visible_cam, gr, o, normals);
+      const Placement pl = Assess(cand.T_cam_grasp, recon_cam, visible_cam, gr, o, normals, true);
       if (!pl.free || !pl.contacts.observed) continue;
       const double score = pl.contacts.Quality() - o.orient_change_penalty * angle;
       if (score > best_score) {

@@ -53,7 +53,7 @@ struct SnapOptions {
   /// (antipodal score x the pads' coverage by the contact faces) reaches this, in [0, 1].
   double orient_keep_antipodal = 0.9;
   /// A rotation replaces the snapped grasp only when its score beats the snapped grasp's by this, >= 0.
-  double orient_min_gain = 0.15;
+  double orient_min_gain = 0.3;
   double orient_clearance_m = 0.005;  ///< jaw opening beyond the contacts for the collision test (m), >= 0
 
   void Serialize(OptionsVisitor* v);
