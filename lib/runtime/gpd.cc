@@ -86,6 +86,8 @@ double AntipodalScore(const ContactSides& sides, double friction_cone_deg) {
 
 namespace {
 
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
 /// GPD's local reference frame at a sample (camera frame).
 struct LocalFrame {
   Eigen::Vector3d sample, normal, binormal, curvature_axis;
@@ -180,8 +182,9 @@ LocalFrame EstimateLocalFrame(const Eigen::MatrixX3d& points, const Eigen::Matri
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   Eigen::Vector3d mean_normal = Eigen::Vector3d::Zero();
   const double r2 = radius * radius;
+  const Eigen::VectorXd d2 = (points.rowwise() - f.sample.transpose()).rowwise().squaredNorm();
   for (Eigen::Index j = 0; j < points.rows(); ++j) {
-    if ((points.row(j).transpose() - f.sample).squaredNorm() > r2) continue;
+    if (d2[j] > r2) continue;
     const Eigen::Vector3d n = normals.row(j).transpose();
     M += n * n.transpose();
     mean_normal += n;
@@ -214,9 +217,9 @@ struct HandPoints {
 
 /// The largest depth t (fingertips this far past the sample along the approach, the tool origin at
 /// sample + R (0, y_offset, t - tip_z)) reached by sweeping the open hand forward from outside the
-/// cloud with no point inside a (grown) gripper box: the smallest t at which some box meets a point.
-double SweepLimit(const HandPoints& hp, const HandGeometry& h, double y_offset) {
-  double limit = std::numeric_limits<double>::infinity();
+/// cloud with no point inside a (grown) gripper box: the smallest t at which some box meets a point,
+/// or `limit` when that is smaller.
+double SweepLimit(const HandPoints& hp, const HandGeometry& h, double y_offset, double limit) {
   const auto qx = hp.q.col(0), qy = hp.q.col(1), qz = hp.q.col(2);
   for (Eigen::Index i = 0; i < hp.q.rows(); ++i) {
     const double z = qz[i] + h.tip_z;
@@ -238,8 +241,8 @@ double SweepLimit(const HandPoints& hp, const HandGeometry& h, double y_offset) 
 double TableLimit(const Eigen::Matrix3d& R, const HandGeometry& h, const Eigen::Vector3d& up, double height,
                   double y_offset) {
   const double descent = -up.dot(R.col(2));
-  if (descent <= 1e-9) return std::numeric_limits<double>::infinity();
-  double limit = std::numeric_limits<double>::infinity();
+  if (descent <= 1e-9) return kInfinity;
+  double limit = kInfinity;
   for (const Eigen::Vector3d& corner : h.corners) {
     const Eigen::Vector3d at_zero = corner + Eigen::Vector3d(0, y_offset, -h.tip_z);
     limit = std::min(limit, (height + up.dot(R * at_zero)) / descent);
@@ -267,7 +270,7 @@ std::optional<double> LastFreeStep(double limit, const GpdOptions& o, double max
 /// fingers), and the points between the pads.
 struct Closing {
   int points = 0;  ///< points between the fingers
-  double y_min = std::numeric_limits<double>::infinity(), y_max = -std::numeric_limits<double>::infinity();
+  double y_min = kInfinity, y_max = -kInfinity;
   std::vector<Eigen::Index> pads;  ///< rows of HandPoints between the pads
 };
 
@@ -304,7 +307,7 @@ struct SearchContext {
 /// The collision-free depth of the hand at `y_offset`, or nullopt.
 std::optional<double> PushHand(const HandPoints& hp, const HandPoints& shadow, const Eigen::Matrix3d& R,
                                const SearchContext& s, double y_offset) {
-  double limit = std::min(SweepLimit(hp, s.h, y_offset), SweepLimit(shadow, s.h, y_offset));
+  double limit = SweepLimit(shadow, s.h, y_offset, SweepLimit(hp, s.h, y_offset, kInfinity));
   if (s.up) limit = std::min(limit, TableLimit(R, s.h, *s.up, s.height, y_offset));
   const double max_depth = s.h.tip_z - s.h.palm_front_z;  // the palm's front at the sample
   const auto t = LastFreeStep(limit, s.o, max_depth);
@@ -353,10 +356,13 @@ std::optional<GpdCandidate> EvaluateHand(const LocalFrame& f, const HandPoints& 
 HandPoints SlabAround(const Eigen::MatrixX3d& points, const LocalFrame& f, double x_reach) {
   HandPoints slab;
   std::vector<Eigen::Index> keep;
+  const Eigen::VectorXd x = points * f.curvature_axis;
+  const double x0 = f.sample.dot(f.curvature_axis);
   for (Eigen::Index i = 0; i < points.rows(); ++i)
-    if (std::abs((points.row(i).transpose() - f.sample).dot(f.curvature_axis)) < x_reach) keep.push_back(i);
+    if (std::abs(x[i] - x0) < x_reach) keep.push_back(i);
   slab.q.resize(Eigen::Index(keep.size()), 3);
-  for (size_t k = 0; k < keep.size(); ++k) slab.q.row(Eigen::Index(k)) = points.row(keep[k]) - f.sample.transpose();
+  for (int c = 0; c < 3; ++c)
+    for (size_t k = 0; k < keep.size(); ++k) slab.q(Eigen::Index(k), c) = points(keep[k], c) - f.sample[c];
   slab.index = std::move(keep);
   return slab;
 }
