@@ -210,17 +210,31 @@ TEST(Gpd, AntipodalScoreKnownAnswers) {
   EXPECT_EQ(FindContactSides(p, n, -0.02, 0.02, 0.025).count[1], 2);
 }
 
+// The WorkError thrown by `run`, or an empty message when it throws none.
+template <class F>
+std::string WorkErrorOf(F run) {
+  try {
+    run();
+  } catch (const WorkError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(Gpd, TooFewPointsOrNoCandidateIsAWorkError) {
   const GripperModel gripper = Robotiq();
-  EXPECT_THROW(GpdCandidates(Eigen::MatrixX3d(0, 3), gripper, GpdOptions{}, 1), WorkError);
+  const std::string empty = WorkErrorOf([&] { GpdCandidates(Eigen::MatrixX3d(0, 3), gripper, GpdOptions{}, 1); });
+  EXPECT_NE(empty.find("has 0 points, fewer than 10"), std::string::npos) << empty;
   Eigen::MatrixX3d five(5, 3);
   for (int i = 0; i < 5; ++i) five.row(i) << 0.001 * i, -0.002 * i, 0.5 + 0.001 * i * i;
-  EXPECT_THROW(GpdCandidates(five, gripper, GpdOptions{}, 1), WorkError);
+  const std::string few = WorkErrorOf([&] { GpdCandidates(five, gripper, GpdOptions{}, 1); });
+  EXPECT_NE(few.find("has 5 points"), std::string::npos) << few;
   // Fingertips asked to reach farther past the sample than the fingers are long: no hand survives.
   const BoxScene s = MakeBoxScene(30);
   GpdOptions deep;
   deep.min_depth_m = gripper.pad_length_m + gripper.finger_length_m + 0.001;
-  EXPECT_THROW(GpdCandidates(s.visible_cam, gripper, deep, 1, s.up_cam), WorkError);
+  const std::string none = WorkErrorOf([&] { GpdCandidates(s.visible_cam, gripper, deep, 1, s.up_cam); });
+  EXPECT_NE(none.find("no collision-free hand"), std::string::npos) << none;
   deep.min_depth_m = 0.02;
   EXPECT_NO_THROW(GpdCandidates(s.visible_cam, gripper, deep, 1, s.up_cam));
 }
