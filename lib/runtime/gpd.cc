@@ -271,7 +271,8 @@ std::optional<double> LastFreeStep(double limit, const GpdOptions& o, double max
 struct Closing {
   int points = 0;  ///< points between the fingers
   double y_min = kInfinity, y_max = -kInfinity;
-  std::vector<Eigen::Index> pads;  ///< rows of HandPoints between the pads
+  std::vector<Eigen::Index> fingers;  ///< rows of HandPoints between the fingers
+  std::vector<Eigen::Index> pads;     ///< rows of HandPoints between the pads
 };
 
 Closing ClosingRegion(const HandPoints& hp, const HandGeometry& h, double y_offset, double t) {
@@ -280,6 +281,7 @@ Closing ClosingRegion(const HandPoints& hp, const HandGeometry& h, double y_offs
     const double x = hp.q(i, 0), y = hp.q(i, 1) - y_offset, z = hp.q(i, 2) - t + h.tip_z;
     if (std::abs(x) >= h.pad_half_x || std::abs(y) >= h.inner_half_y || z <= h.palm_front_z || z >= h.tip_z) continue;
     ++c.points;
+    c.fingers.push_back(i);
     c.y_min = std::min(c.y_min, y);
     c.y_max = std::max(c.y_max, y);
     if (std::abs(z) < h.pad_half_z) c.pads.push_back(i);
@@ -315,6 +317,17 @@ std::optional<double> PushHand(const HandPoints& hp, const HandPoints& shadow, c
   return t;
 }
 
+/// The contacts (FindContactSides) among `rows` of `hp`, with the tool origin at `o_hand`.
+ContactSides ToolContacts(const HandPoints& hp, const Eigen::Matrix3d& R, const SearchContext& s,
+                          const Eigen::Vector3d& o_hand, const std::vector<Eigen::Index>& rows, const Closing& c) {
+  Eigen::MatrixX3d p_tool(rows.size(), 3), n_tool(rows.size(), 3);
+  for (size_t k = 0; k < rows.size(); ++k) {
+    p_tool.row(k) = hp.q.row(rows[k]) - o_hand.transpose();
+    n_tool.row(k) = (R.transpose() * s.normals.row(hp.index[rows[k]]).transpose()).transpose();
+  }
+  return FindContactSides(p_tool, n_tool, c.y_min, c.y_max, s.o.contact_band_m);
+}
+
 /// One hand of GPD's search: push, centre between the outermost points, push again, test and score.
 /// `hp` and `shadow` hold the cloud and its shadow in the hand's coordinates. `collision_free` counts
 /// hands whose first push succeeds.
@@ -332,16 +345,13 @@ std::optional<GpdCandidate> EvaluateHand(const LocalFrame& f, const HandPoints& 
   if (!FitsStroke(c, s.gripper, s.o) || int(c.pads.size()) < s.o.min_points_between) return std::nullopt;
   if (std::max(-c.y_min, c.y_max) > 0.5 * s.h.open_m - s.o.width_clearance_m) return std::nullopt;
 
-  Eigen::MatrixX3d p_tool(c.pads.size(), 3), n_tool(c.pads.size(), 3);
   const Eigen::Vector3d o_hand(0, y_offset, *t - s.h.tip_z);  // tool origin in hand coordinates
-  for (size_t k = 0; k < c.pads.size(); ++k) {
-    const Eigen::Index i = c.pads[k];
-    p_tool.row(k) = hp.q.row(i) - o_hand.transpose();
-    n_tool.row(k) = (R.transpose() * s.normals.row(hp.index[i]).transpose()).transpose();
-  }
-  const ContactSides sides = FindContactSides(p_tool, n_tool, c.y_min, c.y_max, s.o.contact_band_m);
+  // A jaw is behind a visible surface when that side's outermost points face the other jaw; the
+  // score counts the contacts between the pads.
+  const ContactSides outermost = ToolContacts(hp, R, s, o_hand, c.fingers, c);
   for (int side : {0, 1})
-    if (sides.count[side] > 0 && sides.alignment[side] < s.o.min_contact_alignment) return std::nullopt;
+    if (outermost.count[side] > 0 && outermost.alignment[side] < s.o.min_contact_alignment) return std::nullopt;
+  const ContactSides sides = ToolContacts(hp, R, s, o_hand, c.pads, c);
   GpdCandidate cand;
   cand.T_cam_grasp.linear() = R;
   cand.T_cam_grasp.translation() = f.sample + R * o_hand;

@@ -20,8 +20,9 @@
 //     z) must hold the object's extent in the closing direction within the stroke; the hand moves
 //     along the closing axis to centre between the outermost points there, and is pushed again;
 //  6. it is kept when at least `min_points_between` points lie between the pads (the pads' extent in
-//     x and z) and no side's contacts face the other pad (that pad would be inside the object), and
-//     scored by the antipodal measure (AntipodalScore below); candidates are sorted best first.
+//     x and z) and neither side's outermost points face the other jaw (that jaw would be inside the
+//     object), and scored by the antipodal measure of the contacts between the pads (AntipodalScore
+//     below); candidates are sorted best first.
 //
 // Departures from GPD, all because a single view must stand in for its classifier: GPD computes the
 // shadow only for the classifier's images, here it is an obstacle (without it, hands put a jaw inside
@@ -62,9 +63,10 @@ struct GpdOptions {
   double friction_cone_deg = 20.0;
   /// Points within this of the outermost point on each side count as that side's contacts (m), > 0.
   double contact_band_m = 0.003;
-  /// A hand is rejected when a side's contacts have an alignment (ContactSides) below this, in [-1, 1]:
-  /// their surface faces the other pad, so this pad would be behind it, inside the object (a visible
-  /// face seen between the jaws with its far side hidden). -1 disables.
+  /// A hand is rejected when, on a side, the outermost points between the fingers (within
+  /// `contact_band_m`) have an alignment (ContactSides) below this, in [-1, 1]: their surface faces the
+  /// other jaw, so this jaw would be behind it, inside the object (a visible face seen between the
+  /// jaws with its far side hidden). -1 disables.
   double min_contact_alignment = -0.5;
   /// The gripper boxes are grown by this when tested against cloud points and the table (m), >= 0.
   double collision_margin_m = 0.002;

@@ -179,6 +179,51 @@ TEST(Gpd, TableNormalRejectsHandsFromBelow) {
   EXPECT_GT(free.candidates.size(), with_table.candidates.size());
 }
 
+// On a short box, hands from above stop with the fingertips just above the table instead of being
+// rejected: no hand comes closer to the table than `table_clearance_m`, and the deepest ones stop
+// within a push step of it (others stop earlier, on the occluded space beyond the box).
+TEST(Gpd, HandsFromAboveStopAtTheTable) {
+  const Eigen::Vector3d size(0.06, 0.04, 0.03);
+  const TriMesh box = BoxObjectMesh(size);
+  const SyntheticView v = RenderSyntheticView(box, SampleMeshSurface(box, 100000, 3), 45, 30, 0.0005, 1);
+  const GripperModel gripper = Robotiq();
+  const GpdOptions o;
+  const GpdResult r = GpdCandidates(VisibleCloud(v.image), gripper, o, 7, v.T_cam_table.linear().col(2));
+  int from_above = 0;
+  double deepest = 1e9;
+  for (const GpdCandidate& c : r.candidates) {
+    const Eigen::Isometry3d T_obj_grasp = v.T_cam_obj.inverse() * c.T_cam_grasp;
+    if (T_obj_grasp.linear()(2, 2) > -0.995) continue;  // within 6 deg of straight down
+    ++from_above;
+    const double lowest = LowestGripperHeight(T_obj_grasp, gripper, gripper.stroke_max_m);
+    EXPECT_GT(lowest, o.table_clearance_m - 0.002);
+    deepest = std::min(deepest, lowest);
+  }
+  EXPECT_GT(from_above, 0);
+  EXPECT_LT(deepest, o.table_clearance_m + o.push_step_m);
+}
+
+// A lone visible sheet (its far side hidden) with the shadow off: a hand closing across the sheet
+// would put its far pad behind the surface, where the object may be; the inward-contact test rejects
+// every hand whose closing axis lies within 60 deg of the sheet's normal, and only it does.
+TEST(Gpd, InwardContactsRejectHandsWithAPadBehindTheSurface) {
+  Eigen::MatrixX3d sheet(31 * 31, 3);
+  for (int i = 0; i < 31; ++i)
+    for (int j = 0; j < 31; ++j) sheet.row(31 * i + j) << -0.03 + 0.002 * i, -0.03 + 0.002 * j, 0.5;
+  GpdOptions o;
+  o.shadow_length_m = 0;
+  o.samples = 200;
+  auto min_angle_to_normal = [&](const GpdOptions& options) {
+    double min_deg = 90;
+    for (const GpdCandidate& c : GpdCandidates(sheet, Robotiq(), options, 3).candidates)
+      min_deg = std::min(min_deg, std::acos(std::abs(c.T_cam_grasp.linear()(2, 1))) * 180 / M_PI);
+    return min_deg;
+  };
+  EXPECT_GE(min_angle_to_normal(o), 60.0 - 1e-6);
+  o.min_contact_alignment = -1;
+  EXPECT_LT(min_angle_to_normal(o), 30.0);
+}
+
 TEST(Gpd, AntipodalScoreKnownAnswers) {
   // Two contacts 4 cm apart, one on each side, and a point in the middle (not a contact).
   Eigen::MatrixX3d p(3, 3), n(3, 3);
