@@ -181,13 +181,15 @@ TEST(Gpd, TableNormalRejectsHandsFromBelow) {
 
 // On a short box, hands from above stop with the fingertips just above the table instead of being
 // rejected: no hand comes closer to the table than `table_clearance_m`, and the deepest ones stop
-// within a push step of it (others stop earlier, on the occluded space beyond the box).
+// within a push step of it. The shadow is off: it reaches under the table plane behind the box and
+// would stop some hands there too.
 TEST(Gpd, HandsFromAboveStopAtTheTable) {
   const Eigen::Vector3d size(0.06, 0.04, 0.03);
   const TriMesh box = BoxObjectMesh(size);
   const SyntheticView v = RenderSyntheticView(box, SampleMeshSurface(box, 100000, 3), 45, 30, 0.0005, 1);
   const GripperModel gripper = Robotiq();
-  const GpdOptions o;
+  GpdOptions o;
+  o.shadow_length_m = 0;
   const GpdResult r = GpdCandidates(VisibleCloud(v.image), gripper, o, 7, v.T_cam_table.linear().col(2));
   int from_above = 0;
   double deepest = 1e9;
