@@ -126,6 +126,7 @@ struct PhysicsTrial {
   Eigen::Isometry3d T_obj_grasp;
   size_t row = 0;
   TrialResult result;
+  bool no_grasp = false;  ///< the system proposed nothing: a failure without a simulation
 };
 
 // Table III's row names, as the paper writes them.
@@ -274,14 +275,30 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
         InferOptions io = o.infer;
         io.proposal = p;
         io.refine = r;
-        const InferResult res = RunInfer(in, io);
+        const std::string key = p + " + " + r;
+        InferResult res;
+        try {
+          res = RunInfer(in, io);
+        } catch (const WorkError& e) {
+          // A system that finds no grasp on this view (GPD with no surviving hand) fails the trial.
+          if (!acc.count(key)) keys.push_back(key);
+          acc[key];
+          rows.push_back({{"id", s.value("id", "")}, {"object", s.value("object", "")}, {"proposal", p}, {"refine", r},
+                          {"success", false}, {"failure", "no_grasp"}, {"error", e.what()}});
+          if (o.physics) {
+            PhysicsTrial tr{key, s.value("object", ""), object, Eigen::Isometry3d::Identity(), rows.size() - 1, {}};
+            tr.no_grasp = true;
+            tr.result.reason = "no_grasp";
+            trials.push_back(tr);
+          }
+          continue;
+        }
         const auto& L = *in.T_cam_grasp_label;
         const double t = (res.T_cam_grasp.translation() - L.translation()).norm();
         // A parallel-jaw grasp is the same grasp turned half way about its approach axis.
         const double deg = std::min(RotationAngle(res.T_cam_grasp.linear(), L.linear()),
                                     RotationAngle(res.T_cam_grasp.linear() * RotZ(M_PI).linear(), L.linear())) *
                            180 / M_PI;
-        const std::string key = p + " + " + r;
         if (!acc.count(key)) keys.push_back(key);
         Acc& a = acc[key];
         a.t.push_back(t);
@@ -308,6 +325,7 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
   std::atomic<size_t> simulated{0};
   ParallelFor(trials.size(), threads, [&](size_t i) {
     PhysicsTrial& tr = trials[i];
+    if (tr.no_grasp) return;
     tr.result = SimulateGrasp(sim_objects[tr.sim_object], tr.T_obj_grasp, shared.gripper, o.sim, shared.seed, i);
     Report(progress, ++simulated, trials.size(), "physics");
   });

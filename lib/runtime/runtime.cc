@@ -12,7 +12,7 @@
 namespace gf {
 
 void InferOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("proposal", &proposal, "grasp proposal: gpnet, naive, library or file");
+  v->Visit("proposal", &proposal, "grasp proposal: gpnet, naive, library, file or gpd (GPD candidates, geometric ranking)");
   v->Visit("refine", &refine, "refinement: none, visible, srnet, library or srnet+orient");
   v->Visit("srnet_points", &srnet_points, "unit-sphere points through SRNet's mapping MLP, >= 10");
   v->Visit("pregrasp_m", &pregrasp_m, "pre-grasp distance back along the approach axis (m), >= 0");
@@ -24,11 +24,12 @@ void InferOptions::Serialize(OptionsVisitor* v) {
   v->Visit("srnet_with_visible", &srnet_with_visible, "srnet refinements snap onto the aligned reconstruction together with the visible cloud");
   v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
   v->Visit("snap", &snap, "snapping refinement");
+  v->Visit("gpd", &gpd, "proposal gpd: GPD's geometric candidate stage");
 }
 
 std::string InferOptions::Check() const {
-  if (proposal != "gpnet" && proposal != "naive" && proposal != "library" && proposal != "file")
-    return "proposal must be gpnet, naive, library or file";
+  if (proposal != "gpnet" && proposal != "naive" && proposal != "library" && proposal != "file" && proposal != "gpd")
+    return "proposal must be gpnet, naive, library, file or gpd";
   if (refine != "none" && refine != "visible" && refine != "srnet" && refine != "library" && refine != "srnet+orient")
     return "refine must be none, visible, srnet, library or srnet+orient";
   if (srnet_points < 10 || library_points < 10) return "srnet_points and library_points must be >= 10";
@@ -37,6 +38,7 @@ std::string InferOptions::Check() const {
   if (visible_stride < 1) return "visible_stride must be >= 1";
   if (library_pose != "truth" && library_pose != "registered") return "library_pose must be truth or registered";
   if (auto why = align.Check(); !why.empty()) return why;
+  if (auto why = gpd.Check(); !why.empty()) return why;
   return snap.Check();
 }
 
@@ -145,6 +147,10 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
     r.T_cam_proposal = time("naive", [&] {
       return NaiveProposal(base, *in.T_cam_table, o.naive_height_m, o.naive_offset_m, in.seed);
     });
+  } else if (o.proposal == "gpd") {
+    std::optional<Eigen::Vector3d> up_cam;
+    if (in.T_cam_table) up_cam = in.T_cam_table->linear().col(2);
+    r.T_cam_proposal = time("gpd", [&] { return GpdCandidates(visible, in.gripper, o.gpd, in.seed, up_cam); }).candidates.front().T_cam_grasp;
   } else if (o.proposal == "library") {
     if (!in.T_obj_exemplar) throw UsageError("proposal library needs the object's exemplar (--exemplar)");
     need_library();

@@ -13,13 +13,16 @@
 #include "core/options.h"
 #include "gripper/gripper.h"
 #include "runtime/align.h"
+#include "runtime/gpd.h"
 #include "runtime/refine.h"
 #include "runtime/weights.h"
 
 namespace gf {
 
 struct InferOptions {
-  std::string proposal = "gpnet";  ///< gpnet | naive | library | file
+  /// gpnet | naive | library | file | gpd (GPD's geometric candidate stage on the visible cloud, the
+  /// best-ranked hand: "GPD candidates, geometric ranking"; its learned classifier is not available)
+  std::string proposal = "gpnet";
   std::string refine = "srnet";    ///< none | visible | srnet | library | srnet+orient
   int srnet_points = 2048;         ///< unit-sphere points fed to the HOF mapping MLP, >= 10
   double pregrasp_m = 0.20;        ///< pre-grasp distance back along the approach axis (m), >= 0
@@ -36,6 +39,7 @@ struct InferOptions {
   bool srnet_with_visible = true;
   AlignOptions align;
   SnapOptions snap;
+  GpdOptions gpd;
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;
