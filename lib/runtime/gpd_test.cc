@@ -122,11 +122,12 @@ TEST(Gpd, BestCandidatesOnABoxAreCollisionFreeAntipodalAndHoldTheBox) {
   }
 }
 
-// Face-on, the camera sees no face whose normal is a feasible closing axis with the far jaw in observed
-// space: the ranking has no antipodal evidence, yet the best candidates still avoid the hidden box.
-TEST(Gpd, FaceOnViewCandidatesAvoidTheHiddenBox) {
+// From every side, the best candidates avoid the hidden part of the box. Face-on (turntable 0, 90, ...)
+// the camera sees no face whose normal is a feasible closing axis with the far jaw in observed space:
+// the ranking has no antipodal evidence there, yet the candidates must stay out of the box.
+TEST(Gpd, BestCandidatesAvoidTheHiddenBoxFromEverySide) {
   const GripperModel gripper = Robotiq();
-  for (double turntable : {0.0, 90.0}) {
+  for (double turntable = 0; turntable < 360; turntable += 30) {
     SCOPED_TRACE("turntable " + std::to_string(turntable));
     const BoxScene s = MakeBoxScene(turntable);
     const GpdResult r = GpdCandidates(s.visible_cam, gripper, GpdOptions{}, 7, s.up_cam);
