@@ -29,8 +29,6 @@ void GpdOptions::Serialize(OptionsVisitor* v) {
   v->Visit("width_clearance_m", &width_clearance_m, "free space on each side of the object within the stroke (m), >= 0");
   v->Visit("shadow_length_m", &shadow_length_m, "occluded space behind each visible point that hands must not enter (m), >= 0; 0 off");
   v->Visit("shadow_voxel_m", &shadow_voxel_m, "voxel edge of the cloud casting the shadow and spacing of its points (m), > 0");
-  v->Visit("max_view_angle_deg", &max_view_angle_deg,
-           "largest angle between the approach and the camera ray through the sample (deg), in [0, 180]");
   v->Visit("max_upward_approach_deg", &max_upward_approach_deg,
            "with the table normal: largest upward tilt of the approach from the table plane (deg), in [-90, 90]");
   v->Visit("table_clearance_m", &table_clearance_m,
@@ -52,7 +50,6 @@ std::string GpdOptions::Check() const {
   if (!(width_clearance_m >= 0)) return "gpd.width_clearance_m must be >= 0";
   if (!(shadow_length_m >= 0)) return "gpd.shadow_length_m must be >= 0";
   if (!(shadow_voxel_m > 0)) return "gpd.shadow_voxel_m must be > 0";
-  if (!(max_view_angle_deg >= 0 && max_view_angle_deg <= 180)) return "gpd.max_view_angle_deg must be in [0, 180]";
   if (!(max_upward_approach_deg >= -90 && max_upward_approach_deg <= 90))
     return "gpd.max_upward_approach_deg must be in [-90, 90]";
   if (!(table_clearance_m >= 0)) return "gpd.table_clearance_m must be >= 0";
@@ -396,7 +393,6 @@ GpdResult GpdCandidates(const Eigen::MatrixX3d& visible_cam, const GripperModel&
     table_height = (visible_cam * *up).minCoeff();
   }
   const double max_up = std::sin(o.max_upward_approach_deg * M_PI / 180);
-  const double min_view_cos = std::cos(o.max_view_angle_deg * M_PI / 180) - 1e-12;
 
   Rng rng(seed, {HashString("gpd")});
   GpdResult result;
@@ -404,7 +400,6 @@ GpdResult GpdCandidates(const Eigen::MatrixX3d& visible_cam, const GripperModel&
     ++result.sampled;
     const LocalFrame f = EstimateLocalFrame(visible_cam, normals, i, o.neighbour_radius_m);
     // The slab is rotated into each hand's coordinates; x (the curvature axis) is shared by all.
-    const Eigen::Vector3d ray = f.sample.normalized();
     const HandPoints slab = SlabAround(visible_cam, f, h.x_reach);
     const HandPoints shadow_slab = SlabAround(shadow, f, h.x_reach);
     SearchContext s{normals, gripper, o, h, up, up ? up->dot(f.sample) - table_height : 0.0};
@@ -413,8 +408,7 @@ GpdResult GpdCandidates(const Eigen::MatrixX3d& visible_cam, const GripperModel&
     for (int k = 0; k < o.hand_orientations; ++k) {
       ++result.hands;
       const Eigen::Matrix3d R = HandAxes(f, (-90.0 + 180.0 * k / o.hand_orientations) * M_PI / 180);
-      if (R.col(2).dot(ray) < min_view_cos) continue;  // coming from the camera's far side
-      if (up && up->dot(R.col(2)) > max_up) continue;    // approaching from below the table
+      if (up && up->dot(R.col(2)) > max_up) continue;  // approaching from below the table
       hp.q.noalias() = slab.q * R;
       hp_shadow.q.noalias() = shadow_slab.q * R;
       if (auto cand = EvaluateHand(f, hp, hp_shadow, R, s, &result.collision_free)) result.candidates.push_back(*cand);

@@ -10,7 +10,7 @@
 //     camera), of the smallest the curvature axis, and binormal = curvature axis x normal;
 //  3. `hand_orientations` hands rotated about the curvature axis by angles in [-90, 90) deg, approaching
 //     against the normal: tool z = R(-normal), tool y (closing) = R(binormal), tool x = curvature axis;
-//     hands coming from the camera's far side (`max_view_angle_deg`) or from below the table are dropped;
+//     hands approaching from below the table are dropped;
 //  4. each hand, jaws fully open (the stroke's maximum), is pushed forward along its approach from
 //     outside the cloud in `push_step_m` steps until a finger, pad or palm would hit a cloud point, the
 //     occluded space behind the cloud (a "shadow": points along the camera rays behind the visible
@@ -26,10 +26,9 @@
 //
 // Departures from GPD, all because a single view must stand in for its classifier: GPD computes the
 // shadow only for the classifier's images, here it is an obstacle (without it, hands put a jaw inside
-// the hidden part of the object); GPD's approach-direction filter is used with the camera ray as the
-// direction; the inward-contact test of step 6 is this project's. In a view that shows no face whose
-// normal is a feasible closing axis (a box seen face-on), the best score is near 0: the geometric
-// ranking has no antipodal evidence there, where GPD's classifier would judge.
+// the hidden part of the object); the inward-contact test of step 6 is this project's. In a view that
+// shows no face whose normal is a feasible closing axis (a box seen face-on), the best score is near
+// 0: the geometric ranking has no antipodal evidence there, where GPD's classifier would judge.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -77,10 +76,6 @@ struct GpdOptions {
   double shadow_length_m = 0.08;
   /// Voxel edge of the cloud from which the shadow is cast, and spacing of the shadow's points (m), > 0.
   double shadow_voxel_m = 0.004;
-  /// Hands whose approach makes more than this angle with the camera's ray through the sample are
-  /// rejected (deg), in [0, 180]: 90 keeps hands that come from the camera's side (the observed
-  /// space), 180 keeps all. GPD's approach-direction filter, with the viewing ray as the direction.
-  double max_view_angle_deg = 90.0;
   /// With `up_cam`: hands whose approach points upward by more than this from the table plane are
   /// rejected (deg), in [-90, 90]; 0 allows horizontal and downward approaches only.
   double max_upward_approach_deg = 5.0;

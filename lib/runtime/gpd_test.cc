@@ -304,7 +304,7 @@ TEST(Gpd, DefaultOptionsAreValidAndBadValuesRejected) {
   EXPECT_NE(bad([](GpdOptions* o) { o->max_upward_approach_deg = 91; }), "");
   // Every field is serialised once, and YAML sets it strictly.
   const auto info = DescribeOptions(GpdOptions{});
-  EXPECT_EQ(info.size(), 17u);
+  EXPECT_EQ(info.size(), 16u);
   GpdOptions from_yaml;
   ReadOptionsYamlText("samples: 40\nshadow_length_m: 0\nfriction_cone_deg: 15\n", "test", &from_yaml);
   EXPECT_EQ(from_yaml.samples, 40);
