@@ -105,6 +105,10 @@ TEST(Gpd, BestCandidatesOnABoxAreCollisionFreeAntipodalAndHoldTheBox) {
     EXPECT_GE(r.collision_free, int(r.candidates.size()));
     ASSERT_GE(r.candidates.size(), 3u);
     for (size_t k = 1; k < r.candidates.size(); ++k) EXPECT_GE(r.candidates[k - 1].score, r.candidates[k].score);
+    for (const GpdCandidate& c : r.candidates) {
+      EXPECT_GE(c.points_between, GpdOptions{}.min_points_between);
+      EXPECT_LE(c.width_m + 2 * GpdOptions{}.width_clearance_m, gripper.stroke_max_m);
+    }
     // A single view shows one face of an antipodal pair: the best score is about one side's strength.
     EXPECT_GT(r.candidates[0].score, 0.6);
     EXPECT_LE(r.candidates[0].score, 1.0 + 1e-9);
