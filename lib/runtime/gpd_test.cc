@@ -161,6 +161,17 @@ TEST(Gpd, DeterministicForASeed) {
                other.candidates[0].T_cam_grasp.matrix() == a.candidates[0].T_cam_grasp.matrix());
 }
 
+// `min_points_between` keeps only hands with that many cloud points between the pads.
+TEST(Gpd, MinPointsBetweenThePadsFiltersHands) {
+  const BoxScene s = MakeBoxScene(30);
+  GpdOptions o;
+  const size_t all = GpdCandidates(s.visible_cam, Robotiq(), o, 7, s.up_cam).candidates.size();
+  o.min_points_between = 400;
+  const GpdResult dense = GpdCandidates(s.visible_cam, Robotiq(), o, 7, s.up_cam);
+  EXPECT_LT(dense.candidates.size(), all);
+  for (const GpdCandidate& c : dense.candidates) EXPECT_GE(c.points_between, 400);
+}
+
 // Hands approaching from below the table are rejected when the table normal is known, and no hand
 // reaches below the table plane through the cloud's lowest point.
 TEST(Gpd, TableNormalRejectsHandsFromBelow) {
