@@ -111,8 +111,9 @@ struct GpdResult {
 GpdResult GpdCandidates(const Eigen::MatrixX3d& visible_cam, const GripperModel& gripper, const GpdOptions& options,
                         uint64_t seed, const std::optional<Eigen::Vector3d>& up_cam = std::nullopt);
 
-/// The contacts of a hand on each side (tool frame: +y closing): the cloud points between the pads
-/// within a band of the outermost points between the fingers on that side.
+/// The contacts of a hand on each side (tool frame: +y closing): the given cloud points (those between
+/// the pads for the score, between the fingers for the inward-contact test) within a band of the
+/// outermost points between the fingers on that side.
 struct ContactSides {
   int count[2] = {0, 0};  ///< contacts touched by the pad at -y (side 0) and at +y (side 1)
   /// Per side, the unit mean of the contacts' normals dotted with d, the direction from the jaws'
@@ -121,7 +122,7 @@ struct ContactSides {
   double alignment[2] = {0, 0};
 };
 
-/// The contacts of `points_tool` (n x 3, the cloud points between the pads, tool frame) with unit
+/// The contacts of `points_tool` (n x 3, cloud points between the jaws, tool frame) with unit
 /// `normals_tool` (n x 3, pointing out of the object): points within `band_m` of `y_min` (side 0) or
 /// of `y_max` (side 1), the outermost points between the fingers along y.
 ContactSides FindContactSides(const Eigen::MatrixX3d& points_tool, const Eigen::MatrixX3d& normals_tool, double y_min,
