@@ -105,6 +105,10 @@ TEST(Gpd, BestCandidatesOnABoxAreCollisionFreeAntipodalAndHoldTheBox) {
     EXPECT_GE(r.collision_free, int(r.candidates.size()));
     ASSERT_GE(r.candidates.size(), 3u);
     for (size_t k = 1; k < r.candidates.size(); ++k) EXPECT_GE(r.candidates[k - 1].score, r.candidates[k].score);
+    for (const GpdCandidate& c : r.candidates) {
+      EXPECT_GE(c.points_between, GpdOptions{}.min_points_between);
+      EXPECT_LE(c.width_m + 2 * GpdOptions{}.width_clearance_m, gripper.stroke_max_m);
+    }
     // A single view shows one face of an antipodal pair: the best score is about one side's strength.
     EXPECT_GT(r.candidates[0].score, 0.6);
     EXPECT_LE(r.candidates[0].score, 1.0 + 1e-9);
@@ -122,11 +126,12 @@ TEST(Gpd, BestCandidatesOnABoxAreCollisionFreeAntipodalAndHoldTheBox) {
   }
 }
 
-// Face-on, the camera sees no face whose normal is a feasible closing axis with the far jaw in observed
-// space: the ranking has no antipodal evidence, yet the best candidates still avoid the hidden box.
-TEST(Gpd, FaceOnViewCandidatesAvoidTheHiddenBox) {
+// From every side, the best candidates avoid the hidden part of the box. Face-on (turntable 0, 90, ...)
+// the camera sees no face whose normal is a feasible closing axis with the far jaw in observed space:
+// the ranking has no antipodal evidence there, yet the candidates must stay out of the box.
+TEST(Gpd, BestCandidatesAvoidTheHiddenBoxFromEverySide) {
   const GripperModel gripper = Robotiq();
-  for (double turntable : {0.0, 90.0}) {
+  for (double turntable = 0; turntable < 360; turntable += 30) {
     SCOPED_TRACE("turntable " + std::to_string(turntable));
     const BoxScene s = MakeBoxScene(turntable);
     const GpdResult r = GpdCandidates(s.visible_cam, gripper, GpdOptions{}, 7, s.up_cam);
@@ -154,6 +159,17 @@ TEST(Gpd, DeterministicForASeed) {
   }
   EXPECT_FALSE(other.candidates.size() == a.candidates.size() &&
                other.candidates[0].T_cam_grasp.matrix() == a.candidates[0].T_cam_grasp.matrix());
+}
+
+// `min_points_between` keeps only hands with that many cloud points between the pads.
+TEST(Gpd, MinPointsBetweenThePadsFiltersHands) {
+  const BoxScene s = MakeBoxScene(30);
+  GpdOptions o;
+  const size_t all = GpdCandidates(s.visible_cam, Robotiq(), o, 7, s.up_cam).candidates.size();
+  o.min_points_between = 400;
+  const GpdResult dense = GpdCandidates(s.visible_cam, Robotiq(), o, 7, s.up_cam);
+  EXPECT_LT(dense.candidates.size(), all);
+  for (const GpdCandidate& c : dense.candidates) EXPECT_GE(c.points_between, 400);
 }
 
 // Hands approaching from below the table are rejected when the table normal is known, and no hand
@@ -303,7 +319,7 @@ TEST(Gpd, DefaultOptionsAreValidAndBadValuesRejected) {
   EXPECT_NE(bad([](GpdOptions* o) { o->max_upward_approach_deg = 91; }), "");
   // Every field is serialised once, and YAML sets it strictly.
   const auto info = DescribeOptions(GpdOptions{});
-  EXPECT_EQ(info.size(), 17u);
+  EXPECT_EQ(info.size(), 16u);
   GpdOptions from_yaml;
   ReadOptionsYamlText("samples: 40\nshadow_length_m: 0\nfriction_cone_deg: 15\n", "test", &from_yaml);
   EXPECT_EQ(from_yaml.samples, 40);
