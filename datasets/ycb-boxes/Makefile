@@ -18,6 +18,9 @@ TEST_OBJECTS ?= sugar
 CATEGORY ?= box
 GRASP_COUNT ?= 50
 AUGMENT ?= 4
+# The capture rig (configs/rigs/): turntable_3x_d435 (216 views an object), or bigbird_5x_carmine, the
+# paper's protocol (BigBIRD's five cameras on a quarter arc, 3 deg steps: 600 views an object).
+RIG ?= turntable_3x_d435
 FLAGS = --seed $(SEED) --threads $(THREADS) --quiet
 GF = $(GRASPFORGE)
 # The object's published mass, from the objects stage's <name>.json.
@@ -37,7 +40,7 @@ $(OUT)/objects/%.ply: $(OUT)/objects/.done ;
 
 captures: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/capture.json)
 $(OUT)/%/capture/capture.json: $(OUT)/objects/%.ply
-	$(GF) render --mesh $< --out $(OUT)/$*/capture $(FLAGS)
+	$(GF) render --mesh $< --out $(OUT)/$*/capture --rig $(RIG) $(FLAGS)
 
 # segment rewrites capture.json in place (adding masks) and leaves segment.options.yaml beside it.
 segment: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/segment.options.yaml)
