@@ -1,6 +1,7 @@
 #include "runtime/runtime.h"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -59,6 +60,29 @@ namespace {
 
 Eigen::MatrixX3d Transformed(const Eigen::Isometry3d& T, const Eigen::MatrixX3d& p) {
   return ((T.linear() * p.transpose()).colwise() + T.translation()).transpose();
+}
+
+// The points of `cloud_cam` the camera could not have seen: behind the measured depth (more than
+// `margin_m`) or outside the image. A point in front of a depth reading lies in space the camera saw
+// empty, so a reconstruction's point there is wrong, whatever the mask says.
+Eigen::MatrixX3d HiddenPoints(const Eigen::MatrixX3d& cloud_cam, const RgbdImage& image, double margin_m) {
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < cloud_cam.rows(); ++i) {
+    const Eigen::Vector3d p = cloud_cam.row(i).transpose();
+    if (!(p.z() > 0)) continue;
+    const Eigen::Vector2d uv = image.camera.Project(p);
+    if (!image.camera.Contains(uv)) {
+      keep.push_back(i);
+      continue;
+    }
+    const int row = std::clamp(int(std::lround(uv.y())), 0, image.camera.height - 1);
+    const int col = std::clamp(int(std::lround(uv.x())), 0, image.camera.width - 1);
+    const uint16_t d = image.depth.at<uint16_t>(row, col);
+    if (d == 0 || p.z() >= d * image.depth_scale - margin_m) keep.push_back(i);
+  }
+  Eigen::MatrixX3d out(Eigen::Index(keep.size()), 3);
+  for (size_t k = 0; k < keep.size(); ++k) out.row(Eigen::Index(k)) = cloud_cam.row(keep[k]);
+  return out;
 }
 
 class StageTimer {
@@ -172,9 +196,9 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
     } else {  // srnet, srnet+orient
       if (o.srnet_with_visible) {
         // The measured points where the camera saw the object, the reconstruction where it did not.
-        const Eigen::MatrixX3d& recon = srnet_cloud();
-        r.reconstruction_cam.resize(recon.rows() + visible.rows(), 3);
-        r.reconstruction_cam << recon, visible;
+        const Eigen::MatrixX3d hidden = time("carve", [&] { return HiddenPoints(srnet_cloud(), in.image, o.align.free_space_margin_m); });
+        r.reconstruction_cam.resize(hidden.rows() + visible.rows(), 3);
+        r.reconstruction_cam << hidden, visible;
       } else {
         r.reconstruction_cam = srnet_cloud();
       }
