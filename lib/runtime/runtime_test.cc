@@ -341,6 +341,18 @@ TEST(Registration, SymmetriesAndVisibleFraction) {
     }
 }
 
+TEST(Evaluate, WilsonIntervals) {
+  // Known values (Wilson 1927; z = 1.96): 0/4 -> [0, 0.490], 4/4 -> [0.510, 1], 50/100 -> [0.404, 0.596].
+  const Rate none = WilsonRate(0, 4), all = WilsonRate(4, 4), half = WilsonRate(50, 100);
+  EXPECT_NEAR(none.lo, 0.0, 1e-12);
+  EXPECT_NEAR(none.hi, 0.4899, 1e-3);
+  EXPECT_NEAR(all.lo, 0.5101, 1e-3);
+  EXPECT_NEAR(all.hi, 1.0, 1e-12);
+  EXPECT_NEAR(half.lo, 0.4038, 1e-3);
+  EXPECT_NEAR(half.hi, 0.5962, 1e-3);
+  EXPECT_EQ(WilsonRate(0, 0).trials, 0);
+}
+
 // Evaluate on a small labels set written here (a standing box, four views): the exemplar executed in
 // physics lifts every time, the Naive proposal alone (20 cm above the table) never closes on anything,
 // and snapping it onto the visible cloud brings it down onto the box; trials are the same for any
@@ -398,6 +410,21 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   for (size_t i = 0; i < r1.report["results"].size(); ++i)
     EXPECT_EQ(r1.report["results"][i].at("success"), r2.report["results"][i].at("success")) << i;
   EXPECT_NE(r1.markdown.find("grasp success in physics"), std::string::npos);
+  // Table III: a row per system in the paper's order, a column per object, the total with its Wilson
+  // interval and the failure reasons; the chart beside it.
+  EXPECT_NE(r1.markdown.find("## Table III"), std::string::npos);
+  EXPECT_NE(r1.markdown.find("| system | box | total | failures |"), std::string::npos) << r1.markdown;
+  EXPECT_NE(r1.markdown.find("| Naive + None | 0 [0, 49] | 0 [0, 49] (0/4) | nothing_between_pads 4 |"), std::string::npos)
+      << r1.markdown;
+  const auto& table = r1.report.at("table3");
+  EXPECT_EQ(table.at("objects"), nlohmann::json::array({"box"}));
+  std::vector<std::string> systems;
+  for (const auto& row : table.at("rows")) systems.push_back(row.at("key"));
+  EXPECT_EQ(systems, (std::vector<std::string>{"naive + visible", "library + visible", "library + none", "naive + none"}));
+  EXPECT_EQ(table.at("rows")[2].at("system"), "Library (true pose, oracle) + None");
+  EXPECT_EQ(table.at("rows")[2].at("per_object").at("box").at("successes"), 4);
+  EXPECT_GT(r1.chart_png.size(), 1000u);
+  EXPECT_EQ(r1.chart_png.substr(1, 3), "PNG");
   // A sample without a mesh is an input error naming the manifest, unless physics is off.
   {
     std::ofstream(dir / "nomesh.jsonl") << [&] {
