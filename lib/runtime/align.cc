@@ -7,6 +7,7 @@
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/icp.h>
@@ -23,6 +24,14 @@
 #include "core/transform.h"
 
 namespace gf {
+namespace {
+// The library never prints (STYLE.md): PCL's ICP warns on stderr when a candidate finds too few
+// correspondences, which the candidate's score already accounts for.
+const bool kPclQuiet = [] {
+  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+  return true;
+}();
+}  // namespace
 
 void AlignOptions::Serialize(OptionsVisitor* v) {
   v->Visit("init", &init, "initial estimate: global (candidates scored by fit and visibility) or centroid (plain ICP)");

@@ -18,6 +18,7 @@ void SnapOptions::Serialize(OptionsVisitor* v) {
   v->Visit("region_slack_m", &region_slack_m, "widens the pads' region in x and z (m), >= 0");
   v->Visit("contact_band_m", &contact_band_m, "center: points this close to a side's extreme form its contact (m), > 0");
   v->Visit("contact_normal_min", &contact_normal_min, "center: a contact point's outward normal . pad direction, in [0, 1]");
+  v->Visit("edge_probe_m", &edge_probe_m, "center: an edge counts as a side when the camera saw empty space this far beyond it (m), > 0");
   v->Visit("min_width_m", &min_width_m, "center: contacts closer than this are one surface (m), >= 0");
   v->Visit("palm_clearance_m", &palm_clearance_m, "center: a grasp deeper than this short of the palm moves back (m), >= 0");
   v->Visit("orient_yaw_range_deg", &orient_yaw_range_deg, "srnet+orient: yaws in [-range, range] about the approach axis (deg), >= 0");
@@ -36,6 +37,7 @@ std::string SnapOptions::Check() const {
   if (!(contact_band_m > 0)) return "snap.contact_band_m must be > 0";
   if (!(contact_normal_min >= 0 && contact_normal_min <= 1)) return "snap.contact_normal_min must be in [0, 1]";
   if (!(min_width_m >= 0)) return "snap.min_width_m must be >= 0";
+  if (!(edge_probe_m > 0)) return "snap.edge_probe_m must be > 0";
   if (!(palm_clearance_m >= 0)) return "snap.palm_clearance_m must be >= 0";
   if (orient_yaw_steps < 1 || !(orient_yaw_range_deg >= 0) || !(orient_tilt_deg >= 0) || !(orient_change_penalty >= 0))
     return "snap.orient_* must be >= 0 (yaw steps >= 1)";
@@ -123,10 +125,34 @@ ToolSelection BetweenFingers(const Eigen::Isometry3d& T_tool_cam, const Eigen::M
                          Eigen::Vector3d(hx, gr.stroke_max_m / 2, gr.pad_length_m / 2 + o.region_slack_m));
 }
 
-// `edges`: a side's extreme may also be the edge of a face toward the palm (the top face of a box seen
-// from above, whose far edge lies over the hidden far side); otherwise only faces toward the pads count.
+// What confirms a side's extreme that is only the edge of a face toward the palm (a box's top face
+// seen from above, its far edge over the side the camera cannot see): the camera saw empty space just
+// beyond it. Without an image no edge counts.
+struct EdgeCheck {
+  const RgbdImage* image = nullptr;
+  Eigen::Isometry3d T_cam_tool = Eigen::Isometry3d::Identity();
+};
+
+// True when the camera saw no object at `p_tool` pushed `edge_probe_m` outward along the closing axis:
+// the ray through that point missed the object's mask, or met the object behind it.
+bool SeenEmptyBeyond(const EdgeCheck& e, const Eigen::Vector3d& p_tool, int side, const SnapOptions& o) {
+  const Eigen::Vector3d probe_cam = e.T_cam_tool * (p_tool + Eigen::Vector3d(0, side ? o.edge_probe_m : -o.edge_probe_m, 0));
+  const PinholeCamera& cam = e.image->camera;
+  const Eigen::Vector2d uv = cam.Project(probe_cam);
+  if (!(probe_cam.z() > 0) || !cam.Contains(uv)) return false;
+  const int row = std::clamp(int(std::lround(uv.y())), 0, cam.height - 1);
+  const int col = std::clamp(int(std::lround(uv.x())), 0, cam.width - 1);
+  // Outside the object's mask the ray missed the object altogether; inside it, the object was seen
+  // behind the probe.
+  if (e.image->mask.at<uint8_t>(row, col) < 128) return true;
+  const uint16_t d = e.image->depth.at<uint16_t>(row, col);
+  return d > 0 && d * e.image->depth_scale > probe_cam.z() + o.edge_probe_m;
+}
+
+// Each side's contact: the points within the band of its extreme whose normals face its pad, or,
+// with `edges`, the confirmed edge of a face toward the palm.
 Contacts FindContacts(const ToolSelection& region, const std::vector<Eigen::Vector3d>& n_tool, double pad_width_m,
-                      const SnapOptions& o, bool edges = false) {
+                      const SnapOptions& o, const EdgeCheck* edges = nullptr) {
   Contacts c;
   if (region.index.empty()) return c;
   double y_min = std::numeric_limits<double>::infinity(), y_max = -y_min;
@@ -136,29 +162,44 @@ Contacts FindContacts(const ToolSelection& region, const std::vector<Eigen::Vect
   }
   c.y_left = y_min;
   c.y_right = y_max;
-  double anti = 0;
-  const double inf = std::numeric_limits<double>::infinity();
-  double x_lo[2] = {inf, inf}, x_hi[2] = {-inf, -inf};
+  std::vector<size_t> face[2], edge[2];  // region entries
   for (size_t k = 0; k < region.index.size(); ++k) {
-    const double x = region.p_tool[k].x(), y = region.p_tool[k].y(), ny = n_tool[k].y();
-    // The left pad comes from -y: a surface it touches faces -y.
+    const double y = region.p_tool[k].y(), ny = n_tool[k].y();
     // A face toward the palm, not toward either pad (a face's blended normals at its edge face both).
-    const bool edge = edges && -n_tool[k].z() >= o.contact_normal_min && std::abs(ny) < o.contact_normal_min;
-    const bool left = y <= y_min + o.contact_band_m && (-ny >= o.contact_normal_min || edge);
-    const bool right = y >= y_max - o.contact_band_m && (ny >= o.contact_normal_min || edge);
+    const bool palm_facing = edges && -n_tool[k].z() >= o.contact_normal_min && std::abs(ny) < o.contact_normal_min;
+    // The left pad comes from -y: a surface it touches faces -y.
+    const bool at_side[2] = {y <= y_min + o.contact_band_m, y >= y_max - o.contact_band_m};
+    const bool facing[2] = {-ny >= o.contact_normal_min, ny >= o.contact_normal_min};
     for (int side = 0; side < 2; ++side) {
-      if (!(side ? right : left)) continue;
-      (side ? c.right : c.left).push_back(region.index[k]);
-      anti += std::abs(ny);
-      x_lo[side] = std::min(x_lo[side], x);
-      x_hi[side] = std::max(x_hi[side], x);
+      if (!at_side[side]) continue;
+      if (facing[side]) face[side].push_back(k);
+      else if (palm_facing) edge[side].push_back(k);
     }
   }
-  if (!c.left.empty() && !c.right.empty())
-    c.coverage = std::min(1.0, std::min(x_hi[0] - x_lo[0], x_hi[1] - x_lo[1]) / pad_width_m);
+  double anti = 0;
+  size_t used = 0;
+  double extent[2] = {0, 0};
+  for (int side = 0; side < 2; ++side) {
+    std::vector<size_t> pts = face[side];
+    if (int(pts.size()) < o.min_side_points && int(edge[side].size()) >= o.min_side_points && edges && edges->image) {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (size_t k : edge[side]) mean += region.p_tool[k] / double(edge[side].size());
+      if (SeenEmptyBeyond(*edges, mean, side, o)) pts.insert(pts.end(), edge[side].begin(), edge[side].end());
+    }
+    double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
+    for (size_t k : pts) {
+      (side ? c.right : c.left).push_back(region.index[k]);
+      anti += std::abs(n_tool[k].y());
+      x_lo = std::min(x_lo, region.p_tool[k].x());
+      x_hi = std::max(x_hi, region.p_tool[k].x());
+    }
+    used += pts.size();
+    extent[side] = pts.empty() ? 0 : x_hi - x_lo;
+  }
+  if (!c.left.empty() && !c.right.empty()) c.coverage = std::min(1.0, std::min(extent[0], extent[1]) / pad_width_m);
   c.observed = int(c.left.size()) >= o.min_side_points && int(c.right.size()) >= o.min_side_points &&
                y_max - y_min >= o.min_width_m;
-  if (!c.left.empty() || !c.right.empty()) c.antipodal = anti / double(c.left.size() + c.right.size());
+  if (used) c.antipodal = anti / double(used);
   return c;
 }
 
@@ -206,7 +247,7 @@ SnapResult SnapNearest(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX
 
 // Centring on observed contacts, then depth, then centring again in the region the depth step moved to.
 SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
-                      const SnapOptions& o, const NormalSource& normals) {
+                      const SnapOptions& o, const NormalSource& normals, const RgbdImage* image) {
   Eigen::Isometry3d T = T_cam_tool;
   bool centred = false, any_region = false;
   double width = 0;
@@ -215,7 +256,8 @@ SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3
     const ToolSelection region = BetweenFingers(T_tool_cam, cloud_cam, gr, o);
     if (region.index.empty()) continue;
     any_region = true;
-    const Contacts c = FindContacts(region, ToolNormals(region, cloud_cam, T_tool_cam, normals), gr.pad_width_m, o, true);
+    const EdgeCheck edge_check{image, T};
+    const Contacts c = FindContacts(region, ToolNormals(region, cloud_cam, T_tool_cam, normals), gr.pad_width_m, o, &edge_check);
     Eigen::Vector3d d_tool = Eigen::Vector3d::Zero();
     if (c.observed) {
       d_tool.y() = 0.5 * (c.y_left + c.y_right);
@@ -235,10 +277,10 @@ SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3
 }
 
 SnapResult Snap(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
-                const SnapOptions& o, const NormalSource& normals) {
+                const SnapOptions& o, const NormalSource& normals, const RgbdImage* image = nullptr) {
   if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
   if (o.method == "nearest") return SnapNearest(T_cam_tool, cloud_cam, gr);
-  return SnapCenter(T_cam_tool, cloud_cam, gr, o, normals);
+  return SnapCenter(T_cam_tool, cloud_cam, gr, o, normals, image);
 }
 
 // True when a point of `cloud_cam` lies inside a gripper box, the jaws `opening_m` apart.
@@ -281,12 +323,12 @@ Placement Assess(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& re
 }  // namespace
 
 SnapResult SnapGrasp(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gripper,
-                     const SnapOptions& o, const std::optional<Eigen::Vector3d>& viewpoint_cam) {
+                     const SnapOptions& o, const std::optional<Eigen::Vector3d>& viewpoint_cam, const RgbdImage* image) {
   if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
   NormalSource normals;
   normals.viewpoint_cam = viewpoint_cam;
   normals.centroid_cam = cloud_cam.colwise().mean().transpose();
-  return Snap(T_cam_grasp, cloud_cam, gripper, o, normals);
+  return Snap(T_cam_grasp, cloud_cam, gripper, o, normals, image);
 }
 
 SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& recon_cam,

@@ -9,8 +9,9 @@
 // `method = "center"` (beyond the paper) also moves by a translation only, in two named steps:
 //  1. Centre along the closing axis between the object's two sides, but only where both are observed:
 //     on each side, the outermost points between the fingers (the pads' width in x, the whole stroke in
-//     y, from the palm to the fingertips) whose surface normals face that pad, or face the palm (the
-//     edge of a top face, over a side the camera cannot see). A single camera rarely sees both faces a
+//     y, from the palm to the fingertips) whose surface normals face that pad, or face the palm where
+//     the camera saw empty space just beyond them (the edge of a top face, over a side the camera
+//     cannot see; at a grazing view such an "edge" is the near face's rim). A single camera rarely sees both faces a
 //     grasp closes on; centring on whatever is outermost pulled the grasp toward the camera and a pad
 //     into the object.
 //  2. Slide along the approach axis until the grasp point lies on the surface between the pads nearest
@@ -29,6 +30,7 @@
 
 #include "core/options.h"
 #include "gripper/gripper.h"
+#include "runtime/weights.h"  // RgbdImage
 
 namespace gf {
 
@@ -41,6 +43,9 @@ struct SnapOptions {
   double contact_band_m = 0.002;  ///< center: points this close to a side's extreme belong to its contact (m), > 0
   /// center: a contact point's outward normal must face its pad: n . (pad direction) >= this, in [0, 1].
   double contact_normal_min = 0.5;
+  /// center: a side that is only the edge of a face toward the palm counts when the camera saw empty
+  /// space this far beyond it (a depth reading behind the probe by as much) (m), > 0.
+  double edge_probe_m = 0.005;
   double min_width_m = 0.004;     ///< center: contacts closer than this are one surface, not two (m), >= 0
   /// center: a grasp whose surface lies closer than this to the palm's face moves back (m), >= 0.
   double palm_clearance_m = 0.005;
@@ -75,9 +80,12 @@ struct SnapResult {
 /// `viewpoint_cam`: where the cloud was seen from (the camera origin for a visible cloud), so that
 /// normals point outward; none for a whole-object cloud (normals away from its centroid).
 /// @throws WorkError for an empty cloud.
+/// `image`: the depth image the cloud's measured part came from; it confirms a side that is only the
+/// edge of a face toward the palm (without it such an edge never counts as a side).
 SnapResult SnapGrasp(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& cloud_cam,
                      const GripperModel& gripper, const SnapOptions& options,
-                     const std::optional<Eigen::Vector3d>& viewpoint_cam = std::nullopt);
+                     const std::optional<Eigen::Vector3d>& viewpoint_cam = std::nullopt,
+                     const RgbdImage* image = nullptr);
 
 /// srnet+orient (the paper's future work, made safe): snaps, then searches rotations about the approach
 /// axis and small tilts for a more antipodal placement of the pads on the reconstruction

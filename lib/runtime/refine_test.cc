@@ -99,9 +99,21 @@ TEST(Snap, HiddenFarSideDoesNotPullTheGraspOffTheObject) {
   const SyntheticView v = RenderSyntheticView(s.mesh, s.dense, 5, 90, 0.0005, 2);  // sees the -y face only
   const Eigen::MatrixX3d visible = VisibleCloud(v.image);
   const Eigen::Isometry3d T_cam_grasp = v.T_cam_obj * TopGrasp(g);
-  const SnapResult r = SnapGrasp(T_cam_grasp, visible, g, SnapOptions{}, Eigen::Vector3d::Zero());
+  const SnapResult r = SnapGrasp(T_cam_grasp, visible, g, SnapOptions{}, Eigen::Vector3d::Zero(), &v.image);
   EXPECT_EQ(r.how, "center depth");
   EXPECT_LE((r.T_cam_grasp.translation() - T_cam_grasp.translation()).norm(), 0.0015);
+  // Seen from 45 deg the far side is hidden too, but the top face's far edge stands over it, and the
+  // camera saw no object just beyond that edge: a grasp 12 mm off across the box is centred again.
+  const SyntheticView oblique = RenderSyntheticView(s.mesh, s.dense, 45, 90, 0.0005, 4);
+  const Eigen::Isometry3d T_oblique = oblique.T_cam_obj * TopGrasp(g);
+  const SnapResult e = SnapGrasp(T_oblique * Eigen::Translation3d(0, 0.012, 0), VisibleCloud(oblique.image), g,
+                                 SnapOptions{}, Eigen::Vector3d::Zero(), &oblique.image);
+  EXPECT_EQ(e.how, "center");
+  EXPECT_LE((e.T_cam_grasp.translation() - T_oblique.translation()).norm(), 0.0015);
+  // Without the image to confirm it, the edge is no side: the grasp stays off (depth only).
+  const SnapResult u = SnapGrasp(T_oblique * Eigen::Translation3d(0, 0.012, 0), VisibleCloud(oblique.image), g,
+                                 SnapOptions{}, Eigen::Vector3d::Zero());
+  EXPECT_EQ(u.how, "center depth");
   // Both contacts seen (from above): a grasp 12 mm off along the closing axis is centred again.
   const SyntheticView above = RenderSyntheticView(s.mesh, s.dense, 80, 90, 0.0005, 3);
   const Eigen::Isometry3d T_true = above.T_cam_obj * TopGrasp(g);

@@ -212,7 +212,10 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
       // The visible cloud was seen from the camera's origin: its normals face it.
       const std::optional<Eigen::Vector3d> viewpoint =
           o.refine == "visible" ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::Zero()) : std::nullopt;
-      r.snap = time("snap", [&] { return SnapGrasp(r.T_cam_proposal, r.reconstruction_cam, in.gripper, o.snap, viewpoint); });
+      const bool measured = o.refine == "visible" || refine_srnet;  // the cloud holds the image's points
+      r.snap = time("snap", [&] {
+        return SnapGrasp(r.T_cam_proposal, r.reconstruction_cam, in.gripper, o.snap, viewpoint, measured ? &in.image : nullptr);
+      });
     }
     r.T_cam_grasp = r.snap->T_cam_grasp;
   }

@@ -29,9 +29,10 @@ struct InferOptions {
   double naive_height_m = 0.20;    ///< Naive proposal height above the table (m)
   double naive_offset_m = 0.02;    ///< Naive proposal uniform offset in the table plane (m), >= 0
   int library_points = 4096;       ///< points sampled on the library mesh, >= 10
-  /// How the library mesh is placed: "truth" (the true pose when the input has it, else registered)
-  /// or "registered" (always registered to the visible cloud, as on a robot).
-  std::string library_pose = "truth";
+  /// How the library mesh is placed: "registered" (registered to the visible cloud, as on a robot, and
+  /// as the paper estimates the pose "based on the available point cloud") or "truth" (the true pose
+  /// when the input has it, else registered: an oracle, labelled so in evaluate's reports).
+  std::string library_pose = "registered";
   int visible_stride = 1;          ///< pixel stride of the visible cloud, >= 1
   /// srnet and srnet+orient snap onto the aligned reconstruction together with the visible cloud: the
   /// measured surface where the camera saw the object, the reconstruction only where it did not (the

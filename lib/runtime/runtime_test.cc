@@ -421,7 +421,7 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   std::vector<std::string> systems;
   for (const auto& row : table.at("rows")) systems.push_back(row.at("key"));
   EXPECT_EQ(systems, (std::vector<std::string>{"naive + visible", "library + visible", "library + none", "naive + none"}));
-  EXPECT_EQ(table.at("rows")[2].at("system"), "Library (true pose, oracle) + None");
+  EXPECT_EQ(table.at("rows")[2].at("system"), "Library + None");  // registered, as on a robot
   EXPECT_EQ(table.at("rows")[2].at("per_object").at("box").at("successes"), 4);
   EXPECT_GT(r1.chart_png.size(), 1000u);
   EXPECT_EQ(r1.chart_png.substr(1, 3), "PNG");
