@@ -7,5 +7,17 @@ target_include_directories(graspforge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspforge PRIVATE CLI11::CLI11 ${GF_STAGE_TARGETS})
 
 graspforge_test(cli_test cli_test.cc)
+# The subcommands this build must list: bench, plus one per registered tools/cmd_<name>.cc
+# (cmd_validate_labels.cc -> validate-labels).
+set(expected_commands bench)
+foreach(src ${GF_COMMAND_SOURCES})
+  get_filename_component(stem ${src} NAME_WE)
+  string(REGEX REPLACE "^cmd_" "" stem ${stem})
+  string(REPLACE "_" "-" stem ${stem})
+  list(APPEND expected_commands ${stem})
+endforeach()
+list(SORT expected_commands)
+list(JOIN expected_commands " " expected_commands)
+target_compile_definitions(cli_test PRIVATE GF_EXPECTED_COMMANDS="${expected_commands}")
 # `graspforge bench --help` runs graspforge-bench.
 add_dependencies(cli_test graspforge graspforge-bench)

@@ -1,6 +1,7 @@
 // The command contract (DESIGN.md): --help everywhere, exit 2 for a bad command line.
 #include <gtest/gtest.h>
 
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -30,17 +31,22 @@ TEST(Cli, HelpListsSubcommandsAndEachHasHelp) {
   std::istringstream lines(help.out.substr(start));
   std::string line;
   std::getline(lines, line);
-  int checked = 0;
+  std::set<std::string> listed;
   while (std::getline(lines, line)) {
     std::istringstream words(line);
     std::string name;
     if (!(words >> name)) continue;
+    listed.insert(name);
     const RunResult sub = Graspforge(name + " --help");
     EXPECT_EQ(sub.code, 0) << name;
     EXPECT_NE(sub.out.find("Usage"), std::string::npos) << name;
-    ++checked;
   }
-  EXPECT_GE(checked, 1);
+  // Exactly the commands this build registers (tools/CMakeLists.txt: bench + every cmd_<name>.cc).
+  std::set<std::string> expected;
+  std::istringstream names(GF_EXPECTED_COMMANDS);
+  for (std::string name; names >> name;) expected.insert(name);
+  ASSERT_GE(expected.size(), 2u);
+  EXPECT_EQ(listed, expected);
 }
 
 TEST(Cli, BadCommandLineExitsTwo) {
