@@ -173,6 +173,7 @@ TEST(Options, YamlRoundTripAndStrictKeys) {
   EXPECT_THROW(ReadOptionsYamlText("point: [1, 2]\n", "f.yaml", &x), InputError);
   try {
     ReadOptionsYamlText("cuont: 3\n", "f.yaml", &x);
+    FAIL() << "a misspelled key was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("f.yaml: unknown option 'cuont'"), std::string::npos);
   }
