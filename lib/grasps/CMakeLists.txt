@@ -25,3 +25,5 @@ target_link_libraries(grasps_test PRIVATE gf_grasps $<TARGET_NAME_IF_EXISTS:gf_s
 target_link_libraries(grasps_test PRIVATE ${GF_GRASPS_BULLET_LIBS})
 target_include_directories(grasps_test SYSTEM PRIVATE ${GF_GRASPS_BULLET_INCLUDE_DIR})
 target_compile_definitions(grasps_test PRIVATE $<$<TARGET_EXISTS:gf_objects>:GF_HAVE_OBJECTS=1>)
+# Cli.* runs the real binary (defined later, in tools/; resolved at generate time).
+add_dependencies(grasps_test graspforge)

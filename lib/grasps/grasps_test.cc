@@ -338,7 +338,8 @@ TEST(Exemplar, RulesChooseAsDocumented) {
 }
 
 TEST(Cli, NonRigidGraspFileExitsThree) {
-  if (!fs::exists(testing::GraspforgeBinary())) GTEST_SKIP() << "graspforge not built";
+  // grasps_test depends on the graspforge target (lib/grasps/CMakeLists.txt): a missing binary is a failure.
+  ASSERT_TRUE(fs::exists(testing::GraspforgeBinary())) << testing::GraspforgeBinary();
   const fs::path dir = fs::path(GF_BINARY_DIR) / "grasps_test_tmp";
   fs::create_directories(dir);
   std::ofstream(dir / "bad.json") << R"({"gripper":"robotiq_2f85","object":"x","grasps":[{"T_obj_grasp":)"
