@@ -9,6 +9,8 @@
 #   grasps.json grasps      sim.json              sim (physics check of the planned grasps)
 #   exemplar.json exemplar  labels/               labels (GPNet/SRNet samples, contact_sheet.png)
 # and $(OUT)/dataset/ (labels merge of all objects) with validate_labels.json.
+# Every target depends on $(GRASPFORGE) itself: a rebuilt binary remakes every output (an up-to-date
+# dataset is one made by this binary, not by an older one).
 GRASPFORGE ?= ../../build/bin/graspforge
 OUT ?= out
 SEED ?= 1
@@ -30,52 +32,52 @@ mass = $$(python3 -c "import json;print(json.load(open('$(OUT)/objects/$(1).json
 all: validate
 
 objects: $(OUT)/objects/.done
-$(OUT)/objects/.done: objects.yaml
+$(OUT)/objects/.done: objects.yaml $(GRASPFORGE)
 	$(GF) objects --spec objects.yaml --out $(OUT)/objects $(FLAGS)
 	touch $@
 $(OUT)/objects/%.ply: $(OUT)/objects/.done ;
 
 captures: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/capture.json)
-$(OUT)/%/capture/capture.json: $(OUT)/objects/%.ply
+$(OUT)/%/capture/capture.json: $(OUT)/objects/%.ply $(GRASPFORGE)
 	$(GF) render --mesh $< --out $(OUT)/$*/capture $(FLAGS)
 
 # segment rewrites capture.json in place (adding masks) and leaves segment.options.yaml beside it.
 segment: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/segment.options.yaml)
-$(OUT)/%/capture/segment.options.yaml: $(OUT)/%/capture/capture.json
+$(OUT)/%/capture/segment.options.yaml: $(OUT)/%/capture/capture.json $(GRASPFORGE)
 	$(GF) segment --capture $(OUT)/$*/capture $(FLAGS)
 
 clouds: $(foreach o,$(OBJECTS),$(OUT)/$(o)/cloud.ply)
-$(OUT)/%/cloud.ply: $(OUT)/%/capture/segment.options.yaml
+$(OUT)/%/cloud.ply: $(OUT)/%/capture/segment.options.yaml $(GRASPFORGE)
 	$(GF) fuse --capture $(OUT)/$*/capture --out $@ $(FLAGS)
 
 meshes: $(foreach o,$(OBJECTS),$(OUT)/$(o)/mesh.ply)
-$(OUT)/%/mesh.ply: $(OUT)/%/cloud.ply $(OUT)/objects/%.ply
+$(OUT)/%/mesh.ply: $(OUT)/%/cloud.ply $(OUT)/objects/%.ply $(GRASPFORGE)
 	$(GF) mesh --cloud $< --out $@ --mass $(call mass,$*) $(FLAGS)
 
 grasps: $(foreach o,$(OBJECTS),$(OUT)/$(o)/grasps.json)
-$(OUT)/%/grasps.json: $(OUT)/%/mesh.ply
+$(OUT)/%/grasps.json: $(OUT)/%/mesh.ply $(GRASPFORGE)
 	$(GF) grasps --mesh $< --object $* --out $@ --count $(GRASP_COUNT) $(FLAGS)
 
 sims: $(foreach o,$(OBJECTS),$(OUT)/$(o)/sim.json)
-$(OUT)/%/sim.json: $(OUT)/%/grasps.json $(OUT)/%/mesh.ply
+$(OUT)/%/sim.json: $(OUT)/%/grasps.json $(OUT)/%/mesh.ply $(GRASPFORGE)
 	$(GF) sim --mesh $(OUT)/$*/mesh.ply --grasps $< --out $@ --mass $(call mass,$*) --shake $(FLAGS)
 
 exemplars: $(foreach o,$(OBJECTS),$(OUT)/$(o)/exemplar.json)
-$(OUT)/%/exemplar.json: $(OUT)/%/grasps.json $(OUT)/%/sim.json
+$(OUT)/%/exemplar.json: $(OUT)/%/grasps.json $(OUT)/%/sim.json $(GRASPFORGE)
 	$(GF) exemplar --grasps $< --category $(CATEGORY) --mesh $(OUT)/$*/mesh.ply --out $@ $(FLAGS)
 
 labels: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl)
-$(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply
+$(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply $(GRASPFORGE)
 	$(GF) labels --capture $(OUT)/$*/capture --exemplar $< --mesh $(OUT)/$*/mesh.ply \
 	  --out $(OUT)/$*/labels --augment $(AUGMENT) \
 	  --split $(if $(filter $*,$(TEST_OBJECTS)),test,auto) $(FLAGS)
 
 dataset: $(OUT)/dataset/manifest.jsonl
-$(OUT)/dataset/manifest.jsonl: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl)
+$(OUT)/dataset/manifest.jsonl: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl) $(GRASPFORGE)
 	$(GF) labels merge --out $(OUT)/dataset $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels)
 
 validate: $(OUT)/dataset/validate_labels.json
-$(OUT)/dataset/validate_labels.json: $(OUT)/dataset/manifest.jsonl
+$(OUT)/dataset/validate_labels.json: $(OUT)/dataset/manifest.jsonl $(GRASPFORGE)
 	$(GF) validate-labels --labels $(OUT)/dataset --out $@ $(FLAGS)
 
 clean:
