@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <map>
 
 #include "core/error.h"
 #include "io/mesh_io.h"
@@ -27,12 +30,54 @@ void ExpectWatertight(const TriMesh& mesh, const std::string& what) {
   EXPECT_LT(std::abs(box.center().y()), 0.002) << what << " centred on the z axis";
 }
 
+// The volume of a closed mesh measured independently of TriMesh::SignedVolume: an n x n grid of
+// vertical rays through the bounding box (offset by an irrational fraction of a cell, so no ray meets
+// an edge), each crossing adding +z where the surface faces up and -z where it faces down.
+double RayColumnVolume(const TriMesh& mesh, int n) {
+  const auto box = mesh.Bounds();
+  const double dx = box.sizes().x() / n, dy = box.sizes().y() / n;
+  double sum = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
+    const double area2 = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
+    if (area2 == 0) continue;  // vertical: no ray crosses it
+    const double lo_x = std::min({a.x(), b.x(), c.x()}), hi_x = std::max({a.x(), b.x(), c.x()});
+    const double lo_y = std::min({a.y(), b.y(), c.y()}), hi_y = std::max({a.y(), b.y(), c.y()});
+    const double off = 0.5 * (std::sqrt(5.0) - 1);
+    for (int i = int(std::floor((lo_x - box.min().x()) / dx - off)); (i + off) * dx + box.min().x() <= hi_x; ++i) {
+      const double x = box.min().x() + (i + off) * dx;
+      if (x < lo_x) continue;
+      for (int j = int(std::floor((lo_y - box.min().y()) / dy - off)); (j + off) * dy + box.min().y() <= hi_y; ++j) {
+        const double y = box.min().y() + (j + off) * dy;
+        if (y < lo_y) continue;
+        // Barycentric coordinates of (x, y) in the triangle's xy projection.
+        const double u = ((b.x() - x) * (c.y() - y) - (c.x() - x) * (b.y() - y)) / area2;
+        const double v = ((c.x() - x) * (a.y() - y) - (a.x() - x) * (c.y() - y)) / area2;
+        const double w = 1 - u - v;
+        if (u < 0 || v < 0 || w < 0) continue;
+        const double z = u * a.z() + v * b.z() + w * c.z();
+        sum += (area2 > 0 ? z : -z);  // counter-clockwise seen from +z: faces up
+      }
+    }
+  }
+  return sum * dx * dy;
+}
+
 TEST(Objects, YcbBoxesAreWatertightWithPublishedSizes) {
-  ASSERT_EQ(YcbBoxNames().size(), 5u);
+  // Published YCB sizes and masses (Calli et al. 2015), standing upright: x thinnest, z height. Written
+  // here, not read from the library's table, so a wrong entry there fails.
+  const std::map<std::string, std::pair<Eigen::Vector3d, double>> published = {
+      {"cracker", {{0.060, 0.158, 0.210}, 0.411}}, {"sugar", {{0.038, 0.089, 0.175}, 0.514}},
+      {"pudding", {{0.035, 0.110, 0.089}, 0.187}}, {"gelatin", {{0.028, 0.085, 0.073}, 0.097}},
+      {"potted_meat", {{0.050, 0.097, 0.082}, 0.370}}};
+  ASSERT_EQ(YcbBoxNames().size(), published.size());
   for (const auto& name : YcbBoxNames()) {
+    ASSERT_EQ(published.count(name), 1u) << name;
     const TriMesh mesh = MakeYcbBox(name);
     ExpectWatertight(mesh, name);
-    const Eigen::Vector3d size = YcbBoxSize(name);
+    const Eigen::Vector3d size = published.at(name).first;
+    EXPECT_TRUE(YcbBoxSize(name).isApprox(size, 1e-12)) << name << ": " << YcbBoxSize(name).transpose();
+    EXPECT_NEAR(YcbBoxMassKg(name), published.at(name).second, 1e-12) << name;
     EXPECT_TRUE(mesh.Bounds().sizes().isApprox(size, 1e-9)) << name << ": " << mesh.Bounds().sizes().transpose();
     EXPECT_LT(std::abs(mesh.Bounds().center().x()), 1e-9);
     // A box with 3 mm rounded edges: volume of the box less the edge and corner material.
@@ -41,8 +86,6 @@ TEST(Objects, YcbBoxesAreWatertightWithPublishedSizes) {
     const double expected = a * b * c - (4 - M_PI) * r * r * (a + b + c - 6 * r) - (8 - 4.0 / 3 * M_PI) * r * r * r;
     EXPECT_NEAR(mesh.SignedVolume(), expected, 0.003 * expected) << name;
   }
-  EXPECT_NEAR(YcbBoxMassKg("cracker"), 0.411, 1e-12);
-  EXPECT_NEAR(YcbBoxMassKg("potted_meat"), 0.370, 1e-12);
   EXPECT_THROW(MakeYcbBox("banana"), std::invalid_argument);
 }
 
@@ -96,7 +139,10 @@ TEST(Objects, SpecFilesGiveWatertightObjectsVariedBySeed) {
       ExpectWatertight(o->mesh, o->name);
       EXPECT_GT(o->mass_kg, 0);
       EXPECT_EQ(o->category, spec.category);
-      EXPECT_NEAR(o->volume_m3, o->mesh.SignedVolume(), 1e-12);
+      // volume_m3 against the ray-column quadrature on 200 x 200 rays (relative differences measured over
+      // these 12 objects: 2.7e-5 .. 4.4e-3, the largest on a shoe; allowed 1e-2, about 2x that).
+      const double v = RayColumnVolume(o->mesh, 200);
+      EXPECT_NEAR(o->volume_m3, v, 1e-2 * v) << o->name;
     }
   }
   const auto ycb = LoadObjectSpecs(FindObjectSpecFile("ycb_boxes"));
