@@ -51,18 +51,22 @@ Outcome Reconstruct(const std::string& name, const TriMesh& truth, int steps) {
   return o;
 }
 
+// Tolerances from the figures measured on main (render seed 7, so reproducible): box | mug
+//   cloud median 0.08 | 0.11 mm, p95 0.26 | 0.42 mm, chamfer 0.15 | 0.14 mm, box volume error 0.59 %,
+//   box COM 0.08 mm, coverage 0.995 | 0.989.
+// Allowed about 1.5-2.5x the larger figure: a change that doubles an error fails.
 void ExpectAccurate(const Outcome& o, bool box) {
   EXPECT_GE(Percentile(o.ious, 0.5), 0.95);
-  EXPECT_LE(o.cloud.median_m, 0.001);
-  EXPECT_LE(o.cloud.p95_m, 0.003);
+  EXPECT_LE(o.cloud.median_m, 0.0002);
+  EXPECT_LE(o.cloud.p95_m, 0.0006);
   EXPECT_GE(o.cloud.coverage, 0.98);
   EXPECT_TRUE(o.mesh.watertight);
   EXPECT_TRUE(o.mesh.manifold);
   EXPECT_TRUE(o.result.topology.watertight());
-  EXPECT_LE(o.mesh.chamfer_m, 0.0015);
+  EXPECT_LE(o.mesh.chamfer_m, 0.00025);
   if (box) {
-    EXPECT_LE(o.mesh.volume_error, 0.03);
-    EXPECT_LE(o.mesh.com_error_m, 0.002);
+    EXPECT_LE(o.mesh.volume_error, 0.012);
+    EXPECT_LE(o.mesh.com_error_m, 0.0002);
   }
   std::printf("IoU median %.3f p05 %.3f | cloud median %.2f mm p95 %.2f mm coverage %.3f | chamfer %.2f mm "
               "volume error %.2f%% COM %.2f mm\n",
@@ -83,7 +87,19 @@ TEST(Reconstruction, GelatinBoxAndMug) {
   const double good = std::count_if(all.begin(), all.end(), [](double x) { return x >= 0.9; }) /
                       static_cast<double>(all.size());
   EXPECT_GE(good, 0.95);
-  std::printf("frames with IoU >= 0.90: %.3f\n", good);
+  // The combined figure is the acceptance criterion (0.90 in 95% of frames) and measures 0.951 here
+  // (274 of 288): one more bad frame fails it. Per object, measured: the box has 14 frames below 0.90
+  // of 216 (the edge-on views at two turntable angles, IoU down to 0.80), the mug none of 72; allowed
+  // 16 and 1, and the box's worst frames above 0.75 (measured 0.80).
+  const auto bad = [](const std::vector<double>& v) {
+    return std::count_if(v.begin(), v.end(), [](double x) { return x < 0.9; });
+  };
+  EXPECT_LE(bad(box.ious), 16);
+  EXPECT_LE(bad(mug.ious), 1);
+  EXPECT_GE(*std::min_element(box.ious.begin(), box.ious.end()), 0.75);
+  EXPECT_GE(*std::min_element(mug.ious.begin(), mug.ious.end()), 0.90);
+  std::printf("frames with IoU >= 0.90: %.3f (below: box %ld of %zu, mug %ld of %zu)\n", good, long(bad(box.ious)),
+              box.ious.size(), long(bad(mug.ious)), mug.ious.size());
 }
 
 }  // namespace

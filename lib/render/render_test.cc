@@ -185,9 +185,13 @@ TEST(Render, NoiseOnTheTablePlaneMatchesTheD435Model) {
     std::printf("table at %.3f m: residual RMS %.3f mm, D435 model %.3f mm (ratio %.3f; with 1 mm rounding %.3f mm, "
                 "ratio %.3f; %zu px)\n",
                 z, rms * 1e3, model * 1e3, rms / model, quantised * 1e3, rms / quantised, b.n);
-    EXPECT_NEAR(rms / quantised, 1.0, 0.25) << "at " << z << " m";
+    // Measured rms / quantised: 0.997 .. 1.005 over the 16 bins (seeded, so reproducible); the RMS of a
+    // bin of >= 20000 px has a relative standard error of ~1/sqrt(2n) = 0.5%: allowed 2% (4 sigma).
+    EXPECT_NEAR(rms / quantised, 1.0, 0.02) << "at " << z << " m";
     if (z > 0.45) {
-      EXPECT_NEAR(rms / model, 1.0, 0.25) << "at " << z << " m";
+      // Without the rounding term: measured 1.001 .. 1.046 beyond 0.45 m (the largest at 0.48 m, where
+      // rounding still adds 4.6%): allowed 6%.
+      EXPECT_NEAR(rms / model, 1.0, 0.06) << "at " << z << " m";
       ++checked;
     }
   }
