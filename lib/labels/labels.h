@@ -111,7 +111,16 @@ struct LabelsCheck {
   double median_surface_error_m = 0;  ///< over the depth pixels of augmented samples (all samples if none)
   double p95_surface_error_m = 0;
   size_t surface_points = 0;
-  double max_tool_point_px = 0;  ///< tool point in the sample vs the source projection mapped by the augmentation
+  /// Tool point in each augmented sample vs the tool point of its source view (the unaugmented sample of
+  /// the same object, camera and frame) mapped by the augmentation's homography; over
+  /// `tool_point_samples` samples (augmented ones whose source sample is in the manifest).
+  double max_tool_point_px = 0;
+  size_t tool_point_samples = 0;
+  /// The mesh projected through each sample's own intrinsics and T_cam_obj, against the sample's
+  /// images: the smallest IoU with its mask, and the largest per-sample median |depth - mesh depth|
+  /// over the pixels inside both.
+  double min_mask_iou = 0;
+  double max_median_depth_error_m = 0;
   size_t failed_samples = 0;     ///< samples whose own median surface error exceeds 1.5 mm
 };
 

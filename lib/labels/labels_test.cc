@@ -117,11 +117,21 @@ TEST(Labels, EverySampleLabelIsExactAndDepthLiesOnTheSurface) {
   EXPECT_EQ(c.augmented, 72u);
   EXPECT_LE(c.max_label_error, 1e-9);
   EXPECT_LE(c.median_surface_error_m, 0.0015);
-  EXPECT_LE(c.max_tool_point_px, 1.0);
+  // Independent of the poses the stage wrote: every augmented sample's tool point against its source
+  // view's, through the homography (measured 1.3e-13 px), and the true mesh projected through each
+  // sample's own intrinsics and T_cam_obj against its mask (IoU measured >= 0.980; a 1 px shift of a
+  // ~100 px box costs ~0.02) and its depth (per-sample median measured <= 0.67 mm, the augmentation's
+  // 0.5 mm depth noise included).
+  EXPECT_EQ(c.tool_point_samples, 72u);
+  EXPECT_LE(c.max_tool_point_px, 0.1);
+  EXPECT_GE(c.min_mask_iou, 0.97);
+  EXPECT_LE(c.max_median_depth_error_m, 0.001);
   EXPECT_GT(c.surface_points, 72u * 2000);
   EXPECT_EQ(c.failed_samples, 0u);
-  std::printf("surface error median %.3f mm p95 %.3f mm\n", 1e3 * c.median_surface_error_m,
-              1e3 * c.p95_surface_error_m);
+  std::printf("surface error median %.3f mm p95 %.3f mm; tool point %.3g px (%zu samples); mask IoU min %.4f; "
+              "depth error max %.3f mm\n",
+              1e3 * c.median_surface_error_m, 1e3 * c.p95_surface_error_m, c.max_tool_point_px, c.tool_point_samples,
+              c.min_mask_iou, 1e3 * c.max_median_depth_error_m);
   EXPECT_TRUE(fs::is_regular_file(out / "contact_sheet.png"));
   const cv::Mat sheet = cv::imread((out / "contact_sheet.png").string());
   EXPECT_EQ(sheet.cols, 8 * 224);
