@@ -571,6 +571,37 @@ def nearest_rotation(M):
     return U @ D @ Vt
 
 
+HALF_TURN = np.array([-1.0, -1.0, 1.0])  # R Rz(pi): columns x, y negated
+
+
+def rotation_errors_deg(pred, label, half_turn=False):
+    """Angle (degrees) between the nearest rotation of each predicted 3x3 (N x 9 or N x 3 x 3) and its
+    label; with `half_turn`, against the nearer of the label and its half turn about the approach axis
+    (the rule of gpnet_loss and of `graspforge evaluate`)."""
+    P = np.asarray(pred, dtype=np.float64).reshape(-1, 3, 3)
+    Y = np.asarray(label, dtype=np.float64).reshape(-1, 3, 3)
+    out = []
+    for p, y in zip(P, Y):
+        R = nearest_rotation(p)
+        c = (np.trace(R @ y.T) - 1) / 2
+        if half_turn:
+            c = max(c, (np.trace(R @ (y * HALF_TURN).T) - 1) / 2)
+        out.append(np.degrees(np.arccos(np.clip(c, -1, 1))))
+    return np.asarray(out)
+
+
+def mean_rotation(rotations, half_turn=False, iterations=3):
+    """The rotation nearest the mean of `rotations` (N x 9 or N x 3 x 3): the best constant answer, what
+    a network that ignores its input learns. With `half_turn`, each rotation first takes the branch
+    (R or R Rz(pi)) nearer the current mean, so the two halves of a symmetric grasp do not cancel."""
+    Rs = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
+    mean = nearest_rotation(Rs.sum(0)) if not half_turn else Rs[0]
+    for _ in range(iterations if half_turn else 0):
+        aligned = [r if np.trace(mean @ r.T) >= np.trace(mean @ (r * HALF_TURN).T) else r * HALF_TURN for r in Rs]
+        mean = nearest_rotation(np.sum(aligned, 0))
+    return mean
+
+
 # ----------------------------------------------------------------------------------------------
 # Training loop shared by both scripts
 

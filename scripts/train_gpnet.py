@@ -41,7 +41,8 @@ def main():
                     help="rotation loss and error against the nearer of the label and its half turn about the "
                          "approach axis (the same parallel-jaw grasp), or the label alone")
     ap.add_argument("--check-baseline", action="store_true",
-                    help="exit 1 unless the final test figure beats the baseline (CI)")
+                    help="exit 1 unless the final test figures beat the baselines: translation below the Naive "
+                         "proposal's, rotation below the best constant rotation's (CI)")
     args = ap.parse_args()
     train, val, test = gn.setup(args, TINY)
     if args.dropout is None:
@@ -59,6 +60,12 @@ def main():
     labels = train_ds.labels
     std = labels.std(0).clamp_min(1e-2) if len(labels) > 1 else torch.ones(12)
     model = gn.GPNet(args.arch, args.hidden, labels.mean(0), std, args.dropout)
+    # The rotation baseline: the best constant rotation (the training labels' mean, half-turn aware),
+    # what a network that ignores its input learns (demo dataset, sugar box: 50.8 deg; tiny GPNet 21 deg).
+    const_R = gn.mean_rotation(labels[:, 3:].double().numpy(), half_turn)
+    const_err = {split: float(np.median(gn.rotation_errors_deg(np.tile(const_R.reshape(1, 9), (len(ds), 1)),
+                                                                ds.labels[:, 3:].double().numpy(), half_turn)))
+                 for split, ds in (("test", test_ds), ("val", val_ds)) if ds is not None and len(ds)}
     naive_rng = np.random.default_rng(args.seed)
     naive_err = {split: [float(np.linalg.norm(gn.naive_translation(s, naive_rng) - np.asarray(s["label12"][:3])))
                          for s in ss] for split, ss in (("test", test), ("val", val))}
@@ -78,23 +85,18 @@ def main():
         parts = gn.batched(m, ds, one, dev)
         p, y, loss = (np.concatenate([q[k] for q in parts]) for k in range(3))
         te = np.linalg.norm(p[:, :3] - y[:, :3], axis=1)
-        re = []
-        for pi, yi in zip(p, y):
-            R = gn.nearest_rotation(pi[3:].reshape(3, 3))
-            Y = yi[3:].reshape(3, 3)
-            c = (np.trace(R @ Y.T) - 1) / 2
-            if half_turn:
-                c = max(c, (np.trace(R @ (Y * [-1, -1, 1]).T) - 1) / 2)
-            re.append(np.degrees(np.arccos(np.clip(c, -1, 1))))
+        re = gn.rotation_errors_deg(p[:, 3:], y[:, 3:], half_turn)
         return {f"{split}_loss": float(np.mean(loss)), f"{split}_median_t_err_m": float(np.median(te)),
                 f"{split}_median_r_err_deg": float(np.median(re))}
 
     def validate(m):
         out = figures(m, test_ds, "test")
         out["naive_median_t_err_m"] = float(np.median(naive_err["test"]))
+        out["const_median_r_err_deg"] = const_err.get("test", float("nan"))
         if val_ds is not None:
             out.update(figures(m, val_ds, "val"))
             out["val_naive_median_t_err_m"] = float(np.median(naive_err["val"]))
+            out["val_const_median_r_err_deg"] = const_err.get("val", float("nan"))
         return out
 
     t1 = time.time()
@@ -132,11 +134,27 @@ def main():
           f"({time.time() - t0:.0f} s in all), test median translation error "
           f"{f.get('test_median_t_err_m', nan) * 1000:.1f} mm (naive "
           f"{f.get('naive_median_t_err_m', nan) * 1000:.1f} mm), rotation "
-          f"{f.get('test_median_r_err_deg', nan):.1f} deg{val_note} -> {onnx_path}")
+          f"{f.get('test_median_r_err_deg', nan):.1f} deg (constant {f.get('const_median_r_err_deg', nan):.1f} deg)"
+          f"{val_note} -> {onnx_path}")
 
-    if args.check_baseline and not (f.get("test_median_t_err_m", float("inf")) < f.get("naive_median_t_err_m", 0.0)):
-        sys.stderr.write("error: GPNet median translation error is not below the Naive proposal's\n")
-        raise SystemExit(1)
+    if args.check_baseline:
+        failures = check_baseline(f)
+        for why in failures:
+            sys.stderr.write(f"error: {why}\n")
+        if failures:
+            raise SystemExit(1)
+
+
+def check_baseline(f):
+    """The --check-baseline criteria on the final figures `f`: the test median translation error below
+    the Naive proposal's, and the test median rotation error below the best constant rotation's.
+    Returns the reasons it fails (empty when it passes); a missing figure fails."""
+    failures = []
+    if not f.get("test_median_t_err_m", float("inf")) < f.get("naive_median_t_err_m", float("-inf")):
+        failures.append("GPNet median translation error is not below the Naive proposal's")
+    if not f.get("test_median_r_err_deg", float("inf")) < f.get("const_median_r_err_deg", float("-inf")):
+        failures.append("GPNet median rotation error is not below the best constant rotation's")
+    return failures
 
 
 if __name__ == "__main__":

@@ -71,6 +71,11 @@ ${GF_SYSTEM_PYTHON3} ${scripts}/train_srnet.py --labels ${tiny_labels_args} --ou
 endif()
 
 if(GF_SYSTEM_PYTHON3)
+  # Unit tests of the training scripts' helpers (rotations, view frame, preprocessing, the
+  # --check-baseline rule): scripts/test_*.py, a few seconds.
+  add_test(NAME python_unit
+           COMMAND ${GF_SYSTEM_PYTHON3} -m unittest discover -s ${PROJECT_SOURCE_DIR}/scripts -p "test_*.py")
+  set_tests_properties(python_unit PROPERTIES TIMEOUT 60)
   add_test(NAME train_bad_manifest
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/fixtures/runtime/check_bad_manifest.sh ${PROJECT_SOURCE_DIR}
                    ${PROJECT_BINARY_DIR})

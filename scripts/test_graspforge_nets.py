@@ -1,0 +1,145 @@
+#!/usr/bin/python3
+"""Unit tests of graspforge_nets and the --check-baseline rule of train_gpnet (CTest `python_unit`):
+  /usr/bin/python3 -m unittest discover -s scripts -p 'test_*.py'
+"""
+import math
+import os
+import sys
+import unittest
+
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import graspforge_nets as gn  # noqa: E402
+import train_gpnet  # noqa: E402
+
+
+def rot(axis, deg):
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    t = math.radians(deg)
+    return np.eye(3) + math.sin(t) * K + (1 - math.cos(t)) * (K @ K)
+
+
+class RotationTest(unittest.TestCase):
+    def test_nearest_rotation_is_a_rotation_near_its_input(self):
+        rng = np.random.default_rng(1)
+        R = rot([1, 2, 3], 40)
+        Q = gn.nearest_rotation(R + 0.01 * rng.standard_normal((3, 3)))
+        np.testing.assert_allclose(Q @ Q.T, np.eye(3), atol=1e-12)
+        self.assertAlmostEqual(np.linalg.det(Q), 1.0, places=12)
+        self.assertLess(gn.rotation_errors_deg(Q, R)[0], 2.0)
+        # A reflection is projected onto a rotation (det +1), not kept.
+        self.assertAlmostEqual(np.linalg.det(gn.nearest_rotation(np.diag([1.0, 1.0, -1.0]))), 1.0, places=12)
+
+    def test_rotation_error_is_the_angle_and_half_turn_is_the_same_grasp(self):
+        R = rot([0.3, -1, 0.2], 70)
+        for deg in (0, 10, 30, 90, 150):
+            e = gn.rotation_errors_deg(R @ rot([1, 1, 0], deg), R)[0]
+            self.assertAlmostEqual(e, deg, delta=1e-4)  # arccos near 1 keeps ~1e-6 deg
+        half = R * gn.HALF_TURN  # R Rz(pi)
+        np.testing.assert_allclose(half, R @ rot([0, 0, 1], 180), atol=1e-12)
+        self.assertAlmostEqual(gn.rotation_errors_deg(half, R)[0], 180.0, places=5)
+        self.assertAlmostEqual(gn.rotation_errors_deg(half, R, half_turn=True)[0], 0.0, places=5)
+        # 10 degrees from the half turn: 10 with the symmetry, 170 without.
+        p = half @ rot([0, 0, 1], 10)
+        self.assertAlmostEqual(gn.rotation_errors_deg(p, R, half_turn=True)[0], 10.0, places=5)
+        self.assertAlmostEqual(gn.rotation_errors_deg(p, R)[0], 170.0, places=5)
+
+    def test_loss_follows_the_same_symmetry(self):
+        R = rot([1, 0, 1], 25)
+        label = torch.tensor(np.concatenate([[0.1, 0.0, 0.5], R.reshape(-1)])[None])
+        pred = torch.tensor(np.concatenate([[0.1, 0.0, 0.5], (R * gn.HALF_TURN).reshape(-1)])[None])
+        self.assertAlmostEqual(float(gn.gpnet_loss(pred, label, 1, 1, half_turn=True)), 0.0, places=12)
+        self.assertAlmostEqual(float(gn.gpnet_loss(pred, label, 1, 1)), 8.0, places=9)  # |Rz(pi) - I|_F^2
+
+    def test_mean_rotation_with_half_turns_does_not_cancel(self):
+        R = rot([0, 1, 0], 30)
+        rs = [R @ rot([0, 0, 1], d) for d in (-5, 0, 5)]
+        # The first label half turned: the mean must not depend on which branch a label was written in.
+        mixed = np.stack([rs[0] * gn.HALF_TURN, rs[1], rs[2] * gn.HALF_TURN])
+        m = gn.mean_rotation(mixed, half_turn=True)
+        self.assertLess(gn.rotation_errors_deg(m, R, half_turn=True)[0], 1e-4)
+        self.assertLess(gn.rotation_errors_deg(gn.mean_rotation(rs), R)[0], 1e-4)
+
+
+class ViewFrameTest(unittest.TestCase):
+    CENTRED = {"fx": 400.0, "fy": 400.0, "cx": 111.5, "cy": 111.5, "width": 224, "height": 224}
+
+    def test_centred_principal_point_is_the_camera_frame(self):
+        np.testing.assert_allclose(gn.view_rotation(self.CENTRED), np.eye(3), atol=1e-15)
+
+    def test_view_axis_passes_through_the_image_centre(self):
+        intr = dict(self.CENTRED, cx=40.0, cy=180.0)
+        R = gn.view_rotation(intr)
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+        ray = np.array([(111.5 - 40.0) / 400.0, (111.5 - 180.0) / 400.0, 1.0])
+        np.testing.assert_allclose(R @ (ray / np.linalg.norm(ray)), [0, 0, 1], atol=1e-12)
+        # The smallest such rotation: its axis is perpendicular to the optical axis.
+        w, V = np.linalg.eig(R)
+        axis = np.real(V[:, np.argmin(np.abs(w - 1))])
+        self.assertAlmostEqual(axis[2], 0.0, places=12)
+
+    def test_label_in_view_frame_and_back(self):
+        intr = dict(self.CENTRED, cx=60.0, cy=150.0)
+        T = np.eye(4)
+        T[:3, :3] = rot([1, -2, 0.5], 50)
+        T[:3, 3] = [0.05, -0.02, 0.45]
+        s = {"intrinsics": intr, "label12": list(T[:3, 3]) + list(T[:3, :3].reshape(-1))}
+        y = np.asarray(gn.label12_in_view(s))
+        R = gn.view_rotation(intr)
+        np.testing.assert_allclose(R.T @ y[:3], T[:3, 3], atol=1e-12)
+        np.testing.assert_allclose(R.T @ y[3:].reshape(3, 3), T[:3, :3], atol=1e-12)
+        # The grasp point is seen at the same pixel: the view camera is the camera turned about its centre.
+        s_c = {"intrinsics": self.CENTRED, "label12": s["label12"]}
+        np.testing.assert_allclose(gn.label12_in_view(s_c), s["label12"], atol=1e-12)
+
+
+class PreprocessTest(unittest.TestCase):
+    def test_nearest_indices_sample_pixel_centres(self):
+        # docs/weights.md: source index floor((i + 0.5) * W_src / width).
+        np.testing.assert_array_equal(gn.nearest_indices(224, 32), np.floor((np.arange(32) + 0.5) * 7).astype(int))
+        np.testing.assert_array_equal(gn.nearest_indices(3, 6), [0, 0, 1, 1, 2, 2])
+        np.testing.assert_array_equal(gn.nearest_indices(10, 10), np.arange(10))
+
+    def test_background_outside_the_mask_and_without_depth(self):
+        gray = np.full((4, 4), 255, np.uint8)
+        depth = np.full((4, 4), 500, np.uint16)
+        depth[0, 1] = 0
+        mask = np.zeros((4, 4), np.uint8)
+        mask[:2, :2] = 255
+        spec = {"source": "depth", "height": 4, "width": 4, "offset": 0.4, "divisor": 0.1, "background": -7.0}
+        out = gn.preprocess(gray, depth, mask, 0.001, spec)[0]
+        self.assertAlmostEqual(float(out[0, 0]), 1.0, places=5)  # (0.5 - 0.4) / 0.1
+        self.assertEqual(float(out[0, 1]), -7.0)  # no reading
+        self.assertEqual(float(out[3, 3]), -7.0)  # off the mask
+        g = gn.preprocess(gray, depth, mask, 0.001, dict(spec, source="gray", offset=0.5, divisor=0.25))[0]
+        self.assertAlmostEqual(float(g[0, 1]), 2.0, places=5)  # gray needs no depth reading
+
+
+class CheckBaselineTest(unittest.TestCase):
+    # The tiny run on the demo dataset (docs/weights.md): 19.0 mm vs Naive 60 mm, 21 deg vs constant 50.8 deg.
+    GOOD = {"test_median_t_err_m": 0.019, "naive_median_t_err_m": 0.060,
+            "test_median_r_err_deg": 21.1, "const_median_r_err_deg": 50.8}
+
+    def test_passes_only_when_both_figures_beat_their_baselines(self):
+        self.assertEqual(train_gpnet.check_baseline(self.GOOD), [])
+        bad_t = dict(self.GOOD, test_median_t_err_m=0.061)
+        self.assertEqual(len(train_gpnet.check_baseline(bad_t)), 1)
+        bad_r = dict(self.GOOD, test_median_r_err_deg=92.0)  # --grasp-symmetry none measured 92 deg
+        self.assertIn("rotation", train_gpnet.check_baseline(bad_r)[0])
+        self.assertEqual(len(train_gpnet.check_baseline(dict(bad_r, test_median_t_err_m=0.07))), 2)
+
+    def test_a_missing_figure_fails(self):
+        for key in self.GOOD:
+            f = dict(self.GOOD)
+            del f[key]
+            self.assertNotEqual(train_gpnet.check_baseline(f), [], key)
+        f = dict(self.GOOD, const_median_r_err_deg=float("nan"))
+        self.assertNotEqual(train_gpnet.check_baseline(f), [])
+
+
+if __name__ == "__main__":
+    unittest.main()
