@@ -421,3 +421,81 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
 
 }  // namespace
 }  // namespace gf
+
+namespace gf {
+namespace {
+
+// PoseFromLabel12: [t, R row-major] -> the nearest rigid transform; a non-finite or degenerate output
+// is an InputError naming the image.
+TEST(Infer, PoseFromLabel12IsTheNearestRigidTransform) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.03, -0.05, 0.42);
+  Eigen::VectorXf y(12);
+  for (int k = 0; k < 3; ++k) y[k] = float(T.translation()[k]);
+  for (int k = 0; k < 9; ++k) y[3 + k] = float(T.linear()(k / 3, k % 3));
+  EXPECT_THAT(PoseFromLabel12(y, "img"), testing::IsNearTransform(T, 1e-6, 1e-6));
+  // A scaled, slightly sheared rotation block: projected back onto SO(3), translation kept.
+  Eigen::VectorXf noisy = y;
+  for (int k = 3; k < 12; ++k) noisy[k] = 1.5f * y[k] + (k == 4 ? 0.02f : 0.0f);
+  const Eigen::Isometry3d P = PoseFromLabel12(noisy, "img");
+  EXPECT_LT((P.linear() * P.linear().transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  EXPECT_NEAR(P.linear().determinant(), 1.0, 1e-9);
+  EXPECT_THAT(P, testing::IsNearTransform(T, 1e-6, 0.02));
+  Eigen::VectorXf bad = y;
+  bad[7] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(PoseFromLabel12(bad, "img"), InputError);
+  bad = y;
+  bad.tail<9>().setZero();
+  EXPECT_THROW(PoseFromLabel12(bad, "img"), InputError);
+  EXPECT_THROW(PoseFromLabel12(Eigen::VectorXf::Zero(11), "img"), InputError);
+}
+
+// A GPNet contract with output frame "view": RunInfer maps the network's T_view_grasp back to the
+// camera, T_cam_grasp = R_view_cam^T T_view_grasp. The committed fixture's network ("frame": "cam")
+// run under both contracts on one image: same 12 numbers, two readings.
+TEST(Infer, GpnetViewFrameOutputIsMappedBackToTheCamera) {
+  const fs::path dir = testing::TempDir("gpnet_view");
+  fs::copy_file(WeightsDir() / "gpnet.onnx", dir / "gpnet.onnx");
+  nlohmann::json contract = ReadJsonFile(WeightsDir() / "gpnet.json");
+  contract["onnx"] = "gpnet.onnx";
+  contract["output"]["frame"] = "cam";
+  std::ofstream(dir / "cam.json") << contract.dump();
+  contract["output"]["frame"] = "view";
+  std::ofstream(dir / "view.json") << contract.dump();
+  const OnnxNet cam_net(dir / "cam.json"), view_net(dir / "view.json");
+  ASSERT_EQ(view_net.contract().output_frame, "view");
+
+  const nlohmann::json ref = ReadJsonFile(WeightsDir() / "gpnet.reference.json").at("samples").at(0);
+  const Sample s = FindSample(WeightsDir(), ref);
+  ASSERT_FALSE(s.manifest_line.is_null());
+  InferInputs in;
+  in.image = LoadSample(s);
+  // A crop that lay off the original image's centre: a principal point far from the image centre.
+  in.image.camera.cx = 0.25 * in.image.camera.width;
+  in.image.camera.cy = 0.7 * in.image.camera.height;
+  const Eigen::Matrix3d R_view_cam = ViewRotation(in.image.camera);
+  ASSERT_GT(Eigen::AngleAxisd(R_view_cam).angle(), 0.2);
+  in.gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  InferOptions o;
+  o.proposal = "gpnet";
+  o.refine = "none";
+  in.gpnet = &cam_net;
+  const InferResult as_cam = RunInfer(in, o);
+  in.gpnet = &view_net;
+  const InferResult as_view = RunInfer(in, o);
+  const Eigen::Isometry3d T_net = PoseFromLabel12(cam_net.Run(in.image), "img");
+  // Same numbers, so only rounding differs: measured 0 m and 6.7e-8 rad (the matcher's angle, acos near
+  // 1, resolves ~1e-8 rad); allowed 1e-9 m and 1e-6 rad.
+  EXPECT_THAT(as_cam.T_cam_proposal, testing::IsNearTransform(T_net, 1e-9, 1e-6));
+  Eigen::Isometry3d T_cam_view = Eigen::Isometry3d::Identity();
+  T_cam_view.linear() = R_view_cam.transpose();
+  EXPECT_THAT(as_view.T_cam_proposal, testing::IsNearTransform(T_cam_view * T_net, 1e-9, 1e-6));
+  // Not the other way round (R_view_cam instead of its inverse), which a symmetric test would miss.
+  Eigen::Isometry3d T_wrong = Eigen::Isometry3d::Identity();
+  T_wrong.linear() = R_view_cam;
+  EXPECT_GT((as_view.T_cam_proposal.translation() - (T_wrong * T_net).translation()).norm(), 0.01);
+}
+
+}  // namespace
+}  // namespace gf
