@@ -1,11 +1,20 @@
 // The command contract (DESIGN.md): --help everywhere, exit 2 for a bad command line.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
 
+#include "core/json_io.h"
+#include "core/transform.h"
+#include "io/mesh_io.h"
+#include "testing/meshes.h"
 #include "testing/run_graspforge.h"
+#include "testing/temp_dir.h"
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -54,4 +63,85 @@ TEST(Cli, BadCommandLineExitsTwo) {
   EXPECT_EQ(Graspforge("").code, 2);
   EXPECT_EQ(Graspforge("bench --no-such-flag").code, 2);
   EXPECT_EQ(Graspforge("bench no-such-benchmark").code, 2);
+}
+
+// grasps and exemplar through the binary: outputs on success, exit 1 for work that cannot be done
+// (an object wider than the stroke everywhere), exit 3 for a missing input; no output on failure.
+TEST(Cli, GraspsThenExemplarAndTheirExitCodes) {
+  const fs::path dir = gf::testing::TempDir("cli_grasps");
+  gf::SaveMesh(dir / "box.ply", gf::testing::MakeBox({0.028, 0.085, 0.073}, 4));  // the gelatin box
+  gf::SaveMesh(dir / "big.ply", gf::testing::MakeBox({0.4, 0.4, 0.4}));
+  const std::string d = dir.string() + "/";
+  const RunResult g = Graspforge("grasps --quiet --mesh " + d + "box.ply --object box --count 5 --out " + d + "g.json");
+  ASSERT_EQ(g.code, 0) << g.out;
+  EXPECT_TRUE(fs::is_regular_file(dir / "grasps.options.yaml"));
+  const nlohmann::json grasps = gf::ReadJsonFile(dir / "g.json");
+  ASSERT_EQ(grasps.at("grasps").size(), 5u);
+  for (const auto& gr : grasps["grasps"]) {
+    const Eigen::Isometry3d T = gf::TransformFromJson(gr.at("T_obj_grasp"));
+    EXPECT_LT((T.linear() * T.linear().transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+    EXPECT_GT(gr.at("width_m").get<double>(), 0.0);
+    EXPECT_LE(gr.at("width_m").get<double>(), 0.085);  // the Robotiq 2F-85 stroke
+  }
+  const RunResult e = Graspforge("exemplar --quiet --grasps " + d + "g.json --category box --mesh " + d +
+                                 "box.ply --out " + d + "ex.json");
+  ASSERT_EQ(e.code, 0) << e.out;
+  const nlohmann::json ex = gf::ReadJsonFile(dir / "ex.json");
+  EXPECT_EQ(ex.at("category"), "box");
+  // The exemplar is one of the planned grasps.
+  const Eigen::Isometry3d T_ex = gf::TransformFromJson(ex.at("grasp").at("T_obj_grasp"));
+  bool found = false;
+  for (const auto& gr : grasps["grasps"])
+    found |= (gf::TransformFromJson(gr["T_obj_grasp"]).matrix() - T_ex.matrix()).cwiseAbs().maxCoeff() < 1e-9;
+  EXPECT_TRUE(found);
+
+  const RunResult wide = Graspforge("grasps --quiet --mesh " + d + "big.ply --object big --count 5 --out " + d + "b.json");
+  EXPECT_EQ(wide.code, 1) << wide.out;
+  EXPECT_NE(wide.out.find("stroke"), std::string::npos) << wide.out;
+  EXPECT_FALSE(fs::exists(dir / "b.json"));
+  EXPECT_EQ(Graspforge("grasps --quiet --mesh " + d + "none.ply --object x --out " + d + "n.json").code, 3);
+  EXPECT_EQ(Graspforge("exemplar --quiet --grasps " + d + "none.json --category box --out " + d + "n.json").code, 3);
+  EXPECT_FALSE(fs::exists(dir / "n.json"));
+}
+
+// infer and evaluate with the committed GPNet fixture on the committed labels: the files they write,
+// one error for one grasp in both, and their exit codes.
+TEST(Cli, InferAndEvaluateWithGpnetWriteTheirReports) {
+  const fs::path fixtures = fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime";
+  const std::string labels = (fixtures / "labels/box_a/labels").string();
+  const std::string gpnet = (fixtures / "weights/gpnet.json").string();
+  const fs::path dir = gf::testing::TempDir("cli_infer");
+  const std::string d = dir.string() + "/";
+  const std::string sample = " --labels " + labels + " --sample box_a/cam0_000";
+  const RunResult inf = Graspforge("infer --quiet" + sample + " --gpnet " + gpnet + " --refine none --out " + d + "g.json");
+  ASSERT_EQ(inf.code, 0) << inf.out;
+  const nlohmann::json grasp = gf::ReadJsonFile(dir / "g.json");
+  const Eigen::Isometry3d T = gf::TransformFromJson(grasp.at("T_cam_grasp"));
+  EXPECT_GT(T.translation().z(), 0.1);  // in front of the camera
+  const double infer_t_err = grasp.at("error_vs_label").at("proposal").at("t_m").get<double>();
+
+  const RunResult ev = Graspforge("evaluate --quiet --labels " + labels + " --gpnet " + gpnet + " --out " + d +
+                                  "eval --set 'proposals=[gpnet,naive]' --set 'refines=[none]' --set physics=false "
+                                  "--split train --max-samples 3");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  for (const char* f : {"report.json", "report.md", "evaluate.options.yaml"})
+    EXPECT_TRUE(fs::is_regular_file(dir / "eval" / f)) << f;
+  const nlohmann::json report = gf::ReadJsonFile(dir / "eval/report.json");
+  ASSERT_EQ(report.at("results").size(), 6u);  // 3 samples x 2 proposals x 1 refinement
+  EXPECT_TRUE(report.at("summary").contains("gpnet + none"));
+  EXPECT_TRUE(report.at("summary").contains("naive + none"));
+  bool compared = false;
+  for (const auto& r : report["results"]) {
+    if (r.at("id") != "box_a/cam0_000" || r.at("proposal") != "gpnet") continue;
+    EXPECT_NEAR(r.at("t_err_m").get<double>(), infer_t_err, 1e-9);  // the same grasp, the same error
+    compared = true;
+  }
+  EXPECT_TRUE(compared);
+
+  EXPECT_EQ(Graspforge("infer --quiet" + sample + " --refine none --out " + d + "x.json").code, 2);  // no --gpnet
+  EXPECT_EQ(Graspforge("infer --quiet --labels " + labels + " --sample nope --gpnet " + gpnet +
+                       " --refine none --out " + d + "x.json").code, 3);
+  EXPECT_FALSE(fs::exists(dir / "x.json"));
+  EXPECT_EQ(Graspforge("evaluate --quiet --labels " + d + "nowhere --out " + d + "eval2").code, 3);
+  EXPECT_FALSE(fs::exists(dir / "eval2/report.json"));
 }
