@@ -341,7 +341,7 @@ TEST(Registration, SymmetriesAndVisibleFraction) {
     }
 }
 
-// Evaluate on a small labels set written here (a standing box, four views): the exemplar executed in
+// Evaluate on a small labels set written here (a standing box, 16 views all around): the exemplar executed in
 // physics lifts every time, the Naive proposal alone (20 cm above the table) never closes on anything,
 // and snapping it onto the visible cloud brings it down onto the box; trials are the same for any
 // thread count.
@@ -349,6 +349,7 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("gf_eval_" + std::to_string(::getpid()));
   fs::create_directories(dir / "images");
+  constexpr int kViews = 16;
   const Eigen::Vector3d size(0.06, 0.04, 0.12);
   const TriMesh box = testing::MakeBox(size);
   SaveMesh(dir / "mesh.ply", box);
@@ -360,8 +361,8 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   const Eigen::MatrixX3d dense = SampleMeshSurface(box, 150000, 3);
   {
     std::ofstream manifest(dir / "manifest.jsonl");
-    for (int k = 0; k < 4; ++k) {
-      const double turntable = 20 + 80 * k;
+    for (int k = 0; k < kViews; ++k) {
+      const double turntable = 20 + 360.0 / kViews * k;
       const SyntheticView v = RenderSyntheticView(box, dense, 45, turntable, 0.0005, k);
       const std::string id = "box_" + std::to_string(k);
       cv::imwrite((dir / "images" / (id + "_gray.png")).string(), v.image.gray);
@@ -391,9 +392,10 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   auto rate = [&](const std::string& k) { return sum.at(k).at("physics").at("success_rate").get<double>(); };
   EXPECT_EQ(rate("library + none"), 1.0);
   EXPECT_EQ(rate("naive + none"), 0.0);
-  EXPECT_EQ(sum.at("naive + none").at("physics").at("failures").value("nothing_between_pads", 0), 4);
-  EXPECT_GE(rate("naive + visible"), 0.75);
-  EXPECT_EQ(sum.at("library + none").at("physics").at("trials").get<int>(), 4);
+  EXPECT_EQ(sum.at("naive + none").at("physics").at("failures").value("nothing_between_pads", 0), kViews);
+  // 16 views all around (4 before, where 0.75 was 3 of 4): measured 16 of 16; allowed one failure.
+  EXPECT_GE(rate("naive + visible"), 15.0 / kViews);
+  EXPECT_EQ(sum.at("library + none").at("physics").at("trials").get<int>(), kViews);
   ASSERT_EQ(r1.report["results"].size(), r2.report["results"].size());
   for (size_t i = 0; i < r1.report["results"].size(); ++i)
     EXPECT_EQ(r1.report["results"][i].at("success"), r2.report["results"][i].at("success")) << i;
