@@ -353,7 +353,7 @@ TEST(Evaluate, WilsonIntervals) {
   EXPECT_EQ(WilsonRate(0, 0).trials, 0);
 }
 
-// Evaluate on a small labels set written here (a standing box, four views): the exemplar executed in
+// Evaluate on a small labels set written here (a standing box, 16 views all around): the exemplar executed in
 // physics lifts every time, the Naive proposal alone (20 cm above the table) never closes on anything,
 // and snapping it onto the visible cloud brings it down onto the box; trials are the same for any
 // thread count.
@@ -361,6 +361,7 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("gf_eval_" + std::to_string(::getpid()));
   fs::create_directories(dir / "images");
+  constexpr int kViews = 16;
   const Eigen::Vector3d size(0.06, 0.04, 0.12);
   const TriMesh box = testing::MakeBox(size);
   SaveMesh(dir / "mesh.ply", box);
@@ -372,8 +373,8 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   const Eigen::MatrixX3d dense = SampleMeshSurface(box, 150000, 3);
   {
     std::ofstream manifest(dir / "manifest.jsonl");
-    for (int k = 0; k < 4; ++k) {
-      const double turntable = 20 + 80 * k;
+    for (int k = 0; k < kViews; ++k) {
+      const double turntable = 20 + 360.0 / kViews * k;
       const SyntheticView v = RenderSyntheticView(box, dense, 45, turntable, 0.0005, k);
       const std::string id = "box_" + std::to_string(k);
       cv::imwrite((dir / "images" / (id + "_gray.png")).string(), v.image.gray);
@@ -403,9 +404,10 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   auto rate = [&](const std::string& k) { return sum.at(k).at("physics").at("success_rate").get<double>(); };
   EXPECT_EQ(rate("library + none"), 1.0);
   EXPECT_EQ(rate("naive + none"), 0.0);
-  EXPECT_EQ(sum.at("naive + none").at("physics").at("failures").value("nothing_between_pads", 0), 4);
-  EXPECT_GE(rate("naive + visible"), 0.75);
-  EXPECT_EQ(sum.at("library + none").at("physics").at("trials").get<int>(), 4);
+  EXPECT_EQ(sum.at("naive + none").at("physics").at("failures").value("nothing_between_pads", 0), kViews);
+  // 16 views all around (4 before, where 0.75 was 3 of 4): measured 16 of 16; allowed one failure.
+  EXPECT_GE(rate("naive + visible"), 15.0 / kViews);
+  EXPECT_EQ(sum.at("library + none").at("physics").at("trials").get<int>(), kViews);
   ASSERT_EQ(r1.report["results"].size(), r2.report["results"].size());
   for (size_t i = 0; i < r1.report["results"].size(); ++i)
     EXPECT_EQ(r1.report["results"][i].at("success"), r2.report["results"][i].at("success")) << i;
@@ -414,7 +416,7 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   // interval and the failure reasons; the chart beside it.
   EXPECT_NE(r1.markdown.find("## Table III"), std::string::npos);
   EXPECT_NE(r1.markdown.find("| system | box | total | failures |"), std::string::npos) << r1.markdown;
-  EXPECT_NE(r1.markdown.find("| Naive + None | 0 [0, 49] | 0 [0, 49] (0/4) | nothing_between_pads 4 |"), std::string::npos)
+  EXPECT_NE(r1.markdown.find("| Naive + None | 0 [0, 19] | 0 [0, 19] (0/16) | nothing_between_pads 16 |"), std::string::npos)
       << r1.markdown;
   const auto& table = r1.report.at("table3");
   EXPECT_EQ(table.at("objects"), nlohmann::json::array({"box"}));
@@ -422,7 +424,7 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   for (const auto& row : table.at("rows")) systems.push_back(row.at("key"));
   EXPECT_EQ(systems, (std::vector<std::string>{"naive + visible", "library + visible", "library + none", "naive + none"}));
   EXPECT_EQ(table.at("rows")[2].at("system"), "Library + None");  // registered, as on a robot
-  EXPECT_EQ(table.at("rows")[2].at("per_object").at("box").at("successes"), 4);
+  EXPECT_EQ(table.at("rows")[2].at("per_object").at("box").at("successes"), 16);
   EXPECT_GT(r1.chart_png.size(), 1000u);
   EXPECT_EQ(r1.chart_png.substr(1, 3), "PNG");
   // A sample without a mesh is an input error naming the manifest, unless physics is off.
@@ -444,6 +446,84 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   o.physics = true;
   EXPECT_THROW(EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 1), InputError);
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace gf
+
+namespace gf {
+namespace {
+
+// PoseFromLabel12: [t, R row-major] -> the nearest rigid transform; a non-finite or degenerate output
+// is an InputError naming the image.
+TEST(Infer, PoseFromLabel12IsTheNearestRigidTransform) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.03, -0.05, 0.42);
+  Eigen::VectorXf y(12);
+  for (int k = 0; k < 3; ++k) y[k] = float(T.translation()[k]);
+  for (int k = 0; k < 9; ++k) y[3 + k] = float(T.linear()(k / 3, k % 3));
+  EXPECT_THAT(PoseFromLabel12(y, "img"), testing::IsNearTransform(T, 1e-6, 1e-6));
+  // A scaled, slightly sheared rotation block: projected back onto SO(3), translation kept.
+  Eigen::VectorXf noisy = y;
+  for (int k = 3; k < 12; ++k) noisy[k] = 1.5f * y[k] + (k == 4 ? 0.02f : 0.0f);
+  const Eigen::Isometry3d P = PoseFromLabel12(noisy, "img");
+  EXPECT_LT((P.linear() * P.linear().transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  EXPECT_NEAR(P.linear().determinant(), 1.0, 1e-9);
+  EXPECT_THAT(P, testing::IsNearTransform(T, 1e-6, 0.02));
+  Eigen::VectorXf bad = y;
+  bad[7] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(PoseFromLabel12(bad, "img"), InputError);
+  bad = y;
+  bad.tail<9>().setZero();
+  EXPECT_THROW(PoseFromLabel12(bad, "img"), InputError);
+  EXPECT_THROW(PoseFromLabel12(Eigen::VectorXf::Zero(11), "img"), InputError);
+}
+
+// A GPNet contract with output frame "view": RunInfer maps the network's T_view_grasp back to the
+// camera, T_cam_grasp = R_view_cam^T T_view_grasp. The committed fixture's network ("frame": "cam")
+// run under both contracts on one image: same 12 numbers, two readings.
+TEST(Infer, GpnetViewFrameOutputIsMappedBackToTheCamera) {
+  const fs::path dir = testing::TempDir("gpnet_view");
+  fs::copy_file(WeightsDir() / "gpnet.onnx", dir / "gpnet.onnx");
+  nlohmann::json contract = ReadJsonFile(WeightsDir() / "gpnet.json");
+  contract["onnx"] = "gpnet.onnx";
+  contract["output"]["frame"] = "cam";
+  std::ofstream(dir / "cam.json") << contract.dump();
+  contract["output"]["frame"] = "view";
+  std::ofstream(dir / "view.json") << contract.dump();
+  const OnnxNet cam_net(dir / "cam.json"), view_net(dir / "view.json");
+  ASSERT_EQ(view_net.contract().output_frame, "view");
+
+  const nlohmann::json ref = ReadJsonFile(WeightsDir() / "gpnet.reference.json").at("samples").at(0);
+  const Sample s = FindSample(WeightsDir(), ref);
+  ASSERT_FALSE(s.manifest_line.is_null());
+  InferInputs in;
+  in.image = LoadSample(s);
+  // A crop that lay off the original image's centre: a principal point far from the image centre.
+  in.image.camera.cx = 0.25 * in.image.camera.width;
+  in.image.camera.cy = 0.7 * in.image.camera.height;
+  const Eigen::Matrix3d R_view_cam = ViewRotation(in.image.camera);
+  ASSERT_GT(Eigen::AngleAxisd(R_view_cam).angle(), 0.2);
+  in.gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  InferOptions o;
+  o.proposal = "gpnet";
+  o.refine = "none";
+  in.gpnet = &cam_net;
+  const InferResult as_cam = RunInfer(in, o);
+  in.gpnet = &view_net;
+  const InferResult as_view = RunInfer(in, o);
+  const Eigen::Isometry3d T_net = PoseFromLabel12(cam_net.Run(in.image), "img");
+  // Same numbers, so only rounding differs: measured 0 m and 6.7e-8 rad (the matcher's angle, acos near
+  // 1, resolves ~1e-8 rad); allowed 1e-9 m and 1e-6 rad.
+  EXPECT_THAT(as_cam.T_cam_proposal, testing::IsNearTransform(T_net, 1e-9, 1e-6));
+  Eigen::Isometry3d T_cam_view = Eigen::Isometry3d::Identity();
+  T_cam_view.linear() = R_view_cam.transpose();
+  EXPECT_THAT(as_view.T_cam_proposal, testing::IsNearTransform(T_cam_view * T_net, 1e-9, 1e-6));
+  // Not the other way round (R_view_cam instead of its inverse), which a symmetric test would miss.
+  Eigen::Isometry3d T_wrong = Eigen::Isometry3d::Identity();
+  T_wrong.linear() = R_view_cam;
+  EXPECT_GT((as_view.T_cam_proposal.translation() - (T_wrong * T_net).translation()).norm(), 0.01);
 }
 
 }  // namespace
