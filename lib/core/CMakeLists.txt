@@ -1,7 +1,10 @@
 find_package(TBB REQUIRED)
 graspforge_library(gf_core
-  atomic_file.cc camera.cc json_io.cc mesh.cc options.cc parallel.cc transform.cc)
+  atomic_file.cc camera.cc config_files.cc grasp_frame.cc json_io.cc mesh.cc mesh_topology.cc options.cc parallel.cc
+  statistics.cc surface_sampling.cc transform.cc)
 target_link_libraries(gf_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                       PRIVATE yaml-cpp TBB::tbb Threads::Threads)
+# configs/<kind>/<name>.yaml (config_files.h) in the source tree.
+target_compile_definitions(gf_core PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 graspforge_test(core_test core_test.cc)
 target_link_libraries(core_test PRIVATE gf_core)
