@@ -15,6 +15,7 @@
 
 #include "bench.h"
 #include "core/json_io.h"
+#include "core/statistics.h"
 #include "core/transform.h"
 #include "runtime/runtime.h"
 #include "testing/meshes.h"
@@ -33,11 +34,6 @@ using testing::SyntheticView;
 fs::path ScriptsDir() {
   if (const char* env = std::getenv("GF_SOURCE_DIR")) return fs::path(env) / "scripts";
   return SourceDir() / "scripts";
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
 }
 
 bool Run(const BenchContext& c) {

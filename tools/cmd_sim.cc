@@ -66,7 +66,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
                                      : !grasps.gripper.empty() ? grasps.gripper
                                                                : std::string("robotiq_2f85");
     const GripperModel gripper = LoadGripper(FindGripperFile(gripper_name));
-    const double force = opts.force_n > 0 ? opts.force_n : gripper.force_default_n;
+    const double force = opts.GripForce(gripper);
     if (force < gripper.force_min_n || force > gripper.force_max_n)
       throw UsageError("--force " + std::to_string(force) + " N is outside " + gripper.name + "'s range [" +
                        std::to_string(gripper.force_min_n) + ", " + std::to_string(gripper.force_max_n) + "] N");

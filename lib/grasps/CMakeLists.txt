@@ -13,7 +13,6 @@ graspforge_library(gf_grasps grasps.cc evaluator.cc wrench.cc box_tri.cc exempla
 target_link_libraries(gf_grasps PUBLIC gf_core gf_io gf_gripper
                       PRIVATE ${GF_GRASPS_BULLET_LIBS} embree ${GF_QHULL_R} NLopt::nlopt TBB::tbb)
 target_include_directories(gf_grasps SYSTEM PRIVATE ${GF_GRASPS_BULLET_INCLUDE_DIR})
-target_compile_definitions(gf_grasps PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 graspforge_commands(cmd_grasps.cc cmd_exemplar.cc)
 # `grasps --verify` and the lift test use lib/sim when this build has it (resolved at generate time,
 # so the order in which stages are added does not matter); users of gf_grasps see GF_HAVE_SIM.

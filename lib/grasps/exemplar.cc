@@ -3,11 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/config_files.h"
 #include "core/error.h"
-
-#ifndef GF_CONFIG_DIR
-#define GF_CONFIG_DIR "configs"
-#endif
 
 namespace fs = std::filesystem;
 
@@ -48,15 +45,15 @@ CategoryRule LoadCategoryRule(const std::string& name, fs::path* file_used) {
   fs::path file;
   if (fs::is_regular_file(name, ec)) {
     file = name;
-  } else if (fs::is_regular_file(fs::path(GF_CONFIG_DIR) / "categories" / (name + ".yaml"), ec)) {
-    file = fs::path(GF_CONFIG_DIR) / "categories" / (name + ".yaml");
+  } else if (fs::is_regular_file(ConfigFilePath("categories", name), ec)) {
+    file = ConfigFilePath("categories", name);
   }
   CategoryRule r;
   if (file.empty()) {
     r.rule = name;
     if (name == "side_point" || r.Check().size())
       throw UsageError("unknown category '" + name + "' (no " +
-                       (fs::path(GF_CONFIG_DIR) / "categories" / (name + ".yaml")).string() +
+                       ConfigFilePath("categories", name).string() +
                        ", and not the rule box or max_quality)");
     if (file_used) *file_used = fs::path();
     return r;

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/random.h"
+#include "core/surface_sampling.h"
 #include "core/transform.h"
 
 namespace gf {
@@ -207,14 +208,8 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
   const double cone_cos = std::cos(std::atan(gripper.friction));
 
   // --- 1. samples -------------------------------------------------------------------------------
-  std::vector<double> cdf(mesh.num_faces());
-  double area = 0;
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    area += 0.5 * (b - a).cross(c - a).norm();
-    cdf[f] = area;
-  }
-  if (!(area > 0)) throw InputError("mesh", "the mesh has no area");
+  const SurfaceSampler sampler(mesh);
+  if (!(sampler.area() > 0)) throw InputError("mesh", "the mesh has no area");
 
   // Antipodal pairs: each surface point draws from its own generator (thread-count independent).
   struct Pair {
@@ -228,17 +223,8 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
   std::vector<double> narrowest(n_anti, std::numeric_limits<double>::infinity());
   ParallelFor(n_anti, threads, [&](size_t i) {
     Rng rng(seed, {1, i});
-    const double u = rng.Uniform() * area;
-    const Eigen::Index f = std::min<Eigen::Index>(
-        std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin(), mesh.num_faces() - 1);
-    double r1 = rng.Uniform(), r2 = rng.Uniform();
-    if (r1 + r2 > 1) {
-      r1 = 1 - r1;
-      r2 = 1 - r2;
-    }
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    const Eigen::Vector3d p = a + r1 * (b - a) + r2 * (c - a);
-    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    const SurfacePoint sp = sampler.Draw(&rng, TrianglePoint::kFold);
+    const Eigen::Vector3d p = sp.p, n = sp.n;
     const double phase = rng.Uniform(0, 2 * M_PI);
     // Both directions along the normal: a soup's winding says nothing about inside and outside.
     for (int s = 0; s < 2; ++s) {

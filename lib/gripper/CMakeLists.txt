@@ -1,5 +1,4 @@
 graspforge_library(gf_gripper gripper.cc)
 target_link_libraries(gf_gripper PUBLIC gf_core)
-target_compile_definitions(gf_gripper PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 graspforge_test(gripper_test gripper_test.cc)
 target_link_libraries(gripper_test PRIVATE gf_gripper)

@@ -3,13 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/config_files.h"
 #include "core/error.h"
 
 namespace fs = std::filesystem;
-
-#ifndef GF_CONFIG_DIR
-#define GF_CONFIG_DIR "configs"
-#endif
 
 namespace gf {
 
@@ -85,13 +82,6 @@ GripperModel LoadGripper(const fs::path& file) {
   return g;
 }
 
-fs::path FindGripperFile(const std::string& name_or_path) {
-  const fs::path p(name_or_path);
-  std::error_code ec;
-  if (fs::is_regular_file(p, ec)) return p;
-  const fs::path in_configs = fs::path(GF_CONFIG_DIR) / "grippers" / (name_or_path + ".yaml");
-  if (fs::is_regular_file(in_configs, ec)) return in_configs;
-  throw InputError(p, "no gripper file (nor " + in_configs.string() + ")");
-}
+fs::path FindGripperFile(const std::string& name_or_path) { return FindConfigFile("grippers", name_or_path, "gripper"); }
 
 }  // namespace gf

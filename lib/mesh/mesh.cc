@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/mesh_topology.h"
 #include "core/parallel.h"
 #include "core/random.h"
 
@@ -282,25 +283,9 @@ MeshTopology CheckMeshTopology(const TriMesh& mesh, bool self_intersections) {
   const Eigen::Index nf = mesh.num_faces(), nv = mesh.num_vertices();
   if (nf == 0) return t;
   // Directed edges: a closed, oriented 2-manifold uses each exactly once, with its reverse once.
-  std::unordered_map<uint64_t, int> directed;
-  directed.reserve(static_cast<size_t>(3 * nf));
-  auto key = [](int a, int b) { return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b); };
-  bool oriented_manifold_edges = true;
-  for (Eigen::Index f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      if (a == b || a < 0 || b < 0 || a >= nv || b >= nv) oriented_manifold_edges = false;
-      if (++directed[key(a, b)] > 1) oriented_manifold_edges = false;
-    }
-  bool closed = true;
-  size_t unmatched = 0;
-  for (const auto& [k, count] : directed) {
-    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
-    if (directed.find(key(b, a)) == directed.end()) {
-      closed = false;
-      ++unmatched;
-    }
-  }
+  const EdgeTopology edges = CountEdges(mesh);
+  const bool oriented_manifold_edges = edges.directed_once;
+  const bool closed = edges.oriented();
   // Vertex manifoldness: the faces around each vertex form one fan (one cycle when closed).
   std::vector<std::vector<int>> around(static_cast<size_t>(nv));
   for (Eigen::Index f = 0; f < nf; ++f)
@@ -336,26 +321,11 @@ MeshTopology CheckMeshTopology(const TriMesh& mesh, bool self_intersections) {
   t.closed = closed && oriented_manifold_edges;
   t.manifold = oriented_manifold_edges && vertex_manifold;
   t.outward = t.closed && t.manifold && mesh.SignedVolume() > 0;
-  // Components through shared vertices.
-  std::vector<int> parent(static_cast<size_t>(nv));
-  std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> find = [&](int x) {
-    while (parent[static_cast<size_t>(x)] != x) x = parent[static_cast<size_t>(x)] = parent[static_cast<size_t>(parent[static_cast<size_t>(x)])];
-    return x;
-  };
-  for (Eigen::Index f = 0; f < nf; ++f)
-    for (int k = 1; k < 3; ++k) {
-      const int a = find(mesh.F(f, 0)), b = find(mesh.F(f, k));
-      if (a != b) parent[static_cast<size_t>(a)] = b;
-    }
-  std::vector<char> root(static_cast<size_t>(nv), 0);
-  for (Eigen::Index f = 0; f < nf; ++f) root[static_cast<size_t>(find(mesh.F(f, 0)))] = 1;
-  t.components = static_cast<size_t>(std::count(root.begin(), root.end(), 1));
+  t.components = CountComponents(mesh);
   if (self_intersections) {
     t.self_intersections_checked = true;
     t.self_intersecting = DoesSelfIntersect(mesh);
   }
-  (void)unmatched;
   return t;
 }
 
@@ -388,37 +358,6 @@ nlohmann::json MeshResultToJson(const MeshResult& r) {
       {"alpha_wrapped", r.alpha_wrapped},
       {"decimation_reverted", r.decimation_reverted},
   };
-}
-
-void SampleSurface(const TriMesh& mesh, size_t count, uint64_t seed, Eigen::MatrixX3d* points,
-                   Eigen::MatrixX3d* normals) {
-  const Eigen::Index nf = mesh.num_faces();
-  std::vector<double> cdf(static_cast<size_t>(nf));
-  double total = 0;
-  for (Eigen::Index f = 0; f < nf; ++f) {
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    total += 0.5 * (b - a).cross(c - a).norm();
-    cdf[static_cast<size_t>(f)] = total;
-  }
-  points->resize(static_cast<Eigen::Index>(count), 3);
-  if (normals) normals->resize(static_cast<Eigen::Index>(count), 3);
-  Rng rng(seed, {HashString("sample_surface")});
-  for (size_t s = 0; s < count; ++s) {
-    const double x = rng.Uniform() * total;
-    const Eigen::Index f = std::min<Eigen::Index>(
-        nf - 1, static_cast<Eigen::Index>(std::lower_bound(cdf.begin(), cdf.end(), x) - cdf.begin()));
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    double u = rng.Uniform(), v = rng.Uniform();
-    if (u + v > 1) {
-      u = 1 - u;
-      v = 1 - v;
-    }
-    points->row(static_cast<Eigen::Index>(s)) = (a + u * (b - a) + v * (c - a)).transpose();
-    if (normals) {
-      const Eigen::Vector3d n = (b - a).cross(c - a);
-      normals->row(static_cast<Eigen::Index>(s)) = (n.norm() > 0 ? n.normalized() : Eigen::Vector3d::UnitZ()).transpose();
-    }
-  }
 }
 
 }  // namespace gf

@@ -1,7 +1,6 @@
 find_package(CGAL REQUIRED)
 graspforge_library(gf_objects objects.cc sdf_mesher.cc)
 target_link_libraries(gf_objects PUBLIC gf_core PRIVATE CGAL::CGAL yaml-cpp)
-target_compile_definitions(gf_objects PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 graspforge_commands(cmd_objects.cc)
 graspforge_test(objects_test objects_test.cc)
 target_link_libraries(objects_test PRIVATE gf_objects gf_io)

@@ -10,15 +10,13 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "core/config_files.h"
+#include "core/mesh_topology.h"
 #include "core/error.h"
 #include "core/random.h"
 #include "objects/sdf_mesher.h"
 
 namespace fs = std::filesystem;
-
-#ifndef GF_CONFIG_DIR
-#define GF_CONFIG_DIR "configs"
-#endif
 
 namespace gf {
 namespace {
@@ -397,14 +395,7 @@ std::vector<ObjectSpec> LoadObjectSpecs(const fs::path& file) {
   return specs;
 }
 
-fs::path FindObjectSpecFile(const std::string& name_or_path) {
-  const fs::path p(name_or_path);
-  std::error_code ec;
-  if (fs::is_regular_file(p, ec)) return p;
-  const fs::path in_configs = fs::path(GF_CONFIG_DIR) / "objects" / (name_or_path + ".yaml");
-  if (fs::is_regular_file(in_configs, ec)) return in_configs;
-  throw InputError(p, "no object spec file (nor " + in_configs.string() + ")");
-}
+fs::path FindObjectSpecFile(const std::string& name_or_path) { return FindConfigFile("objects", name_or_path, "object spec"); }
 
 GeneratedObject MakeObject(const ObjectSpec& spec, uint64_t seed, int index) {
   GeneratedObject o;
@@ -460,30 +451,12 @@ GeneratedObject MakeObject(const ObjectSpec& spec, uint64_t seed, int index) {
 
 MeshCheck CheckMesh(const TriMesh& mesh) {
   MeshCheck c;
-  std::unordered_map<uint64_t, int> undirected, directed;
-  auto key = [](int64_t a, int64_t b) { return (uint64_t(a) << 32) | uint64_t(b); };
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      ++undirected[key(std::min(a, b), std::max(a, b))];
-      ++directed[key(a, b)];
-    }
-  }
-  for (const auto& [e, n] : undirected) {
-    if (n == 1) ++c.boundary_edges;
-    if (n > 2) ++c.non_manifold_edges;
-  }
-  c.closed = !undirected.empty() && c.boundary_edges == 0 && c.non_manifold_edges == 0;
-  c.oriented = c.closed && std::all_of(directed.begin(), directed.end(), [](const auto& kv) { return kv.second == 1; });
-  // Components: faces connected through shared vertices (union-find over vertices).
-  std::vector<int> parent(mesh.V.rows());
-  std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> find = [&](int x) { return parent[x] == x ? x : parent[x] = find(parent[x]); };
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    for (int k = 1; k < 3; ++k) parent[find(mesh.F(f, k))] = find(mesh.F(f, 0));
-  std::set<int> roots;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) roots.insert(find(mesh.F(f, 0)));
-  c.components = roots.size();
+  const EdgeTopology e = CountEdges(mesh);
+  c.boundary_edges = e.boundary_edges;
+  c.non_manifold_edges = e.non_manifold_edges;
+  c.closed = e.closed();
+  c.oriented = e.oriented();
+  c.components = CountComponents(mesh);
   c.volume_m3 = mesh.SignedVolume();
   return c;
 }

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "core/config_files.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/parallel.h"
@@ -20,10 +21,6 @@
 #include "render/png_writer.h"
 
 namespace fs = std::filesystem;
-
-#ifndef GF_CONFIG_DIR
-#define GF_CONFIG_DIR "configs"
-#endif
 
 namespace gf {
 
@@ -96,14 +93,7 @@ std::vector<CaptureCamera> Rig::Cameras() const {
   return cams;
 }
 
-fs::path FindRigFile(const std::string& name_or_path) {
-  const fs::path p(name_or_path);
-  std::error_code ec;
-  if (fs::is_regular_file(p, ec)) return p;
-  const fs::path in_configs = fs::path(GF_CONFIG_DIR) / "rigs" / (name_or_path + ".yaml");
-  if (fs::is_regular_file(in_configs, ec)) return in_configs;
-  throw InputError(p, "no rig file (nor " + in_configs.string() + ")");
-}
+fs::path FindRigFile(const std::string& name_or_path) { return FindConfigFile("rigs", name_or_path, "rig"); }
 
 Rig LoadRig(const fs::path& file) {
   std::error_code ec;

@@ -5,31 +5,23 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "core/surface_sampling.h"
 #include "core/transform.h"
 #include "runtime/align.h"
 
 namespace gf {
 
 SurfaceSample SampleMeshSurfaceWithNormals(const TriMesh& mesh, int n, uint64_t seed) {
-  std::vector<double> cum(mesh.F.rows());
-  double total = 0;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    total += 0.5 * (b - a).cross(c - a).norm();
-    cum[f] = total;
-  }
-  if (!(total > 0)) throw WorkError("the mesh has no area to sample");
+  const SurfaceSampler sampler(mesh);
+  if (!(sampler.area() > 0)) throw WorkError("the mesh has no area to sample");
   SurfaceSample s;
   s.points.resize(n, 3);
   s.normals.resize(n, 3);
   for (int i = 0; i < n; ++i) {
     Rng rng(seed, {0x4d455348ULL, uint64_t(i)});  // the stream SampleMeshSurface has always used
-    const double r = rng.Uniform() * total;
-    const Eigen::Index f = std::min<Eigen::Index>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), mesh.F.rows() - 1);
-    const double u = std::sqrt(rng.Uniform()), t = rng.Uniform();
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    s.points.row(i) = ((1 - u) * a + u * (1 - t) * b + u * t * c).transpose();
-    s.normals.row(i) = (b - a).cross(c - a).normalized().transpose();
+    const SurfacePoint p = sampler.Draw(&rng, TrianglePoint::kSqrt);
+    s.points.row(i) = p.p.transpose();
+    s.normals.row(i) = p.n.transpose();
   }
   return s;
 }

@@ -18,6 +18,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/mesh_topology.h"
 #include "core/parallel.h"
 #include "core/random.h"
 #include "core/transform.h"
@@ -79,21 +80,6 @@ TriMesh ConvexHullMesh(const Eigen::MatrixX3d& points) {
   for (size_t i = 0; i < tris.size(); ++i) hull.F.row(i) = tris[i].transpose();
   if (hull.SignedVolume() < 0) hull.F.col(1).swap(hull.F.col(2));
   return hull;
-}
-
-/// True when every undirected edge has exactly two faces (a closed surface).
-bool IsClosed(const TriMesh& mesh) {
-  std::unordered_map<uint64_t, int> count;
-  count.reserve(mesh.num_faces() * 3);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      uint64_t a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      if (a > b) std::swap(a, b);
-      ++count[(a << 32) | b];
-    }
-  for (const auto& [key, n] : count)
-    if (n != 2) return false;
-  return !count.empty();
 }
 
 /// Keeps at most `max_points` of `points` by farthest-point sampling (deterministic: starts at the
@@ -445,7 +431,7 @@ struct Trial {
   double travel_max = 0;  // each pad's travel from fully open to fully closed
 
   Trial(const SimObject& obj, const GripperModel& g, const SimOptions& opts) : object(obj), gripper(g), o(opts) {
-    force_n = o.force_n > 0 ? o.force_n : g.force_default_n;
+    force_n = o.GripForce(g);
     travel_max = 0.5 * (g.stroke_max_m - g.stroke_min_m);
   }
 
@@ -628,7 +614,7 @@ SimObject MakeSimObject(const TriMesh& mesh, const SimObjectOptions& o) {
   const double extent = mesh.Bounds().sizes().maxCoeff();
   if (!(hull_volume > 1e-9 * extent * extent * extent) || !(hull_volume > 1e-12))
     throw std::invalid_argument("mesh encloses no volume (flat or degenerate)");
-  const bool closed = IsClosed(mesh);
+  const bool closed = CountEdges(mesh).closed();
   double volume = closed ? mesh.SignedVolume() : 0.0;
   if (closed && volume < 0) {  // inside out
     obj.mesh.F.col(1).swap(obj.mesh.F.col(2));
@@ -794,7 +780,7 @@ std::vector<TrialResult> SimulateGrasps(const SimObject& object, const std::vect
                                         int threads, const ProgressFn& progress) {
   if (auto why = options.Check(); !why.empty()) throw UsageError(why);
   if (auto why = gripper.Check(); !why.empty()) throw UsageError("gripper " + gripper.name + ": " + why);
-  const double force = options.force_n > 0 ? options.force_n : gripper.force_default_n;
+  const double force = options.GripForce(gripper);
   if (force < gripper.force_min_n || force > gripper.force_max_n)
     throw UsageError("force_n " + std::to_string(force) + " is outside the gripper's force range");
   std::vector<TrialResult> results(grasps.size());
@@ -832,7 +818,7 @@ nlohmann::json SimResultsToJson(const std::vector<TrialResult>& results, const S
                    {"mass_kg", object.mass.mass_kg},
                    {"mass_from_hull", !object.watertight_mass},
                    {"gripper", gripper.name},
-                   {"force_n", options.force_n > 0 ? options.force_n : gripper.force_default_n},
+                   {"force_n", options.GripForce(gripper)},
                    {"pad_friction", gripper.friction},
                    {"seed", seed},
                    {"options", opts}};

@@ -71,6 +71,8 @@ struct SimOptions {
   SimObjectOptions object;
   /// Grip force (N); 0 = the gripper file's force_default_n. Must lie in its force range.
   double force_n = 0;
+  /// The grip force a trial applies with `gripper` (N): force_n, or the gripper's default when 0.
+  double GripForce(const GripperModel& gripper) const { return force_n > 0 ? force_n : gripper.force_default_n; }
   double time_step_s = 1.0 / 240.0;  ///< fixed physics step (s), in (0, 0.02]
   int solver_iterations = 50;        ///< sequential-impulse iterations per step, >= 1
   double margin_m = 0.001;           ///< convex collision margin of the object's shapes (m)
