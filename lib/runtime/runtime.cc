@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/grasp_frame.h"
 #include "core/random.h"
 #include "core/transform.h"
 #include "runtime/registration.h"
@@ -233,7 +234,7 @@ nlohmann::json InferResult::ToJson(const InferOptions& o, const InferInputs& in)
     const auto& L = *in.T_cam_grasp_label;
     auto err = [&](const Eigen::Isometry3d& T) {
       return nlohmann::json{{"t_m", (T.translation() - L.translation()).norm()},
-                            {"r_deg", RotationAngle(T.linear(), L.linear()) * 180 / M_PI}};
+                            {"r_deg", GraspRotationDistance(T.linear(), L.linear()) * 180 / M_PI}};
     };
     j["error_vs_label"] = {{"proposal", err(T_cam_proposal)}, {"refined", err(T_cam_grasp)}};
   }
