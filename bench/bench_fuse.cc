@@ -13,7 +13,8 @@
 
 #include "bench.h"
 #include "core/json_io.h"
-#include "fuse/cloud_io.h"
+#include "core/statistics.h"
+#include "io/cloud_io.h"
 #include "io/mesh_io.h"
 #include "mesh/mesh.h"
 #include "objects/objects.h"
@@ -28,7 +29,6 @@ namespace {
 using testing::CloudScores;
 using testing::MaskIoUs;
 using testing::MeshScores;
-using testing::Percentile;
 using testing::ScoreCloud;
 using testing::ScoreMesh;
 
@@ -115,7 +115,7 @@ bool RunBench(const BenchContext& ctx) {
     const double total = s.seconds + f.seconds + m.seconds;
     std::printf("  %-12s IoU med %.3f p05 %.3f | cloud med %.2f p95 %.2f mm cov %.4f | mesh %s chamfer %.2f mm "
                 "vol %+.2f%% com %.2f mm | %.2f+%.2f+%.2f s\n",
-                obj.name.c_str(), Percentile(iou, 0.5), Percentile(iou, 0.05), cs.median_m * 1e3, cs.p95_m * 1e3,
+                obj.name.c_str(), Quantile(iou, 0.5), Quantile(iou, 0.05), cs.median_m * 1e3, cs.p95_m * 1e3,
                 cs.coverage, wt ? "watertight" : "NOT watertight", ms.chamfer_m * 1e3,
                 100 * (mesh.SignedVolume() / obj.mesh.SignedVolume() - 1), ms.com_error_m * 1e3, s.seconds,
                 f.seconds, m.seconds, total);
@@ -131,7 +131,7 @@ bool RunBench(const BenchContext& ctx) {
   const double peak_mb = ru.ru_maxrss / 1024.0;
 
   const double n = static_cast<double>(ious.size());
-  ok &= ReportFigure("segmentation IoU median", Percentile(ious, 0.5), "", ">=", 0.95);
+  ok &= ReportFigure("segmentation IoU median", Quantile(ious, 0.5), "", ">=", 0.95);
   ok &= ReportFigure("frames with IoU >= 0.90", std::count_if(ious.begin(), ious.end(), [](double x) { return x >= 0.9; }) / std::max(1.0, n), "", ">=", 0.95);
   ok &= ReportFigure("cloud median distance (worst object)", worst_median * 1e3, "mm", "<=", 1.0);
   ok &= ReportFigure("cloud p95 distance (worst object)", worst_p95 * 1e3, "mm", "<=", 3.0);

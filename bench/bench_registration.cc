@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "bench.h"
+#include "core/statistics.h"
 #include "io/manifest.h"
 #include "io/mesh_io.h"
 #include "runtime/evaluate.h"
@@ -30,12 +31,6 @@ fs::path DemoDataset() {
   if (!fs::exists(demo / "dataset", ec) && fs::exists(BinaryDir() / "demo_dataset/dataset", ec))
     return BinaryDir() / "demo_dataset";
   return demo;
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, size_t(q * double(v.size())))];
 }
 
 struct Tally {
@@ -81,8 +76,8 @@ bool Run(const BenchContext& c) {
     const auto symmetries = ModelSymmetries(model);
     Tally g, cen;
     int n = 0;
-    for (const auto& s : ReadManifest(manifest)) {
-      if (s.value("augmentation", nlohmann::json::object()).value("augmented", false)) continue;
+    for (const auto& s : ReadLabelManifest(manifest)) {
+      if (s.extra.value("augmentation", nlohmann::json::object()).value("augmented", false)) continue;
       if (c.quick && n >= 6) break;
       ++n;
       const InferInputs in = InferInputsFromSample(s, manifest);
@@ -106,7 +101,7 @@ bool Run(const BenchContext& c) {
           const Eigen::Vector3d dt = T_table_cam.linear() * (a.T_cam_obj.translation() - in.T_cam_obj_true->translation());
           const Eigen::AngleAxisd aa(in.T_cam_obj_true->linear().transpose() * a.T_cam_obj.linear());
           std::printf("    %s t %.1f mm (table %.1f %.1f %.1f) r %.1f deg axis_obj %.2f %.2f %.2f fit %.2f viol %.2f\n",
-                      s.value("id", "").c_str(), e.t_m * 1000, dt.x() * 1000, dt.y() * 1000, dt.z() * 1000, e.r_deg,
+                      s.id.c_str(), e.t_m * 1000, dt.x() * 1000, dt.y() * 1000, dt.z() * 1000, e.r_deg,
                       aa.axis().x(), aa.axis().y(), aa.axis().z(), a.fitness, a.violation);
         }
         (pass ? all_c : all_g).Add(e, a.seconds);

@@ -8,7 +8,7 @@
 
 #include "core/atomic_file.h"
 #include "core/json_io.h"
-#include "fuse/cloud_io.h"
+#include "io/cloud_io.h"
 #include "testing/noisy_box_capture.h"
 #include "testing/run_graspforge.h"
 #include "testing/temp_dir.h"

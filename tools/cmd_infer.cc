@@ -9,6 +9,8 @@
 #include "core/transform.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/manifest.h"
+#include "runtime/evaluate.h"  // InferInputsFromSample
 #include "runtime/runtime.h"
 
 namespace fs = std::filesystem;
@@ -29,26 +31,13 @@ Eigen::Isometry3d ReadTransformFile(const fs::path& file, const std::string& key
   return WithJsonErrors(file, [&] { return TransformFromJson(j.is_array() ? j : j.at(key)); });
 }
 
-// The manifest line of `id` in `<labels>/manifest.jsonl` (labels may be the folder or the file).
-nlohmann::json FindSample(const fs::path& labels, const std::string& id, fs::path* manifest) {
+// The sample `id` of `<labels>/manifest.jsonl` (labels may be the folder or the file).
+LabelSample FindSample(const fs::path& labels, const std::string& id, fs::path* manifest) {
   *manifest = fs::is_directory(labels) ? labels / "manifest.jsonl" : labels;
   if (fs::is_directory(labels) && !fs::exists(*manifest) && fs::exists(labels / "labels/manifest.jsonl"))
     *manifest = labels / "labels/manifest.jsonl";
-  std::ifstream in(*manifest);
-  if (!in) throw InputError(*manifest, "cannot open the manifest");
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception& e) {
-      throw InputError(*manifest, "line " + std::to_string(n) + ": not JSON");
-    }
-    if (j.value("id", "") == id) return j;
-  }
+  for (auto& s : ReadLabelManifest(*manifest))
+    if (s.id == id) return s;
   throw InputError(*manifest, "no sample with id '" + id + "'");
 }
 
@@ -85,25 +74,11 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     if (common->threads > 0) cv::setNumThreads(common->threads);  // OpenCV DNN's worker threads
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
     InferInputs in;
-    in.seed = common->seed;
-    in.gripper = LoadGripper(FindGripperFile(f->gripper));
-    std::string label_id;
+    const GripperModel gripper = LoadGripper(FindGripperFile(f->gripper));
     if (!f->labels.empty()) {
       if (f->sample.empty()) throw UsageError("--labels needs --sample ID");
       fs::path manifest;
-      const auto s = FindSample(f->labels, f->sample, &manifest);
-      const fs::path base = manifest.parent_path();
-      WithJsonErrors(manifest, [&] {
-        const PinholeCamera cam = CameraFromJson(s.at("intrinsics"));
-        in.image = LoadRgbdImage(base / s.at("gray").get<std::string>(), base / s.at("depth").get<std::string>(),
-                                 base / s.at("mask").get<std::string>(), s.at("depth_scale").get<double>(), cam);
-        in.image.source = manifest.string() + ":" + f->sample;
-        in.T_cam_obj_true = TransformFromJson(s.at("T_cam_obj"));
-        in.T_cam_grasp_label = TransformFromJson(s.at("T_cam_grasp"));
-        // The rig: T_cam_table = T_cam_obj * inverse(Rz(turntable)), as T_table_obj is identity for labels.
-        in.T_cam_table = *in.T_cam_obj_true * RotZ(-s.value("turntable_deg", 0.0) * M_PI / 180);
-        return 0;
-      });
+      in = InferInputsFromSample(FindSample(f->labels, f->sample, &manifest), manifest);
     } else {
       if (f->gray.empty() || f->depth.empty() || f->mask.empty() || f->intrinsics.empty())
         throw UsageError("give --labels DIR --sample ID, or --gray, --depth, --mask and --intrinsics");
@@ -111,6 +86,8 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       const PinholeCamera cam = WithJsonErrors(f->intrinsics, [&] { return CameraFromJson(j.contains("intrinsics") ? j.at("intrinsics") : j); });
       in.image = LoadRgbdImage(f->gray, f->depth, f->mask, f->depth_scale, cam);
     }
+    in.seed = common->seed;
+    in.gripper = gripper;
     if (!f->table.empty()) in.T_cam_table = ReadTransformFile(f->table, "T_cam_table");
     if (!f->robot_cam.empty()) in.T_robot_cam = ReadTransformFile(f->robot_cam, "T_robot_cam");
     std::unique_ptr<OnnxNet> gpnet, srnet;

@@ -89,7 +89,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
         mesh_file = FindMeshIn(f->meshes, s.object);
         load = user_load;
       } else if (!s.mesh.empty()) {
-        mesh_file = s.mesh;
+        mesh_file = s.path_of(s.mesh);
       } else {
         throw InputError(manifest, "sample " + s.id + " names no mesh: give --mesh or --meshes");
       }

@@ -13,7 +13,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "fuse/pose_refine.h"
-#include "segment/segment.h"
+#include "io/capture.h"
 
 namespace fs = std::filesystem;
 

@@ -12,7 +12,7 @@
 
 #include "core/options.h"
 #include "core/progress.h"
-#include "fuse/cloud_io.h"
+#include "io/cloud_io.h"
 #include "io/capture.h"
 
 namespace gf {

@@ -6,7 +6,7 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "fuse/cloud_io.h"
+#include "io/cloud_io.h"
 #include "segment/segment.h"
 #include "testing/noisy_box_capture.h"
 #include "testing/temp_dir.h"

@@ -62,4 +62,12 @@ cv::Mat ReadColorImage(const std::filesystem::path& file, const PinholeCamera& c
 /// Writes a PNG atomically. @throws Error when OpenCV cannot encode it.
 void WritePng(const std::filesystem::path& file, const cv::Mat& image);
 
+/// Reads only the header of a PNG and returns its size; for other formats decodes the image.
+/// @throws InputError when missing or unreadable.
+cv::Size ReadImageSize(const std::filesystem::path& file);
+
+/// Checks that a frame's RGB image (if it has one) is the size of its depth image, reading only the
+/// RGB header. @throws InputError naming the RGB file.
+void CheckRgbMatchesDepth(const Capture& capture, const CaptureFrame& frame, const cv::Mat& depth);
+
 }  // namespace gf

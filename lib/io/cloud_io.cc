@@ -1,4 +1,4 @@
-#include "fuse/cloud_io.h"
+#include "io/cloud_io.h"
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/conversions.h>

@@ -1,9 +1,12 @@
 #include "io/manifest.h"
 
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/transform.h"
 
 namespace gf {
 
@@ -25,6 +28,113 @@ std::vector<nlohmann::json> ReadManifest(const std::filesystem::path& file) {
       throw InputError(file, "line " + std::to_string(n) + " is not a sample (no id)");
   }
   return out;
+}
+
+namespace {
+// The keys LabelSample types; every other key goes to `extra`.
+const char* const kTypedKeys[] = {"id",          "object",     "camera",  "split",       "turntable_deg",
+                                  "gray",        "depth",      "mask",    "depth_scale", "intrinsics",
+                                  "T_cam_obj",   "T_cam_grasp", "label12", "T_obj_grasp", "T_robot_cam",
+                                  "gripper",     "mesh",       "srnet_target"};
+
+std::string OptionalString(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key) || !j[key].is_string()) return {};
+  return j[key].get<std::string>();
+}
+std::optional<double> OptionalNumber(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key)) return std::nullopt;
+  if (!j[key].is_number()) throw std::invalid_argument(std::string(key) + " is not a number");
+  return j[key].get<double>();
+}
+}  // namespace
+
+LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::path& dir) {
+  if (!j.is_object()) throw std::invalid_argument("a sample is a JSON object");
+  try {
+    LabelSample s;
+    s.dir = dir;
+    s.id = j.at("id").is_string() ? j.at("id").get<std::string>() : j.at("id").dump();
+    s.object = j.at("object").get<std::string>();
+    s.camera = OptionalString(j, "camera");
+    s.split = OptionalString(j, "split");
+    s.turntable_deg = OptionalNumber(j, "turntable_deg");
+    s.gray = OptionalString(j, "gray");
+    s.depth = OptionalString(j, "depth");
+    s.mask = OptionalString(j, "mask");
+    s.depth_scale = OptionalNumber(j, "depth_scale");
+    if (j.contains("intrinsics")) s.intrinsics = CameraFromJson(j.at("intrinsics"));
+    s.T_cam_obj = TransformFromJson(j.at("T_cam_obj"));
+    s.T_cam_grasp = TransformFromJson(j.at("T_cam_grasp"));
+    if (j.contains("label12")) s.label12 = j.at("label12").get<std::vector<double>>();
+    if (j.contains("T_obj_grasp")) s.T_obj_grasp = TransformFromJson(j.at("T_obj_grasp"));
+    if (j.contains("T_robot_cam")) s.T_robot_cam = TransformFromJson(j.at("T_robot_cam"));
+    s.gripper = OptionalString(j, "gripper");
+    s.mesh = OptionalString(j, "mesh");
+    s.srnet_target = OptionalString(j, "srnet_target");
+    for (const auto& [key, value] : j.items())
+      if (std::find_if(std::begin(kTypedKeys), std::end(kTypedKeys), [&](const char* k) { return key == k; }) ==
+          std::end(kTypedKeys))
+        s.extra[key] = value;
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(e.what());
+  }
+}
+
+nlohmann::json LabelSampleToJson(const LabelSample& s) {
+  nlohmann::json j = s.extra.is_object() ? s.extra : nlohmann::json::object();
+  j["id"] = s.id;
+  j["object"] = s.object;
+  auto string = [&](const char* key, const std::string& v) {
+    if (!v.empty()) j[key] = v;
+  };
+  string("camera", s.camera);
+  string("split", s.split);
+  if (s.turntable_deg) j["turntable_deg"] = *s.turntable_deg;
+  string("gray", s.gray);
+  string("depth", s.depth);
+  string("mask", s.mask);
+  if (s.depth_scale) j["depth_scale"] = *s.depth_scale;
+  if (s.intrinsics) j["intrinsics"] = CameraToJson(*s.intrinsics);
+  j["T_cam_obj"] = TransformToJson(s.T_cam_obj);
+  j["T_cam_grasp"] = TransformToJson(s.T_cam_grasp);
+  if (!s.label12.empty()) j["label12"] = s.label12;
+  if (s.T_obj_grasp) j["T_obj_grasp"] = TransformToJson(*s.T_obj_grasp);
+  if (s.T_robot_cam) j["T_robot_cam"] = TransformToJson(*s.T_robot_cam);
+  string("gripper", s.gripper);
+  string("mesh", s.mesh);
+  string("srnet_target", s.srnet_target);
+  return j;
+}
+
+std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file) {
+  const auto lines = ReadManifest(file);
+  std::vector<LabelSample> out;
+  out.reserve(lines.size());
+  for (size_t i = 0; i < lines.size(); ++i) {
+    try {
+      out.push_back(LabelSampleFromJson(lines[i], file.parent_path()));
+    } catch (const std::invalid_argument& e) {
+      throw InputError(file, "sample " + std::to_string(i + 1) + " (" + lines[i].at("id").dump() + "): " + e.what());
+    }
+  }
+  if (out.empty()) throw InputError(file, "no samples");
+  return out;
+}
+
+void WriteManifest(const std::filesystem::path& file, const std::vector<LabelSample>& samples) {
+  std::string text;
+  for (const auto& s : samples) text += LabelSampleToJson(s).dump() + "\n";
+  WriteFileAtomic(file, text);
+}
+
+void RequireImages(const LabelSample& s) {
+  for (const auto& [key, missing] : {std::pair<const char*, bool>{"gray", s.gray.empty()},
+                                     {"depth", s.depth.empty()},
+                                     {"mask", s.mask.empty()},
+                                     {"depth_scale", !s.depth_scale},
+                                     {"intrinsics", !s.intrinsics}})
+    if (missing) throw std::invalid_argument("sample " + s.id + " has no " + key);
 }
 
 }  // namespace gf

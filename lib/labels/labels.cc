@@ -18,6 +18,7 @@
 #include "core/json_io.h"
 #include "core/parallel.h"
 #include "core/random.h"
+#include "core/surface_sampling.h"
 #include "core/transform.h"
 #include "gripper/gripper.h"
 #include "io/capture.h"
@@ -289,23 +290,10 @@ void ApplyPhotometric(const SampleDraw& d, double depth_scale_out, cv::Mat* gray
 }
 
 std::vector<Eigen::Vector3f> SampleSurface(const TriMesh& mesh, int n, Rng* rng) {
-  std::vector<double> cum(mesh.num_faces());
-  double total = 0;
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    total += 0.5 * (b - a).cross(c - a).norm();
-    cum[f] = total;
-  }
+  const SurfaceSampler sampler(mesh);
   std::vector<Eigen::Vector3f> pts;
   pts.reserve(n);
-  for (int i = 0; i < n; ++i) {
-    const double r = rng->Uniform() * total;
-    const Eigen::Index f = std::min<Eigen::Index>(
-        std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), mesh.num_faces() - 1);
-    const double s = std::sqrt(rng->Uniform()), t = rng->Uniform();
-    const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
-    pts.push_back(((1 - s) * a + s * (1 - t) * b + s * t * c).cast<float>());
-  }
+  for (int i = 0; i < n; ++i) pts.push_back(sampler.Draw(rng, TrianglePoint::kSqrt).p.cast<float>());
   return pts;
 }
 
@@ -548,7 +536,7 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   const double tile_scale = std::min(1.0, 224.0 / o.size);
   const int tile_px = static_cast<int>(std::lround(o.size * tile_scale));
 
-  std::vector<std::vector<std::string>> lines(nframes);
+  std::vector<std::vector<LabelSample>> lines(nframes);
   std::vector<size_t> redraws(nframes, 0);
   std::atomic<size_t> done{0};
   const uint64_t object_id = HashString(object);
@@ -598,28 +586,29 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
       R.linear() = d.view.R_sample_source;
       const Eigen::Isometry3d T_cam_obj = R * T_src_obj;
       const Eigen::Isometry3d T_cam_grasp = T_cam_obj * exemplar.grasp.T_obj_grasp;
-      nlohmann::json j = {{"id", id},
-                          {"object", object},
-                          {"camera", f.camera},
-                          {"turntable_deg", f.turntable_deg},
-                          {"split", split[i]},
-                          {"gray", rel_g},
-                          {"depth", rel_z},
-                          {"mask", rel_m},
-                          {"depth_scale", o.depth_scale},
-                          {"intrinsics", CameraToJson(d.view.camera)},
-                          {"T_cam_obj", TransformToJson(T_cam_obj)},
-                          {"T_cam_grasp", TransformToJson(T_cam_grasp)},
-                          {"label12", Label12(T_cam_grasp)},
-                          {"T_obj_grasp", TransformToJson(exemplar.grasp.T_obj_grasp)},
-                          {"grasp_width_m", exemplar.grasp.width_m},
-                          {"gripper", exemplar.gripper.empty() ? gripper.name : exemplar.gripper},
-                          {"srnet_target", "srnet_target.npy"},
-                          {"srnet_target_frame", "obj"},
-                          {"mesh", "mesh.ply"},
-                          {"source_frame", i},
-                          {"augmentation", internal::DrawToJson(d, K, tries)}};
-      lines[i].push_back(j.dump());
+      LabelSample line;
+      line.id = id;
+      line.object = object;
+      line.camera = f.camera;
+      line.turntable_deg = f.turntable_deg;
+      line.split = split[i];
+      line.gray = rel_g;
+      line.depth = rel_z;
+      line.mask = rel_m;
+      line.depth_scale = o.depth_scale;
+      line.intrinsics = d.view.camera;
+      line.T_cam_obj = T_cam_obj;
+      line.T_cam_grasp = T_cam_grasp;
+      line.label12 = Label12(T_cam_grasp);
+      line.T_obj_grasp = exemplar.grasp.T_obj_grasp;
+      line.gripper = exemplar.gripper.empty() ? gripper.name : exemplar.gripper;
+      line.srnet_target = "srnet_target.npy";
+      line.mesh = "mesh.ply";
+      line.extra = {{"grasp_width_m", exemplar.grasp.width_m},
+                      {"srnet_target_frame", "obj"},
+                      {"source_frame", i},
+                      {"augmentation", internal::DrawToJson(d, K, tries)}};
+      lines[i].push_back(std::move(line));
       const size_t sample = i * per_frame + k;
       auto it = std::lower_bound(tile_sample.begin(), tile_sample.end(), sample);
       if (it != tile_sample.end() && *it == sample) {
@@ -639,15 +628,15 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   LabelsResult result;
   result.object = object;
   result.views = nframes;
-  std::string manifest;
+  std::vector<LabelSample> manifest;
   for (size_t i = 0; i < nframes; ++i) {
-    for (const auto& l : lines[i]) manifest += l + "\n";
+    manifest.insert(manifest.end(), lines[i].begin(), lines[i].end());
     const size_t n = lines[i].size();
     (split[i] == "train" ? result.train : split[i] == "val" ? result.val : result.test) += n;
     result.samples += n;
     result.redraws += redraws[i];
   }
-  WriteFileAtomic(root / "manifest.jsonl", manifest);
+  WriteManifest(root / "manifest.jsonl", manifest);
   if (ntiles > 0) {
     const int cols = std::min<int>(o.contact_sheet_columns, ntiles);
     const int rows = static_cast<int>((ntiles + cols - 1) / cols);
@@ -689,7 +678,7 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
   StagingDir staging(out_dir);
   const fs::path root = staging.path();
   std::set<std::string> names, ids;
-  std::string manifest;
+  std::vector<LabelSample> manifest;
   nlohmann::json objects = nlohmann::json::array();
   for (const auto& in : inputs) {
     const fs::path dir = fs::is_regular_file(in) ? in.parent_path() : in;
@@ -704,7 +693,7 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
       throw InputError(dir, "not a labels folder (no labels.json) nor a merged dataset (no dataset.json)");
     }
     if (!names.insert(name).second) throw InputError(dir, "a second input named '" + name + "'");
-    const auto samples = ReadManifest(dir / "manifest.jsonl");
+    const auto samples = ReadLabelManifest(dir / "manifest.jsonl");
     const fs::path dest = root / "objects" / name;
     fs::create_directories(dest.parent_path());
     // Hard links keep a merged dataset free on disk; across file systems fall back to copies.
@@ -715,19 +704,17 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
     }
     const std::string prefix = "objects/" + name + "/";
     for (auto s : samples) {
-      const std::string id = s["id"].get<std::string>();
-      if (!ids.insert(id).second) throw InputError(dir / "manifest.jsonl", "sample id '" + id + "' appears twice");
-      for (const char* key : {"gray", "depth", "mask", "srnet_target", "mesh"})
-        if (s.contains(key) && s[key].is_string()) s[key] = prefix + s[key].get<std::string>();
-      const std::string sp = s.value("split", "");
-      (sp == "train" ? result.train : sp == "val" ? result.val : result.test)++;
+      if (!ids.insert(s.id).second) throw InputError(dir / "manifest.jsonl", "sample id '" + s.id + "' appears twice");
+      for (std::string* path : {&s.gray, &s.depth, &s.mask, &s.srnet_target, &s.mesh})
+        if (!path->empty()) *path = prefix + *path;
+      (s.split == "train" ? result.train : s.split == "val" ? result.val : result.test)++;
       ++result.samples;
-      manifest += s.dump() + "\n";
+      manifest.push_back(std::move(s));
     }
     result.objects.push_back(name);
     objects.push_back({{"name", name}, {"folder", prefix}, {"samples", samples.size()}});
   }
-  WriteFileAtomic(root / "manifest.jsonl", manifest);
+  WriteManifest(root / "manifest.jsonl", manifest);
   WriteJsonFile(root / "dataset.json",
                 {{"objects", objects},
                  {"samples", result.samples},

@@ -16,7 +16,8 @@
 #include "core/mesh.h"
 #include "core/options.h"
 #include "core/progress.h"
-#include "fuse/cloud_io.h"
+#include "core/surface_sampling.h"  // SampleSurface, for users of meshes made here
+#include "io/cloud_io.h"
 
 namespace gf {
 
@@ -107,9 +108,5 @@ void DecimateMesh(TriMesh* mesh, size_t faces);
 
 /// Unsigned distance from each point to the nearest point of the mesh surface (CGAL AABB tree).
 std::vector<double> DistancesToMesh(const TriMesh& mesh, const Eigen::MatrixX3d& points, int threads = 0);
-
-/// `count` points sampled uniformly by area, with the faces' unit normals, from `seed`.
-void SampleSurface(const TriMesh& mesh, size_t count, uint64_t seed, Eigen::MatrixX3d* points,
-                   Eigen::MatrixX3d* normals);
 
 }  // namespace gf

@@ -8,8 +8,10 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/grasp_frame.h"
 #include "core/json_io.h"
 #include "core/parallel.h"
+#include "core/statistics.h"
 #include "core/transform.h"
 #include "io/mesh_io.h"
 #include "runtime/registration.h"
@@ -21,18 +23,16 @@ namespace fs = std::filesystem;
 
 namespace gf {
 
-InferInputs InferInputsFromSample(const nlohmann::json& s, const fs::path& manifest) {
-  const fs::path base = manifest.parent_path();
+InferInputs InferInputsFromSample(const LabelSample& s, const fs::path& manifest) {
   return WithJsonErrors(manifest, [&] {
+    RequireImages(s);
     InferInputs in;
-    const PinholeCamera cam = CameraFromJson(s.at("intrinsics"));
-    in.image = LoadRgbdImage(base / s.at("gray").get<std::string>(), base / s.at("depth").get<std::string>(),
-                             base / s.at("mask").get<std::string>(), s.at("depth_scale").get<double>(), cam);
-    in.image.source = manifest.string() + ":" + s.at("id").get<std::string>();
-    in.T_cam_obj_true = TransformFromJson(s.at("T_cam_obj"));
-    in.T_cam_grasp_label = TransformFromJson(s.at("T_cam_grasp"));
+    in.image = LoadRgbdImage(s.path_of(s.gray), s.path_of(s.depth), s.path_of(s.mask), *s.depth_scale, *s.intrinsics);
+    in.image.source = manifest.string() + ":" + s.id;
+    in.T_cam_obj_true = s.T_cam_obj;
+    in.T_cam_grasp_label = s.T_cam_grasp;
     // The rig: T_cam_obj = T_cam_table * Rz(turntable) (T_table_obj is the identity for labels).
-    in.T_cam_table = *in.T_cam_obj_true * RotZ(-s.value("turntable_deg", 0.0) * M_PI / 180);
+    in.T_cam_table = s.T_cam_obj * RotZ(-s.turntable_or_zero() * M_PI / 180);
     return in;
   });
 }
@@ -77,12 +77,6 @@ Rate WilsonRate(int successes, int trials, double z) {
 }
 
 namespace {
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 std::vector<std::string> SplitList(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -93,16 +87,16 @@ std::vector<std::string> SplitList(const std::string& s) {
 
 // The samples evaluated: those of the chosen splits, at most max_per_object of each object and split
 // (evenly spaced, so that a subset still covers the turntable), at most max_samples in all.
-std::vector<nlohmann::json> SelectSamples(const fs::path& manifest, const EvaluateOptions& o) {
-  auto all = ReadManifest(manifest);
+std::vector<LabelSample> SelectSamples(const fs::path& manifest, const EvaluateOptions& o) {
+  auto all = ReadLabelManifest(manifest);
   if (all.empty()) throw InputError(manifest, "no samples");
   const std::vector<std::string> splits = SplitList(o.split);
   std::map<std::pair<std::string, std::string>, std::vector<size_t>> groups;  // (split, object) -> lines
   std::vector<std::pair<std::string, std::string>> order;
   for (size_t i = 0; i < all.size(); ++i) {
-    const std::string split = all[i].value("split", "");
+    const std::string& split = all[i].split;
     if (!splits.empty() && std::find(splits.begin(), splits.end(), split) == splits.end()) continue;
-    const auto key = std::make_pair(split, all[i].value("object", ""));
+    const auto key = std::make_pair(split, all[i].object);
     if (!groups.count(key)) order.push_back(key);
     groups[key].push_back(i);
   }
@@ -113,7 +107,7 @@ std::vector<nlohmann::json> SelectSamples(const fs::path& manifest, const Evalua
   }
   std::sort(keep.begin(), keep.end());
   if (o.max_samples > 0 && int(keep.size()) > o.max_samples) keep.resize(o.max_samples);
-  std::vector<nlohmann::json> samples;
+  std::vector<LabelSample> samples;
   for (size_t i : keep) samples.push_back(std::move(all[i]));
   if (samples.empty()) throw InputError(manifest, "no samples in split '" + o.split + "'");
   return samples;
@@ -212,7 +206,7 @@ std::string ChartPng(const std::vector<std::pair<std::string, Rate>>& bars) {
 EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, const EvaluateOptions& o,
                                 const ProgressFn& progress, int threads) {
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
-  const std::vector<nlohmann::json> samples = SelectSamples(manifest, o);
+  const std::vector<LabelSample> samples = SelectSamples(manifest, o);
   struct Acc {
     std::vector<double> t, r, ms, align_t, align_r;
   };
@@ -226,14 +220,14 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
   std::map<std::string, size_t> sim_object_of;  // mesh path -> index
   std::vector<PhysicsTrial> trials;
   const std::vector<std::string> split_order = SplitList(o.split);
-  auto split_rank = [&](const nlohmann::json& s) {
-    const auto it = std::find(split_order.begin(), split_order.end(), s.value("split", ""));
+  auto split_rank = [&](const LabelSample& s) {
+    const auto it = std::find(split_order.begin(), split_order.end(), s.split);
     return it - split_order.begin();
   };
   {
     std::vector<std::pair<long, std::string>> seen;
     for (const auto& s : samples) {
-      const std::string name = s.value("object", "");
+      const std::string& name = s.object;
       if (std::none_of(seen.begin(), seen.end(), [&](const auto& e) { return e.second == name; }))
         seen.emplace_back(split_rank(s), name);
     }
@@ -244,9 +238,9 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
     InferInputs in = InferInputsFromSample(s, manifest);
     size_t object = 0;
     if (o.physics) {
-      if (!s.contains("mesh") || !s["mesh"].is_string())
-        throw InputError(manifest, "sample " + s.value("id", "?") + " names no mesh (needed for physics; --set physics=false)");
-      const fs::path mesh = manifest.parent_path() / s["mesh"].get<std::string>();
+      if (s.mesh.empty())
+        throw InputError(manifest, "sample " + s.id + " names no mesh (needed for physics; --set physics=false)");
+      const fs::path mesh = s.path_of(s.mesh);
       auto it = sim_object_of.find(mesh.string());
       if (it == sim_object_of.end()) {
         SimObjectOptions so = o.sim.object;
@@ -268,7 +262,7 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
     // an object's labels derive from), so a merged dataset of many objects evaluates as well.
     in.library_mesh = shared.library_mesh ? shared.library_mesh : (o.physics ? &sim_objects[object].mesh : nullptr);
     in.T_obj_exemplar = shared.T_obj_exemplar;
-    if (!in.T_obj_exemplar && s.contains("T_obj_grasp")) in.T_obj_exemplar = TransformFromJson(s["T_obj_grasp"]);
+    if (!in.T_obj_exemplar && s.T_obj_grasp) in.T_obj_exemplar = s.T_obj_grasp;
     in.seed = shared.seed;
     for (const auto& p : o.proposals)
       for (const auto& r : o.refines) {
@@ -283,10 +277,10 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
           // A system that finds no grasp on this view (GPD with no surviving hand) fails the trial.
           if (!acc.count(key)) keys.push_back(key);
           acc[key];
-          rows.push_back({{"id", s.value("id", "")}, {"object", s.value("object", "")}, {"proposal", p}, {"refine", r},
+          rows.push_back({{"id", s.id}, {"object", s.object}, {"proposal", p}, {"refine", r},
                           {"success", false}, {"failure", "no_grasp"}, {"error", e.what()}});
           if (o.physics) {
-            PhysicsTrial tr{key, s.value("object", ""), object, Eigen::Isometry3d::Identity(), rows.size() - 1, {}};
+            PhysicsTrial tr{key, s.object, object, Eigen::Isometry3d::Identity(), rows.size() - 1, {}};
             tr.no_grasp = true;
             tr.result.reason = "no_grasp";
             trials.push_back(tr);
@@ -295,10 +289,7 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
         }
         const auto& L = *in.T_cam_grasp_label;
         const double t = (res.T_cam_grasp.translation() - L.translation()).norm();
-        // A parallel-jaw grasp is the same grasp turned half way about its approach axis.
-        const double deg = std::min(RotationAngle(res.T_cam_grasp.linear(), L.linear()),
-                                    RotationAngle(res.T_cam_grasp.linear() * RotZ(M_PI).linear(), L.linear())) *
-                           180 / M_PI;
+        const double deg = GraspRotationDistance(res.T_cam_grasp.linear(), L.linear()) * 180 / M_PI;
         if (!acc.count(key)) keys.push_back(key);
         Acc& a = acc[key];
         a.t.push_back(t);
@@ -312,12 +303,12 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
             a.align_t.push_back(e.t_m);
             a.align_r.push_back(e.r_deg);
           }
-        nlohmann::json row{{"id", s.value("id", "")}, {"object", s.value("object", "")}, {"proposal", p},
+        nlohmann::json row{{"id", s.id}, {"object", s.object}, {"proposal", p},
                            {"refine", r}, {"t_err_m", t}, {"r_err_deg", deg}};
         if (res.snap) row["snap"] = res.snap->how;
         rows.push_back(row);
         if (o.physics)
-          trials.push_back({key, s.value("object", ""), object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, rows.size() - 1, {}});
+          trials.push_back({key, s.object, object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, rows.size() - 1, {}});
       }
     Report(progress, ++done, samples.size(), "evaluate");
   }

@@ -10,15 +10,15 @@
 
 #include "core/options.h"
 #include "core/progress.h"
-#include "io/manifest.h"  // ReadManifest
+#include "io/manifest.h"  // LabelSample, ReadLabelManifest
 #include "runtime/runtime.h"
 #include "sim/sim.h"
 
 namespace gf {
 
-/// The InferInputs of one manifest line (image, true pose, label, table from the turntable angle).
-/// @throws InputError naming the manifest for a malformed line or bad images.
-InferInputs InferInputsFromSample(const nlohmann::json& sample, const std::filesystem::path& manifest);
+/// The InferInputs of one sample of `manifest` (image, true pose, label, table from the turntable
+/// angle). @throws InputError naming the manifest for a sample without images, or the image for a bad one.
+InferInputs InferInputsFromSample(const LabelSample& sample, const std::filesystem::path& manifest);
 
 
 struct EvaluateOptions {

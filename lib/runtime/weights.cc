@@ -208,50 +208,6 @@ OnnxSignature ReadOnnxSignature(const fs::path& onnx_file) {
 
 // ---------------------------------------------------------------------------------------------------
 
-RgbdImage LoadRgbdImage(const fs::path& gray, const fs::path& depth, const fs::path& mask, double depth_scale,
-                        const PinholeCamera& camera) {
-  RgbdImage im;
-  im.camera = camera;
-  im.depth_scale = depth_scale;
-  im.source = gray.string();
-  if (!fs::is_regular_file(gray)) throw InputError(gray, "no such image");
-  im.gray = cv::imread(gray.string(), cv::IMREAD_GRAYSCALE);
-  if (im.gray.empty()) throw InputError(gray, "not a readable image");
-  if (im.gray.cols != camera.width || im.gray.rows != camera.height)
-    throw InputError(gray, "image is " + std::to_string(im.gray.cols) + "x" + std::to_string(im.gray.rows) +
-                               ", the intrinsics say " + std::to_string(camera.width) + "x" +
-                               std::to_string(camera.height));
-  im.depth = ReadDepthImage(depth, camera);
-  im.mask = ReadMaskImage(mask, camera);
-  if (!(depth_scale > 0) || !std::isfinite(depth_scale)) throw InputError(depth, "depth_scale must be > 0");
-  try {
-    CheckRgbdImage(im);
-  } catch (const InputError& e) {
-    if (e.reason().rfind("empty mask", 0) == 0) throw InputError(mask, e.reason());
-    throw;
-  }
-  return im;
-}
-
-void CheckRgbdImage(const RgbdImage& im) {
-  const auto& c = im.camera;
-  if (auto why = c.Check(); !why.empty()) throw InputError(im.source, "intrinsics: " + why);
-  auto check = [&](const cv::Mat& m, int type, const char* what) {
-    if (m.empty() || m.type() != type) throw InputError(im.source, std::string(what) + " image missing or of the wrong type");
-    if (m.cols != c.width || m.rows != c.height)
-      throw InputError(im.source, std::string(what) + " image is " + std::to_string(m.cols) + "x" +
-                                      std::to_string(m.rows) + ", the intrinsics say " + std::to_string(c.width) +
-                                      "x" + std::to_string(c.height));
-  };
-  check(im.gray, CV_8U, "gray");
-  check(im.depth, CV_16U, "depth");
-  check(im.mask, CV_8U, "mask");
-  for (int v = 0; v < im.mask.rows; ++v)
-    for (int u = 0; u < im.mask.cols; ++u)
-      if (im.mask.at<uint8_t>(v, u) >= 128 && im.depth.at<uint16_t>(v, u) > 0) return;
-  throw InputError(im.source, "empty mask: no object pixel with a depth reading");
-}
-
 std::vector<float> PrepareInput(const RgbdImage& im, const NetInputSpec& spec) {
   std::vector<int> iy(spec.height), ix(spec.width);
   for (int i = 0; i < spec.height; ++i)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "io/rgbd_image.h"  // RgbdImage, the networks' input
 
 namespace gf {
 
@@ -60,23 +61,6 @@ struct OnnxSignature {
   std::vector<Tensor> inputs, outputs;
 };
 OnnxSignature ReadOnnxSignature(const std::filesystem::path& onnx_file);
-
-/// One segmented RGB-D image: gray CV_8U, depth CV_16U (raw units, 0 = no reading), mask CV_8U.
-struct RgbdImage {
-  cv::Mat gray, depth, mask;
-  double depth_scale = 0.001;  ///< metres per depth unit
-  PinholeCamera camera;
-  std::string source;  ///< file or sample id, for error messages
-};
-
-/// Loads gray (any 8-bit PNG; colour is converted), 16-bit depth and mask PNGs. @throws InputError
-/// naming the file when one is missing or of the wrong type.
-RgbdImage LoadRgbdImage(const std::filesystem::path& gray, const std::filesystem::path& depth,
-                        const std::filesystem::path& mask, double depth_scale, const PinholeCamera& camera);
-
-/// @throws InputError(source, ...) when the three images differ in size, disagree with the intrinsics,
-/// or the mask has no object pixel with a depth reading.
-void CheckRgbdImage(const RgbdImage& image);
 
 /// The network input for `spec` (height x width floats, row-major), exactly as scripts/graspforge_nets.py.
 std::vector<float> PrepareInput(const RgbdImage& image, const NetInputSpec& spec);

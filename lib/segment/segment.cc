@@ -337,38 +337,6 @@ FrameSegmentation SegmentDepth(const cv::Mat& depth, double depth_scale, const C
   return out;
 }
 
-void CheckRgbMatchesDepth(const Capture& capture, const CaptureFrame& f, const cv::Mat& depth) {
-  if (f.rgb.empty()) return;
-  const fs::path rgb_file = capture.path_of(f.rgb);
-  const cv::Size s = ReadImageSize(rgb_file);
-  if (s.width != depth.cols || s.height != depth.rows)
-    throw InputError(rgb_file, "RGB image is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-                                   " but its depth image " + f.depth + " is " + std::to_string(depth.cols) + "x" +
-                                   std::to_string(depth.rows));
-}
-
-cv::Size ReadImageSize(const fs::path& file) {
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw InputError(file, "missing image");
-  std::ifstream in(file, std::ios::binary);
-  unsigned char head[24] = {0};
-  in.read(reinterpret_cast<char*>(head), sizeof(head));
-  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (in.gcount() == 24 && std::equal(kPng, kPng + 8, head)) {
-    if (std::string(reinterpret_cast<char*>(head + 12), 4) != "IHDR")
-      throw InputError(file, "unreadable image: corrupt PNG header");
-    auto be32 = [&](int at) {
-      return (int(head[at]) << 24) | (int(head[at + 1]) << 16) | (int(head[at + 2]) << 8) | int(head[at + 3]);
-    };
-    const int w = be32(16), h = be32(20);
-    if (w <= 0 || h <= 0) throw InputError(file, "unreadable image: corrupt PNG header");
-    return {w, h};
-  }
-  const cv::Mat m = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  if (m.empty()) throw InputError(file, "unreadable image");
-  return m.size();
-}
-
 SegmentResult SegmentCapture(const fs::path& dir_or_file, const SegmentOptions& options, int threads,
                              const ProgressFn& progress) {
   if (auto why = options.Check(); !why.empty()) throw UsageError("segment options: " + why);

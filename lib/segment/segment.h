@@ -13,7 +13,7 @@
 
 #include "core/options.h"
 #include "core/progress.h"
-#include "io/capture.h"
+#include "io/capture.h"  // also ReadImageSize, CheckRgbMatchesDepth
 
 namespace gf {
 
@@ -99,13 +99,5 @@ struct SegmentResult {
 /// when more than max_empty_fraction of the frames are empty.
 SegmentResult SegmentCapture(const std::filesystem::path& dir_or_file, const SegmentOptions& options,
                              int threads = 0, const ProgressFn& progress = {});
-
-/// Reads only the header of a PNG and returns its size; for other formats decodes the image.
-/// @throws InputError when missing or unreadable.
-cv::Size ReadImageSize(const std::filesystem::path& file);
-
-/// Checks that a frame's RGB image (if it has one) is the size of its depth image, reading only the
-/// RGB header. @throws InputError naming the RGB file.
-void CheckRgbMatchesDepth(const Capture& capture, const CaptureFrame& frame, const cv::Mat& depth);
 
 }  // namespace gf

@@ -2,7 +2,6 @@
 
 #include <atomic>
 #include <cmath>
-#include <fstream>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -23,42 +22,6 @@ std::string ValidateLabelsOptions::Check() const {
   if (auto why = sim.Check(); !why.empty()) return why;
   if (!(pose_tolerance_m > 0) || !(pose_tolerance_deg > 0)) return "pose tolerances must be > 0";
   return {};
-}
-
-std::vector<LabelSample> ReadLabelManifest(const fs::path& manifest) {
-  std::ifstream in(manifest);
-  if (!in) throw InputError(manifest, "cannot open the manifest");
-  std::vector<LabelSample> out;
-  std::string line;
-  int number = 0;
-  const fs::path dir = manifest.parent_path();
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::string where = "line " + std::to_string(number) + ": ";
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const std::exception& e) {
-      throw InputError(manifest, where + "not JSON (" + e.what() + ")");
-    }
-    LabelSample s;
-    try {
-      s.id = j.at("id").is_string() ? j.at("id").get<std::string>() : j.at("id").dump();
-      s.object = j.at("object").get<std::string>();
-      s.T_cam_obj = TransformFromJson(j.at("T_cam_obj"));
-      s.T_cam_grasp = TransformFromJson(j.at("T_cam_grasp"));
-      if (j.contains("T_robot_cam")) s.T_robot_cam = TransformFromJson(j.at("T_robot_cam"));
-      if (j.contains("T_obj_grasp")) s.T_obj_grasp = TransformFromJson(j.at("T_obj_grasp"));
-      if (j.contains("gripper") && j["gripper"].is_string()) s.gripper = j["gripper"].get<std::string>();
-      if (j.contains("mesh") && j["mesh"].is_string()) s.mesh = dir / j["mesh"].get<std::string>();
-    } catch (const std::exception& e) {
-      throw InputError(manifest, where + e.what());
-    }
-    out.push_back(std::move(s));
-  }
-  if (out.empty()) throw InputError(manifest, "no samples");
-  return out;
 }
 
 namespace {
@@ -86,7 +49,7 @@ ValidateLabelsResult ValidateLabels(const std::vector<LabelSample>& samples,
   const double tol_rad = options.pose_tolerance_deg * M_PI / 180;
   for (size_t i = 0; i < samples.size(); ++i) {
     const LabelSample& s = samples[i];
-    if (!objects.count(s.object)) throw InputError(s.mesh, "no mesh for object '" + s.object + "'");
+    if (!objects.count(s.object)) throw InputError(s.path_of(s.mesh), "no mesh for object '" + s.object + "'");
     if (!grippers.count(s.gripper)) throw InputError(s.gripper, "no gripper for sample " + s.id);
     const Eigen::Isometry3d T_obj_grasp = s.T_cam_obj.inverse() * s.T_cam_grasp;
     if (!reference.count(s.object)) reference[s.object] = s.T_obj_grasp ? *s.T_obj_grasp : T_obj_grasp;

@@ -13,24 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "io/manifest.h"  // LabelSample, ReadLabelManifest
 #include "sim/sim.h"
 
 namespace gf {
-
-struct LabelSample {
-  std::string id;
-  std::string object;
-  std::string gripper;  ///< empty when the manifest does not say
-  Eigen::Isometry3d T_cam_obj = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d T_cam_grasp = Eigen::Isometry3d::Identity();
-  std::optional<Eigen::Isometry3d> T_robot_cam;  ///< where the rig gives one
-  std::optional<Eigen::Isometry3d> T_obj_grasp;  ///< the exemplar pose the manifest records, if any
-  std::filesystem::path mesh;                    ///< absolute, or empty when the manifest has none
-};
-
-/// Reads manifest.jsonl (one JSON object a line). @throws InputError naming the file and line for
-/// a malformed line, a missing key or a pose that is not rigid.
-std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& manifest);
 
 struct ValidateLabelsOptions {
   SimOptions sim;

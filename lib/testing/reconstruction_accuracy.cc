@@ -4,18 +4,13 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "fuse/fuse.h"
 #include "mesh/mesh.h"
 
 namespace fs = std::filesystem;
 
 namespace gf::testing {
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1))];
-}
 
 std::vector<double> MaskIoUs(const Capture& c) {
   const fs::path json = c.dir / "capture.json";
@@ -66,8 +61,8 @@ double Mean(const std::vector<double>& v) {
 CloudScores ScoreCloud(const OrientedCloud& cloud, const TriMesh& truth, int threads) {
   CloudScores s;
   const std::vector<double> d = DistancesToMesh(truth, cloud.points, threads);
-  s.median_m = Percentile(d, 0.5);
-  s.p95_m = Percentile(d, 0.95);
+  s.median_m = Quantile(d, 0.5);
+  s.p95_m = Quantile(d, 0.95);
   const Eigen::MatrixX3d samples = SidesAndTop(truth, 100000, 11);
   const std::vector<double> back = NearestPointDistances(samples, cloud.points, threads);
   s.coverage = static_cast<double>(std::count_if(back.begin(), back.end(), [](double x) { return x <= 0.003; })) /

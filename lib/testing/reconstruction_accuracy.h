@@ -5,7 +5,8 @@
 #include <vector>
 
 #include "core/mesh.h"
-#include "fuse/cloud_io.h"
+#include "core/statistics.h"
+#include "io/cloud_io.h"
 #include "io/capture.h"
 
 namespace gf::testing {
@@ -30,6 +31,7 @@ struct MeshScores {
 };
 MeshScores ScoreMesh(const TriMesh& mesh, const TriMesh& truth, int threads = 0);
 
-double Percentile(std::vector<double> values, double q);
+/// The tests' name for gf::Quantile (core/statistics.h): the sample of rank floor(q * n).
+inline double Percentile(std::vector<double> values, double q) { return Quantile(std::move(values), q); }
 
 }  // namespace gf::testing
