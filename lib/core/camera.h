@@ -3,6 +3,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <optional>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 
@@ -30,6 +33,16 @@ struct PinholeCamera {
   }
   bool Contains(const Eigen::Vector2d& uv) const {
     return uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() < width - 0.5 && uv.y() < height - 0.5;
+  }
+  /// The pixel (column, row) whose centre is nearest the image of `p_cam`; none when the point is
+  /// behind the camera or images outside the frame.
+  std::optional<Eigen::Vector2i> Pixel(const Eigen::Vector3d& p_cam) const {
+    if (!(p_cam.z() > 0)) return std::nullopt;
+    const Eigen::Vector2d uv = Project(p_cam);
+    if (!Contains(uv)) return std::nullopt;
+    // lround(-0.5) is -1: clamp the half-pixel border onto the image.
+    return Eigen::Vector2i(std::clamp(int(std::lround(uv.x())), 0, width - 1),
+                           std::clamp(int(std::lround(uv.y())), 0, height - 1));
   }
   Eigen::Matrix3d K() const {
     Eigen::Matrix3d k;

@@ -258,9 +258,9 @@ AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::Matri
         const Eigen::Vector3d p = T_cam_obj * Eigen::Vector3d(model_obj.row(i).transpose());
         const Eigen::Vector3d n = T_cam_obj.linear() * Eigen::Vector3d(model_n.row(i).transpose());
         if (p.z() <= 0 || n.dot(p) >= 0) continue;
-        const Eigen::Vector2d uv = cam.Project(p);
-        if (!cam.Contains(uv)) continue;
-        const int u = int(std::lround(uv.x())), v = int(std::lround(uv.y()));
+        const auto px = cam.Pixel(p);
+        if (!px) continue;
+        const int u = px->x(), v = px->y();
         const uint16_t d = image->depth.at<uint16_t>(v, u);
         if (d == 0) continue;
         ++facing;

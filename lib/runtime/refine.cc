@@ -137,11 +137,9 @@ struct EdgeCheck {
 // the ray through that point missed the object's mask, or met the object behind it.
 bool SeenEmptyBeyond(const EdgeCheck& e, const Eigen::Vector3d& p_tool, int side, const SnapOptions& o) {
   const Eigen::Vector3d probe_cam = e.T_cam_tool * (p_tool + Eigen::Vector3d(0, side ? o.edge_probe_m : -o.edge_probe_m, 0));
-  const PinholeCamera& cam = e.image->camera;
-  const Eigen::Vector2d uv = cam.Project(probe_cam);
-  if (!(probe_cam.z() > 0) || !cam.Contains(uv)) return false;
-  const int row = std::clamp(int(std::lround(uv.y())), 0, cam.height - 1);
-  const int col = std::clamp(int(std::lround(uv.x())), 0, cam.width - 1);
+  const auto px = e.image->camera.Pixel(probe_cam);
+  if (!px) return false;
+  const int row = px->y(), col = px->x();
   // Outside the object's mask the ray missed the object altogether; inside it, the object was seen
   // behind the probe.
   if (e.image->mask.at<uint8_t>(row, col) < 128) return true;

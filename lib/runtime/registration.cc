@@ -36,10 +36,9 @@ double VisibleFraction(const SurfaceSample& s, const Eigen::Isometry3d& T_cam_ob
     const Eigen::Vector3d n = T_cam_obj.linear() * Eigen::Vector3d(s.normals.row(i).transpose());
     const double cos_theta = -n.dot(p.normalized());
     if (p.z() <= 0 || cos_theta < min_cos || cos_theta <= 0) continue;
-    const Eigen::Vector2d uv = im.camera.Project(p);
-    if (!im.camera.Contains(uv)) continue;
-    const int u = std::clamp(int(std::lround(uv.x())), 0, im.depth.cols - 1);
-    const int v = std::clamp(int(std::lround(uv.y())), 0, im.depth.rows - 1);
+    const auto px = im.camera.Pixel(p);
+    if (!px) continue;
+    const int u = px->x(), v = px->y();
     const uint16_t d = im.depth.at<uint16_t>(v, u);
     if (d == 0 || im.mask.at<uint8_t>(v, u) < 128) continue;
     // The nearest pixel centre sees the surface up to a pixel's footprint away: on a face turned

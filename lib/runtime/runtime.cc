@@ -71,14 +71,12 @@ Eigen::MatrixX3d HiddenPoints(const Eigen::MatrixX3d& cloud_cam, const RgbdImage
   for (Eigen::Index i = 0; i < cloud_cam.rows(); ++i) {
     const Eigen::Vector3d p = cloud_cam.row(i).transpose();
     if (!(p.z() > 0)) continue;
-    const Eigen::Vector2d uv = image.camera.Project(p);
-    if (!image.camera.Contains(uv)) {
+    const auto px = image.camera.Pixel(p);
+    if (!px) {
       keep.push_back(i);
       continue;
     }
-    const int row = std::clamp(int(std::lround(uv.y())), 0, image.camera.height - 1);
-    const int col = std::clamp(int(std::lround(uv.x())), 0, image.camera.width - 1);
-    const uint16_t d = image.depth.at<uint16_t>(row, col);
+    const uint16_t d = image.depth.at<uint16_t>(px->y(), px->x());
     if (d == 0 || p.z() >= d * image.depth_scale - margin_m) keep.push_back(i);
   }
   Eigen::MatrixX3d out(Eigen::Index(keep.size()), 3);
