@@ -4,7 +4,9 @@ graspforge_library(gf_core
   statistics.cc surface_sampling.cc transform.cc)
 target_link_libraries(gf_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                       PRIVATE yaml-cpp TBB::tbb Threads::Threads)
-# configs/<kind>/<name>.yaml (config_files.h) in the source tree.
-target_compile_definitions(gf_core PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+# configs/<kind>/<name>.yaml (config_files.h) in the source tree. Only config_files.cc sees the absolute
+# path, so that the rest of gf_core compiles to the same ccache entries in every checkout.
+set_source_files_properties(config_files.cc PROPERTIES
+                            COMPILE_DEFINITIONS GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 graspforge_test(core_test core_test.cc)
 target_link_libraries(core_test PRIVATE gf_core)
