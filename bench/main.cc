@@ -1,6 +1,7 @@
 // graspforge-bench: runs the benchmarks (all, or those named) and prints their figures against the
 // targets. Users run it as `graspforge bench [args]` (tools/cmd_bench.cc runs this binary with the same
-// arguments) or `make bench`.
+// arguments) or `make bench`. Exit 1 when a benchmark misses a target (not with --quick, whose small
+// sizes have no targets), 3 when one cannot run.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -44,7 +45,7 @@ int Run(const BenchFlags& flags) {
   ctx.work_dir = flags.work_dir.empty()
                      ? (fs::temp_directory_path() / ("graspforge-bench-" + std::to_string(::getpid()))).string()
                      : flags.work_dir;
-  int missed = 0;
+  int missed = 0, ran = 0;
   for (const auto& b : Benchmarks()) {
     if (!flags.names.empty() && std::find(flags.names.begin(), flags.names.end(), b.name) == flags.names.end())
       continue;
@@ -57,12 +58,19 @@ int Run(const BenchFlags& flags) {
     const auto t0 = std::chrono::steady_clock::now();
     const bool ok = b.run(c);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("  (%.1f s, %s)\n", s, ok ? "all targets met" : "some targets MISSED");
+    std::printf("  (%.1f s, %s)\n", s, flags.quick ? "quick: targets not judged" : ok ? "all targets met" : "some targets MISSED");
     missed += ok ? 0 : 1;
+    ++ran;
   }
   if (!flags.keep && flags.work_dir.empty()) fs::remove_all(ctx.work_dir);
-  std::printf("bench: %d benchmark(s) missed a target\n", missed);
-  return 0;
+  // Targets are stated for the full sizes; --quick only shows that every benchmark runs, so its
+  // figures are printed but not judged.
+  if (flags.quick) {
+    std::printf("bench --quick: %d benchmark(s) ran at small sizes (targets are judged at full size only)\n", ran);
+    return 0;
+  }
+  std::printf("bench: %d of %d benchmark(s) missed a target\n", missed, ran);
+  return missed ? 1 : 0;
 }
 
 }  // namespace

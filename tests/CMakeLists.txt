@@ -14,6 +14,11 @@ if(TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_mesh)
   endif()
 endif()
 
+# Every stage's options: defaults valid, YAML round trip, every stated range enforced (options_test).
+graspforge_test(options_test options_test.cc)
+target_link_libraries(options_test PRIVATE gf_fuse gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects
+                      gf_render gf_runtime gf_segment gf_sim)
+
 # Tiny GPNet/SRNet training (issue 8): `make test` trains both networks with --tiny on the demo
 # dataset (datasets/ycb-boxes, built into the build folder by the `demo_dataset` fixture, ~2 min on
 # 2 cores; the sugar box is the held-out test object), exports them, and the C++ runtime must

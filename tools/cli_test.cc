@@ -65,6 +65,18 @@ TEST(Cli, BadCommandLineExitsTwo) {
   EXPECT_EQ(Graspforge("bench no-such-benchmark").code, 2);
 }
 
+// `bench --quick` runs the named benchmarks at small sizes and exits 0 with their figures; it states
+// that targets are not judged (they are stated for the full sizes, where a miss exits 1).
+TEST(Cli, BenchQuickRunsAndDoesNotJudgeTargets) {
+  const fs::path dir = gf::testing::TempDir("cli_bench");
+  const RunResult r = Graspforge("bench --quick --threads 2 --work " + dir.string() + " render labels");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("render: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("labels: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bench --quick: 2 benchmark(s) ran at small sizes"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("missed a target"), std::string::npos) << r.out;
+}
+
 // grasps and exemplar through the binary: outputs on success, exit 1 for work that cannot be done
 // (an object wider than the stroke everywhere), exit 3 for a missing input; no output on failure.
 TEST(Cli, GraspsThenExemplarAndTheirExitCodes) {

@@ -64,7 +64,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       SimObject object;
       try {
         object = MakeSimObject(mesh);
-      } catch (const std::invalid_argument& e) {
+      } catch (const ValueError& e) {
         throw InputError(f->mesh, e.what());
       }
       const auto trials = SimulateGrasps(object, file.grasps, gripper, SimOptions{}, common->seed,

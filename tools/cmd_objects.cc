@@ -56,7 +56,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       GeneratedObject o;
       try {
         o = MakeObject(*items[k].spec, common->seed, items[k].index);
-      } catch (const std::invalid_argument& e) {
+      } catch (const ValueError& e) {
         throw InputError(spec_file, items[k].spec->name + ": " + e.what());
       }
       const MeshCheck check = CheckMesh(o.mesh);

@@ -75,7 +75,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     SimObject object;
     try {
       object = MakeSimObject(mesh, opts.object);
-    } catch (const std::invalid_argument& e) {
+    } catch (const ValueError& e) {
       throw InputError(f->mesh, e.what());
     }
     const auto results = SimulateGrasps(object, grasps.grasps, gripper, opts, common->seed, common->threads,

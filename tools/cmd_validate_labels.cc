@@ -98,7 +98,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       if (!(oo.mass_kg > 0)) oo.mass_kg = PipelineMass(mesh_file);
       try {
         objects[s.object] = MakeSimObject(LoadMesh(mesh_file, load), oo);
-      } catch (const std::invalid_argument& e) {
+      } catch (const ValueError& e) {
         throw InputError(mesh_file, e.what());
       }
     }

@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "core/error.h"
+
 namespace gf {
 
 std::string PinholeCamera::Check() const {
@@ -29,9 +31,9 @@ PinholeCamera CameraFromJson(const nlohmann::json& j) {
     c.width = j.at("width").get<int>();
     c.height = j.at("height").get<int>();
   } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(std::string("bad intrinsics: ") + e.what());
+    throw ValueError(std::string("bad intrinsics: ") + e.what());
   }
-  if (auto why = c.Check(); !why.empty()) throw std::invalid_argument("bad intrinsics: " + why);
+  if (auto why = c.Check(); !why.empty()) throw ValueError("bad intrinsics: " + why);
   return c;
 }
 

@@ -55,7 +55,7 @@ struct PinholeCamera {
 
 /// {"fx","fy","cx","cy","width","height"} (the DESIGN.md intrinsics layout).
 nlohmann::json CameraToJson(const PinholeCamera& camera);
-/// @throws std::invalid_argument on missing keys or an invalid camera.
+/// @throws ValueError on missing keys or an invalid camera.
 PinholeCamera CameraFromJson(const nlohmann::json& j);
 
 }  // namespace gf

@@ -43,7 +43,80 @@ struct Opts {
   }
 };
 
+enum class Shape { kBox, kSphere };
+inline constexpr EnumNames<Shape, 2> kShapeNames{{{Shape::kBox, "box"}, {Shape::kSphere, "sphere"}}};
+
+struct Ranged {
+  double voxel_m = 0.002;
+  int steps = 4;
+  double torsion_m = 0.0;
+  std::vector<double> depths_m{0.0, 0.01};
+  double free = 1.0;
+  Shape shape = Shape::kBox;
+  Inner inner;
+  void Serialize(OptionsVisitor* v) {
+    v->Visit("voxel_m", &voxel_m, "voxel edge (m)", Above(0));
+    v->Visit("steps", &steps, "steps", AtLeast(1));
+    v->Visit("torsion_m", &torsion_m, "torsion (m)", InRangeBelow(0, 0.05));
+    v->Visit("depths_m", &depths_m, "depths (m)", Finite());
+    v->Visit("free", &free, "anything but NaN");
+    v->VisitEnum("shape", &shape, "the shape", kShapeNames);
+    v->Visit("inner", &inner, "nested");
+  }
+};
+
 }  // namespace
+
+TEST(Options, RangesAreStatedOnceAndChecked) {
+  EXPECT_EQ(CheckOptionRanges(Ranged{}), "");
+  Ranged r;
+  r.voxel_m = 0;
+  EXPECT_EQ(CheckOptionRanges(r), "voxel_m must be > 0 (got 0)");
+  r = {};
+  r.steps = 0;
+  EXPECT_EQ(CheckOptionRanges(r), "steps must be >= 1 (got 0)");
+  r = {};
+  r.torsion_m = 0.05;  // the upper bound is excluded
+  EXPECT_EQ(CheckOptionRanges(r), "torsion_m must be in [0, 0.05) (got 0.05)");
+  r.torsion_m = 0.0;
+  EXPECT_EQ(CheckOptionRanges(r), "");
+  r.depths_m = {0.0, std::numeric_limits<double>::infinity()};
+  EXPECT_EQ(CheckOptionRanges(r).rfind("depths_m must be finite", 0), 0u);
+  r = {};
+  r.free = std::numeric_limits<double>::quiet_NaN();  // NaN is outside every range
+  EXPECT_EQ(CheckOptionRanges(r).rfind("free must be a number", 0), 0u);
+  r.free = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(CheckOptionRanges(r), "");
+
+  // The range is printed from the same statement, in --help and in options.yaml.
+  const auto infos = DescribeOptions(Ranged{});
+  EXPECT_EQ(infos[0].doc, "voxel edge (m), > 0");
+  EXPECT_EQ(infos[2].doc, "torsion (m), in [0, 0.05)");
+  EXPECT_EQ(infos[4].doc, "anything but NaN");
+  EXPECT_EQ(infos[5].doc, "the shape, one of box sphere");
+  EXPECT_EQ(infos[5].choices, (std::vector<std::string>{"box", "sphere"}));
+  EXPECT_NE(OptionsToYaml(Ranged{}).find("# torsion (m), in [0, 0.05)\ntorsion_m: 0"), std::string::npos);
+}
+
+TEST(Options, EnumsReadWriteAndRejectByName) {
+  Ranged r;
+  ApplyOptionOverrides({{"shape", "sphere"}}, &r);
+  EXPECT_EQ(r.shape, Shape::kSphere);
+  EXPECT_NE(OptionsToYaml(r).find("shape: sphere"), std::string::npos);
+  try {
+    ApplyOptionOverrides({{"shape", "cone"}}, &r);
+    FAIL() << "an unknown enum name was accepted";
+  } catch (const UsageError& e) {
+    EXPECT_EQ(std::string(e.what()), "option 'shape': 'cone' is not one of box sphere");
+  }
+  EXPECT_EQ(r.shape, Shape::kSphere);  // unchanged by the rejected value
+  EXPECT_THROW(ReadOptionsYamlText("shape: cone\n", "f.yaml", &r), InputError);
+  Ranged back;
+  ReadOptionsYamlText(OptionsToYaml(r), "f.yaml", &back);
+  EXPECT_EQ(back.shape, Shape::kSphere);
+  EXPECT_STREQ(NameOf(kShapeNames, Shape::kSphere), "sphere");
+  EXPECT_FALSE(ParseEnum(kShapeNames, "cone").has_value());
+}
 
 TEST(Transform, JsonRoundTripIsRowMajor) {
   Eigen::Isometry3d T = RotZ(0.3);
@@ -58,14 +131,14 @@ TEST(Transform, JsonRoundTripIsRowMajor) {
 TEST(Transform, RejectsNonRigidAndNaN) {
   nlohmann::json j = TransformToJson(Eigen::Isometry3d::Identity());
   j[0][0] = 2.0;
-  EXPECT_THROW(TransformFromJson(j), std::invalid_argument);
+  EXPECT_THROW(TransformFromJson(j), ValueError);
   j = TransformToJson(Eigen::Isometry3d::Identity());
   j[1][3] = std::nan("");
-  EXPECT_THROW(TransformFromJson(j), std::invalid_argument);
+  EXPECT_THROW(TransformFromJson(j), ValueError);
   j = TransformToJson(Eigen::Isometry3d::Identity());
   j[2][2] = -1.0;  // reflection
-  EXPECT_THROW(TransformFromJson(j), std::invalid_argument);
-  EXPECT_THROW(TransformFromJson(nlohmann::json::array({1, 2, 3})), std::invalid_argument);
+  EXPECT_THROW(TransformFromJson(j), ValueError);
+  EXPECT_THROW(TransformFromJson(nlohmann::json::array({1, 2, 3})), ValueError);
 }
 
 TEST(Transform, NearestRigidProjectsOntoSO3) {
@@ -96,7 +169,7 @@ TEST(Camera, ProjectBackprojectRoundTrip) {
   EXPECT_TRUE(CameraFromJson(CameraToJson(cam)).K().isApprox(cam.K()));
   nlohmann::json bad = CameraToJson(cam);
   bad["fx"] = -1;
-  EXPECT_THROW(CameraFromJson(bad), std::invalid_argument);
+  EXPECT_THROW(CameraFromJson(bad), ValueError);
 }
 
 TEST(Random, DerivedGeneratorsAreDeterministicAndDistinct) {
@@ -229,5 +302,5 @@ TEST(Mesh, MassPropertiesOfABox) {
   EXPECT_NEAR(mp.inertia(2, 2), 6.0 / 12 * (0.01 + 0.04), 1e-9);
   EXPECT_NEAR(mp.inertia(0, 1), 0.0, 1e-9);
   m.F.col(1).swap(m.F.col(2));  // inside out
-  EXPECT_THROW(ComputeMassProperties(m, 1000.0), std::invalid_argument);
+  EXPECT_THROW(ComputeMassProperties(m, 1000.0), ValueError);
 }

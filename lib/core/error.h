@@ -31,7 +31,17 @@ class UsageError : public Error {
   explicit UsageError(const std::string& message) : Error(message, 2) {}
 };
 
-/// Missing, corrupt or inconsistent input data: exit 3. The message is "<file>: <reason>".
+/// A malformed value (a non-rigid transform, bad intrinsics, a mesh without volume) found by a function
+/// that is given the value, not the file it came from: exit 3. The function that receives the path
+/// turns it into an InputError naming the file (WithJsonErrors does so for JSON readers); one that
+/// escapes still exits 3, never 1.
+class ValueError : public Error {
+ public:
+  explicit ValueError(const std::string& message) : Error(message, 3) {}
+};
+
+/// Missing, corrupt or inconsistent input data: exit 3. The message is "<file>: <reason>", and `file`
+/// is always a file or folder.
 class InputError : public Error {
  public:
   InputError(const std::filesystem::path& file, const std::string& reason)

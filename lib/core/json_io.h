@@ -30,7 +30,7 @@ auto WithJsonErrors(const std::filesystem::path& file, Fn&& fn) -> decltype(fn()
     std::string what = e.what();
     if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
     throw InputError(file, what);
-  } catch (const std::invalid_argument& e) {
+  } catch (const ValueError& e) {
     throw InputError(file, e.what());
   }
 }

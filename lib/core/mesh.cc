@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/error.h"
+
 namespace gf {
 
 Eigen::AlignedBox3d TriMesh::Bounds() const {
@@ -73,7 +75,7 @@ MassProperties ComputeMassProperties(const TriMesh& mesh, double density) {
   MassProperties m;
   m.volume_m3 = intg[0];
   if (!(m.volume_m3 > 0) || !std::isfinite(m.volume_m3))
-    throw std::invalid_argument("mesh encloses no volume (open, inside out or flat)");
+    throw ValueError("mesh encloses no volume (open, inside out or flat)");
   m.mass_kg = density * m.volume_m3;
   const Eigen::Vector3d c(intg[1] / intg[0], intg[2] / intg[0], intg[3] / intg[0]);
   m.center_of_mass = c;

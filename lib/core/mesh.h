@@ -31,7 +31,7 @@ struct MassProperties {
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< about the centre of mass, object axes (kg m^2)
 };
 
-/// @throws std::invalid_argument when the mesh encloses no volume (open, inside out or flat).
+/// @throws ValueError when the mesh encloses no volume (open, inside out or flat).
 MassProperties ComputeMassProperties(const TriMesh& mesh, double density_kg_m3);
 
 }  // namespace gf

@@ -2,12 +2,37 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 #include <sstream>
 
 #include "core/error.h"
 
 namespace gf {
+
+bool Range::Contains(double x) const {
+  if (std::isnan(x)) return false;
+  if (lo_open ? !(x > lo) : !(x >= lo)) return false;
+  if (hi_open ? !(x < hi) : !(x <= hi)) return false;
+  return true;
+}
+
+std::string Range::Text() const {
+  auto num = [](double x) {
+    std::ostringstream s;
+    s << x;
+    return s.str();
+  };
+  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+  if (has_lo && has_hi)
+    return "in " + std::string(lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
+  if (has_lo) return (lo_open ? "> " : ">= ") + num(lo);
+  if (has_hi) return (hi_open ? "< " : "<= ") + num(hi);
+  if (lo_open || hi_open) return "finite";
+  return {};
+}
+
 namespace {
 
 std::string Join(const std::vector<std::string>& prefix, const char* key) {
@@ -16,52 +41,59 @@ std::string Join(const std::vector<std::string>& prefix, const char* key) {
   return path + key;
 }
 
-// Shared traversal: subclasses see each field with its full dotted key.
+// Shared traversal: each field reaches Derived::Handle(path, spec, value, type name) with its full dotted
+// key, whatever its type.
+template <class Derived>
 class PathVisitor : public OptionsVisitor {
- public:
-  void Visit(const char* k, double* v, const char* d) override { Field(Join(prefix_, k), v, "float", d); }
-  void Visit(const char* k, int* v, const char* d) override { Field(Join(prefix_, k), v, "int", d); }
-  void Visit(const char* k, int64_t* v, const char* d) override { Field(Join(prefix_, k), v, "int", d); }
-  void Visit(const char* k, uint64_t* v, const char* d) override { Field(Join(prefix_, k), v, "uint", d); }
-  void Visit(const char* k, bool* v, const char* d) override { Field(Join(prefix_, k), v, "bool", d); }
-  void Visit(const char* k, std::string* v, const char* d) override { Field(Join(prefix_, k), v, "string", d); }
-  void Visit(const char* k, std::vector<double>* v, const char* d) override {
-    Field(Join(prefix_, k), v, "list of floats", d);
-  }
-  void Visit(const char* k, std::vector<std::string>* v, const char* d) override {
-    Field(Join(prefix_, k), v, "list of strings", d);
-  }
-  void Visit(const char* k, Eigen::Vector3d* v, const char* d) override {
-    Field(Join(prefix_, k), v, "[x, y, z]", d);
-  }
-  using OptionsVisitor::Visit;
-
  protected:
+  void Field(const Spec& s, double* v) override { Dispatch(s, v, "float"); }
+  void Field(const Spec& s, int* v) override { Dispatch(s, v, "int"); }
+  void Field(const Spec& s, int64_t* v) override { Dispatch(s, v, "int"); }
+  void Field(const Spec& s, uint64_t* v) override { Dispatch(s, v, "uint"); }
+  void Field(const Spec& s, bool* v) override { Dispatch(s, v, "bool"); }
+  void Field(const Spec& s, std::string* v) override { Dispatch(s, v, s.choices ? "choice" : "string"); }
+  void Field(const Spec& s, std::vector<double>* v) override { Dispatch(s, v, "list of floats"); }
+  void Field(const Spec& s, std::vector<std::string>* v) override { Dispatch(s, v, "list of strings"); }
+  void Field(const Spec& s, Eigen::Vector3d* v) override { Dispatch(s, v, "[x, y, z]"); }
+
   void BeginGroup(const char* key, const char* doc) override {
-    groups_.insert(Join(prefix_, key));
-    Group(Join(prefix_, key), doc);
+    static_cast<Derived*>(this)->Group(Join(prefix_, key), doc);
     prefix_.push_back(key);
   }
   void EndGroup() override {
     prefix_.pop_back();
-    GroupEnd();
+    static_cast<Derived*>(this)->GroupEnd();
   }
-  virtual void Group(const std::string&, const char*) {}
-  virtual void GroupEnd() {}
-  // One generic hook per field; `T` is one of the types above.
-  virtual void Field(const std::string& path, double* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, int* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, int64_t* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, uint64_t* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, bool* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, std::string* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, std::vector<double>* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, std::vector<std::string>* v, const char* type, const char* doc) = 0;
-  virtual void Field(const std::string& path, Eigen::Vector3d* v, const char* type, const char* doc) = 0;
+  void Group(const std::string&, const char*) {}
+  void GroupEnd() {}
 
+ private:
+  template <class T>
+  void Dispatch(const Spec& s, T* v, const char* type) {
+    static_cast<Derived*>(this)->Handle(Join(prefix_, s.key), s, v, type);
+  }
   std::vector<std::string> prefix_;
-  std::set<std::string> groups_;
 };
+
+// The field's documentation with its range or choices appended, as --help and options.yaml print it.
+std::string FullDoc(const OptionsVisitor::Spec& s) {
+  std::string doc = s.doc;
+  std::string rule = s.range.Text();
+  if (s.choices) {
+    rule = "one of";
+    for (const auto& c : *s.choices) rule += " " + c;
+  }
+  if (!rule.empty()) doc += (doc.empty() ? "" : ", ") + rule;
+  return doc;
+}
+
+// The numbers a field holds, for its range test.
+std::vector<double> Numbers(const double* v) { return {*v}; }
+std::vector<double> Numbers(const int* v) { return {static_cast<double>(*v)}; }
+std::vector<double> Numbers(const int64_t* v) { return {static_cast<double>(*v)}; }
+std::vector<double> Numbers(const uint64_t* v) { return {static_cast<double>(*v)}; }
+std::vector<double> Numbers(const std::vector<double>* v) { return *v; }
+std::vector<double> Numbers(const Eigen::Vector3d* v) { return {(*v)[0], (*v)[1], (*v)[2]}; }
 
 YAML::Node ToNode(double v) { return YAML::Node(v); }
 YAML::Node ToNode(int v) { return YAML::Node(v); }
@@ -117,61 +149,71 @@ std::string YamlText(const YAML::Node& n) {
   return e.c_str();
 }
 
-class Describer : public PathVisitor {
+class Describer : public PathVisitor<Describer> {
  public:
   std::vector<OptionInfo> infos;
-
- protected:
   template <class T>
-  void Add(const std::string& path, T* v, const char* type, const char* doc) {
-    infos.push_back({path, type, YamlText(ToNode(*v)), doc});
+  void Handle(const std::string& path, const Spec& s, T* v, const char* type) {
+    OptionInfo info{path, type, YamlText(ToNode(*v)), FullDoc(s), s.range, {}};
+    if (s.choices) info.choices = *s.choices;
+    infos.push_back(std::move(info));
   }
-  void Field(const std::string& p, double* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, int* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, int64_t* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, uint64_t* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, bool* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, std::string* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, std::vector<double>* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, std::vector<std::string>* v, const char* t, const char* d) override { Add(p, v, t, d); }
-  void Field(const std::string& p, Eigen::Vector3d* v, const char* t, const char* d) override { Add(p, v, t, d); }
 };
 
-// Reads fields from a flat map of dotted path -> node; records which paths were used.
-class Reader : public PathVisitor {
+// Reads fields from a flat map of dotted path -> node; records which paths were used. An enum's name
+// outside its choices is an error here, where the file or flag that gave it is known.
+class Reader : public PathVisitor<Reader> {
  public:
-  Reader(std::map<std::string, YAML::Node> values, std::string context)
-      : values_(std::move(values)), context_(std::move(context)) {}
+  explicit Reader(std::map<std::string, YAML::Node> values) : values_(std::move(values)) {}
   std::set<std::string> used;
-  const std::set<std::string>& groups() const { return groups_; }
   std::string error;
 
- protected:
   template <class T>
-  void Read(const std::string& path, T* v, const char* type) {
+  void Handle(const std::string& path, const Spec& s, T* v, const char* type) {
     auto it = values_.find(path);
     if (it == values_.end() || !error.empty()) return;
     used.insert(path);
+    T parsed = *v;
     try {
-      FromNode(it->second, v);
+      FromNode(it->second, &parsed);
     } catch (const std::exception& e) {
       error = "option '" + path + "': " + e.what() + " (expected " + type + ", got '" +
               YamlText(it->second) + "')";
+      return;
     }
+    if constexpr (std::is_same_v<T, std::string>) {
+      if (s.choices && std::find(s.choices->begin(), s.choices->end(), parsed) == s.choices->end()) {
+        error = "option '" + path + "': '" + parsed + "' is not " + FullDoc({"", "", {}, s.choices});
+        return;
+      }
+    }
+    *v = parsed;
   }
-  void Field(const std::string& p, double* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, int* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, int64_t* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, uint64_t* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, bool* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, std::string* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, std::vector<double>* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, std::vector<std::string>* v, const char* t, const char*) override { Read(p, v, t); }
-  void Field(const std::string& p, Eigen::Vector3d* v, const char* t, const char*) override { Read(p, v, t); }
 
  private:
   std::map<std::string, YAML::Node> values_;
-  std::string context_;
+};
+
+// Finds the first field outside its range or choices.
+class RangeChecker : public PathVisitor<RangeChecker> {
+ public:
+  std::string error;
+  template <class T>
+  void Handle(const std::string& path, const Spec& s, T* v, const char*) {
+    if (!error.empty()) return;
+    if constexpr (std::is_same_v<T, std::string>) {
+      if (s.choices && std::find(s.choices->begin(), s.choices->end(), *v) == s.choices->end())
+        error = path + " must be " + FullDoc({"", "", {}, s.choices}) + " (got '" + *v + "')";
+    } else if constexpr (!std::is_same_v<T, bool> && !std::is_same_v<T, std::vector<std::string>>) {
+      for (double x : Numbers(v)) {
+        if (s.range.Contains(x)) continue;
+        const std::string rule = s.range.Text();
+        error = path + " must be " + (rule.empty() ? std::string("a number") : rule) + " (got " +
+                YamlText(ToNode(*v)) + ")";
+        return;
+      }
+    }
+  }
 };
 
 std::set<std::string> GroupPaths(const std::function<void(OptionsVisitor*)>& serialize) {
@@ -214,7 +256,7 @@ std::string KnownKeys(const std::function<void(OptionsVisitor*)>& serialize) {
 // Returns the reason the values could not be applied, or empty on success.
 std::string ApplyValues(const std::map<std::string, YAML::Node>& values,
                         const std::function<void(OptionsVisitor*)>& serialize) {
-  Reader reader(values, "");
+  Reader reader(values);
   serialize(&reader);
   if (!reader.error.empty()) return reader.error;
   for (const auto& [path, node] : values) {
@@ -233,33 +275,23 @@ void ReadYamlNode(const YAML::Node& root, const std::string& context,
   if (auto why = ApplyValues(values, serialize); !why.empty()) throw InputError(context, why);
 }
 
-class Writer : public PathVisitor {
+class Writer : public PathVisitor<Writer> {
  public:
   YAML::Emitter out;
   Writer() { out << YAML::BeginMap; }
 
- protected:
   template <class T>
-  void Write(const std::string& path, T* v, const char* doc) {
-    out << YAML::Comment(doc) << YAML::Key << path.substr(path.rfind('.') + 1) << YAML::Value;
+  void Handle(const std::string& path, const Spec& s, T* v, const char*) {
+    out << YAML::Comment(FullDoc(s)) << YAML::Key << path.substr(path.rfind('.') + 1) << YAML::Value;
     const YAML::Node n = ToNode(*v);
     if (n.IsSequence()) out << YAML::Flow;
     out << n;
   }
-  void Group(const std::string& path, const char* doc) override {
+  void Group(const std::string& path, const char* doc) {
     out << YAML::Comment(doc) << YAML::Key << path.substr(path.rfind('.') + 1) << YAML::Value
         << YAML::BeginMap;
   }
-  void GroupEnd() override { out << YAML::EndMap; }
-  void Field(const std::string& p, double* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, int* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, int64_t* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, uint64_t* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, bool* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, std::string* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, std::vector<double>* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, std::vector<std::string>* v, const char*, const char* d) override { Write(p, v, d); }
-  void Field(const std::string& p, Eigen::Vector3d* v, const char*, const char* d) override { Write(p, v, d); }
+  void GroupEnd() { out << YAML::EndMap; }
 };
 
 }  // namespace
@@ -307,6 +339,12 @@ void ApplyOverrides(const std::map<std::string, std::string>& key_values,
     }
   }
   if (auto why = ApplyValues(values, serialize); !why.empty()) throw UsageError(why);
+}
+
+std::string CheckRanges(const std::function<void(OptionsVisitor*)>& serialize) {
+  RangeChecker c;
+  serialize(&c);
+  return c.error;
 }
 
 std::string ToYaml(const std::function<void(OptionsVisitor*)>& serialize) {

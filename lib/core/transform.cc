@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/error.h"
+
 namespace gf {
 
 bool IsRigid(const Eigen::Matrix4d& T, double tol, std::string* why) {
@@ -28,18 +30,18 @@ bool IsRigid(const Eigen::Matrix4d& T, double tol, std::string* why) {
 }
 
 Eigen::Isometry3d TransformFromJson(const nlohmann::json& j) {
-  if (!j.is_array() || j.size() != 4) throw std::invalid_argument("transform is not a 4x4 array");
+  if (!j.is_array() || j.size() != 4) throw ValueError("transform is not a 4x4 array");
   Eigen::Matrix4d M;
   for (int r = 0; r < 4; ++r) {
     if (!j[r].is_array() || j[r].size() != 4)
-      throw std::invalid_argument("transform is not a 4x4 array");
+      throw ValueError("transform is not a 4x4 array");
     for (int c = 0; c < 4; ++c) {
-      if (!j[r][c].is_number()) throw std::invalid_argument("transform has a non-number entry");
+      if (!j[r][c].is_number()) throw ValueError("transform has a non-number entry");
       M(r, c) = j[r][c].get<double>();
     }
   }
   std::string why;
-  if (!IsRigid(M, 1e-6, &why)) throw std::invalid_argument("not a rigid transform: " + why);
+  if (!IsRigid(M, 1e-6, &why)) throw ValueError("not a rigid transform: " + why);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.matrix() = M;
   return T;

@@ -12,7 +12,7 @@ namespace gf {
 /// bottom row [0 0 0 1]. On failure `why` (if given) says what is wrong.
 bool IsRigid(const Eigen::Matrix4d& T, double tol = 1e-6, std::string* why = nullptr);
 
-/// Parses a 4x4 row-major JSON array. @throws std::invalid_argument when not 4x4 numbers or not rigid
+/// Parses a 4x4 row-major JSON array. @throws ValueError when not 4x4 numbers or not rigid
 /// (within 1e-6); callers wrap it into an InputError naming their file.
 Eigen::Isometry3d TransformFromJson(const nlohmann::json& j);
 

@@ -20,33 +20,24 @@ namespace fs = std::filesystem;
 namespace gf {
 
 void FuseOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("voxel_m", &voxel_m, "TSDF voxel edge (m), > 0");
-  v->Visit("truncation_m", &truncation_m, "TSDF truncation distance (m), >= voxel_m; below the thinnest wall");
-  v->Visit("min_weight", &min_weight, "observations a voxel needs to yield points, > 0");
-  v->Visit("min_depth_m", &min_depth_m, "ignore depth readings nearer than this (m), >= 0");
-  v->Visit("max_depth_m", &max_depth_m, "ignore depth readings farther than this (m), > min_depth_m");
-  v->Visit("mask_erode_px", &mask_erode_px, "pixels eroded off each mask border before fusion, >= 0");
-  v->Visit("outlier_neighbors", &outlier_neighbors, "statistical outlier removal: neighbours (0 = off), >= 0");
-  v->Visit("outlier_std_ratio", &outlier_std_ratio, "statistical outlier removal: threshold in std devs, > 0");
+  v->Visit("voxel_m", &voxel_m, "TSDF voxel edge (m)", Above(0));
+  v->Visit("truncation_m", &truncation_m, "TSDF truncation distance (m), >= voxel_m; below the thinnest wall", Above(0));
+  v->Visit("min_weight", &min_weight, "observations a voxel needs to yield points", Above(0));
+  v->Visit("min_depth_m", &min_depth_m, "ignore depth readings nearer than this (m)", AtLeast(0));
+  v->Visit("max_depth_m", &max_depth_m, "ignore depth readings farther than this (m), > min_depth_m", Finite());
+  v->Visit("mask_erode_px", &mask_erode_px, "pixels eroded off each mask border before fusion", AtLeast(0));
+  v->Visit("outlier_neighbors", &outlier_neighbors, "statistical outlier removal: neighbours (0 = off)", AtLeast(0));
+  v->Visit("outlier_std_ratio", &outlier_std_ratio, "statistical outlier removal: threshold in std devs", Above(0));
   v->Visit("refine_poses", &refine_poses, "refine each camera's calibration by multi-view ICP (PCL)");
-  v->Visit("icp_iterations", &icp_iterations, "ICP iterations per camera and round, >= 1");
-  v->Visit("icp_max_distance_m", &icp_max_distance_m, "ICP correspondence distance limit (m), > 0");
-  v->Visit("icp_sample_m", &icp_sample_m, "point spacing of the clouds ICP aligns (m), > 0");
+  v->Visit("icp_iterations", &icp_iterations, "ICP iterations per camera and round", AtLeast(1));
+  v->Visit("icp_max_distance_m", &icp_max_distance_m, "ICP correspondence distance limit (m)", Above(0));
+  v->Visit("icp_sample_m", &icp_sample_m, "point spacing of the clouds ICP aligns (m)", Above(0));
 }
 
 std::string FuseOptions::Check() const {
-  auto pos = [](double x) { return x > 0 && std::isfinite(x); };
-  if (!pos(voxel_m)) return "voxel_m must be > 0";
-  if (!pos(truncation_m) || truncation_m < voxel_m) return "truncation_m must be >= voxel_m";
-  if (!pos(min_weight)) return "min_weight must be > 0";
-  if (!(min_depth_m >= 0) || !std::isfinite(min_depth_m)) return "min_depth_m must be >= 0";
-  if (!(max_depth_m > min_depth_m) || !std::isfinite(max_depth_m)) return "max_depth_m must be > min_depth_m";
-  if (mask_erode_px < 0) return "mask_erode_px must be >= 0";
-  if (outlier_neighbors < 0) return "outlier_neighbors must be >= 0";
-  if (!pos(outlier_std_ratio)) return "outlier_std_ratio must be > 0";
-  if (icp_iterations < 1) return "icp_iterations must be >= 1";
-  if (!pos(icp_max_distance_m)) return "icp_max_distance_m must be > 0";
-  if (!pos(icp_sample_m)) return "icp_sample_m must be > 0";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
+  if (truncation_m < voxel_m) return "truncation_m must be >= voxel_m";
+  if (!(max_depth_m > min_depth_m)) return "max_depth_m must be > min_depth_m";
   return "";
 }
 

@@ -294,7 +294,7 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
   Impl& m = *impl_;
   m.gripper = gripper;
   m.options = options;
-  if (mesh.num_faces() == 0) throw std::invalid_argument("the mesh has no faces");
+  if (mesh.num_faces() == 0) throw ValueError("the mesh has no faces");
   m.V = mesh.V;
   m.F = mesh.F;
   m.face_normals.resize(mesh.num_faces(), 3);
@@ -322,7 +322,7 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
       info.center = mp.center_of_mass;
       info.closed_mass = true;
     }
-  } catch (const std::invalid_argument&) {
+  } catch (const ValueError&) {
     // Open or inconsistently wound: the surface centroid stands in for the centre of mass.
   }
   for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)

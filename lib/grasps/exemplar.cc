@@ -11,32 +11,26 @@ namespace fs = std::filesystem;
 namespace gf {
 
 void CategoryRule::Serialize(OptionsVisitor* v) {
-  v->Visit("rule", &rule, "box, side_point or max_quality");
-  v->Visit("max_approach_deg", &max_approach_deg, "box: approach within this of -z of the object (deg)");
+  v->Visit("rule", &rule, "how the grasp is chosen", {"box", "side_point", "max_quality"});
+  v->Visit("max_approach_deg", &max_approach_deg, "box: approach within this of -z of the object (deg)", InRangeAbove(0, 180));
   v->Visit("closing_tolerance_deg", &closing_tolerance_deg,
-           "box: closing axis within this of the thinner horizontal side (deg)");
-  v->Visit("tie_m", &tie_m, "box: axis distances within this of the best tie; robust epsilon decides (m)");
-  v->Visit("targets_m", &targets_m, "side_point: object-frame points [x, y, z, ...] (m)");
-  v->Visit("approaches", &approaches, "side_point: approach direction per point [ax, ay, az, ...]");
-  v->Visit("position_scale_m", &position_scale_m, "side_point: metres worth one unit of cost");
-  v->Visit("angle_scale_deg", &angle_scale_deg, "side_point: degrees worth one unit of cost");
-  v->Visit("fallback", &fallback, "when no grasp passes: \"\" (error) or max_quality");
+           "box: closing axis within this of the thinner horizontal side (deg)", InRangeAbove(0, 90));
+  v->Visit("tie_m", &tie_m, "box: axis distances within this of the best tie; robust epsilon decides (m)", AtLeast(0));
+  v->Visit("targets_m", &targets_m, "side_point: object-frame points [x, y, z, ...] (m)", Finite());
+  v->Visit("approaches", &approaches, "side_point: approach direction per point [ax, ay, az, ...]", Finite());
+  v->Visit("position_scale_m", &position_scale_m, "side_point: metres worth one unit of cost", Above(0));
+  v->Visit("angle_scale_deg", &angle_scale_deg, "side_point: degrees worth one unit of cost", Above(0));
+  v->Visit("fallback", &fallback, "when no grasp passes: \"\" (error) or max_quality", {"", "max_quality"});
 }
 
 std::string CategoryRule::Check() const {
-  if (rule != "box" && rule != "side_point" && rule != "max_quality")
-    return "rule must be box, side_point or max_quality, not '" + rule + "'";
-  if (!(max_approach_deg > 0 && max_approach_deg <= 180)) return "max_approach_deg must be in (0, 180]";
-  if (!(closing_tolerance_deg > 0 && closing_tolerance_deg <= 90)) return "closing_tolerance_deg must be in (0, 90]";
-  if (!(tie_m >= 0)) return "tie_m must be >= 0";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
   if (targets_m.size() % 3 != 0) return "targets_m must hold 3 numbers per point";
   if (approaches.size() != targets_m.size()) return "approaches must hold one direction (3 numbers) per target";
   for (size_t i = 0; i + 2 < approaches.size(); i += 3)
     if (Eigen::Vector3d(approaches[i], approaches[i + 1], approaches[i + 2]).norm() < 1e-9)
       return "approaches must be non-zero directions";
   if (rule == "side_point" && targets_m.empty()) return "side_point needs at least one target";
-  if (!(position_scale_m > 0) || !(angle_scale_deg > 0)) return "position_scale_m and angle_scale_deg must be > 0";
-  if (!fallback.empty() && fallback != "max_quality") return "fallback must be empty or max_quality";
   return {};
 }
 

@@ -18,80 +18,54 @@
 namespace gf {
 
 void AnnealOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("starts", &starts, "annealing runs from the best distinct samples, >= 0");
-  v->Visit("steps", &steps, "steps per run, >= 1");
-  v->Visit("t0", &t0, "initial temperature, > 0");
-  v->Visit("cooling", &cooling, "c in T(k) = t0 exp(-c k^(1/6)), > 0");
-  v->Visit("step_m", &step_m, "neighbour translation step at T = 1 (m), > 0");
-  v->Visit("step_deg", &step_deg, "neighbour rotation step at T = 1 (deg), > 0");
-  v->Visit("accept_scale", &accept_scale, "energy scale of the acceptance test (epsilon units), > 0");
+  v->Visit("starts", &starts, "annealing runs from the best distinct samples", AtLeast(0));
+  v->Visit("steps", &steps, "steps per run", AtLeast(1));
+  v->Visit("t0", &t0, "initial temperature", Above(0));
+  v->Visit("cooling", &cooling, "c in T(k) = t0 exp(-c k^(1/6))", Above(0));
+  v->Visit("step_m", &step_m, "neighbour translation step at T = 1 (m)", Above(0));
+  v->Visit("step_deg", &step_deg, "neighbour rotation step at T = 1 (deg)", Above(0));
+  v->Visit("accept_scale", &accept_scale, "energy scale of the acceptance test (epsilon units)", Above(0));
   v->Visit("polish", &polish, "NLopt BOBYQA polish of each run's best pose");
-  v->Visit("polish_evaluations", &polish_evaluations, "objective evaluations per polish, >= 1");
-  v->Visit("polish_m", &polish_m, "polish bounds: +- translation (m), > 0");
-  v->Visit("polish_deg", &polish_deg, "polish bounds: +- rotation (deg), > 0");
+  v->Visit("polish_evaluations", &polish_evaluations, "objective evaluations per polish", AtLeast(1));
+  v->Visit("polish_m", &polish_m, "polish bounds: +- translation (m)", Above(0));
+  v->Visit("polish_deg", &polish_deg, "polish bounds: +- rotation (deg)", Above(0));
 }
 
-std::string AnnealOptions::Check() const {
-  if (starts < 0) return "anneal.starts must be >= 0";
-  if (steps < 1) return "anneal.steps must be >= 1";
-  if (!(t0 > 0) || !(cooling > 0) || !(step_m > 0) || !(step_deg > 0) || !(accept_scale > 0))
-    return "anneal.t0, cooling, step_m, step_deg and accept_scale must be > 0";
-  if (polish_evaluations < 1) return "anneal.polish_evaluations must be >= 1";
-  if (!(polish_m > 0) || !(polish_deg > 0)) return "anneal.polish_m and polish_deg must be > 0";
-  return {};
-}
+std::string AnnealOptions::Check() const { return CheckOptionRanges(*this); }
 
 void GraspPlanOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("count", &count, "grasps returned (at most), >= 1");
-  v->Visit("antipodal_samples", &antipodal_samples, "surface points for antipodal sampling, >= 0");
+  v->Visit("count", &count, "grasps returned (at most)", AtLeast(1));
+  v->Visit("antipodal_samples", &antipodal_samples, "surface points for antipodal sampling", AtLeast(0));
   v->Visit("approach_samples", &approach_samples,
-           "approach directions aimed at the centre, besides the object's 6 axes, >= 0");
-  v->Visit("rotations", &rotations, "rotations about the grasp or approach axis per sample, >= 1");
-  v->Visit("depths_m", &depths_m, "antipodal: tool origin offsets along the approach from the contacts' midpoint (m)");
-  v->Visit("approach_depths_m", &approach_depths_m, "approach sampling: tool origin below the first surface hit (m)");
-  v->Visit("collision", &collision, "object collision test: sat (exact box-triangle SAT over Bullet's BVH) or gjk (Bullet contactPairTest)");
-  v->Visit("close_step_m", &close_step_m, "closing step of a pad (m), > 0 and < the pad thickness");
-  v->Visit("contact_tolerance_m", &contact_tolerance_m, "bisection tolerance of a pad's contact (m), > 0");
-  v->Visit("pad_clearance_m", &pad_clearance_m, "the pads stop this far before the bisected contact (m), >= 0");
-  v->Visit("pad_compliance_m", &pad_compliance_m, "contact patch: the surface within this depth of the pad's face at first touch (m), >= 0");
-  v->Visit("approach_check_m", &approach_check_m, "the open gripper must be free along its approach from this far back (m), >= 0; 0 = off");
+           "approach directions aimed at the centre, besides the object's 6 axes", AtLeast(0));
+  v->Visit("rotations", &rotations, "rotations about the grasp or approach axis per sample", AtLeast(1));
+  v->Visit("depths_m", &depths_m, "antipodal: tool origin offsets along the approach from the contacts' midpoint (m)", Finite());
+  v->Visit("approach_depths_m", &approach_depths_m, "approach sampling: tool origin below the first surface hit (m)", Finite());
+  v->Visit("collision", &collision, "object collision test: sat (exact box-triangle SAT over Bullet's BVH) or gjk (Bullet contactPairTest)", {"sat", "gjk"});
+  v->Visit("close_step_m", &close_step_m, "closing step of a pad (m), below the pad thickness", Above(0));
+  v->Visit("contact_tolerance_m", &contact_tolerance_m, "bisection tolerance of a pad's contact (m)", Above(0));
+  v->Visit("pad_clearance_m", &pad_clearance_m, "the pads stop this far before the bisected contact (m)", InRangeBelow(0, 0.0005));
+  v->Visit("pad_compliance_m", &pad_compliance_m, "contact patch: the surface within this depth of the pad's face at first touch (m)", InRangeBelow(0, 0.02));
+  v->Visit("approach_check_m", &approach_check_m, "the open gripper must be free along its approach from this far back (m); 0 = off", InRange(0, 1));
   v->Visit("table", &table, "collide with the table plane under the mesh's lowest vertex");
-  v->Visit("table_clearance_m", &table_clearance_m, "the table sits this far below the lowest vertex (m), >= 0");
-  v->Visit("min_width_m", &min_width_m, "narrower contacts are rejected (m), >= 0");
-  v->Visit("cone_edges", &cone_edges, "friction cone facets per contact, >= 3");
-  v->Visit("torsion_m", &torsion_m, "soft finger: |torsion| <= torsion_m * mu * normal force (m), >= 0");
+  v->Visit("table_clearance_m", &table_clearance_m, "the table sits this far below the lowest vertex (m)", AtLeast(0));
+  v->Visit("min_width_m", &min_width_m, "narrower contacts are rejected (m)", AtLeast(0));
+  v->Visit("cone_edges", &cone_edges, "friction cone facets per contact", AtLeast(3));
+  v->Visit("torsion_m", &torsion_m, "soft finger: |torsion| <= torsion_m * mu * normal force (m)", AtLeast(0));
   v->Visit("require_force_closure", &require_force_closure, "return force-closure grasps only");
-  v->Visit("nms_translation_m", &nms_translation_m, "grasps closer than this (m) ...");
-  v->Visit("nms_rotation_deg", &nms_rotation_deg, "... and this (deg) are the same grasp");
-  v->Visit("robust_samples", &robust_samples, "pose perturbations for the robust epsilon, >= 0");
-  v->Visit("robust_sigma_m", &robust_sigma_m, "their translation sigma (m), >= 0");
-  v->Visit("robust_sigma_deg", &robust_sigma_deg, "their rotation sigma (deg), >= 0");
+  v->Visit("nms_translation_m", &nms_translation_m, "grasps closer than this (m) ...", AtLeast(0));
+  v->Visit("nms_rotation_deg", &nms_rotation_deg, "... and this (deg) are the same grasp", AtLeast(0));
+  v->Visit("robust_samples", &robust_samples, "pose perturbations for the robust epsilon", AtLeast(0));
+  v->Visit("robust_sigma_m", &robust_sigma_m, "their translation sigma (m)", AtLeast(0));
+  v->Visit("robust_sigma_deg", &robust_sigma_deg, "their rotation sigma (deg)", AtLeast(0));
   v->Visit("anneal", &anneal, "simulated annealing and polish");
 }
 
 std::string GraspPlanOptions::Check() const {
-  if (count < 1) return "count must be >= 1";
-  if (antipodal_samples < 0 || approach_samples < 0) return "antipodal_samples and approach_samples must be >= 0";
-  if (rotations < 1) return "rotations must be >= 1";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
   if (depths_m.empty() || approach_depths_m.empty()) return "depths_m and approach_depths_m must not be empty";
-  for (double d : depths_m)
-    if (!std::isfinite(d)) return "depths_m must be finite";
-  for (double d : approach_depths_m)
-    if (!std::isfinite(d)) return "approach_depths_m must be finite";
-  if (collision != "sat" && collision != "gjk") return "collision must be sat or gjk";
-  if (!(close_step_m > 0)) return "close_step_m must be > 0";
-  if (!(contact_tolerance_m > 0 && contact_tolerance_m < close_step_m))
-    return "contact_tolerance_m must be in (0, close_step_m)";
-  if (!(table_clearance_m >= 0) || !(min_width_m >= 0)) return "table_clearance_m and min_width_m must be >= 0";
-  if (!(pad_clearance_m >= 0 && pad_clearance_m < 0.0005)) return "pad_clearance_m must be in [0, 0.0005)";
-  if (!(pad_compliance_m >= 0 && pad_compliance_m < 0.02)) return "pad_compliance_m must be in [0, 0.02)";
-  if (!(approach_check_m >= 0 && approach_check_m <= 1)) return "approach_check_m must be in [0, 1]";
-  if (cone_edges < 3) return "cone_edges must be >= 3";
-  if (!(torsion_m >= 0)) return "torsion_m must be >= 0";
-  if (!(nms_translation_m >= 0) || !(nms_rotation_deg >= 0)) return "nms thresholds must be >= 0";
-  if (robust_samples < 0 || !(robust_sigma_m >= 0) || !(robust_sigma_deg >= 0))
-    return "robust_samples and sigmas must be >= 0";
-  return anneal.Check();
+  if (!(contact_tolerance_m < close_step_m)) return "contact_tolerance_m must be < close_step_m";
+  return {};
 }
 
 double GraspTranslationDistance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {

@@ -12,37 +12,31 @@ namespace gf {
 
 void GripperModel::Serialize(OptionsVisitor* v) {
   v->Visit("name", &name, "gripper name");
-  v->Visit("stroke_min_m", &stroke_min_m, "smallest distance between the pads' inner faces (m)");
-  v->Visit("stroke_max_m", &stroke_max_m, "largest distance between the pads' inner faces (m)");
-  v->Visit("force_min_n", &force_min_n, "smallest grip force (N)");
-  v->Visit("force_max_n", &force_max_n, "largest grip force (N)");
-  v->Visit("force_default_n", &force_default_n, "grip force used unless told otherwise (N)");
-  v->Visit("friction", &friction, "Coulomb friction coefficient of the pads, > 0");
-  v->Visit("pad_width_m", &pad_width_m, "pad extent along the tool x axis (m)");
-  v->Visit("pad_length_m", &pad_length_m, "pad extent along the approach axis z (m)");
-  v->Visit("pad_thickness_m", &pad_thickness_m, "pad extent along the closing axis y (m)");
-  v->Visit("finger_length_m", &finger_length_m, "finger link from pad to palm along z (m)");
-  v->Visit("finger_thickness_m", &finger_thickness_m, "finger link extent along y (m)");
-  v->Visit("palm_size_m", &palm_size_m, "palm box extents [x, y, z] (m), behind the fingers");
-  v->Visit("collision_margin_m", &collision_margin_m, "Bullet convex margin for gripper shapes (m)");
-  v->Visit("grasp_point_m", &grasp_point_m, "the point between the pads that should lie on the object's surface, tool frame (m): x within the pad width, y = 0, z within the pad length");
+  v->Visit("stroke_min_m", &stroke_min_m, "smallest distance between the pads' inner faces (m)", AtLeast(0));
+  v->Visit("stroke_max_m", &stroke_max_m, "largest distance between the pads' inner faces (m)", Above(0));
+  v->Visit("force_min_n", &force_min_n, "smallest grip force (N)", Above(0));
+  v->Visit("force_max_n", &force_max_n, "largest grip force (N)", Above(0));
+  v->Visit("force_default_n", &force_default_n, "grip force used unless told otherwise (N)", Above(0));
+  v->Visit("friction", &friction, "Coulomb friction coefficient of the pads", Above(0));
+  v->Visit("pad_width_m", &pad_width_m, "pad extent along the tool x axis (m)", Above(0));
+  v->Visit("pad_length_m", &pad_length_m, "pad extent along the approach axis z (m)", Above(0));
+  v->Visit("pad_thickness_m", &pad_thickness_m, "pad extent along the closing axis y (m)", Above(0));
+  v->Visit("finger_length_m", &finger_length_m, "finger link from pad to palm along z (m)", Above(0));
+  v->Visit("finger_thickness_m", &finger_thickness_m, "finger link extent along y (m)", Above(0));
+  v->Visit("palm_size_m", &palm_size_m, "palm box extents [x, y, z] (m), behind the fingers", Above(0));
+  v->Visit("collision_margin_m", &collision_margin_m, "Bullet convex margin for gripper shapes (m)", InRangeBelow(0, 0.01));
+  v->Visit("grasp_point_m", &grasp_point_m, "the point between the pads that should lie on the object's surface, tool frame (m): x within the pad width, y = 0, z within the pad length",
+           Finite());
   v->Visit("visual_mesh", &visual_mesh, "optional CAD mesh for visualisation (relative to the file)");
 }
 
 std::string GripperModel::Check() const {
-  auto positive = [](double x) { return std::isfinite(x) && x > 0; };
-  if (!(stroke_min_m >= 0 && stroke_max_m > stroke_min_m)) return "stroke must satisfy 0 <= min < max";
-  if (!(force_min_n > 0 && force_max_n >= force_min_n)) return "force range must satisfy 0 < min <= max";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
+  if (!(stroke_max_m > stroke_min_m)) return "stroke must satisfy 0 <= min < max";
+  if (!(force_max_n >= force_min_n)) return "force range must satisfy 0 < min <= max";
   if (force_default_n < force_min_n || force_default_n > force_max_n)
     return "force_default_n must lie within the force range";
-  if (!positive(friction)) return "friction must be positive";
-  if (!positive(pad_width_m) || !positive(pad_length_m) || !positive(pad_thickness_m))
-    return "pad sizes must be positive";
-  if (!positive(finger_length_m) || !positive(finger_thickness_m)) return "finger sizes must be positive";
-  if (!(palm_size_m.array() > 0).all()) return "palm sizes must be positive";
-  if (!(collision_margin_m >= 0 && collision_margin_m < 0.01))
-    return "collision_margin_m must be in [0, 0.01)";
-  if (!grasp_point_m.allFinite() || std::abs(grasp_point_m.x()) > 0.5 * pad_width_m || grasp_point_m.y() != 0 ||
+  if (std::abs(grasp_point_m.x()) > 0.5 * pad_width_m || grasp_point_m.y() != 0 ||
       std::abs(grasp_point_m.z()) > 0.5 * pad_length_m)
     return "grasp_point_m must be between the pads: |x| <= pad_width_m / 2, y = 0, |z| <= pad_length_m / 2";
   return {};

@@ -29,15 +29,15 @@ Capture ReadCapture(const fs::path& dir_or_file) {
   Capture c;
   c.dir = file.parent_path();
   WithJsonErrors(file, [&] {
-    if (!j.is_object()) throw std::invalid_argument("capture.json must be a JSON object");
+    if (!j.is_object()) throw ValueError("capture.json must be a JSON object");
     c.depth_scale = j.value("depth_scale", 0.001);
     if (!(c.depth_scale > 0) || !std::isfinite(c.depth_scale))
-      throw std::invalid_argument("depth_scale must be a positive number");
+      throw ValueError("depth_scale must be a positive number");
     if (j.contains("T_table_obj")) {
       try {
         c.T_table_obj = TransformFromJson(j["T_table_obj"]);
-      } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(std::string("T_table_obj: ") + e.what());
+      } catch (const ValueError& e) {
+        throw ValueError(std::string("T_table_obj: ") + e.what());
       }
     }
     for (const auto& jc : j.at("cameras")) {
@@ -46,28 +46,28 @@ Capture ReadCapture(const fs::path& dir_or_file) {
       try {
         cam.intrinsics = CameraFromJson(jc);
         cam.T_table_cam = TransformFromJson(jc.at("T_table_cam"));
-      } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument("camera '" + cam.id + "': " + e.what());
+      } catch (const ValueError& e) {
+        throw ValueError("camera '" + cam.id + "': " + e.what());
       }
       for (const auto& other : c.cameras)
-        if (other.id == cam.id) throw std::invalid_argument("camera '" + cam.id + "' listed twice");
+        if (other.id == cam.id) throw ValueError("camera '" + cam.id + "' listed twice");
       c.cameras.push_back(cam);
     }
-    if (c.cameras.empty()) throw std::invalid_argument("no cameras");
+    if (c.cameras.empty()) throw ValueError("no cameras");
     for (const auto& jf : j.at("frames")) {
       CaptureFrame f;
       f.camera = jf.at("camera").get<std::string>();
       f.turntable_deg = jf.at("turntable_deg").get<double>();
-      if (!std::isfinite(f.turntable_deg)) throw std::invalid_argument("non-finite turntable_deg");
+      if (!std::isfinite(f.turntable_deg)) throw ValueError("non-finite turntable_deg");
       f.rgb = jf.value("rgb", "");
       f.depth = jf.at("depth").get<std::string>();
       f.mask = jf.value("mask", "");
       bool known = false;
       for (const auto& cam : c.cameras) known = known || cam.id == f.camera;
-      if (!known) throw std::invalid_argument("frame refers to unknown camera '" + f.camera + "'");
+      if (!known) throw ValueError("frame refers to unknown camera '" + f.camera + "'");
       c.frames.push_back(f);
     }
-    if (c.frames.empty()) throw std::invalid_argument("no frames");
+    if (c.frames.empty()) throw ValueError("no frames");
     for (auto it = j.begin(); it != j.end(); ++it) {
       if (it.key() != "depth_scale" && it.key() != "T_table_obj" && it.key() != "cameras" &&
           it.key() != "frames")

@@ -38,7 +38,7 @@ struct ExemplarFile {
 };
 
 nlohmann::json GraspToJson(const GraspRecord& g);
-/// @throws std::invalid_argument for a missing/non-rigid T_obj_grasp or a bad width.
+/// @throws ValueError for a missing/non-rigid T_obj_grasp or a bad width.
 GraspRecord GraspFromJson(const nlohmann::json& j);
 
 /// @throws InputError naming the file (missing, malformed, a pose that is not rigid, NaN...).

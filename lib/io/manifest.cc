@@ -43,13 +43,13 @@ std::string OptionalString(const nlohmann::json& j, const char* key) {
 }
 std::optional<double> OptionalNumber(const nlohmann::json& j, const char* key) {
   if (!j.contains(key)) return std::nullopt;
-  if (!j[key].is_number()) throw std::invalid_argument(std::string(key) + " is not a number");
+  if (!j[key].is_number()) throw ValueError(std::string(key) + " is not a number");
   return j[key].get<double>();
 }
 }  // namespace
 
 LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::path& dir) {
-  if (!j.is_object()) throw std::invalid_argument("a sample is a JSON object");
+  if (!j.is_object()) throw ValueError("a sample is a JSON object");
   try {
     LabelSample s;
     s.dir = dir;
@@ -77,7 +77,7 @@ LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::
         s.extra[key] = value;
     return s;
   } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(e.what());
+    throw ValueError(e.what());
   }
 }
 
@@ -114,7 +114,7 @@ std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file) {
   for (size_t i = 0; i < lines.size(); ++i) {
     try {
       out.push_back(LabelSampleFromJson(lines[i], file.parent_path()));
-    } catch (const std::invalid_argument& e) {
+    } catch (const ValueError& e) {
       throw InputError(file, "sample " + std::to_string(i + 1) + " (" + lines[i].at("id").dump() + "): " + e.what());
     }
   }
@@ -134,7 +134,7 @@ void RequireImages(const LabelSample& s) {
                                      {"mask", s.mask.empty()},
                                      {"depth_scale", !s.depth_scale},
                                      {"intrinsics", !s.intrinsics}})
-    if (missing) throw std::invalid_argument("sample " + s.id + " has no " + key);
+    if (missing) throw ValueError("sample " + s.id + " has no " + key);
 }
 
 }  // namespace gf

@@ -50,7 +50,7 @@ struct LabelSample {
 /// or a line is not a sample (an object with an "id").
 std::vector<nlohmann::json> ReadManifest(const std::filesystem::path& file);
 
-/// One manifest line as a sample. @throws std::invalid_argument for a missing required key, a value
+/// One manifest line as a sample. @throws ValueError for a missing required key, a value
 /// of the wrong type, a pose that is not rigid or bad intrinsics.
 LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::path& dir = {});
 /// The manifest line of `s` (absent optional keys are not written; `extra` is merged in).
@@ -64,7 +64,7 @@ std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file);
 /// Writes the samples, one line each (LabelSampleToJson), atomically.
 void WriteManifest(const std::filesystem::path& file, const std::vector<LabelSample>& samples);
 
-/// The images of a sample, for the stages that need them. @throws std::invalid_argument naming the
+/// The images of a sample, for the stages that need them. @throws ValueError naming the
 /// missing key (gray, depth, mask, depth_scale or intrinsics).
 void RequireImages(const LabelSample& s);
 

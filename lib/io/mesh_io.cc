@@ -17,11 +17,7 @@ namespace fs = std::filesystem;
 
 namespace gf {
 
-std::string MeshLoadOptions::Check() const {
-  if (!(scale > 0) || !std::isfinite(scale)) return "scale must be a positive number";
-  if (up != "z" && up != "y") return "up must be 'z' or 'y', not '" + up + "'";
-  return {};
-}
+std::string MeshLoadOptions::Check() const { return CheckOptionRanges(*this); }
 
 double PipelineMass(const fs::path& mesh) {
   for (const fs::path& j : {mesh.parent_path() / "mesh.json", mesh.parent_path().parent_path() / "mesh.json"}) {

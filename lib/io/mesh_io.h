@@ -19,8 +19,8 @@ struct MeshLoadOptions {
   bool recenter = false;
 
   void Serialize(OptionsVisitor* v) {
-    v->Visit("scale", &scale, "multiplies coordinates (0.01 for centimetres), > 0");
-    v->Visit("up", &up, "up axis of the file: z or y");
+    v->Visit("scale", &scale, "multiplies coordinates (0.01 for centimetres)", Above(0));
+    v->Visit("up", &up, "up axis of the file", {"z", "y"});
     v->Visit("recenter", &recenter, "rest the mesh on z = 0, centred on the z axis");
   }
   /// Empty when valid, else the reason.

@@ -30,73 +30,55 @@ namespace fs = std::filesystem;
 namespace gf {
 
 void AugmentOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("pan_deg", &pan_deg, "virtual camera pan (about +y) drawn in [-pan_deg, pan_deg], [0, 60]");
-  v->Visit("tilt_deg", &tilt_deg, "virtual camera tilt (about +x) drawn in [-tilt_deg, tilt_deg], [0, 60]");
-  v->Visit("roll_deg", &roll_deg, "roll about the optical axis drawn in [-roll_deg, roll_deg], [0, 180]");
-  v->Visit("scale_min", &scale_min, "object size relative to the unaugmented crop, lower bound, > 0");
-  v->Visit("scale_max", &scale_max, "object size relative to the unaugmented crop, upper bound, >= scale_min");
+  v->Visit("pan_deg", &pan_deg, "virtual camera pan (about +y) drawn in [-pan_deg, pan_deg]", InRange(0, 60));
+  v->Visit("tilt_deg", &tilt_deg, "virtual camera tilt (about +x) drawn in [-tilt_deg, tilt_deg]", InRange(0, 60));
+  v->Visit("roll_deg", &roll_deg, "roll about the optical axis drawn in [-roll_deg, roll_deg]", InRange(0, 180));
+  v->Visit("scale_min", &scale_min, "object size relative to the unaugmented crop, lower bound", Above(0));
+  v->Visit("scale_max", &scale_max, "object size relative to the unaugmented crop, upper bound, >= scale_min", Above(0));
   v->Visit("shift", &shift,
-           "object centre offset from the image centre drawn in [-shift, shift] * size per axis, [0, 0.5]");
-  v->Visit("gain_min", &gain_min, "grayscale gain lower bound, > 0");
-  v->Visit("gain_max", &gain_max, "grayscale gain upper bound, >= gain_min");
-  v->Visit("bias", &bias, "grayscale bias drawn in [-bias, bias] grey levels, >= 0");
-  v->Visit("gray_noise", &gray_noise, "sigma of per-pixel grayscale noise (grey levels), >= 0");
-  v->Visit("depth_noise_m", &depth_noise_m, "sigma of per-pixel depth noise (m), [0, 0.01]");
+           "object centre offset from the image centre drawn in [-shift, shift] * size per axis", InRange(0, 0.5));
+  v->Visit("gain_min", &gain_min, "grayscale gain lower bound", Above(0));
+  v->Visit("gain_max", &gain_max, "grayscale gain upper bound, >= gain_min", Above(0));
+  v->Visit("bias", &bias, "grayscale bias drawn in [-bias, bias] grey levels", AtLeast(0));
+  v->Visit("gray_noise", &gray_noise, "sigma of per-pixel grayscale noise (grey levels)", AtLeast(0));
+  v->Visit("depth_noise_m", &depth_noise_m, "sigma of per-pixel depth noise (m)", InRange(0, 0.01));
   v->Visit("max_redraws", &max_redraws,
-           "draws per sample before a range that keeps the object out of view is an error, >= 1");
+           "draws per sample before a range that keeps the object out of view is an error", AtLeast(1));
 }
 
 std::string AugmentOptions::Check() const {
-  auto finite = [](double x) { return std::isfinite(x); };
-  for (double x : {pan_deg, tilt_deg, roll_deg, scale_min, scale_max, shift, gain_min, gain_max, bias,
-                   gray_noise, depth_noise_m})
-    if (!finite(x)) return "augmentation values must be finite";
-  if (!(pan_deg >= 0 && pan_deg <= 60)) return "augmentation.pan_deg must be in [0, 60]";
-  if (!(tilt_deg >= 0 && tilt_deg <= 60)) return "augmentation.tilt_deg must be in [0, 60]";
-  if (!(roll_deg >= 0 && roll_deg <= 180)) return "augmentation.roll_deg must be in [0, 180]";
-  if (!(scale_min > 0 && scale_max >= scale_min)) return "augmentation needs 0 < scale_min <= scale_max";
-  if (!(shift >= 0 && shift <= 0.5)) return "augmentation.shift must be in [0, 0.5]";
-  if (!(gain_min > 0 && gain_max >= gain_min)) return "augmentation needs 0 < gain_min <= gain_max";
-  if (!(bias >= 0 && gray_noise >= 0)) return "augmentation.bias and gray_noise must be >= 0";
-  if (!(depth_noise_m >= 0 && depth_noise_m <= 0.01)) return "augmentation.depth_noise_m must be in [0, 0.01]";
-  if (max_redraws < 1) return "augmentation.max_redraws must be >= 1";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
+  if (!(scale_max >= scale_min)) return "augmentation needs scale_min <= scale_max";
+  if (!(gain_max >= gain_min)) return "augmentation needs gain_min <= gain_max";
   return {};
 }
 
 void LabelsOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("size", &size, "network input width and height (px), [16, 4096]");
-  v->Visit("crop_margin", &crop_margin, "unaugmented crop = the object's extent * (1 + margin), [0, 10]");
-  v->Visit("mask", &mask, "object masks: capture (the frames' mask/, from segment) or truth (capture/truth/)");
+  v->Visit("size", &size, "network input width and height (px)", InRange(16, 4096));
+  v->Visit("crop_margin", &crop_margin, "unaugmented crop = the object's extent * (1 + margin)", InRange(0, 10));
+  v->Visit("mask", &mask, "object masks: capture (the frames' mask/, from segment) or truth (capture/truth/)",
+           {"capture", "truth"});
   v->Visit("split", &split,
-           "auto (training object: views split train/val by val_fraction), train (all train), test (held out)");
-  v->Visit("val_fraction", &val_fraction, "fraction of a training object's views in val with split auto, [0, 1)");
-  v->Visit("augment", &augment, "augmented samples per view, besides the unaugmented one, [0, 1000]");
+           "auto (training object: views split train/val by val_fraction), train (all train), test (held out)",
+           {"auto", "train", "test"});
+  v->Visit("val_fraction", &val_fraction, "fraction of a training object's views in val with split auto", InRangeBelow(0, 1));
+  v->Visit("augment", &augment, "augmented samples per view, besides the unaugmented one", InRange(0, 1000));
   v->Visit("augmentation", &augmentation, "ranges of the augmentation");
-  v->Visit("depth_scale", &depth_scale, "metres per unit of the written 16-bit depth, (0, 0.01]");
+  v->Visit("depth_scale", &depth_scale, "metres per unit of the written 16-bit depth", InRangeAbove(0, 0.01));
   v->Visit("depth_discontinuity_m", &depth_discontinuity_m,
-           "depth steps larger than this (m) are not interpolated across, > 0");
-  v->Visit("srnet_points", &srnet_points, "points sampled on the mesh for the SRNet target, >= 1");
-  v->Visit("contact_sheet_tiles", &contact_sheet_tiles, "samples shown on the contact sheet, >= 0");
-  v->Visit("contact_sheet_columns", &contact_sheet_columns, "columns of the contact sheet, >= 1");
+           "depth steps larger than this (m) are not interpolated across", Above(0));
+  v->Visit("srnet_points", &srnet_points, "points sampled on the mesh for the SRNet target", AtLeast(1));
+  v->Visit("contact_sheet_tiles", &contact_sheet_tiles, "samples shown on the contact sheet", AtLeast(0));
+  v->Visit("contact_sheet_columns", &contact_sheet_columns, "columns of the contact sheet", AtLeast(1));
   v->Visit("exemplar_tolerance_m", &exemplar_tolerance_m,
-           "largest distance from the mesh surface of the exemplar's pad contacts (m), > 0");
+           "largest distance from the mesh surface of the exemplar's pad contacts (m)", Above(0));
   v->Visit("object", &object, "object name; empty = the exemplar's");
   v->Visit("mesh", &mesh, "how to read --mesh");
 }
 
 std::string LabelsOptions::Check() const {
-  if (size < 16 || size > 4096) return "size must be in [16, 4096]";
-  if (!(crop_margin >= 0 && crop_margin <= 10)) return "crop_margin must be in [0, 10]";
-  if (mask != "capture" && mask != "truth") return "mask must be capture or truth";
-  if (split != "auto" && split != "train" && split != "test") return "split must be auto, train or test";
-  if (!(val_fraction >= 0 && val_fraction < 1)) return "val_fraction must be in [0, 1)";
-  if (augment < 0 || augment > 1000) return "augment must be in [0, 1000]";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
   if (auto why = augmentation.Check(); !why.empty()) return why;
-  if (!(depth_scale > 0 && depth_scale <= 0.01)) return "depth_scale must be in (0, 0.01]";
-  if (!(depth_discontinuity_m > 0)) return "depth_discontinuity_m must be > 0";
-  if (srnet_points < 1) return "srnet_points must be >= 1";
-  if (contact_sheet_tiles < 0 || contact_sheet_columns < 1) return "contact sheet needs tiles >= 0, columns >= 1";
-  if (!(exemplar_tolerance_m > 0)) return "exemplar_tolerance_m must be > 0";
   if (auto why = mesh.Check(); !why.empty()) return "mesh." + why;
   return {};
 }

@@ -41,7 +41,7 @@ MeshDistance::MeshDistance(const TriMesh& mesh) : impl_(std::make_unique<Impl>()
     Triangle t(P(mesh.F(f, 0)), P(mesh.F(f, 1)), P(mesh.F(f, 2)));
     if (!t.is_degenerate()) impl_->triangles.push_back(t);
   }
-  if (impl_->triangles.empty()) throw std::invalid_argument("mesh has no triangles");
+  if (impl_->triangles.empty()) throw ValueError("mesh has no triangles");
   impl_->tree.insert(impl_->triangles.cbegin(), impl_->triangles.cend());
   impl_->tree.build();
   impl_->tree.accelerate_distance_queries();

@@ -21,32 +21,24 @@
 namespace gf {
 
 void MeshOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("voxel_m", &voxel_m, "signed distance grid voxel edge (m), > 0");
-  v->Visit("splat_radius_voxels", &splat_radius_voxels, "each point informs voxels this near (voxels), >= 1");
+  v->Visit("voxel_m", &voxel_m, "signed distance grid voxel edge (m)", Above(0));
+  v->Visit("splat_radius_voxels", &splat_radius_voxels, "each point informs voxels this near (voxels)", AtLeast(1));
   v->Visit("flat_base", &flat_base, "close the unseen underside with a flat base at z = base_z_m");
-  v->Visit("base_z_m", &base_z_m, "height of the flat base (m; the turntable is z = 0)");
-  v->Visit("faces", &faces, "decimate to about this many faces (0 = keep), >= 0");
-  v->Visit("mass_kg", &mass_kg, "object mass (kg); > 0 sets the density from the volume, 0 = use density");
-  v->Visit("density_kg_m3", &density_kg_m3, "density used when mass_kg is 0 (kg/m^3), > 0");
-  v->Visit("min_points", &min_points, "fewer cloud points than this is an input error, >= 4");
+  v->Visit("base_z_m", &base_z_m, "height of the flat base (m; the turntable is z = 0)", Finite());
+  v->Visit("faces", &faces, "decimate to about this many faces (0 = keep)", AtLeast(0));
+  v->Visit("mass_kg", &mass_kg, "object mass (kg): a positive mass sets the density from the volume; 0 = use density",
+           AtLeast(0));
+  v->Visit("density_kg_m3", &density_kg_m3, "density used when mass_kg is 0 (kg/m^3)", Above(0));
+  v->Visit("min_points", &min_points, "fewer cloud points than this is an input error", AtLeast(4));
   v->Visit("check_self_intersections", &check_self_intersections,
            "check the final mesh for self-intersections (exact, CGAL)");
-  v->Visit("wrap_alpha_voxels", &wrap_alpha_voxels, "alpha wrapping fallback: alpha (voxels), > 0");
-  v->Visit("wrap_offset_voxels", &wrap_offset_voxels, "alpha wrapping fallback: offset (voxels), > 0");
+  v->Visit("wrap_alpha_voxels", &wrap_alpha_voxels, "alpha wrapping fallback: alpha (voxels)", Above(0));
+  v->Visit("wrap_offset_voxels", &wrap_offset_voxels, "alpha wrapping fallback: offset (voxels)", Above(0));
 }
 
 std::string MeshOptions::Check() const {
-  auto pos = [](double x) { return x > 0 && std::isfinite(x); };
-  if (!pos(voxel_m)) return "voxel_m must be > 0";
-  if (!(splat_radius_voxels >= 1) || !std::isfinite(splat_radius_voxels)) return "splat_radius_voxels must be >= 1";
-  if (!std::isfinite(base_z_m)) return "base_z_m must be finite";
-  if (faces < 0) return "faces must be >= 0";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
   if (faces > 0 && faces < 20) return "faces must be 0 or >= 20";
-  if (!(mass_kg >= 0) || !std::isfinite(mass_kg)) return "mass_kg must be >= 0";
-  if (!pos(density_kg_m3)) return "density_kg_m3 must be > 0";
-  if (min_points < 4) return "min_points must be >= 4";
-  if (!pos(wrap_alpha_voxels)) return "wrap_alpha_voxels must be > 0";
-  if (!pos(wrap_offset_voxels)) return "wrap_offset_voxels must be > 0";
   return "";
 }
 
@@ -272,7 +264,7 @@ MeshResult BuildMesh(const OrientedCloud& cloud, const MeshOptions& o, int threa
     const double volume = r.mesh.SignedVolume();
     const double density = o.mass_kg > 0 ? o.mass_kg / volume : o.density_kg_m3;
     r.mass = ComputeMassProperties(r.mesh, density);
-  } catch (const std::invalid_argument& e) {
+  } catch (const ValueError& e) {
     throw WorkError(std::string("mesh: ") + e.what());
   }
   return r;

@@ -35,7 +35,7 @@ constexpr double kYcbEdgeRadius = 0.003;
 const YcbBox& FindYcb(const std::string& name) {
   for (const auto& b : kYcbBoxes)
     if (name == b.name) return b;
-  throw std::invalid_argument("unknown YCB box '" + name +
+  throw ValueError("unknown YCB box '" + name +
                               "' (cracker, sugar, pudding, gelatin, potted_meat)");
 }
 
@@ -77,7 +77,7 @@ TriMesh RestOnTable(TriMesh mesh) {
 }
 
 void Require(bool ok, const std::string& what) {
-  if (!ok) throw std::invalid_argument(what);
+  if (!ok) throw ValueError(what);
 }
 
 }  // namespace
@@ -307,7 +307,7 @@ std::map<std::string, double> FamilyDefaults(const std::string& family) {
             {"mouth_length_m", s.mouth_length_m}, {"mouth_width_m", s.mouth_width_m},
             {"resolution_m", s.resolution_m}};
   }
-  throw std::invalid_argument("unknown family '" + family + "' (ycb_box, box, cylinder, mug, shoe)");
+  throw ValueError("unknown family '" + family + "' (ycb_box, box, cylinder, mug, shoe)");
 }
 
 namespace {
@@ -318,12 +318,12 @@ std::vector<double> ReadRange(const YAML::Node& node, const std::string& what) {
   } else if (node.IsSequence()) {
     for (const auto& x : node) v.push_back(x.as<double>());
   } else {
-    throw std::invalid_argument(what + ": expects a number or [lo, hi]");
+    throw ValueError(what + ": expects a number or [lo, hi]");
   }
-  if (v.empty() || v.size() > 2) throw std::invalid_argument(what + ": expects a number or [lo, hi]");
+  if (v.empty() || v.size() > 2) throw ValueError(what + ": expects a number or [lo, hi]");
   for (double x : v)
-    if (!std::isfinite(x)) throw std::invalid_argument(what + ": not a finite number");
-  if (v.size() == 2 && v[1] < v[0]) throw std::invalid_argument(what + ": range [lo, hi] with hi < lo");
+    if (!std::isfinite(x)) throw ValueError(what + ": not a finite number");
+  if (v.size() == 2 && v[1] < v[0]) throw ValueError(what + ": range [lo, hi] with hi < lo");
   return v;
 }
 
@@ -352,36 +352,36 @@ std::vector<ObjectSpec> LoadObjectSpecs(const fs::path& file) {
     for (size_t i = 0; i < root.size(); ++i) {
       const YAML::Node& n = root[i];
       const std::string where = "object " + std::to_string(i);
-      if (!n.IsMap()) throw std::invalid_argument(where + ": expects a map");
+      if (!n.IsMap()) throw ValueError(where + ": expects a map");
       for (const auto& kv : n) {
         const auto key = kv.first.as<std::string>();
         static const std::set<std::string> known = {"name", "family", "category", "parameters", "mass_kg", "count"};
-        if (!known.count(key)) throw std::invalid_argument(where + ": unknown key '" + key + "'");
+        if (!known.count(key)) throw ValueError(where + ": unknown key '" + key + "'");
       }
       ObjectSpec s;
-      if (!n["name"] || !n["family"]) throw std::invalid_argument(where + ": needs name and family");
+      if (!n["name"] || !n["family"]) throw ValueError(where + ": needs name and family");
       s.name = n["name"].as<std::string>();
       s.family = n["family"].as<std::string>();
       const auto defaults = FamilyDefaults(s.family);
       if (s.name.empty() || s.name.find_first_of("/\\ ") != std::string::npos)
-        throw std::invalid_argument(where + ": name must be a non-empty file stem");
-      if (!names.insert(s.name).second) throw std::invalid_argument(where + ": duplicate name " + s.name);
+        throw ValueError(where + ": name must be a non-empty file stem");
+      if (!names.insert(s.name).second) throw ValueError(where + ": duplicate name " + s.name);
       if (s.family == "ycb_box") FindYcb(s.name);
       s.category = n["category"] ? n["category"].as<std::string>() : s.family;
       if (n["count"]) s.count = n["count"].as<int>();
-      if (s.count < 1 || s.count > 10000) throw std::invalid_argument(s.name + ": count must be in [1, 10000]");
+      if (s.count < 1 || s.count > 10000) throw ValueError(s.name + ": count must be in [1, 10000]");
       if (n["mass_kg"]) {
         s.mass_kg = ReadRange(n["mass_kg"], s.name + ": mass_kg");
-        if (s.mass_kg[0] <= 0) throw std::invalid_argument(s.name + ": mass_kg must be positive");
+        if (s.mass_kg[0] <= 0) throw ValueError(s.name + ": mass_kg must be positive");
       } else if (s.family != "ycb_box") {
-        throw std::invalid_argument(s.name + ": needs mass_kg");
+        throw ValueError(s.name + ": needs mass_kg");
       }
       if (n["parameters"]) {
-        if (!n["parameters"].IsMap()) throw std::invalid_argument(s.name + ": parameters must be a map");
+        if (!n["parameters"].IsMap()) throw ValueError(s.name + ": parameters must be a map");
         for (const auto& kv : n["parameters"]) {
           const auto key = kv.first.as<std::string>();
           if (!defaults.count(key))
-            throw std::invalid_argument(s.name + ": family " + s.family + " has no parameter '" + key + "'");
+            throw ValueError(s.name + ": family " + s.family + " has no parameter '" + key + "'");
           s.parameters[key] = ReadRange(kv.second, s.name + ": " + key);
         }
       }
@@ -389,7 +389,7 @@ std::vector<ObjectSpec> LoadObjectSpecs(const fs::path& file) {
     }
   } catch (const YAML::Exception& e) {
     throw InputError(file, std::string("bad value: ") + e.what());
-  } catch (const std::invalid_argument& e) {
+  } catch (const ValueError& e) {
     throw InputError(file, e.what());
   }
   return specs;
@@ -411,7 +411,7 @@ GeneratedObject MakeObject(const ObjectSpec& spec, uint64_t seed, int index) {
     o.mesh = MakeYcbBox(spec.name);
     o.mass_kg = spec.mass_kg.empty() ? YcbBoxMassKg(spec.name) : Draw(spec.mass_kg, seed, spec.name, index, "mass_kg");
   } else {
-    if (spec.mass_kg.empty()) throw std::invalid_argument(spec.name + ": needs mass_kg");
+    if (spec.mass_kg.empty()) throw ValueError(spec.name + ": needs mass_kg");
     o.mass_kg = Draw(spec.mass_kg, seed, spec.name, index, "mass_kg");
     if (spec.family == "box") {
       o.mesh = MakeRoundedBox({p["size_x_m"], p["size_y_m"], p["size_z_m"]}, p["edge_radius_m"], p["resolution_m"]);

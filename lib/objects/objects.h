@@ -21,11 +21,11 @@ namespace gf {
 
 /// The YCB boxes of the paper: "cracker", "sugar", "pudding", "gelatin", "potted_meat".
 std::vector<std::string> YcbBoxNames();
-/// Extents (x thinnest, y, z height as the box stands) in metres. @throws std::invalid_argument.
+/// Extents (x thinnest, y, z height as the box stands) in metres. @throws ValueError.
 Eigen::Vector3d YcbBoxSize(const std::string& name);
-/// Published mass in kg. @throws std::invalid_argument for an unknown name.
+/// Published mass in kg. @throws ValueError for an unknown name.
 double YcbBoxMassKg(const std::string& name);
-/// The named YCB box with 3 mm rounded edges. @throws std::invalid_argument for an unknown name.
+/// The named YCB box with 3 mm rounded edges. @throws ValueError for an unknown name.
 TriMesh MakeYcbBox(const std::string& name);
 
 /// A box of extents `size_m` (x, y, z) whose edges and corners are rounded with `edge_radius_m`
@@ -99,7 +99,7 @@ struct GeneratedObject {
   double volume_m3 = 0;
 };
 
-/// The `index`-th instance (0..count-1) of `spec` for `seed`. @throws std::invalid_argument for
+/// The `index`-th instance (0..count-1) of `spec` for `seed`. @throws ValueError for
 /// parameters out of their valid range.
 GeneratedObject MakeObject(const ObjectSpec& spec, uint64_t seed, int index = 0);
 

@@ -86,7 +86,7 @@ TEST(Objects, YcbBoxesAreWatertightWithPublishedSizes) {
     const double expected = a * b * c - (4 - M_PI) * r * r * (a + b + c - 6 * r) - (8 - 4.0 / 3 * M_PI) * r * r * r;
     EXPECT_NEAR(mesh.SignedVolume(), expected, 0.003 * expected) << name;
   }
-  EXPECT_THROW(MakeYcbBox("banana"), std::invalid_argument);
+  EXPECT_THROW(MakeYcbBox("banana"), ValueError);
 }
 
 TEST(Objects, CylinderIsWatertight) {

@@ -34,35 +34,28 @@ void Rig::Serialize(OptionsVisitor* v) {
   v->Visit("fy", &fy, "focal length y (px)");
   v->Visit("cx", &cx, "principal point x (px)");
   v->Visit("cy", &cy, "principal point y (px)");
-  v->Visit("distance_m", &distance_m, "distance from each camera to the look-at point on the axis (m)");
-  v->Visit("target_z_m", &target_z_m, "height of the look-at point on the turntable axis (m)");
-  v->Visit("elevations_deg", &elevations_deg, "one camera per elevation above the table (deg)");
-  v->Visit("azimuths_deg", &azimuths_deg, "azimuth of each camera about the axis (deg), as many as elevations");
-  v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step between frames (deg)");
-  v->Visit("steps", &steps, "turntable steps (frames per camera)");
-  v->Visit("baseline_m", &baseline_m, "stereo baseline B (m); the right imager sits at +x of the depth camera");
-  v->Visit("subpixel", &subpixel, "disparity noise s (px): RMS(z) = z^2 s / (f B)");
-  v->Visit("min_range_m", &min_range_m, "no reading nearer than this (m)");
-  v->Visit("max_range_m", &max_range_m, "no reading beyond this (m)");
-  v->Visit("grazing_deg", &grazing_deg, "no reading where the incidence angle exceeds this (deg)");
-  v->Visit("depth_unit_m", &depth_unit_m, "metres per depth unit in the 16-bit PNG");
-  v->Visit("turntable_radius_m", &turntable_radius_m, "radius of the textured turntable disk (m)");
+  v->Visit("distance_m", &distance_m, "distance from each camera to the look-at point on the axis (m)", InRangeOpen(0.05, 10));
+  v->Visit("target_z_m", &target_z_m, "height of the look-at point on the turntable axis (m)", Finite());
+  v->Visit("elevations_deg", &elevations_deg, "one camera per elevation above the table (deg)", InRangeOpen(0, 90));
+  v->Visit("azimuths_deg", &azimuths_deg, "azimuth of each camera about the axis (deg), as many as elevations", Finite());
+  v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step between frames (deg)", InRangeAbove(0, 360));
+  v->Visit("steps", &steps, "turntable steps (frames per camera)", InRange(1, 100000));
+  v->Visit("baseline_m", &baseline_m, "stereo baseline B (m); the right imager sits at +x of the depth camera", Above(0));
+  v->Visit("subpixel", &subpixel, "disparity noise s (px): RMS(z) = z^2 s / (f B)", AtLeast(0));
+  v->Visit("min_range_m", &min_range_m, "no reading nearer than this (m)", AtLeast(0));
+  v->Visit("max_range_m", &max_range_m, "no reading beyond this (m)", Finite());
+  v->Visit("grazing_deg", &grazing_deg, "no reading where the incidence angle exceeds this (deg)", InRangeAbove(0, 90));
+  v->Visit("depth_unit_m", &depth_unit_m, "metres per depth unit in the 16-bit PNG", Above(0));
+  v->Visit("turntable_radius_m", &turntable_radius_m, "radius of the textured turntable disk (m)", Above(0));
 }
 
 std::string Rig::Check() const {
   if (auto why = Intrinsics().Check(); !why.empty()) return why;
-  if (!(distance_m > 0.05 && distance_m < 10)) return "distance_m must be in (0.05, 10)";
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
   if (elevations_deg.empty()) return "elevations_deg must list at least one camera";
   if (azimuths_deg.size() != elevations_deg.size()) return "azimuths_deg must have one entry per elevation";
-  for (double e : elevations_deg)
-    if (!(e > 0 && e < 90)) return "elevations_deg must be in (0, 90)";
-  if (!(turntable_step_deg > 0 && turntable_step_deg <= 360)) return "turntable_step_deg must be in (0, 360]";
-  if (!(steps >= 1 && steps <= 100000)) return "steps must be in [1, 100000]";
-  if (!(baseline_m > 0 && subpixel >= 0)) return "baseline_m must be > 0 and subpixel >= 0";
-  if (!(min_range_m >= 0 && max_range_m > min_range_m)) return "ranges must satisfy 0 <= min < max";
-  if (!(grazing_deg > 0 && grazing_deg <= 90)) return "grazing_deg must be in (0, 90]";
-  if (!(depth_unit_m > 0 && max_range_m / depth_unit_m < 65535)) return "depth_unit_m too small for max_range_m in 16 bits";
-  if (!(turntable_radius_m > 0)) return "turntable_radius_m must be positive";
+  if (!(max_range_m > min_range_m)) return "ranges must satisfy 0 <= min < max";
+  if (!(max_range_m / depth_unit_m < 65535)) return "depth_unit_m too small for max_range_m in 16 bits";
   return {};
 }
 
@@ -108,22 +101,20 @@ Rig DefaultRig() { return Rig{}; }
 
 void RenderOptions::Serialize(OptionsVisitor* v) {
   v->Visit("rig", &rig, "rig file: a name in configs/rigs/ or a path");
-  v->Visit("steps", &steps, "turntable steps to render (0 = the rig's)");
-  v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step in degrees (0 = the rig's)");
+  v->Visit("steps", &steps, "turntable steps to render (0 = the rig's)", AtLeast(0));
+  v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step in degrees (0 = the rig's)", InRange(0, 360));
   v->Visit("noise", &noise, "D435 depth noise (false: exact depth, still quantised)");
   v->Visit("shadows", &shadows, "no reading where the right imager cannot see the point");
-  v->Visit("place", &place, "auto | always | never: rest the mesh on the turntable, centred");
+  v->Visit("place", &place, "rest the mesh on the turntable, centred", {"auto", "always", "never"});
   v->Visit("write_rgb", &write_rgb, "write rgb/ images");
   v->Visit("object", &object, "object name in capture.json (empty: the mesh file's stem)");
   v->Visit("mesh", &mesh, "how the mesh file is read");
 }
 
 std::string RenderOptions::Check() const {
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
   if (rig.empty()) return "rig must not be empty";
-  if (steps < 0) return "steps must be >= 0";
-  if (!(turntable_step_deg >= 0 && turntable_step_deg <= 360)) return "turntable_step_deg must be in [0, 360]";
-  if (place != "auto" && place != "always" && place != "never") return "place must be auto, always or never";
-  return mesh.Check();
+  return {};
 }
 
 Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, const std::string& place) {

@@ -34,32 +34,23 @@ const bool kPclQuiet = [] {
 }  // namespace
 
 void AlignOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("init", &init, "initial estimate: global (candidates scored by fit and visibility) or centroid (plain ICP)");
-  v->Visit("voxel_m", &voxel_m, "voxel grid on the visible cloud before ICP (m), >= 0");
-  v->Visit("max_correspondence_m", &max_correspondence_m, "ICP correspondence distance (m), > 0");
-  v->Visit("icp_iterations", &icp_iterations, "ICP iterations of the final refinement, > 0");
-  v->Visit("coarse_iterations", &coarse_iterations, "ICP iterations per candidate, > 0");
-  v->Visit("yaw_candidates", &yaw_candidates, "yaws about the table normal tried when the table is known, >= 1");
-  v->Visit("refine_best", &refine_best, "best candidates refined fully, >= 1");
-  v->Visit("coarse_points", &coarse_points, "visible points used per candidate, >= 10");
-  v->Visit("max_points", &max_points, "visible points used by the final ICP, >= 10");
-  v->Visit("inlier_m", &inlier_m, "a visible point this close to the placed model fits (m), > 0");
-  v->Visit("free_space_margin_m", &free_space_margin_m, "model points this far in front of the measured depth violate free space (m), > 0");
-  v->Visit("visibility_weight", &visibility_weight, "weight of free-space violations in the candidate score, >= 0");
+  v->Visit("init", &init, "initial estimate: global (candidates scored by fit and visibility) or centroid (plain ICP)",
+           {"global", "centroid"});
+  v->Visit("voxel_m", &voxel_m, "voxel grid on the visible cloud before ICP (m)", AtLeast(0));
+  v->Visit("max_correspondence_m", &max_correspondence_m, "ICP correspondence distance (m)", Above(0));
+  v->Visit("icp_iterations", &icp_iterations, "ICP iterations of the final refinement", Above(0));
+  v->Visit("coarse_iterations", &coarse_iterations, "ICP iterations per candidate", Above(0));
+  v->Visit("yaw_candidates", &yaw_candidates, "yaws about the table normal tried when the table is known", AtLeast(1));
+  v->Visit("refine_best", &refine_best, "best candidates refined fully", AtLeast(1));
+  v->Visit("coarse_points", &coarse_points, "visible points used per candidate", AtLeast(10));
+  v->Visit("max_points", &max_points, "visible points used by the final ICP", AtLeast(10));
+  v->Visit("inlier_m", &inlier_m, "a visible point this close to the placed model fits (m)", Above(0));
+  v->Visit("free_space_margin_m", &free_space_margin_m, "model points this far in front of the measured depth violate free space (m)", Above(0));
+  v->Visit("visibility_weight", &visibility_weight, "weight of free-space violations in the candidate score", AtLeast(0));
   v->Visit("final_point_to_plane", &final_point_to_plane, "final ICP minimises point-to-plane (else point-to-point)");
 }
 
-std::string AlignOptions::Check() const {
-  if (init != "global" && init != "centroid") return "align.init must be global or centroid";
-  if (!(voxel_m >= 0)) return "align.voxel_m must be >= 0";
-  if (!(max_correspondence_m > 0)) return "align.max_correspondence_m must be > 0";
-  if (icp_iterations < 1 || coarse_iterations < 1) return "align ICP iterations must be >= 1";
-  if (coarse_points < 10 || max_points < 10) return "align.coarse_points and max_points must be >= 10";
-  if (yaw_candidates < 1 || refine_best < 1) return "align.yaw_candidates and refine_best must be >= 1";
-  if (!(inlier_m > 0) || !(free_space_margin_m > 0)) return "align.inlier_m and free_space_margin_m must be > 0";
-  if (!(visibility_weight >= 0)) return "align.visibility_weight must be >= 0";
-  return "";
-}
+std::string AlignOptions::Check() const { return CheckOptionRanges(*this); }
 
 namespace {
 

@@ -41,16 +41,16 @@ void EvaluateOptions::Serialize(OptionsVisitor* v) {
   v->Visit("proposals", &proposals, "proposals compared: gpnet, naive, library, file");
   v->Visit("refines", &refines, "refinements compared: none, visible, srnet, library, srnet+orient");
   v->Visit("split", &split, "samples of these splits, comma-separated (test,val: the paper's protocol; empty = all)");
-  v->Visit("max_samples", &max_samples, "at most this many samples (0 = all)");
-  v->Visit("max_per_object", &max_per_object, "at most this many samples per object and split, evenly spaced (0 = all)");
+  v->Visit("max_samples", &max_samples, "at most this many samples (0 = all)", AtLeast(0));
+  v->Visit("max_per_object", &max_per_object, "at most this many samples per object and split, evenly spaced (0 = all)", AtLeast(0));
   v->Visit("infer", &infer, "inference options (proposal/refine set per combination)");
   v->Visit("physics", &physics, "execute every final grasp in the simulator and report success rates");
   v->Visit("sim", &sim, "simulation of the grasps (physics)");
 }
 
 std::string EvaluateOptions::Check() const {
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
   if (proposals.empty() || refines.empty()) return "proposals and refines must not be empty";
-  if (max_samples < 0 || max_per_object < 0) return "max_samples and max_per_object must be >= 0";
   if (physics)
     if (auto why = sim.Check(); !why.empty()) return why;
   for (const auto& p : proposals)
@@ -58,7 +58,7 @@ std::string EvaluateOptions::Check() const {
       InferOptions o = infer;
       o.proposal = p;
       o.refine = r;
-      if (auto why = o.Check(); !why.empty()) return why;
+      if (auto why = o.Check(); !why.empty()) return "infer." + why;
     }
   return "";
 }
@@ -248,7 +248,7 @@ EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, co
         try {
           sim_objects.push_back(MakeSimObject(LoadMesh(mesh), so));
           symmetries.push_back(ModelSymmetries(SampleMeshSurface(sim_objects.back().mesh, 4000, 0)));
-        } catch (const std::invalid_argument& e) {
+        } catch (const ValueError& e) {
           throw InputError(mesh, e.what());
         }
         it = sim_object_of.emplace(mesh.string(), sim_objects.size() - 1).first;

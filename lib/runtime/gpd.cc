@@ -14,47 +14,28 @@
 namespace gf {
 
 void GpdOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("samples", &samples, "cloud points sampled as candidate centres, >= 1");
-  v->Visit("neighbour_radius_m", &neighbour_radius_m, "radius of the normals defining the local frame (m), > 0");
-  v->Visit("normal_neighbours", &normal_neighbours, "k nearest neighbours of the per-point normal estimation, >= 3");
-  v->Visit("hand_orientations", &hand_orientations, "hands per sample, rotated about the curvature axis in [-90, 90) deg, >= 1");
-  v->Visit("push_step_m", &push_step_m, "step of the hand pushed forward along its approach (m), > 0");
-  v->Visit("min_depth_m", &min_depth_m, "depth the fingertips must reach past the sample (m), >= 0");
-  v->Visit("min_points_between", &min_points_between, "cloud points needed between the pads, >= 1");
-  v->Visit("friction_cone_deg", &friction_cone_deg, "half-angle of the friction cone of the antipodal test (deg), in (0, 90)");
-  v->Visit("contact_band_m", &contact_band_m, "points this close to the outermost on a side are its contacts (m), > 0");
+  v->Visit("samples", &samples, "cloud points sampled as candidate centres", AtLeast(1));
+  v->Visit("neighbour_radius_m", &neighbour_radius_m, "radius of the normals defining the local frame (m)", Above(0));
+  v->Visit("normal_neighbours", &normal_neighbours, "k nearest neighbours of the per-point normal estimation", AtLeast(3));
+  v->Visit("hand_orientations", &hand_orientations, "hands per sample, rotated about the curvature axis in [-90, 90) deg", AtLeast(1));
+  v->Visit("push_step_m", &push_step_m, "step of the hand pushed forward along its approach (m)", Above(0));
+  v->Visit("min_depth_m", &min_depth_m, "depth the fingertips must reach past the sample (m)", AtLeast(0));
+  v->Visit("min_points_between", &min_points_between, "cloud points needed between the pads", AtLeast(1));
+  v->Visit("friction_cone_deg", &friction_cone_deg, "half-angle of the friction cone of the antipodal test (deg)", InRangeOpen(0, 90));
+  v->Visit("contact_band_m", &contact_band_m, "points this close to the outermost on a side are its contacts (m)", Above(0));
   v->Visit("min_contact_alignment", &min_contact_alignment,
-           "hands with a side whose contacts face the other pad below this alignment are rejected, in [-1, 1]");
-  v->Visit("collision_margin_m", &collision_margin_m, "growth of the gripper boxes tested against cloud points (m), >= 0");
-  v->Visit("width_clearance_m", &width_clearance_m, "free space on each side of the object within the stroke (m), >= 0");
-  v->Visit("shadow_length_m", &shadow_length_m, "occluded space behind each visible point that hands must not enter (m), >= 0; 0 off");
-  v->Visit("shadow_voxel_m", &shadow_voxel_m, "voxel edge of the cloud casting the shadow and spacing of its points (m), > 0");
+           "hands with a side whose contacts face the other pad below this alignment are rejected", InRange(-1, 1));
+  v->Visit("collision_margin_m", &collision_margin_m, "growth of the gripper boxes tested against cloud points (m)", AtLeast(0));
+  v->Visit("width_clearance_m", &width_clearance_m, "free space on each side of the object within the stroke (m)", AtLeast(0));
+  v->Visit("shadow_length_m", &shadow_length_m, "occluded space behind each visible point that hands must not enter (m); 0 off", AtLeast(0));
+  v->Visit("shadow_voxel_m", &shadow_voxel_m, "voxel edge of the cloud casting the shadow and spacing of its points (m)", Above(0));
   v->Visit("max_upward_approach_deg", &max_upward_approach_deg,
-           "with the table normal: largest upward tilt of the approach from the table plane (deg), in [-90, 90]");
+           "with the table normal: largest upward tilt of the approach from the table plane (deg)", InRange(-90, 90));
   v->Visit("table_clearance_m", &table_clearance_m,
-           "with the table normal: gap kept between the gripper and the table through the lowest point (m), >= 0");
+           "with the table normal: gap kept between the gripper and the table through the lowest point (m)", AtLeast(0));
 }
 
-std::string GpdOptions::Check() const {
-  if (samples < 1) return "gpd.samples must be >= 1";
-  if (!(neighbour_radius_m > 0)) return "gpd.neighbour_radius_m must be > 0";
-  if (normal_neighbours < 3) return "gpd.normal_neighbours must be >= 3";
-  if (hand_orientations < 1) return "gpd.hand_orientations must be >= 1";
-  if (!(push_step_m > 0)) return "gpd.push_step_m must be > 0";
-  if (!(min_depth_m >= 0)) return "gpd.min_depth_m must be >= 0";
-  if (min_points_between < 1) return "gpd.min_points_between must be >= 1";
-  if (!(friction_cone_deg > 0 && friction_cone_deg < 90)) return "gpd.friction_cone_deg must be in (0, 90)";
-  if (!(contact_band_m > 0)) return "gpd.contact_band_m must be > 0";
-  if (!(min_contact_alignment >= -1 && min_contact_alignment <= 1)) return "gpd.min_contact_alignment must be in [-1, 1]";
-  if (!(collision_margin_m >= 0)) return "gpd.collision_margin_m must be >= 0";
-  if (!(width_clearance_m >= 0)) return "gpd.width_clearance_m must be >= 0";
-  if (!(shadow_length_m >= 0)) return "gpd.shadow_length_m must be >= 0";
-  if (!(shadow_voxel_m > 0)) return "gpd.shadow_voxel_m must be > 0";
-  if (!(max_upward_approach_deg >= -90 && max_upward_approach_deg <= 90))
-    return "gpd.max_upward_approach_deg must be in [-90, 90]";
-  if (!(table_clearance_m >= 0)) return "gpd.table_clearance_m must be >= 0";
-  return "";
-}
+std::string GpdOptions::Check() const { return CheckOptionRanges(*this); }
 
 ContactSides FindContactSides(const Eigen::MatrixX3d& points_tool, const Eigen::MatrixX3d& normals_tool, double y_min,
                               double y_max, double band_m) {

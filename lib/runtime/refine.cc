@@ -13,38 +13,24 @@
 namespace gf {
 
 void SnapOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("method", &method, "center (observed contacts, then depth) or nearest (the paper: grasp point to its nearest cloud point)");
-  v->Visit("min_side_points", &min_side_points, "center: observed contact points needed on each side, >= 1");
-  v->Visit("region_slack_m", &region_slack_m, "widens the pads' region in x and z (m), >= 0");
-  v->Visit("contact_band_m", &contact_band_m, "center: points this close to a side's extreme form its contact (m), > 0");
-  v->Visit("contact_normal_min", &contact_normal_min, "center: a contact point's outward normal . pad direction, in [0, 1]");
-  v->Visit("edge_probe_m", &edge_probe_m, "center: an edge counts as a side when the camera saw empty space this far beyond it (m), > 0");
-  v->Visit("min_width_m", &min_width_m, "center: contacts closer than this are one surface (m), >= 0");
-  v->Visit("palm_clearance_m", &palm_clearance_m, "center: a grasp deeper than this short of the palm moves back (m), >= 0");
-  v->Visit("orient_yaw_range_deg", &orient_yaw_range_deg, "srnet+orient: yaws in [-range, range] about the approach axis (deg), >= 0");
-  v->Visit("orient_yaw_steps", &orient_yaw_steps, "srnet+orient: number of yaws, >= 1");
-  v->Visit("orient_tilt_deg", &orient_tilt_deg, "srnet+orient: tilts about the tool x and y axes (deg), >= 0");
-  v->Visit("orient_change_penalty", &orient_change_penalty, "srnet+orient: score penalty per radian of rotation change, >= 0");
-  v->Visit("orient_keep_antipodal", &orient_keep_antipodal, "srnet+orient: a collision-free snapped grasp this antipodal is kept, in [0, 1]");
-  v->Visit("orient_min_gain", &orient_min_gain, "srnet+orient: a rotation must beat the snapped grasp's score by this, >= 0");
-  v->Visit("orient_clearance_m", &orient_clearance_m, "srnet+orient: jaw opening beyond the contacts in the collision test (m), >= 0");
+  v->Visit("method", &method, "center (observed contacts, then depth) or nearest (the paper: grasp point to its nearest cloud point)", {"center", "nearest"});
+  v->Visit("min_side_points", &min_side_points, "center: observed contact points needed on each side", AtLeast(1));
+  v->Visit("region_slack_m", &region_slack_m, "widens the pads' region in x and z (m)", AtLeast(0));
+  v->Visit("contact_band_m", &contact_band_m, "center: points this close to a side's extreme form its contact (m)", Above(0));
+  v->Visit("contact_normal_min", &contact_normal_min, "center: a contact point's outward normal . pad direction", InRange(0, 1));
+  v->Visit("edge_probe_m", &edge_probe_m, "center: an edge counts as a side when the camera saw empty space this far beyond it (m)", Above(0));
+  v->Visit("min_width_m", &min_width_m, "center: contacts closer than this are one surface (m)", AtLeast(0));
+  v->Visit("palm_clearance_m", &palm_clearance_m, "center: a grasp deeper than this short of the palm moves back (m)", AtLeast(0));
+  v->Visit("orient_yaw_range_deg", &orient_yaw_range_deg, "srnet+orient: yaws in [-range, range] about the approach axis (deg)", AtLeast(0));
+  v->Visit("orient_yaw_steps", &orient_yaw_steps, "srnet+orient: number of yaws", AtLeast(1));
+  v->Visit("orient_tilt_deg", &orient_tilt_deg, "srnet+orient: tilts about the tool x and y axes (deg)", AtLeast(0));
+  v->Visit("orient_change_penalty", &orient_change_penalty, "srnet+orient: score penalty per radian of rotation change", AtLeast(0));
+  v->Visit("orient_keep_antipodal", &orient_keep_antipodal, "srnet+orient: a collision-free snapped grasp this antipodal is kept", InRange(0, 1));
+  v->Visit("orient_min_gain", &orient_min_gain, "srnet+orient: a rotation must beat the snapped grasp's score by this", AtLeast(0));
+  v->Visit("orient_clearance_m", &orient_clearance_m, "srnet+orient: jaw opening beyond the contacts in the collision test (m)", AtLeast(0));
 }
 
-std::string SnapOptions::Check() const {
-  if (method != "center" && method != "nearest") return "snap.method must be center or nearest";
-  if (min_side_points < 1) return "snap.min_side_points must be >= 1";
-  if (!(region_slack_m >= 0)) return "snap.region_slack_m must be >= 0";
-  if (!(contact_band_m > 0)) return "snap.contact_band_m must be > 0";
-  if (!(contact_normal_min >= 0 && contact_normal_min <= 1)) return "snap.contact_normal_min must be in [0, 1]";
-  if (!(min_width_m >= 0)) return "snap.min_width_m must be >= 0";
-  if (!(edge_probe_m > 0)) return "snap.edge_probe_m must be > 0";
-  if (!(palm_clearance_m >= 0)) return "snap.palm_clearance_m must be >= 0";
-  if (orient_yaw_steps < 1 || !(orient_yaw_range_deg >= 0) || !(orient_tilt_deg >= 0) || !(orient_change_penalty >= 0))
-    return "snap.orient_* must be >= 0 (yaw steps >= 1)";
-  if (!(orient_keep_antipodal >= 0 && orient_keep_antipodal <= 1)) return "snap.orient_keep_antipodal must be in [0, 1]";
-  if (!(orient_min_gain >= 0) || !(orient_clearance_m >= 0)) return "snap.orient_min_gain and orient_clearance_m must be >= 0";
-  return "";
-}
+std::string SnapOptions::Check() const { return CheckOptionRanges(*this); }
 
 namespace {
 

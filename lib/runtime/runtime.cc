@@ -14,35 +14,24 @@
 namespace gf {
 
 void InferOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("proposal", &proposal, "grasp proposal: gpnet, naive, library, file or gpd (GPD candidates, geometric ranking)");
-  v->Visit("refine", &refine, "refinement: none, visible, srnet, library or srnet+orient");
-  v->Visit("srnet_points", &srnet_points, "unit-sphere points through SRNet's mapping MLP, >= 10");
-  v->Visit("pregrasp_m", &pregrasp_m, "pre-grasp distance back along the approach axis (m), >= 0");
-  v->Visit("naive_height_m", &naive_height_m, "Naive proposal: height above the table (m)");
-  v->Visit("naive_offset_m", &naive_offset_m, "Naive proposal: uniform offset in the table plane (m), >= 0");
-  v->Visit("library_points", &library_points, "points sampled on the library mesh, >= 10");
-  v->Visit("library_pose", &library_pose, "library mesh placed by the true pose when known (truth) or always registered (registered)");
-  v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud, >= 1");
+  v->Visit("proposal", &proposal, "grasp proposal: gpnet, naive, library, file or gpd (GPD candidates, geometric ranking)",
+           kProposals);
+  v->Visit("refine", &refine, "refinement: none, visible, srnet, library or srnet+orient", kRefines);
+  v->Visit("srnet_points", &srnet_points, "unit-sphere points through SRNet's mapping MLP", AtLeast(10));
+  v->Visit("pregrasp_m", &pregrasp_m, "pre-grasp distance back along the approach axis (m)", AtLeast(0));
+  v->Visit("naive_height_m", &naive_height_m, "Naive proposal: height above the table (m)", Finite());
+  v->Visit("naive_offset_m", &naive_offset_m, "Naive proposal: uniform offset in the table plane (m)", AtLeast(0));
+  v->Visit("library_points", &library_points, "points sampled on the library mesh", AtLeast(10));
+  v->Visit("library_pose", &library_pose, "library mesh placed by the true pose when known (truth) or always registered (registered)",
+           {"truth", "registered"});
+  v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud", AtLeast(1));
   v->Visit("srnet_with_visible", &srnet_with_visible, "srnet refinements snap onto the aligned reconstruction together with the visible cloud");
   v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
   v->Visit("snap", &snap, "snapping refinement");
   v->Visit("gpd", &gpd, "proposal gpd: GPD's geometric candidate stage");
 }
 
-std::string InferOptions::Check() const {
-  if (proposal != "gpnet" && proposal != "naive" && proposal != "library" && proposal != "file" && proposal != "gpd")
-    return "proposal must be gpnet, naive, library, file or gpd";
-  if (refine != "none" && refine != "visible" && refine != "srnet" && refine != "library" && refine != "srnet+orient")
-    return "refine must be none, visible, srnet, library or srnet+orient";
-  if (srnet_points < 10 || library_points < 10) return "srnet_points and library_points must be >= 10";
-  if (!(pregrasp_m >= 0) || !(naive_offset_m >= 0)) return "pregrasp_m and naive_offset_m must be >= 0";
-  if (!std::isfinite(naive_height_m)) return "naive_height_m must be finite";
-  if (visible_stride < 1) return "visible_stride must be >= 1";
-  if (library_pose != "truth" && library_pose != "registered") return "library_pose must be truth or registered";
-  if (auto why = align.Check(); !why.empty()) return why;
-  if (auto why = gpd.Check(); !why.empty()) return why;
-  return snap.Check();
-}
+std::string InferOptions::Check() const { return CheckOptionRanges(*this); }
 
 Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed) {
   return SampleMeshSurfaceWithNormals(mesh, n, seed).points;

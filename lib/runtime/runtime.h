@@ -19,11 +19,15 @@
 
 namespace gf {
 
+/// The proposals and refinements a system combines; their names are also the rows of evaluate's table.
+inline const std::vector<std::string> kProposals{"gpnet", "naive", "library", "file", "gpd"};
+inline const std::vector<std::string> kRefines{"none", "visible", "srnet", "library", "srnet+orient"};
+
 struct InferOptions {
   /// gpnet | naive | library | file | gpd (GPD's geometric candidate stage on the visible cloud, the
   /// best-ranked hand: "GPD candidates, geometric ranking"; its learned classifier is not available)
-  std::string proposal = "gpnet";
-  std::string refine = "srnet";    ///< none | visible | srnet | library | srnet+orient
+  std::string proposal = "gpnet";  ///< one of kProposals
+  std::string refine = "srnet";    ///< one of kRefines
   int srnet_points = 2048;         ///< unit-sphere points fed to the HOF mapping MLP, >= 10
   double pregrasp_m = 0.20;        ///< pre-grasp distance back along the approach axis (m), >= 0
   double naive_height_m = 0.20;    ///< Naive proposal height above the table (m)

@@ -191,7 +191,7 @@ TEST(Hof, LayoutIsRowMajorWeightsThenBiases) {
   EXPECT_NEAR(q(0, 0), 1.5, 1e-12);
   EXPECT_NEAR(q(0, 1), 0.0, 1e-12);
   EXPECT_NEAR(q(0, 2), 0.25, 1e-12);
-  EXPECT_THROW(EvaluateHof(th.head(5), layers, p), std::invalid_argument);
+  EXPECT_THROW(EvaluateHof(th.head(5), layers, p), ValueError);
 }
 
 TEST(Hof, SpherePointsAreUnitAndSeeded) {

@@ -33,7 +33,7 @@ NetContract ReadNetContract(const fs::path& json_file) {
     NetContract c;
     c.contract_file = json_file;
     if (j.at("graspforge_weights").get<int>() != 1)
-      throw std::invalid_argument("unsupported graspforge_weights version");
+      throw ValueError("unsupported graspforge_weights version");
     c.model = j.at("model").get<std::string>();
     c.arch = j.value("arch", "");
     c.onnx_file = json_file.parent_path() / j.at("onnx").get<std::string>();
@@ -48,40 +48,40 @@ NetContract ReadNetContract(const fs::path& json_file) {
       s.background = ji.value("background", 0.0);
       s.mask_threshold = ji.value("mask_threshold", 128);
       if (ji.value("resize", "nearest") != "nearest")
-        throw std::invalid_argument("input " + s.name + ": only resize \"nearest\" is supported");
+        throw ValueError("input " + s.name + ": only resize \"nearest\" is supported");
       if (s.source != "gray" && s.source != "depth")
-        throw std::invalid_argument("input " + s.name + ": source must be gray or depth");
+        throw ValueError("input " + s.name + ": source must be gray or depth");
       if (s.height <= 0 || s.width <= 0 || !(s.divisor != 0.0) || !std::isfinite(s.offset) ||
           !std::isfinite(s.divisor) || !std::isfinite(s.background))
-        throw std::invalid_argument("input " + s.name + ": bad size or normalisation");
+        throw ValueError("input " + s.name + ": bad size or normalisation");
       c.inputs.push_back(s);
     }
-    if (c.inputs.empty()) throw std::invalid_argument("no inputs");
+    if (c.inputs.empty()) throw ValueError("no inputs");
     const auto& jo = j.at("output");
     c.output_name = jo.at("name").get<std::string>();
     c.output_size = jo.at("size").get<int>();
     c.output_frame = jo.value("frame", "cam");
-    if (c.output_size <= 0) throw std::invalid_argument("output.size must be > 0");
+    if (c.output_size <= 0) throw ValueError("output.size must be > 0");
     if (c.model == "gpnet" && c.output_size != 12)
-      throw std::invalid_argument("a gpnet output is the 12-vector, not " + std::to_string(c.output_size));
+      throw ValueError("a gpnet output is the 12-vector, not " + std::to_string(c.output_size));
     if (c.model == "srnet") {
       const auto& jm = j.at("mlp");
       c.mlp_layers = jm.at("layers").get<std::vector<int>>();
       c.mlp_activation = jm.value("activation", "relu");
       c.mlp_points = jm.value("points", 2048);
       if (c.mlp_layers.size() < 2 || c.mlp_layers.front() != 3 || c.mlp_layers.back() != 3)
-        throw std::invalid_argument("mlp.layers must go from 3 to 3");
+        throw ValueError("mlp.layers must go from 3 to 3");
       if (c.mlp_activation != "relu" && c.mlp_activation != "tanh")
-        throw std::invalid_argument("mlp.activation must be relu or tanh");
+        throw ValueError("mlp.activation must be relu or tanh");
       if (MlpParamCount(c.mlp_layers) != c.output_size)
-        throw std::invalid_argument("mlp.layers need " + std::to_string(MlpParamCount(c.mlp_layers)) +
+        throw ValueError("mlp.layers need " + std::to_string(MlpParamCount(c.mlp_layers)) +
                                     " parameters but output.size is " + std::to_string(c.output_size));
       if (c.output_frame != "obj" && c.output_frame != "cam")
-        throw std::invalid_argument("output.frame must be obj or cam");
+        throw ValueError("output.frame must be obj or cam");
     } else if (c.model != "gpnet") {
-      throw std::invalid_argument("model must be gpnet or srnet");
+      throw ValueError("model must be gpnet or srnet");
     } else if (c.output_frame != "cam" && c.output_frame != "view") {
-      throw std::invalid_argument("a gpnet output frame must be cam or view");
+      throw ValueError("a gpnet output frame must be cam or view");
     }
     return c;
   });
@@ -349,7 +349,7 @@ Eigen::MatrixX3d UnitSpherePoints(int n, uint64_t seed) {
 Eigen::MatrixX3d EvaluateHof(const Eigen::VectorXf& theta, const std::vector<int>& layers,
                              const Eigen::MatrixX3d& points, const std::string& activation) {
   if (layers.size() < 2 || layers.front() != 3 || layers.back() != 3 || theta.size() != MlpParamCount(layers))
-    throw std::invalid_argument("theta has " + std::to_string(theta.size()) + " values, the layout needs " +
+    throw ValueError("theta has " + std::to_string(theta.size()) + " values, the layout needs " +
                                 std::to_string(MlpParamCount(layers)));
   const Eigen::VectorXd th = theta.cast<double>();
   Eigen::MatrixXd x = points;  // n x fin

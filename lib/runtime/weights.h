@@ -62,7 +62,7 @@ struct OnnxSignature {
 };
 OnnxSignature ReadOnnxSignature(const std::filesystem::path& onnx_file);
 
-/// The network input for `spec` (height x width floats, row-major), exactly as scripts/graspforge_nets.py.
+/// The network input for `spec` (height x width floats, row-major), exactly as scripts/graspforge_nets/contract.py.
 std::vector<float> PrepareInput(const RgbdImage& image, const NetInputSpec& spec);
 
 /// A network of the contract, loaded with OpenCV DNN.
@@ -95,7 +95,7 @@ Eigen::MatrixX3d UnitSpherePoints(int n, uint64_t seed);
 
 /// f_θ(points) for the contract's MLP layout: ReLU (or the contract's activation) between layers, none
 /// after the last. `points` n x layers.front() (3), returns n x layers.back() (3).
-/// @throws std::invalid_argument when theta's size does not match the layout.
+/// @throws ValueError when theta's size does not match the layout.
 Eigen::MatrixX3d EvaluateHof(const Eigen::VectorXf& theta, const std::vector<int>& layers,
                              const Eigen::MatrixX3d& points, const std::string& activation = "relu");
 

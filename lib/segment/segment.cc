@@ -25,57 +25,34 @@ namespace gf {
 
 void SegmentOptions::Serialize(OptionsVisitor* v) {
   v->Visit("plane_search_m", &plane_search_m,
-           "table points are searched within this distance of the calibrated plane (m), > 0");
-  v->Visit("plane_ransac_m", &plane_ransac_m, "RANSAC inlier distance to the table plane (m), > 0");
+           "table points are searched within this distance of the calibrated plane (m)", Above(0));
+  v->Visit("plane_ransac_m", &plane_ransac_m, "RANSAC inlier distance to the table plane (m)", Above(0));
   v->Visit("plane_max_tilt_deg", &plane_max_tilt_deg,
-           "largest tilt of the fitted table plane against the calibrated one (deg), (0, 45]");
-  v->Visit("margin_m", &margin_m, "smallest height above the table plane that counts as object (m), >= 0");
+           "largest tilt of the fitted table plane against the calibrated one (deg)", InRangeAbove(0, 45));
+  v->Visit("margin_m", &margin_m, "smallest height above the table plane that counts as object (m)", AtLeast(0));
   v->Visit("noise_sigmas", &noise_sigmas,
-           "height threshold in depth-noise sigmas: max(margin_m, noise_sigmas * sigma(z)), >= 0");
-  v->Visit("stereo_subpixel", &stereo_subpixel, "depth noise model: subpixel disparity error, > 0");
-  v->Visit("stereo_baseline_m", &stereo_baseline_m, "depth noise model: stereo baseline (m), > 0");
-  v->Visit("grow_px", &grow_px, "grow the object region by up to this many pixels near the table, >= 0");
-  v->Visit("grow_margin_m", &grow_margin_m, "smallest height above the plane a grown pixel needs (m), >= 0");
-  v->Visit("grow_sigmas", &grow_sigmas, "height a grown pixel needs in noise sigmas, >= 0");
-  v->Visit("workspace_radius_m", &workspace_radius_m, "working volume: cylinder radius about the turntable axis (m), > 0");
-  v->Visit("workspace_height_m", &workspace_height_m, "working volume: cylinder height above the table (m), > 0");
+           "height threshold in depth-noise sigmas: max(margin_m, noise_sigmas * sigma(z))", AtLeast(0));
+  v->Visit("stereo_subpixel", &stereo_subpixel, "depth noise model: subpixel disparity error", Above(0));
+  v->Visit("stereo_baseline_m", &stereo_baseline_m, "depth noise model: stereo baseline (m)", Above(0));
+  v->Visit("grow_px", &grow_px, "grow the object region by up to this many pixels near the table", AtLeast(0));
+  v->Visit("grow_margin_m", &grow_margin_m, "smallest height above the plane a grown pixel needs (m)", AtLeast(0));
+  v->Visit("grow_sigmas", &grow_sigmas, "height a grown pixel needs in noise sigmas", AtLeast(0));
+  v->Visit("workspace_radius_m", &workspace_radius_m, "working volume: cylinder radius about the turntable axis (m)", Above(0));
+  v->Visit("workspace_height_m", &workspace_height_m, "working volume: cylinder height above the table (m)", Above(0));
   v->Visit("min_component_fraction", &min_component_fraction,
-           "drop image components smaller than this fraction of the largest, [0, 1]");
-  v->Visit("min_component_px", &min_component_px, "drop image components with fewer pixels, >= 1");
+           "drop image components smaller than this fraction of the largest", InRange(0, 1));
+  v->Visit("min_component_px", &min_component_px, "drop image components with fewer pixels", AtLeast(1));
   v->Visit("fill_hole_invalid_fraction", &fill_hole_invalid_fraction,
-           "fill enclosed holes when at least this fraction has no depth reading, [0, 1]");
+           "fill enclosed holes when at least this fraction has no depth reading", InRange(0, 1));
   v->Visit("grazing_fill_px", &grazing_fill_px,
-           "grow into pixels without depth (grazing faces) by up to this many pixels, >= 0 (0 = off)");
+           "grow into pixels without depth (grazing faces) by up to this many pixels (0 = off)", AtLeast(0));
   v->Visit("table_grazing_deg", &table_grazing_deg,
-           "no-depth pixels where the table would be seen beyond this incidence are table (deg), (0, 90]");
+           "no-depth pixels where the table would be seen beyond this incidence are table (deg)", InRangeAbove(0, 90));
   v->Visit("max_empty_fraction", &max_empty_fraction,
-           "fail when more than this fraction of frames is empty, [0, 1]");
+           "fail when more than this fraction of frames is empty", InRange(0, 1));
 }
 
-std::string SegmentOptions::Check() const {
-  auto finite = [](double x) { return std::isfinite(x); };
-  if (!(plane_search_m > 0) || !finite(plane_search_m)) return "plane_search_m must be > 0";
-  if (!(plane_ransac_m > 0) || !finite(plane_ransac_m)) return "plane_ransac_m must be > 0";
-  if (!(plane_max_tilt_deg > 0 && plane_max_tilt_deg <= 45)) return "plane_max_tilt_deg must be in (0, 45]";
-  if (!(margin_m >= 0) || !finite(margin_m)) return "margin_m must be >= 0";
-  if (!(noise_sigmas >= 0) || !finite(noise_sigmas)) return "noise_sigmas must be >= 0";
-  if (!(stereo_subpixel > 0) || !finite(stereo_subpixel)) return "stereo_subpixel must be > 0";
-  if (!(stereo_baseline_m > 0) || !finite(stereo_baseline_m)) return "stereo_baseline_m must be > 0";
-  if (grow_px < 0) return "grow_px must be >= 0";
-  if (!(grow_margin_m >= 0) || !finite(grow_margin_m)) return "grow_margin_m must be >= 0";
-  if (!(grow_sigmas >= 0) || !finite(grow_sigmas)) return "grow_sigmas must be >= 0";
-  if (!(workspace_radius_m > 0) || !finite(workspace_radius_m)) return "workspace_radius_m must be > 0";
-  if (!(workspace_height_m > 0) || !finite(workspace_height_m)) return "workspace_height_m must be > 0";
-  if (!(min_component_fraction >= 0 && min_component_fraction <= 1))
-    return "min_component_fraction must be in [0, 1]";
-  if (min_component_px < 1) return "min_component_px must be >= 1";
-  if (!(fill_hole_invalid_fraction >= 0 && fill_hole_invalid_fraction <= 1))
-    return "fill_hole_invalid_fraction must be in [0, 1]";
-  if (grazing_fill_px < 0) return "grazing_fill_px must be >= 0";
-  if (!(table_grazing_deg > 0 && table_grazing_deg <= 90)) return "table_grazing_deg must be in (0, 90]";
-  if (!(max_empty_fraction >= 0 && max_empty_fraction <= 1)) return "max_empty_fraction must be in [0, 1]";
-  return "";
-}
+std::string SegmentOptions::Check() const { return CheckOptionRanges(*this); }
 
 namespace {
 

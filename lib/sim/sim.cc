@@ -202,7 +202,7 @@ std::vector<Eigen::MatrixX3d> VoxelParts(const TriMesh& mesh, const SimObjectOpt
   const double h = o.voxel_m > 0 ? o.voxel_m : std::min(0.003, size.maxCoeff() / 40);
   Eigen::Vector3i n;
   for (int k = 0; k < 3; ++k) n[k] = std::max(1, int(std::ceil(size[k] / h - 1e-9)));
-  if (double(n.x()) * n.y() * n.z() > 64e6) throw std::invalid_argument("voxel grid too fine for this mesh");
+  if (double(n.x()) * n.y() * n.z() > 64e6) throw ValueError("voxel grid too fine for this mesh");
   const Eigen::Vector3d origin = box.min() - 0.5 * (n.cast<double>() * h - size);
   // Column centres are nudged off the grid so that rays do not run exactly along mesh edges.
   const double nudge_x = 1.37e-4 * h, nudge_y = 2.91e-4 * h;
@@ -606,14 +606,14 @@ Eigen::Isometry3d PoseNoise(const SimOptions& o, uint64_t seed, uint64_t trial_i
 
 SimObject MakeSimObject(const TriMesh& mesh, const SimObjectOptions& o) {
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
-  if (mesh.num_faces() == 0 || mesh.num_vertices() < 4) throw std::invalid_argument("mesh has no triangles");
+  if (mesh.num_faces() == 0 || mesh.num_vertices() < 4) throw ValueError("mesh has no triangles");
   SimObject obj;
   obj.mesh = mesh;
   const TriMesh hull = ConvexHullMesh(mesh.V);
   const double hull_volume = hull.num_faces() ? hull.SignedVolume() : 0.0;
   const double extent = mesh.Bounds().sizes().maxCoeff();
   if (!(hull_volume > 1e-9 * extent * extent * extent) || !(hull_volume > 1e-12))
-    throw std::invalid_argument("mesh encloses no volume (flat or degenerate)");
+    throw ValueError("mesh encloses no volume (flat or degenerate)");
   const bool closed = CountEdges(mesh).closed();
   double volume = closed ? mesh.SignedVolume() : 0.0;
   if (closed && volume < 0) {  // inside out
@@ -646,7 +646,7 @@ SimObject MakeSimObject(const TriMesh& mesh, const SimObjectOptions& o) {
   if (obj.collision == "auto") obj.collision = obj.convexity >= o.convexity_threshold ? "convex" : "voxel";
   if (obj.collision == "voxel" && obj.convex_parts.empty()) obj.convex_parts = VoxelParts(obj.mesh, o);
   if (obj.collision == "voxel" && obj.convex_parts.empty())
-    throw std::invalid_argument("the mesh's voxel solid is empty (open mesh?): use collision convex or gimpact");
+    throw ValueError("the mesh's voxel solid is empty (open mesh?): use collision convex or gimpact");
   if (obj.collision == "convex") obj.convex_parts.push_back(FarthestPoints(hull.V, o.hull_max_vertices));
   if (obj.collision == "hacd") {
     obj.convex_parts = HacdParts(obj.mesh, o);

@@ -120,7 +120,7 @@ struct SimObject {
 
 /// Prepares `mesh` for simulation: mass properties (from the mesh, or its convex hull when the mesh
 /// is not closed), the collision choice and, for "convex"/"hacd", the convex parts.
-/// @throws std::invalid_argument when the mesh encloses no volume (flat, empty); callers wrap it in
+/// @throws ValueError when the mesh encloses no volume (flat, empty); callers wrap it in
 /// an InputError naming their file.
 SimObject MakeSimObject(const TriMesh& mesh, const SimObjectOptions& options = {});
 

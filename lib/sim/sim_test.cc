@@ -224,7 +224,7 @@ TEST(Sim, MeshesItDidNotMake) {
   // A flat mesh has no volume.
   TriMesh flat = testing::MakeBox({0.05, 0.10, 0.10}, 4);
   flat.V.col(2).setZero();
-  EXPECT_THROW(MakeSimObject(flat), std::invalid_argument);
+  EXPECT_THROW(MakeSimObject(flat), ValueError);
 }
 
 // The command end to end: sim.json in input order; bad input exits 3 with no output.

@@ -14,14 +14,13 @@ namespace gf {
 
 void ValidateLabelsOptions::Serialize(OptionsVisitor* v) {
   v->Visit("sim", &sim, "the simulation of each label (as graspforge sim)");
-  v->Visit("pose_tolerance_m", &pose_tolerance_m, "labels of one object whose grasp differs by more are bugs (m), > 0");
-  v->Visit("pose_tolerance_deg", &pose_tolerance_deg, "same for rotation (deg), > 0");
+  v->Visit("pose_tolerance_m", &pose_tolerance_m, "labels of one object whose grasp differs by more are bugs (m)", Above(0));
+  v->Visit("pose_tolerance_deg", &pose_tolerance_deg, "same for rotation (deg)", Above(0));
 }
 
 std::string ValidateLabelsOptions::Check() const {
-  if (auto why = sim.Check(); !why.empty()) return why;
-  if (!(pose_tolerance_m > 0) || !(pose_tolerance_deg > 0)) return "pose tolerances must be > 0";
-  return {};
+  if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
+  return sim.Check();
 }
 
 namespace {

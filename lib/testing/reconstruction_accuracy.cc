@@ -83,7 +83,7 @@ MeshScores ScoreMesh(const TriMesh& mesh, const TriMesh& truth, int threads) {
   try {
     s.com_error_m = (ComputeMassProperties(mesh, 1000).center_of_mass -
                      ComputeMassProperties(truth, 1000).center_of_mass).norm();
-  } catch (const std::invalid_argument&) {
+  } catch (const ValueError&) {
     s.com_error_m = std::numeric_limits<double>::infinity();
   }
   return s;

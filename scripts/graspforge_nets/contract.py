@@ -1,0 +1,109 @@
+"""The weights contract (docs/weights.md): the network inputs exactly as lib/runtime/weights.cc makes
+them (nearest-neighbour resize at pixel centres, mask >= 128, value = (v - offset) / divisor on masked pixels
+with a reading and `background` elsewhere), the GPNet view frame, ONNX export and the contract JSON."""
+import json
+import os
+
+import numpy as np
+import torch
+
+from .files import atomic_write, read_png
+
+
+CONTRACT_VERSION = 1
+
+
+def nearest_indices(src, dst):
+    """Source index of each destination pixel, sampled at pixel centres (same as the C++ runtime)."""
+    return np.minimum((np.floor((np.arange(dst) + 0.5) * src / dst)).astype(np.int64), src - 1)
+
+
+def preprocess(gray, depth, mask, depth_scale, spec):
+    """One network input (1 x H x W float32) per contract input `spec`."""
+    h, w = spec["height"], spec["width"]
+    iy = nearest_indices(gray.shape[0], h)
+    ix = nearest_indices(gray.shape[1], w)
+    m = mask[np.ix_(iy, ix)] >= 128
+    if spec["source"] == "gray":
+        v = gray[np.ix_(iy, ix)].astype(np.float64) / 255.0
+        valid = m
+    elif spec["source"] == "depth":
+        d = depth[np.ix_(iy, ix)]
+        v = d.astype(np.float64) * depth_scale
+        valid = m & (d > 0)
+    else:
+        raise ValueError(spec["source"])
+    out = np.where(valid, (v - spec["offset"]) / spec["divisor"], spec["background"])
+    return out.astype(np.float32)[None]
+
+
+def view_rotation(intr):
+    """R_view_cam (gf::ViewRotation): the smallest rotation taking the ray through the image centre
+    onto the optical axis. A crop re-centred on its object looks the same wherever it lay in the
+    original image; only its intrinsics say where, and the network never sees them."""
+    r = np.array([((intr["width"] - 1) / 2.0 - intr["cx"]) / intr["fx"],
+                  ((intr["height"] - 1) / 2.0 - intr["cy"]) / intr["fy"], 1.0])
+    r /= np.linalg.norm(r)
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(r, z)
+    s, c = np.linalg.norm(axis), float(r @ z)
+    if s < 1e-12:
+        return np.eye(3)
+    k = axis / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def label12_in_view(s):
+    """The sample's label T_cam_grasp expressed in the view frame: T_view_grasp = R_view_cam T_cam_grasp."""
+    R = view_rotation(s["intrinsics"])
+    y = np.asarray(s["label12"], dtype=np.float64)
+    t, Rl = R @ y[:3], R @ y[3:].reshape(3, 3)
+    return list(np.concatenate([t, Rl.reshape(-1)]))
+
+
+def input_specs_from_data(samples, size, background=0.0, images=None):
+    """Contract input specs with normalisation from the masked pixels of (up to 200 of) the training
+    samples, spread over the whole list. `background` is the value of pixels off the object, in
+    normalised units (0 = the object's mean value; far outside the object's values, the silhouette
+    stands out)."""
+    pick = np.unique(np.linspace(0, len(samples) - 1, min(len(samples), 200)).astype(np.int64))
+    gv, dv = [], []
+    for i in pick:
+        s = samples[i]
+        g, d, m = images[i] if images is not None else (read_png(s["_gray"]), read_png(s["_depth"]),
+                                                        read_png(s["_mask"]))
+        sel = m >= 128
+        gv.append(g[sel].astype(np.float64) / 255.0)
+        dd = d[sel & (d > 0)].astype(np.float64) * s["depth_scale"]
+        dv.append(dd)
+    gv, dv = np.concatenate(gv), np.concatenate(dv)
+    common = {"height": size, "width": size, "resize": "nearest", "mask_threshold": 128,
+              "background": float(background)}
+    return [dict(name="gray", source="gray", offset=float(gv.mean()), divisor=float(max(gv.std(), 1e-3)),
+                 **common),
+            dict(name="depth", source="depth", offset=float(dv.mean()), divisor=float(max(dv.std(), 1e-3)),
+                 **common)]
+
+
+def export_onnx(model, path, input_specs, output_name):
+    """ONNX opset 13, fixed batch 1 (the C++ runtime runs one image at a time)."""
+    dummy = tuple(torch.zeros(1, 1, sp["height"], sp["width"]) for sp in input_specs)
+    d, b = os.path.split(path)
+    tmp = os.path.join(d, f".{b}.tmp-{os.getpid()}.onnx")
+    torch.onnx.export(model, dummy, tmp, opset_version=13, input_names=[sp["name"] for sp in input_specs],
+                      output_names=[output_name], do_constant_folding=True)
+    os.replace(tmp, path)
+
+
+def write_contract(path, contract):
+    atomic_write(path, json.dumps(contract, indent=1) + "\n")
+
+
+def reference_inputs(test_ds, count):
+    idx = list(range(min(count, len(test_ds))))
+    return [(test_ds.samples[i], [x[i:i + 1] for x in test_ds.x]) for i in idx]
+
+
+def flat(t):
+    return [float(v) for v in t.detach().cpu().numpy().astype(np.float64).ravel()]
