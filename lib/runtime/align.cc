@@ -172,184 +172,267 @@ Eigen::Isometry3d RefineByIcp(const Eigen::MatrixX3d& source, const Eigen::Matri
   return NearestRigid(T.linear(), T.translation());
 }
 
-AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::MatrixX3d& visible_cam,
-                           const AlignOptions& o, const std::optional<TablePrior>& table, const RgbdImage* image) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (model_obj.rows() < 10) throw WorkError("alignment: the model has fewer than 10 points");
-  if (visible_cam.rows() < 10) throw WorkError("alignment: the visible cloud has fewer than 10 points");
+namespace {
 
-  // Source: the visible points (every one has a true counterpart on a complete model).
-  pcl::PointCloud<pcl::PointXYZ>::Ptr vis_xyz = ToXyz(visible_cam);
-  pcl::PointCloud<pcl::PointXYZ> vis_ds;
-  if (o.voxel_m > 0) {
-    pcl::VoxelGrid<pcl::PointXYZ> vg;
-    vg.setInputCloud(vis_xyz);
-    vg.setLeafSize(float(o.voxel_m), float(o.voxel_m), float(o.voxel_m));
-    vg.filter(vis_ds);
-  } else {
-    vis_ds = *vis_xyz;
+// The model with what every candidate needs of it, in the object frame.
+struct ModelSamples {
+  const Eigen::MatrixX3d& points_obj;
+  Eigen::MatrixX3d normals_obj;
+  Eigen::Vector3d centroid_obj;
+  Eigen::Matrix3d R_obj_axes;  ///< principal axes (columns, ascending variance)
+};
+
+// The visible points on the voxel grid, thinned evenly for the final ICP (fine) and for the
+// candidates (coarse), in the camera frame.
+struct VisibleSamples {
+  Eigen::MatrixX3d fine_cam, coarse_cam;
+  Eigen::Vector3d centroid_cam;  ///< of fine_cam
+  Eigen::Matrix3d R_cam_axes;    ///< principal axes of fine_cam (columns, ascending variance)
+};
+
+pcl::PointCloud<pcl::PointXYZ> VoxelFiltered(const Eigen::MatrixX3d& points, double voxel_m) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz = ToXyz(points);
+  if (!(voxel_m > 0)) return *xyz;
+  pcl::VoxelGrid<pcl::PointXYZ> vg;
+  vg.setInputCloud(xyz);
+  vg.setLeafSize(float(voxel_m), float(voxel_m), float(voxel_m));
+  pcl::PointCloud<pcl::PointXYZ> out;
+  vg.filter(out);
+  return out;
+}
+
+// Every k-th point, k the smallest step leaving at most `max_points`.
+Eigen::MatrixX3d EvenSubsample(const pcl::PointCloud<pcl::PointXYZ>& cloud, size_t max_points) {
+  const size_t step = (cloud.size() + max_points - 1) / max_points;
+  Eigen::MatrixX3d out(Eigen::Index((cloud.size() + step - 1) / step), 3);
+  for (size_t i = 0, k = 0; i < cloud.size(); i += step, ++k) out.row(Eigen::Index(k)) << cloud[i].x, cloud[i].y, cloud[i].z;
+  return out;
+}
+
+// Source of the ICP: the visible points (every one has a true counterpart on a complete model).
+VisibleSamples SampleVisible(const Eigen::MatrixX3d& visible_cam, const AlignOptions& o) {
+  const pcl::PointCloud<pcl::PointXYZ> gridded = VoxelFiltered(visible_cam, o.voxel_m);
+  if (gridded.size() < 10) throw WorkError("alignment: the visible cloud has fewer than 10 points after the voxel grid");
+  VisibleSamples v;
+  v.fine_cam = EvenSubsample(gridded, size_t(o.max_points));
+  v.coarse_cam = EvenSubsample(gridded, size_t(o.coarse_points));
+  v.R_cam_axes = PrincipalAxes(v.fine_cam, &v.centroid_cam);
+  return v;
+}
+
+ModelSamples SampleModel(const Eigen::MatrixX3d& model_obj) {
+  ModelSamples m{model_obj, EstimateNormals(model_obj, 8), {}, {}};
+  m.R_obj_axes = PrincipalAxes(model_obj, &m.centroid_obj);
+  return m;
+}
+
+// ICP of the visible points onto the model and the score of a placement, sharing the model's kd-trees
+// between all candidates (by default PCL rebuilds its tree at each align()).
+class CandidateFitter {
+ public:
+  CandidateFitter(const ModelSamples& model, const VisibleSamples& visible, const AlignOptions& o, const RgbdImage* image)
+      : model_(model), o_(o), image_(image) {
+    CloudN::Ptr target = ToCloudN(model.points_obj, &model.normals_obj);
+    source_fine_ = ToCloudN(visible.fine_cam, nullptr);
+    source_coarse_ = ToCloudN(visible.coarse_cam, nullptr);
+    icp_.setInputTarget(target);
+    pcl::search::KdTree<PointN>::Ptr target_tree(new pcl::search::KdTree<PointN>);
+    target_tree->setInputCloud(target);
+    icp_.setSearchMethodTarget(target_tree, true);
+    icp_.setMaxCorrespondenceDistance(o.max_correspondence_m);
+    icp_.setTransformationEpsilon(1e-10);
+    icp_.setEuclideanFitnessEpsilon(1e-12);
+    point_to_plane_ = std::make_shared<pcl::registration::TransformationEstimationPointToPlaneLLS<PointN, PointN>>();
+    model_tree_.setInputCloud(ToXyz(model.points_obj));
   }
-  auto subsample = [&](size_t max_points) {
-    const size_t step = (vis_ds.size() + max_points - 1) / max_points;
-    Eigen::MatrixX3d out(Eigen::Index((vis_ds.size() + step - 1) / step), 3);
-    for (size_t i = 0, k = 0; i < vis_ds.size(); i += step, ++k)
-      out.row(Eigen::Index(k)) << vis_ds[i].x, vis_ds[i].y, vis_ds[i].z;
-    return out;
-  };
-  if (vis_ds.size() < 10) throw WorkError("alignment: the visible cloud has fewer than 10 points after the voxel grid");
-  const Eigen::MatrixX3d vis = subsample(size_t(o.max_points));
-  const Eigen::MatrixX3d vis_coarse = subsample(size_t(o.coarse_points));
 
-  const Eigen::MatrixX3d model_n = EstimateNormals(model_obj, 8);
-  CloudN::Ptr target = ToCloudN(model_obj, &model_n);
-  CloudN::Ptr source = ToCloudN(vis, nullptr), source_coarse = ToCloudN(vis_coarse, nullptr);
-  pcl::IterativeClosestPoint<PointN, PointN> icp;
-  icp.setInputTarget(target);
-  // One kd-tree for every candidate: by default PCL rebuilds it at each align().
-  pcl::search::KdTree<PointN>::Ptr target_tree(new pcl::search::KdTree<PointN>);
-  target_tree->setInputCloud(target);
-  icp.setSearchMethodTarget(target_tree, true);
-  icp.setMaxCorrespondenceDistance(o.max_correspondence_m);
-  icp.setTransformationEpsilon(1e-10);
-  icp.setEuclideanFitnessEpsilon(1e-12);
-  auto p2plane = std::make_shared<pcl::registration::TransformationEstimationPointToPlaneLLS<PointN, PointN>>();
-  pcl::KdTreeFLANN<pcl::PointXYZ> model_tree;
-  model_tree.setInputCloud(ToXyz(model_obj));
-
-  auto run_icp = [&](const Eigen::Isometry3d& T_cam_obj, int iterations, bool point_to_plane, bool coarse) {
-    icp.setInputSource(coarse ? source_coarse : source);
+  /// ICP from `T_cam_obj` of the fine or the coarse visible points; the refined T_cam_obj.
+  Eigen::Isometry3d Icp(const Eigen::Isometry3d& T_cam_obj, int iterations, bool point_to_plane, bool coarse) {
+    icp_.setInputSource(coarse ? source_coarse_ : source_fine_);
     if (point_to_plane)
-      icp.setTransformationEstimation(p2plane);
+      icp_.setTransformationEstimation(point_to_plane_);
     else
-      icp.setTransformationEstimation(
-          std::make_shared<pcl::registration::TransformationEstimationSVD<PointN, PointN>>());
-    icp.setMaximumIterations(iterations);
+      icp_.setTransformationEstimation(std::make_shared<pcl::registration::TransformationEstimationSVD<PointN, PointN>>());
+    icp_.setMaximumIterations(iterations);
     CloudN out;
-    icp.align(out, T_cam_obj.inverse().matrix().cast<float>());
-    Eigen::Isometry3d T_obj_cam(icp.getFinalTransformation().cast<double>());
+    icp_.align(out, T_cam_obj.inverse().matrix().cast<float>());
+    Eigen::Isometry3d T_obj_cam(icp_.getFinalTransformation().cast<double>());
     // Re-orthonormalise: PCL works in float.
     T_obj_cam = NearestRigid(T_obj_cam.linear(), T_obj_cam.translation());
     return Eigen::Isometry3d(T_obj_cam.inverse());
-  };
+  }
 
-  auto score = [&](const Eigen::Isometry3d& T_cam_obj, const Eigen::MatrixX3d& vis) {
+  /// The fit of `visible_cam` to the model placed by `T_cam_obj`, less the weighted free-space violations.
+  Candidate Score(const Eigen::Isometry3d& T_cam_obj, const Eigen::MatrixX3d& visible_cam) const {
     Candidate c;
     c.T_cam_obj = T_cam_obj;
+    FitVisible(T_cam_obj, visible_cam, &c);
+    if (image_) c.violation = FreeSpaceViolation(T_cam_obj, *image_);
+    c.score = c.fitness - o_.visibility_weight * c.violation;
+    return c;
+  }
+
+ private:
+  // Fitness (fraction of visible points within inlier_m of the model) and the inliers' RMS distance.
+  void FitVisible(const Eigen::Isometry3d& T_cam_obj, const Eigen::MatrixX3d& visible_cam, Candidate* c) const {
     const Eigen::Isometry3d T_obj_cam = T_cam_obj.inverse();
     std::vector<int> idx(1);
     std::vector<float> d2(1);
     double sum = 0;
     int in = 0;
-    for (Eigen::Index i = 0; i < vis.rows(); ++i) {
-      const Eigen::Vector3d p = T_obj_cam * Eigen::Vector3d(vis.row(i).transpose());
-      model_tree.nearestKSearch(pcl::PointXYZ(float(p.x()), float(p.y()), float(p.z())), 1, idx, d2);
-      if (d2[0] <= o.inlier_m * o.inlier_m) {
+    for (Eigen::Index i = 0; i < visible_cam.rows(); ++i) {
+      const Eigen::Vector3d p_obj = T_obj_cam * Eigen::Vector3d(visible_cam.row(i).transpose());
+      model_tree_.nearestKSearch(pcl::PointXYZ(float(p_obj.x()), float(p_obj.y()), float(p_obj.z())), 1, idx, d2);
+      if (d2[0] <= o_.inlier_m * o_.inlier_m) {
         ++in;
         sum += d2[0];
       }
     }
-    c.fitness = double(in) / double(vis.rows());
-    c.rmse = in ? std::sqrt(sum / in) : 0.0;
-    if (image) {
-      int facing = 0, bad = 0;
-      const auto& cam = image->camera;
-      const Eigen::Index stride = std::max<Eigen::Index>(1, model_obj.rows() / 600);
-      for (Eigen::Index i = 0; i < model_obj.rows(); i += stride) {
-        const Eigen::Vector3d p = T_cam_obj * Eigen::Vector3d(model_obj.row(i).transpose());
-        const Eigen::Vector3d n = T_cam_obj.linear() * Eigen::Vector3d(model_n.row(i).transpose());
-        if (p.z() <= 0 || n.dot(p) >= 0) continue;
-        const auto px = cam.Pixel(p);
-        if (!px) continue;
-        const int u = px->x(), v = px->y();
-        const uint16_t d = image->depth.at<uint16_t>(v, u);
-        if (d == 0) continue;
-        ++facing;
-        const double z = d * image->depth_scale;
-        const bool object = image->mask.at<uint8_t>(v, u) >= 128;
-        if (p.z() < z - o.free_space_margin_m || (!object && z > p.z() + o.free_space_margin_m)) ++bad;
-      }
-      c.violation = facing ? double(bad) / facing : 1.0;
-    }
-    c.score = c.fitness - o.visibility_weight * c.violation;
-    return c;
-  };
+    c->fitness = double(in) / double(visible_cam.rows());
+    c->rmse = in ? std::sqrt(sum / in) : 0.0;
+  }
 
-  Eigen::Vector3d c_model, c_vis;
-  const Eigen::Matrix3d E_model = PrincipalAxes(model_obj, &c_model);
-  const Eigen::Matrix3d E_vis = PrincipalAxes(vis, &c_vis);
-  // The visible cloud's centroid is that of the model's camera-facing side, not of the whole model:
-  // matching it to the whole model's centroid would start every candidate half a depth too close.
-  // (The centroid baseline keeps the plain centroid match, as the paper.)
-  auto place = [&](const Eigen::Matrix3d& R_cam_obj) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = R_cam_obj;
-    Eigen::Vector3d c_facing = c_model;
-    for (int pass = 0; pass < (o.init == "centroid" ? 1 : 2); ++pass) {
-      T.translation() = c_vis - R_cam_obj * c_facing;
-      if (table) {  // the object's origin rests on the table plane
-        const Eigen::Vector3d n = table->T_cam_table.linear().col(2), o_t = table->T_cam_table.translation();
-        T.translation() -= (T.translation() - o_t).dot(n) * n;
-      }
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      int count = 0;
-      for (Eigen::Index i = 0; i < model_obj.rows(); ++i) {
-        const Eigen::Vector3d p = T * Eigen::Vector3d(model_obj.row(i).transpose());
-        if ((R_cam_obj * Eigen::Vector3d(model_n.row(i).transpose())).dot(p) < 0) {
-          sum += model_obj.row(i).transpose();
-          ++count;
-        }
-      }
-      if (count < 10 || o.init == "centroid") break;
-      c_facing = sum / count;
+  // The fraction of the model's camera-facing points (about 600) that the image contradicts: in front
+  // of the measured depth, or where the camera sees something farther that is not the object.
+  double FreeSpaceViolation(const Eigen::Isometry3d& T_cam_obj, const RgbdImage& image) const {
+    const Eigen::MatrixX3d& model_obj = model_.points_obj;
+    int facing = 0, bad = 0;
+    const Eigen::Index stride = std::max<Eigen::Index>(1, model_obj.rows() / 600);
+    for (Eigen::Index i = 0; i < model_obj.rows(); i += stride) {
+      const Eigen::Vector3d p_cam = T_cam_obj * Eigen::Vector3d(model_obj.row(i).transpose());
+      const Eigen::Vector3d n_cam = T_cam_obj.linear() * Eigen::Vector3d(model_.normals_obj.row(i).transpose());
+      if (p_cam.z() <= 0 || n_cam.dot(p_cam) >= 0) continue;
+      const auto px = image.camera.Pixel(p_cam);
+      if (!px) continue;
+      const int u = px->x(), v = px->y();
+      const uint16_t d = image.depth.at<uint16_t>(v, u);
+      if (d == 0) continue;
+      ++facing;
+      const double z = d * image.depth_scale;
+      const bool object = image.mask.at<uint8_t>(v, u) >= 128;
+      if (p_cam.z() < z - o_.free_space_margin_m || (!object && z > p_cam.z() + o_.free_space_margin_m)) ++bad;
     }
-    return T;
-  };
+    return facing ? double(bad) / facing : 1.0;
+  }
 
-  std::vector<Eigen::Isometry3d> guesses;
+  const ModelSamples& model_;
+  const AlignOptions& o_;
+  const RgbdImage* image_;
+  CloudN::Ptr source_fine_, source_coarse_;
+  pcl::IterativeClosestPoint<PointN, PointN> icp_;
+  std::shared_ptr<pcl::registration::TransformationEstimationPointToPlaneLLS<PointN, PointN>> point_to_plane_;
+  pcl::KdTreeFLANN<pcl::PointXYZ> model_tree_;
+};
+
+// The model turned by `R_cam_obj` and moved so that its centroid meets the visible one, its origin on
+// the table plane when the table is known. The visible cloud's centroid is that of the model's
+// camera-facing side, not of the whole model: matching it to the whole model's centroid would start
+// every candidate half a depth too close, so the global init matches the facing side's centroid
+// (the centroid baseline keeps the plain centroid match, as the paper).
+Eigen::Isometry3d PlaceAtVisibleCentroid(const Eigen::Matrix3d& R_cam_obj, const ModelSamples& model,
+                                         const VisibleSamples& visible, const std::optional<TablePrior>& table,
+                                         bool match_facing_side) {
+  Eigen::Isometry3d T_cam_obj = Eigen::Isometry3d::Identity();
+  T_cam_obj.linear() = R_cam_obj;
+  Eigen::Vector3d facing_centroid_obj = model.centroid_obj;
+  for (int pass = 0; pass < (match_facing_side ? 2 : 1); ++pass) {
+    T_cam_obj.translation() = visible.centroid_cam - R_cam_obj * facing_centroid_obj;
+    if (table) {  // the object's origin rests on the table plane
+      const Eigen::Vector3d n_cam = table->T_cam_table.linear().col(2), o_cam = table->T_cam_table.translation();
+      T_cam_obj.translation() -= (T_cam_obj.translation() - o_cam).dot(n_cam) * n_cam;
+    }
+    Eigen::Vector3d sum_obj = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (Eigen::Index i = 0; i < model.points_obj.rows(); ++i) {
+      const Eigen::Vector3d p_cam = T_cam_obj * Eigen::Vector3d(model.points_obj.row(i).transpose());
+      if ((R_cam_obj * Eigen::Vector3d(model.normals_obj.row(i).transpose())).dot(p_cam) < 0) {
+        sum_obj += model.points_obj.row(i).transpose();
+        ++count;
+      }
+    }
+    if (count < 10 || !match_facing_side) break;
+    facing_centroid_obj = sum_obj / count;
+  }
+  return T_cam_obj;
+}
+
+// The candidate rotations R_cam_obj: the table's own (centroid init), yaws about the table normal
+// (objects stand on it), or else every proper pairing of the model's principal axes with the visible
+// cloud's, in any order and with any signs.
+std::vector<Eigen::Matrix3d> CandidateRotations(const ModelSamples& model, const VisibleSamples& visible,
+                                                const std::optional<TablePrior>& table, const AlignOptions& o) {
+  std::vector<Eigen::Matrix3d> rotations;
   if (o.init == "centroid") {
-    guesses.push_back(place(table ? Eigen::Matrix3d(table->T_cam_table.linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity())));
+    rotations.push_back(table ? Eigen::Matrix3d(table->T_cam_table.linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity()));
   } else if (table) {
     for (int k = 0; k < o.yaw_candidates; ++k)
-      guesses.push_back(place(table->T_cam_table.linear() * RotZ(2 * M_PI * (k + 0.5) / o.yaw_candidates).linear()));
+      rotations.push_back(table->T_cam_table.linear() * RotZ(2 * M_PI * (k + 0.5) / o.yaw_candidates).linear());
   } else {
     int perm[3] = {0, 1, 2};
     do {
       for (int s = 0; s < 8; ++s) {
-        Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
-        for (int r = 0; r < 3; ++r) P(r, perm[r]) = (s >> r & 1) ? -1.0 : 1.0;
-        const Eigen::Matrix3d R = E_vis * P * E_model.transpose();
-        if (R.determinant() > 0) guesses.push_back(place(R));
+        Eigen::Matrix3d R_visible_axes_model_axes = Eigen::Matrix3d::Zero();
+        for (int r = 0; r < 3; ++r) R_visible_axes_model_axes(r, perm[r]) = (s >> r & 1) ? -1.0 : 1.0;
+        const Eigen::Matrix3d R_cam_obj = visible.R_cam_axes * R_visible_axes_model_axes * model.R_obj_axes.transpose();
+        if (R_cam_obj.determinant() > 0) rotations.push_back(R_cam_obj);
       }
     } while (std::next_permutation(perm, perm + 3));
   }
+  return rotations;
+}
+
+// Global init: a short ICP of the coarse points from every guess, the best few also turned half way
+// round, then a full ICP of the best few.
+Candidate BestOfCandidates(CandidateFitter& fitter, const std::vector<Eigen::Isometry3d>& guesses,
+                           const ModelSamples& model, const VisibleSamples& visible,
+                           const std::optional<TablePrior>& table, const AlignOptions& o) {
+  std::vector<Candidate> coarse;
+  for (const auto& g : guesses) coarse.push_back(fitter.Score(fitter.Icp(g, o.coarse_iterations, false, true), visible.coarse_cam));
+  auto by_score = [](const Candidate& a, const Candidate& b) { return a.score > b.score; };
+  std::sort(coarse.begin(), coarse.end(), by_score);
+  // A partial view of a nearly symmetric object often fits best turned half way round, with the
+  // distinguishing part hidden; the true pose is then a half turn about the up axis (the table normal,
+  // else the visible cloud's main axis) from the best candidates, which their own ICP may have missed.
+  const Eigen::Vector3d up_cam =
+      table ? Eigen::Vector3d(table->T_cam_table.linear().col(2)) : Eigen::Vector3d(visible.R_cam_axes.col(2));
+  const int n_best = std::min<int>(o.refine_best, int(coarse.size()));
+  for (int k = 0; k < n_best; ++k) {
+    const Eigen::Isometry3d& T_cam_obj = coarse[k].T_cam_obj;
+    const Eigen::Vector3d centroid_cam = T_cam_obj * model.centroid_obj;
+    const Eigen::Isometry3d T_cam_obj_turned = Eigen::Translation3d(centroid_cam) * Eigen::AngleAxisd(M_PI, up_cam) *
+                                               Eigen::Translation3d(-centroid_cam) * T_cam_obj;
+    coarse.push_back(fitter.Score(fitter.Icp(T_cam_obj_turned, o.coarse_iterations, false, true), visible.coarse_cam));
+  }
+  std::sort(coarse.begin(), coarse.end(), by_score);
+  Candidate best;
+  for (int k = 0; k < std::min<int>(o.refine_best, int(coarse.size())); ++k) {
+    Candidate c = fitter.Score(fitter.Icp(coarse[k].T_cam_obj, o.icp_iterations, o.final_point_to_plane, false), visible.fine_cam);
+    if (c.score > best.score) best = c;
+  }
+  return best;
+}
+
+}  // namespace
+
+AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::MatrixX3d& visible_cam,
+                           const AlignOptions& o, const std::optional<TablePrior>& table, const RgbdImage* image) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (model_obj.rows() < 10) throw WorkError("alignment: the model has fewer than 10 points");
+  if (visible_cam.rows() < 10) throw WorkError("alignment: the visible cloud has fewer than 10 points");
+  const VisibleSamples visible = SampleVisible(visible_cam, o);
+  const ModelSamples model = SampleModel(model_obj);
+  CandidateFitter fitter(model, visible, o, image);
+
+  const bool global = o.init != "centroid";
+  std::vector<Eigen::Isometry3d> guesses;
+  for (const Eigen::Matrix3d& R_cam_obj : CandidateRotations(model, visible, table, o))
+    guesses.push_back(PlaceAtVisibleCentroid(R_cam_obj, model, visible, table, global));
+  const Candidate best =
+      global ? BestOfCandidates(fitter, guesses, model, visible, table, o)
+             : fitter.Score(fitter.Icp(guesses[0], o.icp_iterations, o.final_point_to_plane, false), visible.fine_cam);
 
   AlignResult result;
   result.candidates = int(guesses.size());
-  Candidate best;
-  if (o.init == "centroid") {
-    best = score(run_icp(guesses[0], o.icp_iterations, o.final_point_to_plane, false), vis);
-  } else {
-    std::vector<Candidate> coarse;
-    for (const auto& g : guesses) coarse.push_back(score(run_icp(g, o.coarse_iterations, false, true), vis_coarse));
-    auto by_score = [](const Candidate& a, const Candidate& b) { return a.score > b.score; };
-    std::sort(coarse.begin(), coarse.end(), by_score);
-    // A partial view of a nearly symmetric object often fits best turned half way round, with the
-    // distinguishing part hidden; the true pose is then a half turn about the up axis (the table normal,
-    // else the visible cloud's main axis) from the best candidates, which their own ICP may have missed.
-    const Eigen::Vector3d up = table ? Eigen::Vector3d(table->T_cam_table.linear().col(2)) : Eigen::Vector3d(E_vis.col(2));
-    const int n_best = std::min<int>(o.refine_best, int(coarse.size()));
-    for (int k = 0; k < n_best; ++k) {
-      const Eigen::Isometry3d& T = coarse[k].T_cam_obj;
-      const Eigen::Vector3d c = T * c_model;
-      Eigen::Isometry3d flip = Eigen::Translation3d(c) * Eigen::AngleAxisd(M_PI, up) * Eigen::Translation3d(-c) * T;
-      coarse.push_back(score(run_icp(flip, o.coarse_iterations, false, true), vis_coarse));
-    }
-    std::sort(coarse.begin(), coarse.end(), by_score);
-    for (int k = 0; k < std::min<int>(o.refine_best, int(coarse.size())); ++k) {
-      Candidate c = score(run_icp(coarse[k].T_cam_obj, o.icp_iterations, o.final_point_to_plane, false), vis);
-      if (c.score > best.score) best = c;
-    }
-  }
   result.T_cam_obj = best.T_cam_obj;
   result.fitness = best.fitness;
   result.rmse_m = best.rmse;
