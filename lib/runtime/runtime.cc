@@ -107,35 +107,33 @@ class StageTimer {
 
 }  // namespace
 
-InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
-  if (auto why = o.Check(); !why.empty()) throw UsageError(why);
-  CheckRgbdImage(in.image);
-  InferResult r;
-  StageTimer time(&r.stage_ms);
-  const auto t_all = std::chrono::steady_clock::now();
-  const Eigen::MatrixX3d visible = time("visible_cloud", [&] { return VisibleCloud(in.image, o.visible_stride); });
-  std::optional<TablePrior> table;
-  if (in.T_cam_table) table = TablePrior{*in.T_cam_table};
+namespace {
 
-  // The library mesh placed in the camera: by the true pose when known, else registered.
-  std::optional<Eigen::Isometry3d> T_cam_obj_library;
-  Eigen::MatrixX3d library_obj;
-  auto need_library = [&]() {
+// One RunInfer: its inputs, and the clouds its stages share, each computed once when first needed.
+class InferRun {
+ public:
+  InferRun(const InferInputs& in, const InferOptions& o, InferResult* r) : in(in), o(o), time(&r->stage_ms), r_(r) {
+    visible = time("visible_cloud", [&] { return VisibleCloud(in.image, o.visible_stride); });
+    if (in.T_cam_table) table = TablePrior{*in.T_cam_table};
+  }
+
+  // The library mesh sampled (object frame) and placed in the camera: by the true pose when asked for
+  // and known, else registered to the visible cloud.
+  void NeedLibrary() {
     if (T_cam_obj_library) return;
     if (!in.library_mesh) throw UsageError("proposal/refine 'library' needs the object's mesh (--mesh)");
     library_obj = time("library_sample", [&] { return SampleMeshSurface(*in.library_mesh, o.library_points, in.seed); });
     if (in.T_cam_obj_true && o.library_pose == "truth") {
       T_cam_obj_library = *in.T_cam_obj_true;
     } else {
-      r.library_alignment = time("library_align", [&] { return AlignToVisible(library_obj, visible, o.align, table, &in.image); });
-      T_cam_obj_library = r.library_alignment->T_cam_obj;
+      r_->library_alignment = time("library_align", [&] { return AlignToVisible(library_obj, visible, o.align, table, &in.image); });
+      T_cam_obj_library = r_->library_alignment->T_cam_obj;
     }
-  };
+  }
 
-  // SRNet's reconstruction placed in the camera, computed once when a step needs it.
-  std::optional<Eigen::MatrixX3d> srnet_cam;
-  auto srnet_cloud = [&]() -> const Eigen::MatrixX3d& {
-    if (srnet_cam) return *srnet_cam;
+  // SRNet's reconstruction placed in the camera (registered to the visible cloud when in the object frame).
+  const Eigen::MatrixX3d& SrnetCloudCam() {
+    if (srnet_cam_) return *srnet_cam_;
     if (!in.srnet) throw UsageError("refine " + o.refine + " needs SRNet weights (--srnet)");
     const auto& c = in.srnet->contract();
     const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(in.image); });
@@ -143,79 +141,124 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
     const Eigen::MatrixX3d recon = time("srnet_mlp", [&] { return EvaluateHof(theta, c.mlp_layers, sphere, c.mlp_activation); });
     if (!recon.allFinite()) throw InputError(in.image.source, "the SRNet reconstruction is not finite");
     if (c.output_frame == "cam") {
-      srnet_cam = recon;
+      srnet_cam_ = recon;
     } else {
-      r.srnet_alignment = time("align", [&] { return AlignToVisible(recon, visible, o.align, table, &in.image); });
-      srnet_cam = Transformed(r.srnet_alignment->T_cam_obj, recon);
+      r_->srnet_alignment = time("align", [&] { return AlignToVisible(recon, visible, o.align, table, &in.image); });
+      srnet_cam_ = Transformed(r_->srnet_alignment->T_cam_obj, recon);
     }
-    return *srnet_cam;
-  };
-  const bool refine_srnet = o.refine == "srnet" || o.refine == "srnet+orient";
-
-  // Proposal.
-  if (o.proposal == "gpnet") {
-    if (!in.gpnet) throw UsageError("proposal gpnet needs GPNet weights (--gpnet)");
-    const Eigen::VectorXf y = time("gpnet", [&] { return in.gpnet->Run(in.image); });
-    r.T_cam_proposal = PoseFromLabel12(y, in.image.source);
-    if (in.gpnet->contract().output_frame == "view") {
-      Eigen::Isometry3d T_cam_view = Eigen::Isometry3d::Identity();
-      T_cam_view.linear() = ViewRotation(in.image.camera).transpose();
-      r.T_cam_proposal = T_cam_view * r.T_cam_proposal;
-    }
-  } else if (o.proposal == "naive") {
-    if (!in.T_cam_table) throw UsageError("proposal naive needs the table (a labels sample or --table)");
-    // The paper's Naive + SRNet bases the pose on "the alignment of the SRNet point cloud to the
-    // visible point cloud"; Naive alone on the visible cloud.
-    const Eigen::MatrixX3d& base = refine_srnet ? srnet_cloud() : visible;
-    r.T_cam_proposal = time("naive", [&] {
-      return NaiveProposal(base, *in.T_cam_table, o.naive_height_m, o.naive_offset_m, in.seed);
-    });
-  } else if (o.proposal == "gpd") {
-    std::optional<Eigen::Vector3d> up_cam;
-    if (in.T_cam_table) up_cam = in.T_cam_table->linear().col(2);
-    r.T_cam_proposal = time("gpd", [&] { return GpdCandidates(visible, in.gripper, o.gpd, in.seed, up_cam); }).candidates.front().T_cam_grasp;
-  } else if (o.proposal == "library") {
-    if (!in.T_obj_exemplar) throw UsageError("proposal library needs the object's exemplar (--exemplar)");
-    need_library();
-    r.T_cam_proposal = *T_cam_obj_library * *in.T_obj_exemplar;
-  } else {
-    if (in.file_grasps_cam.empty()) throw UsageError("proposal file needs grasps (--grasps-file)");
-    r.T_cam_proposal = in.file_grasps_cam.front();
+    return *srnet_cam_;
   }
 
-  // Reconstruction and refinement.
+  bool RefinesBySrnet() const { return o.refine == "srnet" || o.refine == "srnet+orient"; }
+
+  const InferInputs& in;
+  const InferOptions& o;
+  StageTimer time;
+  Eigen::MatrixX3d visible;  ///< camera frame
+  std::optional<TablePrior> table;
+  std::optional<Eigen::Isometry3d> T_cam_obj_library;  ///< set by NeedLibrary
+  Eigen::MatrixX3d library_obj;                       ///< set by NeedLibrary
+
+ private:
+  InferResult* r_;
+  std::optional<Eigen::MatrixX3d> srnet_cam_;
+};
+
+Eigen::Isometry3d ProposeGpnet(InferRun& run) {
+  if (!run.in.gpnet) throw UsageError("proposal gpnet needs GPNet weights (--gpnet)");
+  const Eigen::VectorXf label12 = run.time("gpnet", [&] { return run.in.gpnet->Run(run.in.image); });
+  return GpnetGraspInCamera(label12, run.in.gpnet->contract().output_frame, run.in.image.camera, run.in.image.source);
+}
+
+Eigen::Isometry3d ProposeNaive(InferRun& run) {
+  if (!run.in.T_cam_table) throw UsageError("proposal naive needs the table (a labels sample or --table)");
+  // The paper's Naive + SRNet bases the pose on "the alignment of the SRNet point cloud to the
+  // visible point cloud"; Naive alone on the visible cloud.
+  const Eigen::MatrixX3d& base_cam = run.RefinesBySrnet() ? run.SrnetCloudCam() : run.visible;
+  return run.time("naive", [&] {
+    return NaiveProposal(base_cam, *run.in.T_cam_table, run.o.naive_height_m, run.o.naive_offset_m, run.in.seed);
+  });
+}
+
+Eigen::Isometry3d ProposeGpd(InferRun& run) {
+  std::optional<Eigen::Vector3d> up_cam;
+  if (run.in.T_cam_table) up_cam = run.in.T_cam_table->linear().col(2);
+  return run.time("gpd", [&] { return GpdCandidates(run.visible, run.in.gripper, run.o.gpd, run.in.seed, up_cam); })
+      .candidates.front()
+      .T_cam_grasp;
+}
+
+// The proposal, a grasp in the camera frame.
+Eigen::Isometry3d Propose(InferRun& run) {
+  const std::string& kind = run.o.proposal;
+  if (kind == "gpnet") return ProposeGpnet(run);
+  if (kind == "naive") return ProposeNaive(run);
+  if (kind == "gpd") return ProposeGpd(run);
+  if (kind == "library") {
+    if (!run.in.T_obj_exemplar) throw UsageError("proposal library needs the object's exemplar (--exemplar)");
+    run.NeedLibrary();
+    return *run.T_cam_obj_library * *run.in.T_obj_exemplar;
+  }
+  if (run.in.file_grasps_cam.empty()) throw UsageError("proposal file needs grasps (--grasps-file)");
+  return run.in.file_grasps_cam.front();
+}
+
+// The cloud the refinement snaps onto, camera frame.
+Eigen::MatrixX3d SnapCloud(InferRun& run) {
+  if (run.o.refine == "visible") return run.visible;
+  if (run.o.refine == "library") {
+    run.NeedLibrary();
+    return Transformed(*run.T_cam_obj_library, run.library_obj);
+  }
+  if (!run.o.srnet_with_visible) return run.SrnetCloudCam();
+  // The measured points where the camera saw the object, the reconstruction where it did not.
+  const Eigen::MatrixX3d hidden = run.time("carve", [&] {
+    return HiddenPoints(run.SrnetCloudCam(), run.in.image, run.o.align.free_space_margin_m);
+  });
+  Eigen::MatrixX3d cloud_cam(hidden.rows() + run.visible.rows(), 3);
+  cloud_cam << hidden, run.visible;
+  return cloud_cam;
+}
+
+SnapResult Snap(InferRun& run, const Eigen::Isometry3d& T_cam_proposal, const Eigen::MatrixX3d& cloud_cam) {
+  const InferOptions& o = run.o;
+  if (o.refine == "srnet+orient") {
+    const Eigen::MatrixX3d normals_cam = run.time("normals", [&] { return EstimateNormals(cloud_cam); });
+    return run.time("snap", [&] {
+      return SnapGraspOriented(T_cam_proposal, cloud_cam, normals_cam, run.visible, run.in.gripper, o.snap);
+    });
+  }
+  // The visible cloud was seen from the camera's origin: its normals face it.
+  const std::optional<Eigen::Vector3d> viewpoint_cam =
+      o.refine == "visible" ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::Zero()) : std::nullopt;
+  const bool measured = o.refine == "visible" || run.RefinesBySrnet();  // the cloud holds the image's points
+  return run.time("snap", [&] {
+    return SnapGrasp(T_cam_proposal, cloud_cam, run.in.gripper, o.snap, viewpoint_cam, measured ? &run.in.image : nullptr);
+  });
+}
+
+}  // namespace
+
+Eigen::Isometry3d GpnetGraspInCamera(const Eigen::VectorXf& label12, const std::string& output_frame,
+                                     const PinholeCamera& camera, const std::string& source) {
+  if (output_frame != "view") return PoseFromLabel12(label12, source);
+  const Eigen::Isometry3d T_view_grasp = PoseFromLabel12(label12, source);
+  Eigen::Isometry3d T_cam_view = Eigen::Isometry3d::Identity();
+  T_cam_view.linear() = ViewRotation(camera).transpose();
+  return T_cam_view * T_view_grasp;
+}
+
+InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
+  if (auto why = o.Check(); !why.empty()) throw UsageError(why);
+  CheckRgbdImage(in.image);
+  InferResult r;
+  const auto t_all = std::chrono::steady_clock::now();
+  InferRun run(in, o, &r);
+  r.T_cam_proposal = Propose(run);
   r.T_cam_grasp = r.T_cam_proposal;
   if (o.refine != "none") {
-    Eigen::MatrixX3d normals;
-    if (o.refine == "visible") {
-      r.reconstruction_cam = visible;
-    } else if (o.refine == "library") {
-      need_library();
-      r.reconstruction_cam = Transformed(*T_cam_obj_library, library_obj);
-    } else {  // srnet, srnet+orient
-      if (o.srnet_with_visible) {
-        // The measured points where the camera saw the object, the reconstruction where it did not.
-        const Eigen::MatrixX3d hidden = time("carve", [&] { return HiddenPoints(srnet_cloud(), in.image, o.align.free_space_margin_m); });
-        r.reconstruction_cam.resize(hidden.rows() + visible.rows(), 3);
-        r.reconstruction_cam << hidden, visible;
-      } else {
-        r.reconstruction_cam = srnet_cloud();
-      }
-    }
-    if (o.refine == "srnet+orient") {
-      normals = time("normals", [&] { return EstimateNormals(r.reconstruction_cam); });
-      r.snap = time("snap", [&] {
-        return SnapGraspOriented(r.T_cam_proposal, r.reconstruction_cam, normals, visible, in.gripper, o.snap);
-      });
-    } else {
-      // The visible cloud was seen from the camera's origin: its normals face it.
-      const std::optional<Eigen::Vector3d> viewpoint =
-          o.refine == "visible" ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::Zero()) : std::nullopt;
-      const bool measured = o.refine == "visible" || refine_srnet;  // the cloud holds the image's points
-      r.snap = time("snap", [&] {
-        return SnapGrasp(r.T_cam_proposal, r.reconstruction_cam, in.gripper, o.snap, viewpoint, measured ? &in.image : nullptr);
-      });
-    }
+    r.reconstruction_cam = SnapCloud(run);
+    r.snap = Snap(run, r.T_cam_proposal, r.reconstruction_cam);
     r.T_cam_grasp = r.snap->T_cam_grasp;
   }
   r.T_cam_pregrasp = r.T_cam_grasp * Eigen::Translation3d(0, 0, -o.pregrasp_m);

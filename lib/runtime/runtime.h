@@ -84,4 +84,10 @@ Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed);
 /// not finite or the 3x3 is degenerate.
 Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& source);
 
+/// The grasp (T_cam_grasp) of a GPNet output `label12` in the contract's `output_frame`: "cam", or
+/// "view", the camera turned by ViewRotation(camera) (docs/weights.md), mapped back as
+/// R_view_cam^T * T_view_grasp. @throws InputError(source) as PoseFromLabel12.
+Eigen::Isometry3d GpnetGraspInCamera(const Eigen::VectorXf& label12, const std::string& output_frame,
+                                     const PinholeCamera& camera, const std::string& source);
+
 }  // namespace gf
