@@ -41,8 +41,7 @@ LabelSample FindSample(const fs::path& labels, const std::string& id, fs::path* 
   throw InputError(*manifest, "no sample with id '" + id + "'");
 }
 
-std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
-  auto f = std::make_shared<InferFlags>();
+void AddInferFlags(CLI::App* app, InferFlags* f) {
   app->add_option("--labels", f->labels, "labels folder or manifest.jsonl (with --sample)");
   app->add_option("--sample", f->sample, "sample id in the manifest");
   app->add_option("--gray", f->gray, "gray (or colour) 8-bit PNG, instead of --labels");
@@ -62,6 +61,80 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   app->add_option("--robot-cam", f->robot_cam, "JSON with T_robot_cam (adds T_robot_grasp)");
   app->add_option("--gripper", f->gripper, "gripper name or YAML file")->capture_default_str();
   app->add_option("--out", f->out, "output grasp.json")->required();
+}
+
+// The image and what is known about it: a labels sample (image, table, true pose, label), or the PNGs
+// and intrinsics given one by one.
+InferInputs ReadImageInputs(const InferFlags& f) {
+  if (!f.labels.empty()) {
+    if (f.sample.empty()) throw UsageError("--labels needs --sample ID");
+    fs::path manifest;
+    const LabelSample sample = FindSample(f.labels, f.sample, &manifest);
+    return InferInputsFromSample(sample, manifest);
+  }
+  if (f.gray.empty() || f.depth.empty() || f.mask.empty() || f.intrinsics.empty())
+    throw UsageError("give --labels DIR --sample ID, or --gray, --depth, --mask and --intrinsics");
+  const auto j = ReadJsonFile(f.intrinsics);
+  const PinholeCamera cam = WithJsonErrors(f.intrinsics, [&] { return CameraFromJson(j.contains("intrinsics") ? j.at("intrinsics") : j); });
+  InferInputs in;
+  in.image = LoadRgbdImage(f.gray, f.depth, f.mask, f.depth_scale, cam);
+  return in;
+}
+
+std::vector<Eigen::Isometry3d> ReadProposalGrasps(const fs::path& file) {
+  const auto j = ReadJsonFile(file);
+  std::vector<Eigen::Isometry3d> grasps_cam;
+  WithJsonErrors(file, [&] {
+    for (const auto& g : j.at("grasps")) grasps_cam.push_back(TransformFromJson(g.at("T_cam_grasp")));
+    return 0;
+  });
+  if (grasps_cam.empty()) throw InputError(file, "no grasps");
+  return grasps_cam;
+}
+
+TriMesh ReadObjectMesh(const InferFlags& f) {
+  MeshLoadOptions mo;
+  mo.scale = f.mesh_scale;
+  mo.up = f.mesh_up;
+  if (auto why = mo.Check(); !why.empty()) throw UsageError(why);
+  return LoadMesh(f.mesh, mo);
+}
+
+// What the command holds for RunInfer's borrowed pointers.
+struct InferResources {
+  std::unique_ptr<OnnxNet> gpnet, srnet;
+  TriMesh mesh;
+};
+
+// The optional inputs given by flags, added to `in`; `res` keeps what `in` points to.
+void AddFlagInputs(const InferFlags& f, InferInputs* in, InferResources* res) {
+  if (!f.table.empty()) in->T_cam_table = ReadTransformFile(f.table, "T_cam_table");
+  if (!f.robot_cam.empty()) in->T_robot_cam = ReadTransformFile(f.robot_cam, "T_robot_cam");
+  if (!f.gpnet.empty()) res->gpnet = std::make_unique<OnnxNet>(f.gpnet);
+  if (!f.srnet.empty()) res->srnet = std::make_unique<OnnxNet>(f.srnet);
+  in->gpnet = res->gpnet.get();
+  in->srnet = res->srnet.get();
+  if (!f.mesh.empty()) {
+    res->mesh = ReadObjectMesh(f);
+    in->library_mesh = &res->mesh;
+  }
+  if (!f.exemplar.empty()) in->T_obj_exemplar = ReadExemplarFile(f.exemplar).grasp.T_obj_grasp;
+  if (!f.grasps_file.empty()) in->file_grasps_cam = ReadProposalGrasps(f.grasps_file);
+}
+
+void PrintSummary(const InferOptions& opts, const InferResult& r, const fs::path& out) {
+  double total = 0;
+  for (const auto& [name, ms] : r.stage_ms)
+    if (name == "total") total = ms;
+  std::printf("infer: %s + %s, grasp at (%.3f, %.3f, %.3f) m in the camera, moved %.1f mm, %.0f ms -> %s\n",
+              opts.proposal.c_str(), opts.refine.c_str(), r.T_cam_grasp.translation().x(),
+              r.T_cam_grasp.translation().y(), r.T_cam_grasp.translation().z(),
+              r.snap ? r.snap->moved_m * 1000 : 0.0, total, out.string().c_str());
+}
+
+std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
+  auto f = std::make_shared<InferFlags>();
+  AddInferFlags(app, f.get());
   const auto infos = DescribeOptions(InferOptions{});
   AddCommonFlags(app, common);
   AddOptionFlag(app, common, "--proposal", "proposal", infos);
@@ -73,57 +146,17 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     ResolveOptions(*common, &opts);
     if (common->threads > 0) cv::setNumThreads(common->threads);  // OpenCV DNN's worker threads
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-    InferInputs in;
     const GripperModel gripper = LoadGripper(FindGripperFile(f->gripper));
-    if (!f->labels.empty()) {
-      if (f->sample.empty()) throw UsageError("--labels needs --sample ID");
-      fs::path manifest;
-      in = InferInputsFromSample(FindSample(f->labels, f->sample, &manifest), manifest);
-    } else {
-      if (f->gray.empty() || f->depth.empty() || f->mask.empty() || f->intrinsics.empty())
-        throw UsageError("give --labels DIR --sample ID, or --gray, --depth, --mask and --intrinsics");
-      const auto j = ReadJsonFile(f->intrinsics);
-      const PinholeCamera cam = WithJsonErrors(f->intrinsics, [&] { return CameraFromJson(j.contains("intrinsics") ? j.at("intrinsics") : j); });
-      in.image = LoadRgbdImage(f->gray, f->depth, f->mask, f->depth_scale, cam);
-    }
+    InferInputs in = ReadImageInputs(*f);
     in.seed = common->seed;
     in.gripper = gripper;
-    if (!f->table.empty()) in.T_cam_table = ReadTransformFile(f->table, "T_cam_table");
-    if (!f->robot_cam.empty()) in.T_robot_cam = ReadTransformFile(f->robot_cam, "T_robot_cam");
-    std::unique_ptr<OnnxNet> gpnet, srnet;
-    if (!f->gpnet.empty()) gpnet = std::make_unique<OnnxNet>(f->gpnet);
-    if (!f->srnet.empty()) srnet = std::make_unique<OnnxNet>(f->srnet);
-    in.gpnet = gpnet.get();
-    in.srnet = srnet.get();
-    TriMesh mesh;
-    if (!f->mesh.empty()) {
-      MeshLoadOptions mo;
-      mo.scale = f->mesh_scale;
-      mo.up = f->mesh_up;
-      if (auto why = mo.Check(); !why.empty()) throw UsageError(why);
-      mesh = LoadMesh(f->mesh, mo);
-      in.library_mesh = &mesh;
-    }
-    if (!f->exemplar.empty()) in.T_obj_exemplar = ReadExemplarFile(f->exemplar).grasp.T_obj_grasp;
-    if (!f->grasps_file.empty()) {
-      const auto j = ReadJsonFile(f->grasps_file);
-      WithJsonErrors(f->grasps_file, [&] {
-        for (const auto& g : j.at("grasps")) in.file_grasps_cam.push_back(TransformFromJson(g.at("T_cam_grasp")));
-        return 0;
-      });
-      if (in.file_grasps_cam.empty()) throw InputError(f->grasps_file, "no grasps");
-    }
+    InferResources resources;
+    AddFlagInputs(*f, &in, &resources);
     const InferResult r = RunInfer(in, opts);
     const fs::path out(f->out);
     WriteJsonFile(out, r.ToJson(opts, in));
     WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "infer", OptionsToYaml(opts), *common);
-    double total = 0;
-    for (const auto& [name, ms] : r.stage_ms)
-      if (name == "total") total = ms;
-    std::printf("infer: %s + %s, grasp at (%.3f, %.3f, %.3f) m in the camera, moved %.1f mm, %.0f ms -> %s\n",
-                opts.proposal.c_str(), opts.refine.c_str(), r.T_cam_grasp.translation().x(),
-                r.T_cam_grasp.translation().y(), r.T_cam_grasp.translation().z(),
-                r.snap ? r.snap->moved_m * 1000 : 0.0, total, out.string().c_str());
+    PrintSummary(opts, r, out);
     return 0;
   };
 }
