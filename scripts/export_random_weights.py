@@ -62,7 +62,8 @@ def main():
     gn.export_onnx(gp, os.path.join(args.out, "gpnet.onnx"), specs, "label12")
     gn.write_contract(os.path.join(args.out, "gpnet.json"), {
         "graspforge_weights": 1, "model": "gpnet", "onnx": "gpnet.onnx", "arch": args.arch, "inputs": specs,
-        "output": {"name": "label12", "size": 12, "frame": "cam", "units": "m"}})
+        "output": {"name": "label12", "size": 12, "frame": "view", "units": "m",
+                   "layout": "tx ty tz r00 r01 r02 r10 r11 r12 r20 r21 r22"}})
     gn.export_onnx(sr, os.path.join(args.out, "srnet.onnx"), specs, "theta")
     gn.write_contract(os.path.join(args.out, "srnet.json"), {
         "graspforge_weights": 1, "model": "srnet", "onnx": "srnet.onnx", "arch": args.arch, "inputs": specs,

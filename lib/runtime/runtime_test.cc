@@ -124,7 +124,8 @@ void ExpectContractRejected(const std::function<void(nlohmann::json*)>& edit, co
 }
 
 TEST(Weights, ContractNotMatchingOnnxIsInputError) {
-  ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"][0]["height"] = 32; }, "a wrong input size");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"][0]["height"] = (*j)["inputs"][0]["height"].get<int>() + 8; },
+                         "a wrong input size");
   ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"][0]["name"] = "grey"; }, "a wrong input name");
   ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"].erase(1); }, "a missing input");
   ExpectContractRejected([](nlohmann::json* j) { (*j)["output"]["name"] = "pose"; }, "a wrong output name");
@@ -480,20 +481,50 @@ TEST(Infer, PoseFromLabel12IsTheNearestRigidTransform) {
   EXPECT_THROW(PoseFromLabel12(Eigen::VectorXf::Zero(11), "img"), InputError);
 }
 
-// A GPNet contract with output frame "view": RunInfer maps the network's T_view_grasp back to the
-// camera, T_cam_grasp = R_view_cam^T T_view_grasp. The committed fixture's network ("frame": "cam")
-// run under both contracts on one image: same 12 numbers, two readings.
+// GpnetGraspInCamera inverts the training's view-frame label (graspforge_nets.label12_in_view:
+// T_view_grasp = R_view_cam T_cam_grasp) for a crop's off-centre principal point, on a fixture
+// sample's label; a "cam" output is read as it is.
+TEST(Infer, GpnetGraspInCameraInvertsTheViewFrameLabel) {
+  const fs::path manifest = fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/labels/box_a/labels/manifest.jsonl";
+  std::ifstream lines(manifest);
+  std::string first;
+  ASSERT_TRUE(std::getline(lines, first)) << manifest;
+  const nlohmann::json sample = nlohmann::json::parse(first);
+  const Eigen::Isometry3d T_cam_grasp = TransformFromJson(sample.at("T_cam_grasp"));
+  PinholeCamera cam = CameraFromJson(sample.at("intrinsics"));
+  cam.cx = 0.3 * cam.width;
+  cam.cy = 0.65 * cam.height;
+  const Eigen::Matrix3d R_view_cam = ViewRotation(cam);
+  ASSERT_GT(Eigen::AngleAxisd(R_view_cam).angle(), 0.2);
+  Eigen::Isometry3d T_view_grasp = Eigen::Isometry3d::Identity();
+  T_view_grasp.linear() = R_view_cam * T_cam_grasp.linear();
+  T_view_grasp.translation() = R_view_cam * T_cam_grasp.translation();
+  Eigen::VectorXf label12(12);
+  for (int k = 0; k < 3; ++k) label12[k] = float(T_view_grasp.translation()[k]);
+  for (int k = 0; k < 9; ++k) label12[3 + k] = float(T_view_grasp.linear()(k / 3, k % 3));
+  // float rounding of the 12 numbers: measured below 1e-7 m and 1e-7 rad; allowed 1e-6 each.
+  EXPECT_THAT(GpnetGraspInCamera(label12, "view", cam, "img"), testing::IsNearTransform(T_cam_grasp, 1e-6, 1e-6));
+  EXPECT_THAT(GpnetGraspInCamera(label12, "cam", cam, "img"), testing::IsNearTransform(T_view_grasp, 1e-6, 1e-6));
+  // The crop moved the label by centimetres: the frames are far apart here.
+  EXPECT_GT((T_view_grasp.translation() - T_cam_grasp.translation()).norm(), 0.05);
+  label12[0] = std::numeric_limits<float>::infinity();
+  EXPECT_THROW(GpnetGraspInCamera(label12, "view", cam, "img"), InputError);
+}
+
+// The committed GPNet fixture regresses in the view frame ("frame": "view"): RunInfer maps its
+// T_view_grasp back to the camera, T_cam_grasp = R_view_cam^T T_view_grasp. A copy of its contract
+// reading "cam" (weights from before the view frame) runs the same network on one image: same 12
+// numbers, two readings.
 TEST(Infer, GpnetViewFrameOutputIsMappedBackToTheCamera) {
-  const fs::path dir = testing::TempDir("gpnet_view");
+  const OnnxNet view_net(WeightsDir() / "gpnet.json");
+  ASSERT_EQ(view_net.contract().output_frame, "view");
+  const fs::path dir = testing::TempDir("gpnet_cam");
   fs::copy_file(WeightsDir() / "gpnet.onnx", dir / "gpnet.onnx");
   nlohmann::json contract = ReadJsonFile(WeightsDir() / "gpnet.json");
   contract["onnx"] = "gpnet.onnx";
   contract["output"]["frame"] = "cam";
   std::ofstream(dir / "cam.json") << contract.dump();
-  contract["output"]["frame"] = "view";
-  std::ofstream(dir / "view.json") << contract.dump();
-  const OnnxNet cam_net(dir / "cam.json"), view_net(dir / "view.json");
-  ASSERT_EQ(view_net.contract().output_frame, "view");
+  const OnnxNet cam_net(dir / "cam.json");
 
   const nlohmann::json ref = ReadJsonFile(WeightsDir() / "gpnet.reference.json").at("samples").at(0);
   const Sample s = FindSample(WeightsDir(), ref);
@@ -509,11 +540,11 @@ TEST(Infer, GpnetViewFrameOutputIsMappedBackToTheCamera) {
   InferOptions o;
   o.proposal = "gpnet";
   o.refine = "none";
-  in.gpnet = &cam_net;
-  const InferResult as_cam = RunInfer(in, o);
   in.gpnet = &view_net;
   const InferResult as_view = RunInfer(in, o);
-  const Eigen::Isometry3d T_net = PoseFromLabel12(cam_net.Run(in.image), "img");
+  in.gpnet = &cam_net;
+  const InferResult as_cam = RunInfer(in, o);
+  const Eigen::Isometry3d T_net = PoseFromLabel12(view_net.Run(in.image), "img");
   // Same numbers, so only rounding differs: measured 0 m and 6.7e-8 rad (the matcher's angle, acos near
   // 1, resolves ~1e-8 rad); allowed 1e-9 m and 1e-6 rad.
   EXPECT_THAT(as_cam.T_cam_proposal, testing::IsNearTransform(T_net, 1e-9, 1e-6));
