@@ -14,6 +14,13 @@ if(TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_mesh)
   endif()
 endif()
 
+# evaluate with GPNet proposals executed in physics, through the real binary, on the committed fixtures.
+if(TARGET gf_runtime AND TARGET gf_sim)
+  graspforge_test(gpnet_cli_test gpnet_cli_test.cc)
+  target_link_libraries(gpnet_cli_test PRIVATE gf_runtime gf_io)
+  add_dependencies(gpnet_cli_test graspforge)
+endif()
+
 # Tiny GPNet/SRNet training (issue 8): `make test` trains both networks with --tiny on the demo
 # dataset (datasets/ycb-boxes, built into the build folder by the `demo_dataset` fixture, ~2 min on
 # 2 cores; the sugar box is the held-out test object), exports them, and the C++ runtime must
