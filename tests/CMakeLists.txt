@@ -19,6 +19,9 @@ if(TARGET gf_runtime AND TARGET gf_sim)
   graspforge_test(gpnet_cli_test gpnet_cli_test.cc)
   target_link_libraries(gpnet_cli_test PRIVATE gf_runtime gf_io)
   add_dependencies(gpnet_cli_test graspforge)
+  # The figures docs/weights.md quotes; run by CTest's tiny_documented_figures below (skips otherwise).
+  graspforge_test(documented_figures_test documented_figures_test.cc)
+  add_dependencies(documented_figures_test graspforge)
 endif()
 
 # Tiny GPNet/SRNet training (issue 8): `make test` trains both networks with --tiny on the demo
@@ -75,6 +78,14 @@ ${GF_SYSTEM_PYTHON3} ${scripts}/train_srnet.py --labels ${tiny_labels_args} --ou
   add_test(NAME runtime_trained_tiny COMMAND runtime_test --gtest_filter=Weights.*Reference*)
   set_tests_properties(runtime_trained_tiny PROPERTIES FIXTURES_REQUIRED gf_tiny_weights
                        ENVIRONMENT GF_RUNTIME_WEIGHTS=${tiny_dir}/weights TIMEOUT 300)
+  if(tiny_requires AND TARGET documented_figures_test)
+    # Trained on the demo dataset: the figures docs/weights.md quotes (training's, and evaluate's on the
+    # 1,080 test views in physics, ~15 s of CPU).
+    add_test(NAME tiny_documented_figures COMMAND documented_figures_test)
+    set_tests_properties(tiny_documented_figures PROPERTIES FIXTURES_REQUIRED "gf_tiny_weights;gf_demo_dataset"
+                         ENVIRONMENT "GF_TINY_DOCUMENTED_WEIGHTS=${tiny_dir}/weights;GF_DEMO_MANIFEST=${demo_out}/dataset/manifest.jsonl"
+                         TIMEOUT 600)
+  endif()
 endif()
 
 if(GF_SYSTEM_PYTHON3)
