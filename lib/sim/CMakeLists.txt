@@ -5,7 +5,7 @@ foreach(lib BulletDynamics BulletCollision LinearMath HACD)
   list(APPEND GF_BULLET_LIBS ${GF_BULLET_${lib}})
 endforeach()
 
-graspforge_library(gf_sim sim.cc sim_options.cc validate_labels.cc)
+graspforge_library(gf_sim collision_shapes.cc world.cc trial.cc sim_options.cc validate_labels.cc)
 target_link_libraries(gf_sim PUBLIC gf_core gf_io gf_gripper PRIVATE ${GF_BULLET_LIBS})
 target_include_directories(gf_sim SYSTEM PRIVATE ${GF_BULLET_INCLUDE_DIR})
 graspforge_commands(cmd_sim.cc cmd_validate_labels.cc)
