@@ -127,8 +127,8 @@ struct GraspEvaluator::Impl {
   GraspObjectInfo info;
   Eigen::MatrixX3d V;
   Eigen::MatrixX3i F;
-  Eigen::MatrixX3d face_normals;
-  Eigen::MatrixX4d tri_spheres;  // bounding sphere of each face: centroid, radius  // unit, as the faces are wound (may be inconsistent in a soup)
+  Eigen::MatrixX3d face_normals;  // unit, as the faces are wound (may be inconsistent in a soup)
+  Eigen::MatrixX4d tri_spheres;   // bounding sphere of each face: centroid, radius
   std::vector<float> bt_vertices;
   std::vector<int> bt_indices;
   std::unique_ptr<btTriangleIndexVertexArray> mesh_array;
@@ -168,17 +168,17 @@ struct GraspEvaluator::Impl {
     pool.push_back(std::move(ws));
   }
 
-  // Pose of box i when the pad on `side` has its inner face at y_inner (tool frame), the other side
-  // at its own; palm unchanged. Pads and fingers keep their layout offsets relative to the inner face.
+  // T_obj_box of box i when the pads' inner faces are at y_lo (side -1) and y_hi (side +1) in the tool
+  // frame; palm unchanged. Pads and fingers keep their layout offsets relative to the inner face.
   Eigen::Isometry3d BoxPose(const Eigen::Isometry3d& T_obj_grasp, size_t i, double y_lo, double y_hi) const {
     const GripperBox& b = box_layout[i];
-    Eigen::Isometry3d T = b.T_grasp_box;
+    Eigen::Isometry3d T_grasp_box = b.T_grasp_box;
     if (b.side != 0) {
       const double open_inner = b.side * 0.5 * gripper.stroke_max_m;
       const double inner = b.side < 0 ? y_lo : y_hi;
-      T.translation().y() += inner - open_inner;
+      T_grasp_box.translation().y() += inner - open_inner;
     }
-    return T_obj_grasp * T;
+    return T_obj_grasp * T_grasp_box;
   }
 
   // Whether box i at T_obj_box penetrates the object; with `acc`, also its contact patch.
@@ -218,14 +218,14 @@ struct GraspEvaluator::Impl {
   // test may miss a separation, never invent one).
   bool SeparatedFromHull(const Eigen::Isometry3d& T_obj_box, const Eigen::Vector3d& h) const {
     const Eigen::Vector3d c = T_obj_box.translation();
-    const Eigen::Matrix3d R = T_obj_box.linear();
+    const Eigen::Matrix3d R_obj_box = T_obj_box.linear();
     for (const auto& pl : hull_planes) {
       const Eigen::Vector3d n = pl.head<3>();
-      const double r = h.dot((R.transpose() * n).cwiseAbs());
+      const double r = h.dot((R_obj_box.transpose() * n).cwiseAbs());
       if (n.dot(c) + pl[3] - r > 1e-9) return true;
     }
     for (int i = 0; i < 3; ++i) {
-      const Eigen::Vector3d a = R.col(i);
+      const Eigen::Vector3d a = R_obj_box.col(i);
       const double cc = a.dot(c);
       double mn = std::numeric_limits<double>::infinity(), mx = -mn;
       for (const auto& v : hull_vertices) {
@@ -247,11 +247,11 @@ struct GraspEvaluator::Impl {
   }
 
   // Whether any box collides, pads' inner faces at y_lo / y_hi (pads left out with skip_pads).
-  bool AnyCollision(Workspace* ws, const Eigen::Isometry3d& T, double y_lo, double y_hi, bool* table_hit = nullptr,
-                    bool skip_pads = false) const {
+  bool AnyCollision(Workspace* ws, const Eigen::Isometry3d& T_obj_grasp, double y_lo, double y_hi,
+                    bool* table_hit = nullptr, bool skip_pads = false) const {
     // Table first: it is the cheapest test and rejects many approaches from below.
     for (size_t i = 0; i < box_layout.size(); ++i) {
-      if (BoxHitsTable(ws, i, BoxPose(T, i, y_lo, y_hi))) {
+      if (BoxHitsTable(ws, i, BoxPose(T_obj_grasp, i, y_lo, y_hi))) {
         if (table_hit) *table_hit = true;
         return true;
       }
@@ -259,33 +259,126 @@ struct GraspEvaluator::Impl {
     // Palm first among the object tests: it is the box most often in collision.
     for (size_t k = box_layout.size(); k-- > 0;) {
       if (skip_pads && box_layout[k].part == GripperBox::Part::kPad) continue;
-      if (BoxHitsObject(ws, k, BoxPose(T, k, y_lo, y_hi), nullptr)) return true;
+      if (BoxHitsObject(ws, k, BoxPose(T_obj_grasp, k, y_lo, y_hi), nullptr)) return true;
     }
     return false;
   }
 
   // Pad (and its finger) of `side` with its inner face at y: collision, and the pad's contact patch.
-  bool SideCollides(Workspace* ws, const Eigen::Isometry3d& T, int side, double y, ContactAccum* pad_acc,
+  bool SideCollides(Workspace* ws, const Eigen::Isometry3d& T_obj_grasp, int side, double y, ContactAccum* pad_acc,
                     bool* finger_hit) const {
     bool any = false;
     for (size_t i = 0; i < box_layout.size(); ++i) {
       if (box_layout[i].side != side) continue;
-      const Eigen::Isometry3d T_box = BoxPose(T, i, y, y);
+      const Eigen::Isometry3d T_obj_box = BoxPose(T_obj_grasp, i, y, y);
       const bool is_pad = box_layout[i].part == GripperBox::Part::kPad;
-      if (BoxHitsTable(ws, i, T_box)) {
+      if (BoxHitsTable(ws, i, T_obj_box)) {
         // The table stops the pad or finger as the object would; it is no contact with the object.
         if (finger_hit) *finger_hit = true;
         any = true;
         continue;
       }
       ContactAccum acc;
-      if (BoxHitsObject(ws, i, T_box, is_pad && pad_acc ? &acc : nullptr)) {
+      if (BoxHitsObject(ws, i, T_obj_box, is_pad && pad_acc ? &acc : nullptr)) {
         any = true;
         if (is_pad && pad_acc) *pad_acc = acc;
         if (!is_pad && finger_hit) *finger_hit = true;
       }
     }
     return any;
+  }
+
+  // Where a closing pad first touches: the pad of `side` steps by less than its thickness (so no
+  // surface is jumped over), then the first free-to-colliding interval is bisected down to the
+  // tolerance. lo: the free end (pad travel from open, m); hi < 0 when the pad closes on nothing.
+  struct PadStop {
+    double lo = 0, hi = -1;
+    bool finger = false;  // what stopped it was the finger link or the table, not the pad
+  };
+  PadStop FindPadStop(Workspace* ws, const Eigen::Isometry3d& T_obj_tool, int side) const {
+    const double travel = gripper.stroke_max_m - gripper.stroke_min_m;
+    const double h = std::min(options.close_step_m, 0.9 * gripper.pad_thickness_m);
+    PadStop stop;
+    for (double d = std::min(h, travel);; d = std::min(d + h, travel)) {
+      bool f = false;
+      if (SideCollides(ws, T_obj_tool, side, InnerFaceY(side, d), nullptr, &f)) {
+        stop.hi = d;
+        stop.finger = f;
+        break;
+      }
+      stop.lo = d;
+      if (d >= travel) break;
+    }
+    if (stop.hi < 0) return stop;
+    while (stop.hi - stop.lo > options.contact_tolerance_m) {
+      const double mid = 0.5 * (stop.lo + stop.hi);
+      bool f = false;
+      if (SideCollides(ws, T_obj_tool, side, InnerFaceY(side, mid), nullptr, &f)) {
+        stop.hi = mid;
+        stop.finger = f;
+      } else {
+        stop.lo = mid;
+      }
+    }
+    return stop;
+  }
+
+  // The tool-frame y of the inner face of the pad of `side` after travelling d from open.
+  double InnerFaceY(int side, double d) const {
+    const double y_open = side * 0.5 * gripper.stroke_max_m;
+    return y_open - side * d;
+  }
+
+  // Closes pad k (0: side -1, 1: side +1) alone: its resting inner face y (tool frame) and contact.
+  // Returns the failure, or null.
+  const char* ClosePad(Workspace* ws, const Eigen::Isometry3d& T_obj_tool, int k, double* inner,
+                       PadContact* contact) const {
+    const int side = k == 0 ? -1 : +1;
+    const double travel = gripper.stroke_max_m - gripper.stroke_min_m;
+    const PadStop stop = FindPadStop(ws, T_obj_tool, side);
+    if (stop.hi < 0) return "pad_missed";
+    // The finger link or the table stops the closing before the pad touches.
+    if (stop.finger) return "closed_collision";
+    // The contact patch: the surface within pad_compliance_m of the pad's face at first touch, as a
+    // rubber pad pressed on it (a rigid pad tilted by a degree would touch at one corner only).
+    ContactAccum patch;
+    bool f_unused = false;
+    SideCollides(ws, T_obj_tool, side, InnerFaceY(side, std::min(stop.lo + options.pad_compliance_m, travel)), &patch,
+                 &f_unused);
+    if (!patch.hit || !(patch.weight > 0)) return "closed_collision";
+    // Back off a hair, so the pads rest clear of the surface rather than exactly on it (round-number
+    // meshes make the bisection land on the touching position itself).
+    *inner = InnerFaceY(side, std::max(0.0, stop.lo - options.pad_clearance_m));
+    contact->side = side;
+    contact->point = patch.point_sum / patch.weight;
+    // The pad moves along -side*y; the surface facing it has its normal against that motion.
+    const Eigen::Vector3d y_obj = T_obj_tool.linear().col(1);
+    const Eigen::Vector3d motion = -side * y_obj;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (const auto& [tri, wgt] : patch.triangles) {
+      if (tri < 0 || tri >= face_normals.rows()) continue;
+      Eigen::Vector3d fn = face_normals.row(tri).transpose();
+      if (fn.dot(motion) > 0) fn = -fn;
+      n += wgt * fn;
+    }
+    contact->normal = n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d(-motion);
+    return nullptr;
+  }
+
+  // Whether the open gripper collides on its way to T_obj_grasp straight along its approach axis (as
+  // it is executed), from approach_check_m back; steps of 2 cm are shorter than every box's extent
+  // along z.
+  bool ApproachBlocked(Workspace* ws, const Eigen::Isometry3d& T_obj_grasp) const {
+    if (!(options.approach_check_m > 0)) return false;
+    const double W = gripper.stroke_max_m;
+    const Eigen::Vector3d z_obj = T_obj_grasp.linear().col(2);
+    const int n = int(std::ceil(options.approach_check_m / 0.02));
+    for (int s = 0; s <= n; ++s) {
+      Eigen::Isometry3d T_obj_back = T_obj_grasp;
+      T_obj_back.translation() -= z_obj * (options.approach_check_m * s / n);
+      if (AnyCollision(ws, T_obj_back, -0.5 * W, 0.5 * W)) return true;
+    }
+    return false;
   }
 };
 
@@ -402,10 +495,10 @@ double GraspEvaluator::RayCast(const Eigen::Vector3d& o, const Eigen::Vector3d& 
   return rh.ray.tfar;
 }
 
-bool GraspEvaluator::Collides(const Eigen::Isometry3d& T, double opening_m) const {
+bool GraspEvaluator::Collides(const Eigen::Isometry3d& T_obj_grasp, double opening_m) const {
   auto ws = impl_->Acquire();
   const double w = std::clamp(opening_m, impl_->gripper.stroke_min_m, impl_->gripper.stroke_max_m);
-  const bool c = impl_->AnyCollision(ws.get(), T, -0.5 * w, 0.5 * w);
+  const bool c = impl_->AnyCollision(ws.get(), T_obj_grasp, -0.5 * w, 0.5 * w);
   impl_->Release(std::move(ws));
   return c;
 }
@@ -427,10 +520,10 @@ GraspQuality GraspEvaluator::Quality(const std::array<PadContact, 2>& contacts) 
   return q;
 }
 
-GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
+GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_obj_tool) const {
   Impl& m = *impl_;
   GraspCandidate c;
-  c.T_obj_grasp = T_in;
+  c.T_obj_grasp = T_obj_tool;
   auto ws = m.Acquire();
   struct ReleaseOnExit {
     Impl& m;
@@ -440,76 +533,16 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
 
   const double W = m.gripper.stroke_max_m;
   bool table_hit = false;
-  if (m.AnyCollision(ws.get(), T_in, -0.5 * W, 0.5 * W, &table_hit)) {
+  if (m.AnyCollision(ws.get(), T_obj_tool, -0.5 * W, 0.5 * W, &table_hit)) {
     c.failure = table_hit ? "table_collision" : "open_collision";
     return c;
   }
-  // Close each pad alone: step by less than the pad's thickness (so no surface is jumped over), then
-  // bisect the first free-to-colliding interval down to the tolerance. The free end is kept.
-  const double travel = W - m.gripper.stroke_min_m;
-  const double h = std::min(m.options.close_step_m, 0.9 * m.gripper.pad_thickness_m);
   double inner[2];
-  const Eigen::Vector3d y_obj = T_in.linear().col(1);
   for (int k = 0; k < 2; ++k) {
-    const int side = k == 0 ? -1 : +1;
-    const double y_open = side * 0.5 * W;
-    auto y_at = [&](double d) { return y_open - side * d; };
-    double lo = 0, hi = -1;
-    bool finger = false;
-    for (double d = std::min(h, travel);; d = std::min(d + h, travel)) {
-      bool f = false;
-      if (m.SideCollides(ws.get(), T_in, side, y_at(d), nullptr, &f)) {
-        hi = d;
-        finger = f;
-        break;
-      }
-      lo = d;
-      if (d >= travel) break;
-    }
-    if (hi < 0) {
-      c.failure = "pad_missed";
+    if (const char* why = m.ClosePad(ws.get(), T_obj_tool, k, &inner[k], &c.contacts[k])) {
+      c.failure = why;
       return c;
     }
-    while (hi - lo > m.options.contact_tolerance_m) {
-      const double mid = 0.5 * (lo + hi);
-      bool f = false;
-      if (m.SideCollides(ws.get(), T_in, side, y_at(mid), nullptr, &f)) {
-        hi = mid;
-        finger = f;
-      } else {
-        lo = mid;
-      }
-    }
-    if (finger) {
-      // The finger link or the table stops the closing before the pad touches.
-      c.failure = "closed_collision";
-      return c;
-    }
-    // The contact patch: the surface within pad_compliance_m of the pad's face at first touch, as a
-    // rubber pad pressed on it (a rigid pad tilted by a degree would touch at one corner only).
-    ContactAccum pad_cb;
-    bool f_unused = false;
-    m.SideCollides(ws.get(), T_in, side, y_at(std::min(lo + m.options.pad_compliance_m, travel)), &pad_cb, &f_unused);
-    if (!pad_cb.hit || !(pad_cb.weight > 0)) {
-      c.failure = "closed_collision";
-      return c;
-    }
-    // Back off a hair, so the pads rest clear of the surface rather than exactly on it (round-number
-    // meshes make the bisection land on the touching position itself).
-    inner[k] = y_at(std::max(0.0, lo - m.options.pad_clearance_m));
-    PadContact& pc = c.contacts[k];
-    pc.side = side;
-    pc.point = pad_cb.point_sum / pad_cb.weight;
-    // The pad moves along -side*y; the surface facing it has its normal against that motion.
-    const Eigen::Vector3d motion = -side * y_obj;
-    Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    for (const auto& [tri, wgt] : pad_cb.triangles) {
-      if (tri < 0 || tri >= m.face_normals.rows()) continue;
-      Eigen::Vector3d fn = m.face_normals.row(tri).transpose();
-      if (fn.dot(motion) > 0) fn = -fn;
-      n += wgt * fn;
-    }
-    pc.normal = n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d(-motion);
   }
   c.width_m = inner[1] - inner[0];
   if (c.width_m < std::max(m.options.min_width_m, m.gripper.stroke_min_m)) {
@@ -521,25 +554,16 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
     return c;
   }
   // Re-centre the tool frame midway between the pads at contact (DESIGN.md).
+  const Eigen::Vector3d y_obj = T_obj_tool.linear().col(1);
   c.T_obj_grasp.translation() += y_obj * (0.5 * (inner[0] + inner[1]));
   // The pads are free there by the bisection; the palm moved with the re-centring, the fingers closed.
   if (m.AnyCollision(ws.get(), c.T_obj_grasp, -0.5 * c.width_m, 0.5 * c.width_m, nullptr, true)) {
     c.failure = "closed_collision";
     return c;
   }
-  // The open gripper must also reach the pose straight along its approach axis (as it is executed),
-  // from approach_check_m back; steps of 2 cm are shorter than every box's extent along z.
-  if (m.options.approach_check_m > 0) {
-    const Eigen::Vector3d z_obj = c.T_obj_grasp.linear().col(2);
-    const int n = int(std::ceil(m.options.approach_check_m / 0.02));
-    for (int s = 0; s <= n; ++s) {
-      Eigen::Isometry3d T_back = c.T_obj_grasp;
-      T_back.translation() -= z_obj * (m.options.approach_check_m * s / n);
-      if (m.AnyCollision(ws.get(), T_back, -0.5 * W, 0.5 * W)) {
-        c.failure = "approach_collision";
-        return c;
-      }
-    }
+  if (m.ApproachBlocked(ws.get(), c.T_obj_grasp)) {
+    c.failure = "approach_collision";
+    return c;
   }
   c.quality = Quality(c.contacts);
   return c;

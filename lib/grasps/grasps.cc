@@ -4,8 +4,10 @@
 #include <nlopt.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -108,16 +110,16 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// A tool frame with approach z and closing y (made orthonormal).
-Eigen::Isometry3d Frame(const Eigen::Vector3d& origin, const Eigen::Vector3d& z_in, const Eigen::Vector3d& y_in) {
+// The tool frame (in the object frame) at `origin` with approach z and closing y (made orthonormal).
+Eigen::Isometry3d ToolFrame(const Eigen::Vector3d& origin, const Eigen::Vector3d& z_in, const Eigen::Vector3d& y_in) {
   const Eigen::Vector3d z = z_in.normalized();
   const Eigen::Vector3d y = (y_in - y_in.dot(z) * z).normalized();
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = y.cross(z);
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.translation() = origin;
-  return T;
+  Eigen::Isometry3d T_obj_grasp = Eigen::Isometry3d::Identity();
+  T_obj_grasp.linear().col(0) = y.cross(z);
+  T_obj_grasp.linear().col(1) = y;
+  T_obj_grasp.linear().col(2) = z;
+  T_obj_grasp.translation() = origin;
+  return T_obj_grasp;
 }
 
 // A deterministic vector perpendicular to `a`: an object axis where one fits, so that axis-aligned
@@ -135,22 +137,339 @@ Eigen::Vector3d Perpendicular(const Eigen::Vector3d& a) {
   return (best - best.dot(a) * a).normalized();
 }
 
-// Local pose change x = (translation, rotation vector), in the tool frame.
-Eigen::Isometry3d Perturb(const Eigen::Isometry3d& T, const double* x) {
-  Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+// The pose moved by x = (translation, rotation vector), expressed in its own tool frame.
+Eigen::Isometry3d Perturb(const Eigen::Isometry3d& T_obj_grasp, const double* x) {
+  Eigen::Isometry3d T_grasp_moved = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d r(x[3], x[4], x[5]);
   const double a = r.norm();
-  if (a > 0) D.linear() = Eigen::AngleAxisd(a, r / a).toRotationMatrix();
-  D.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
-  return T * D;
+  if (a > 0) T_grasp_moved.linear() = Eigen::AngleAxisd(a, r / a).toRotationMatrix();
+  T_grasp_moved.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
+  return T_obj_grasp * T_grasp_moved;
 }
 
 bool Better(const GraspCandidate& a, const GraspCandidate& b) { return a.score() > b.score(); }
 
 struct Sample {
-  Eigen::Isometry3d T;
-  const char* by;
+  Eigen::Isometry3d T_obj_grasp;
+  const char* by;  ///< the sampler, GraspCandidate::found_by
 };
+
+// ---------------------------------------------------------------------------------------------
+// 1. Samples
+
+/// Two surface points facing each other across the object, and the sample's phase about their axis.
+struct AntipodalPair {
+  Eigen::Vector3d p, q;
+  double phase;
+  bool ok = false;
+};
+
+/// For each of options.antipodal_samples surface points, the opposite surface along either normal
+/// direction (within the stroke, at least min_width_m away, the closing axis inside the far contact's
+/// friction cone). Each point draws from its own generator, so the pairs do not depend on the thread
+/// count. *narrowest_m: the closest opposite surface seen (+inf when none).
+std::vector<std::array<AntipodalPair, 2>> FindAntipodalPairs(const GraspEvaluator& eval, const SurfaceSampler& sampler,
+                                                            const GripperModel& gripper, const GraspPlanOptions& opts,
+                                                            uint64_t seed, int threads, double* narrowest_m) {
+  const double W = gripper.stroke_max_m;
+  const double cone_cos = std::cos(std::atan(gripper.friction));
+  const int n_anti = opts.antipodal_samples;
+  std::vector<std::array<AntipodalPair, 2>> pairs(n_anti);
+  std::vector<double> narrowest(n_anti, std::numeric_limits<double>::infinity());
+  ParallelFor(n_anti, threads, [&](size_t i) {
+    Rng rng(seed, {1, i});
+    const SurfacePoint sp = sampler.Draw(&rng, TrianglePoint::kFold);
+    const Eigen::Vector3d p = sp.p, n = sp.n;
+    const double phase = rng.Uniform(0, 2 * M_PI);
+    // Both directions along the normal: a soup's winding says nothing about inside and outside.
+    for (int s = 0; s < 2; ++s) {
+      const Eigen::Vector3d dir = s == 0 ? Eigen::Vector3d(-n) : n;
+      Eigen::Vector3d nq;
+      const double t = eval.RayCast(p, dir, 1e-5, W, &nq);
+      if (t < 0) continue;
+      narrowest[i] = std::min(narrowest[i], t);
+      if (t < opts.min_width_m) continue;
+      // The closing axis must lie in the friction cone at the far contact (at p it is the normal).
+      if (std::abs(nq.dot(dir)) < cone_cos) continue;
+      pairs[i][s] = AntipodalPair{p, p + t * dir, phase, true};
+    }
+  });
+  *narrowest_m = std::numeric_limits<double>::infinity();
+  for (double x : narrowest) *narrowest_m = std::min(*narrowest_m, x);
+  return pairs;
+}
+
+/// Each pair closed along its axis from `rotations` approach directions about it, at each depth.
+std::vector<Sample> AntipodalSamples(const std::vector<std::array<AntipodalPair, 2>>& pairs,
+                                     const GraspPlanOptions& opts) {
+  std::vector<Sample> samples;
+  for (const auto& both : pairs) {
+    for (const AntipodalPair& pr : both) {
+      if (!pr.ok) continue;
+      const Eigen::Vector3d y = (pr.q - pr.p).normalized();
+      const Eigen::Vector3d c = 0.5 * (pr.p + pr.q);
+      const Eigen::Vector3d u = Perpendicular(y), v = y.cross(u);
+      for (int r = 0; r < opts.rotations; ++r) {
+        const double phi = pr.phase + 2 * M_PI * r / opts.rotations;
+        const Eigen::Vector3d z = std::cos(phi) * u + std::sin(phi) * v;
+        for (double d : opts.depths_m) samples.push_back({ToolFrame(c + d * z, z, y), "antipodal"});
+      }
+    }
+  }
+  return samples;
+}
+
+/// Approach directions aimed at the centre: the object's six axes first (exact, so that box-like
+/// objects get their axis-aligned grasps, "axis"), then uniform directions ("approach"); the tool
+/// origin at each depth below the first surface hit, closing directions over half a turn.
+void AddApproachSamples(const GraspEvaluator& eval, const GraspPlanOptions& opts, uint64_t seed,
+                        std::vector<Sample>* samples) {
+  std::vector<Eigen::Vector3d> dirs = {-Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(),
+                                       Eigen::Vector3d::UnitY(),  -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
+  std::vector<double> phases(dirs.size(), 0.0);
+  for (int i = 0; i < opts.approach_samples; ++i) {
+    Rng rng(seed, {2, uint64_t(i)});
+    dirs.push_back(rng.UnitVector());
+    phases.push_back(rng.Uniform(0, M_PI));
+  }
+  const Eigen::AlignedBox3d& bounds = eval.object().bounds;
+  const Eigen::Vector3d centre = bounds.center();
+  const double far = bounds.diagonal().norm() + 0.1;
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    const Eigen::Vector3d z = dirs[i];
+    const Eigen::Vector3d start = centre - far * z;
+    const double t = eval.RayCast(start, z, 0, 2 * far);
+    if (t < 0) continue;
+    const Eigen::Vector3d s = start + t * z;
+    const Eigen::Vector3d u = Perpendicular(z), v = z.cross(u);
+    // Closing directions over half a turn: the other half gives the same grasps.
+    for (int r = 0; r < opts.rotations; ++r) {
+      const double phi = phases[i] + M_PI * r / opts.rotations;
+      const Eigen::Vector3d y = std::cos(phi) * u + std::sin(phi) * v;
+      for (double d : opts.approach_depths_m)
+        samples->push_back({ToolFrame(s + d * z, z, y), i < 6 ? "axis" : "approach"});
+    }
+  }
+}
+
+/// Evaluates every sample; returns the grasps among them, best first, and counts the samples and
+/// their failures in *result.
+std::vector<GraspCandidate> EvaluateSamples(const GraspEvaluator& eval, const std::vector<Sample>& samples,
+                                            int threads, const ProgressFn& progress, GraspPlanResult* result) {
+  std::vector<GraspCandidate> evaluated(samples.size());
+  std::atomic<size_t> done{0};
+  const size_t total_work = samples.size();
+  ParallelFor(samples.size(), threads, [&](size_t i) {
+    evaluated[i] = eval.Evaluate(samples[i].T_obj_grasp);
+    evaluated[i].found_by = samples[i].by;
+    const size_t d = ++done;
+    if (d % 256 == 0 || d == total_work) Report(progress, d, total_work, "grasp samples");
+  });
+  result->sampled = samples.size();
+  result->candidates = samples.size();
+  std::vector<GraspCandidate> pool;
+  for (auto& c : evaluated) {
+    if (!c.ok()) {
+      ++result->failures[c.failure];
+      continue;
+    }
+    ++result->valid_samples;
+    if (c.quality.force_closure) ++result->force_closure_samples;
+    pool.push_back(std::move(c));
+  }
+  std::stable_sort(pool.begin(), pool.end(), Better);
+  return pool;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Suppression
+
+/// Non-maximum suppression of `sorted` (best first) in SE(3): at most `limit` grasps no two of which
+/// are within both nms thresholds (force-closure ones only when required). With axis_first, grasps
+/// along the object's axes toward its centre come first, so that a nearby grasp with a marginally
+/// higher epsilon does not replace them: they are the ones category rules look for (a box's top-down
+/// grasp on its central axis).
+std::vector<GraspCandidate> Suppress(const std::vector<GraspCandidate>& sorted, size_t limit, bool axis_first,
+                                     const GraspPlanOptions& opts) {
+  const double nms_t = opts.nms_translation_m, nms_r = opts.nms_rotation_deg * kDeg;
+  std::vector<const GraspCandidate*> order;
+  for (const auto& c : sorted)
+    if (axis_first && c.found_by == "axis") order.push_back(&c);
+  for (const auto& c : sorted)
+    if (!axis_first || c.found_by != "axis") order.push_back(&c);
+  std::vector<GraspCandidate> kept;
+  for (const GraspCandidate* cp : order) {
+    const GraspCandidate& c = *cp;
+    if (opts.require_force_closure && !c.quality.force_closure) continue;
+    bool dup = false;
+    for (const auto& k : kept)
+      if (GraspTranslationDistance(c.T_obj_grasp, k.T_obj_grasp) < nms_t &&
+          GraspRotationDistance(c.T_obj_grasp, k.T_obj_grasp) < nms_r) {
+        dup = true;
+        break;
+      }
+    if (!dup) kept.push_back(c);
+    if (kept.size() >= limit) break;
+  }
+  return kept;
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Annealing and polish
+
+/// One simulated-annealing run (AnnealOptions) over pose offsets from `start`; returns the best grasp
+/// seen (`start` itself when none is better), counting evaluations in *evals.
+GraspCandidate Anneal(const GraspEvaluator& eval, const GraspCandidate& start, const AnnealOptions& an, Rng* rng,
+                      size_t* evals) {
+  const Eigen::Isometry3d T_obj_start = start.T_obj_grasp;
+  double x[6] = {0, 0, 0, 0, 0, 0};
+  GraspCandidate cur = start;
+  GraspCandidate best = cur;
+  const double scale[6] = {an.step_m, an.step_m, an.step_m, an.step_deg * kDeg, an.step_deg * kDeg,
+                           an.step_deg * kDeg};
+  for (int k = 1; k <= an.steps; ++k) {
+    const double T = an.t0 * std::exp(-an.cooling * std::pow(double(k), 1.0 / 6.0));  // temperature
+    double xn[6];
+    for (int d = 0; d < 6; ++d) {
+      const double u = rng->Uniform();
+      const double y = (u < 0.5 ? -1.0 : 1.0) * T * (std::pow(1.0 + 1.0 / T, std::abs(2 * u - 1)) - 1.0);
+      xn[d] = x[d] + scale[d] * y;
+    }
+    GraspCandidate c = eval.Evaluate(Perturb(T_obj_start, xn));
+    ++*evals;
+    const double de = cur.score() - c.score();  // energy = -score
+    if (de <= 0 || rng->Uniform() < std::exp(-de / (T * an.accept_scale))) {
+      std::copy(xn, xn + 6, x);
+      cur = c;
+    }
+    if (c.ok() && c.score() > best.score()) {
+      best = c;
+      best.found_by = "anneal";
+    }
+  }
+  return best;
+}
+
+/// NLopt's objective: the score of the pose offset by x from T_obj_grasp, keeping the best grasp.
+struct PolishObjective {
+  const GraspEvaluator* eval;
+  Eigen::Isometry3d T_obj_grasp;
+  GraspCandidate* best;
+  size_t* evals;
+
+  static double Score(unsigned, const double* x, double*, void* data) {
+    auto* o = static_cast<PolishObjective*>(data);
+    GraspCandidate g = o->eval->Evaluate(Perturb(o->T_obj_grasp, x));
+    ++*o->evals;
+    if (g.ok() && g.score() > o->best->score()) {
+      *o->best = g;
+      o->best->found_by = "polish";
+    }
+    return g.score();
+  }
+};
+
+/// BOBYQA within +- polish_m / polish_deg of `start`; returns the best grasp seen (`start` when none
+/// is better), counting evaluations in *evals.
+GraspCandidate Polish(const GraspEvaluator& eval, const GraspCandidate& start, const AnnealOptions& an, size_t* evals) {
+  nlopt::opt local(nlopt::LN_BOBYQA, 6);
+  const double bt = an.polish_m, br = an.polish_deg * kDeg;
+  local.set_lower_bounds({-bt, -bt, -bt, -br, -br, -br});
+  local.set_upper_bounds({bt, bt, bt, br, br, br});
+  local.set_initial_step({0.3 * bt, 0.3 * bt, 0.3 * bt, 0.3 * br, 0.3 * br, 0.3 * br});
+  local.set_maxeval(an.polish_evaluations);
+  GraspCandidate polished = start;
+  PolishObjective objective{&eval, start.T_obj_grasp, &polished, evals};
+  local.set_max_objective(&PolishObjective::Score, &objective);
+  std::vector<double> xv(6, 0.0);
+  double fx = 0;
+  try {
+    local.optimize(xv, fx);
+  } catch (const std::exception&) {
+    // NLopt stops by exception on round-off; the best pose seen so far is kept either way.
+  }
+  return polished;
+}
+
+/// Anneals (and polishes) from each start, start j drawing from its own generator; adds the results
+/// to `pool` (re-sorted, best first) and their evaluations to result->candidates.
+void AddRefined(const GraspEvaluator& eval, const std::vector<GraspCandidate>& starts, const AnnealOptions& an,
+                uint64_t seed, int threads, std::vector<GraspCandidate>* pool, GraspPlanResult* result) {
+  std::vector<GraspCandidate> refined(starts.size());
+  std::vector<size_t> refine_evals(starts.size(), 0);
+  ParallelFor(starts.size(), threads, [&](size_t j) {
+    Rng rng(seed, {3, j});
+    GraspCandidate best = Anneal(eval, starts[j], an, &rng, &refine_evals[j]);
+    if (an.polish) best = Polish(eval, best, an, &refine_evals[j]);
+    refined[j] = best;
+  });
+  for (size_t j = 0; j < refined.size(); ++j) {
+    result->candidates += refine_evals[j];
+    pool->push_back(refined[j]);
+  }
+  std::stable_sort(pool->begin(), pool->end(), Better);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. Robust epsilon
+
+/// Each grasp's robust epsilon: its mean epsilon over robust_samples pose perturbations (colliding
+/// ones count 0), or its epsilon when there are none; then sorts by it (epsilon on ties).
+void RankByRobustEpsilon(const GraspEvaluator& eval, const GraspPlanOptions& opts, uint64_t seed, int threads,
+                         std::vector<GraspCandidate>* kept) {
+  ParallelFor(kept->size(), threads, [&](size_t i) {
+    GraspCandidate& g = (*kept)[i];
+    if (opts.robust_samples == 0) {
+      g.quality.robust_epsilon = g.quality.epsilon;
+      return;
+    }
+    // The perturbations are keyed by the grasp's position in the sorted list, which does not depend
+    // on the thread count.
+    Rng rng(seed, {4, i});
+    double sum = 0;
+    for (int k = 0; k < opts.robust_samples; ++k) {
+      double x[6];
+      for (int d = 0; d < 3; ++d) x[d] = rng.Normal(0, opts.robust_sigma_m);
+      for (int d = 3; d < 6; ++d) x[d] = rng.Normal(0, opts.robust_sigma_deg * kDeg);
+      const GraspCandidate c = eval.Evaluate(Perturb(g.T_obj_grasp, x));
+      sum += c.ok() ? c.quality.epsilon : 0.0;
+    }
+    g.quality.robust_epsilon = sum / opts.robust_samples;
+  });
+  std::stable_sort(kept->begin(), kept->end(), [](const GraspCandidate& a, const GraspCandidate& b) {
+    if (a.quality.robust_epsilon != b.quality.robust_epsilon)
+      return a.quality.robust_epsilon > b.quality.robust_epsilon;
+    return a.quality.epsilon > b.quality.epsilon;
+  });
+}
+
+/// Why a plan found no grasp: the object's size against the stroke and the pads, else the failures.
+std::string WhyNoGrasp(const GraspPlanResult& result, const GripperModel& gripper, const GraspPlanOptions& opts,
+                       double narrowest_m) {
+  const double W = gripper.stroke_max_m;
+  std::ostringstream why;
+  const Eigen::Vector3d ext = result.object.bounds.sizes();
+  why << "no grasp found among " << result.candidates << " candidates: ";
+  if (!std::isfinite(narrowest_m) && ext.minCoeff() > W) {
+    why << "the object is wider than the gripper's " << W * 1000 << " mm stroke everywhere (smallest extent "
+        << ext.minCoeff() * 1000 << " mm)";
+  } else if (ext.maxCoeff() < 2 * opts.min_width_m || narrowest_m < opts.min_width_m) {
+    why << "the object is too small or too thin for the pads (narrowest opposite surfaces "
+        << narrowest_m * 1000 << " mm, minimum width " << opts.min_width_m * 1000 << " mm)";
+  } else if (!std::isfinite(narrowest_m)) {
+    why << "no two opposite surfaces lie within the " << W * 1000 << " mm stroke";
+  } else {
+    why << "every candidate failed (";
+    bool first = true;
+    for (const auto& [k, n] : result.failures) {
+      why << (first ? "" : ", ") << k << " " << n;
+      first = false;
+    }
+    why << "; " << result.valid_samples << " touched with both pads, " << result.force_closure_samples
+        << " in force closure)";
+  }
+  return why.str();
+}
 
 }  // namespace
 
@@ -203,269 +522,22 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
   GraspEvaluator eval(mesh, gripper, opts);
   GraspPlanResult result;
   result.object = eval.object();
-  const GraspObjectInfo& info = result.object;
-  const double W = gripper.stroke_max_m;
-  const double cone_cos = std::cos(std::atan(gripper.friction));
-
-  // --- 1. samples -------------------------------------------------------------------------------
   const SurfaceSampler sampler(mesh);
   if (!(sampler.area() > 0)) throw InputError("mesh", "the mesh has no area");
 
-  // Antipodal pairs: each surface point draws from its own generator (thread-count independent).
-  struct Pair {
-    Eigen::Vector3d p, q;
-    double phase;
-    bool ok = false;
-  };
-  const int n_anti = opts.antipodal_samples;
-  std::vector<std::array<Pair, 2>> pairs(n_anti);
-  double narrowest_m = std::numeric_limits<double>::infinity();
-  std::vector<double> narrowest(n_anti, std::numeric_limits<double>::infinity());
-  ParallelFor(n_anti, threads, [&](size_t i) {
-    Rng rng(seed, {1, i});
-    const SurfacePoint sp = sampler.Draw(&rng, TrianglePoint::kFold);
-    const Eigen::Vector3d p = sp.p, n = sp.n;
-    const double phase = rng.Uniform(0, 2 * M_PI);
-    // Both directions along the normal: a soup's winding says nothing about inside and outside.
-    for (int s = 0; s < 2; ++s) {
-      const Eigen::Vector3d dir = s == 0 ? Eigen::Vector3d(-n) : n;
-      Eigen::Vector3d nq;
-      const double t = eval.RayCast(p, dir, 1e-5, W, &nq);
-      if (t < 0) continue;
-      narrowest[i] = std::min(narrowest[i], t);
-      if (t < opts.min_width_m) continue;
-      // The closing axis must lie in the friction cone at the far contact (at p it is the normal).
-      if (std::abs(nq.dot(dir)) < cone_cos) continue;
-      pairs[i][s] = Pair{p, p + t * dir, phase, true};
-    }
-  });
-  for (double x : narrowest) narrowest_m = std::min(narrowest_m, x);
-
-  std::vector<Sample> samples;
-  for (int i = 0; i < n_anti; ++i) {
-    for (const Pair& pr : pairs[i]) {
-      if (!pr.ok) continue;
-      const Eigen::Vector3d y = (pr.q - pr.p).normalized();
-      const Eigen::Vector3d c = 0.5 * (pr.p + pr.q);
-      const Eigen::Vector3d u = Perpendicular(y), v = y.cross(u);
-      for (int r = 0; r < opts.rotations; ++r) {
-        const double phi = pr.phase + 2 * M_PI * r / opts.rotations;
-        const Eigen::Vector3d z = std::cos(phi) * u + std::sin(phi) * v;
-        for (double d : opts.depths_m) samples.push_back({Frame(c + d * z, z, y), "antipodal"});
-      }
-    }
-  }
-  // Approach directions aimed at the centre: the object's six axes first (exact, so that box-like
-  // objects get their axis-aligned grasps), then uniform directions.
-  {
-    std::vector<Eigen::Vector3d> dirs = {-Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(),
-                                         Eigen::Vector3d::UnitY(),  -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
-    std::vector<double> phases(dirs.size(), 0.0);
-    for (int i = 0; i < opts.approach_samples; ++i) {
-      Rng rng(seed, {2, uint64_t(i)});
-      dirs.push_back(rng.UnitVector());
-      phases.push_back(rng.Uniform(0, M_PI));
-    }
-    const Eigen::Vector3d centre = info.bounds.center();
-    const double far = info.bounds.diagonal().norm() + 0.1;
-    for (size_t i = 0; i < dirs.size(); ++i) {
-      const Eigen::Vector3d z = dirs[i];
-      const Eigen::Vector3d start = centre - far * z;
-      const double t = eval.RayCast(start, z, 0, 2 * far);
-      if (t < 0) continue;
-      const Eigen::Vector3d s = start + t * z;
-      const Eigen::Vector3d u = Perpendicular(z), v = z.cross(u);
-      // Closing directions over half a turn: the other half gives the same grasps.
-      for (int r = 0; r < opts.rotations; ++r) {
-        const double phi = phases[i] + M_PI * r / opts.rotations;
-        const Eigen::Vector3d y = std::cos(phi) * u + std::sin(phi) * v;
-        for (double d : opts.approach_depths_m)
-          samples.push_back({Frame(s + d * z, z, y), i < 6 ? "axis" : "approach"});
-      }
-    }
-  }
-
-  std::vector<GraspCandidate> evaluated(samples.size());
-  std::atomic<size_t> done{0};
-  const size_t total_work = samples.size();
-  ParallelFor(samples.size(), threads, [&](size_t i) {
-    evaluated[i] = eval.Evaluate(samples[i].T);
-    evaluated[i].found_by = samples[i].by;
-    const size_t d = ++done;
-    if (d % 256 == 0 || d == total_work) Report(progress, d, total_work, "grasp samples");
-  });
-  result.sampled = samples.size();
-  result.candidates = samples.size();
-  std::vector<GraspCandidate> pool;
-  for (auto& c : evaluated) {
-    if (!c.ok()) {
-      ++result.failures[c.failure];
-      continue;
-    }
-    ++result.valid_samples;
-    if (c.quality.force_closure) ++result.force_closure_samples;
-    pool.push_back(std::move(c));
-  }
-  evaluated.clear();
-  std::stable_sort(pool.begin(), pool.end(), Better);
-
-  const double nms_t = opts.nms_translation_m, nms_r = opts.nms_rotation_deg * kDeg;
-  // Grasps along the object's axes toward its centre come first in the suppression, so that a nearby
-  // grasp with a marginally higher epsilon does not replace them: they are the ones category rules
-  // look for (a box's top-down grasp on its central axis).
-  auto suppress = [&](const std::vector<GraspCandidate>& sorted, size_t limit, bool axis_first) {
-    std::vector<const GraspCandidate*> order;
-    for (const auto& c : sorted)
-      if (axis_first && c.found_by == "axis") order.push_back(&c);
-    for (const auto& c : sorted)
-      if (!axis_first || c.found_by != "axis") order.push_back(&c);
-    std::vector<GraspCandidate> kept;
-    for (const GraspCandidate* cp : order) {
-      const GraspCandidate& c = *cp;
-      if (opts.require_force_closure && !c.quality.force_closure) continue;
-      bool dup = false;
-      for (const auto& k : kept)
-        if (GraspTranslationDistance(c.T_obj_grasp, k.T_obj_grasp) < nms_t &&
-            GraspRotationDistance(c.T_obj_grasp, k.T_obj_grasp) < nms_r) {
-          dup = true;
-          break;
-        }
-      if (!dup) kept.push_back(c);
-      if (kept.size() >= limit) break;
-    }
-    return kept;
-  };
-
-  // --- 2. annealing and polish from the best distinct samples -------------------------------------
-  const auto starts = suppress(pool, size_t(opts.anneal.starts), false);
-  std::vector<GraspCandidate> refined(starts.size());
-  std::vector<size_t> refine_evals(starts.size(), 0);
-  const AnnealOptions& an = opts.anneal;
-  ParallelFor(starts.size(), threads, [&](size_t j) {
-    Rng rng(seed, {3, j});
-    const Eigen::Isometry3d T0 = starts[j].T_obj_grasp;
-    double x[6] = {0, 0, 0, 0, 0, 0};
-    GraspCandidate cur = starts[j];
-    GraspCandidate best = cur;
-    const double scale[6] = {an.step_m, an.step_m, an.step_m, an.step_deg * kDeg, an.step_deg * kDeg,
-                             an.step_deg * kDeg};
-    for (int k = 1; k <= an.steps; ++k) {
-      const double T = an.t0 * std::exp(-an.cooling * std::pow(double(k), 1.0 / 6.0));
-      double xn[6];
-      for (int d = 0; d < 6; ++d) {
-        const double u = rng.Uniform();
-        const double y = (u < 0.5 ? -1.0 : 1.0) * T * (std::pow(1.0 + 1.0 / T, std::abs(2 * u - 1)) - 1.0);
-        xn[d] = x[d] + scale[d] * y;
-      }
-      GraspCandidate c = eval.Evaluate(Perturb(T0, xn));
-      ++refine_evals[j];
-      const double de = cur.score() - c.score();  // energy = -score
-      if (de <= 0 || rng.Uniform() < std::exp(-de / (T * an.accept_scale))) {
-        std::copy(xn, xn + 6, x);
-        cur = c;
-      }
-      if (c.ok() && c.score() > best.score()) {
-        best = c;
-        best.found_by = "anneal";
-      }
-    }
-    if (an.polish) {
-      const Eigen::Isometry3d Tb = best.T_obj_grasp;
-      nlopt::opt local(nlopt::LN_BOBYQA, 6);
-      const double bt = an.polish_m, br = an.polish_deg * kDeg;
-      local.set_lower_bounds({-bt, -bt, -bt, -br, -br, -br});
-      local.set_upper_bounds({bt, bt, bt, br, br, br});
-      local.set_initial_step({0.3 * bt, 0.3 * bt, 0.3 * bt, 0.3 * br, 0.3 * br, 0.3 * br});
-      local.set_maxeval(an.polish_evaluations);
-      GraspCandidate polished = best;
-      struct Ctx {
-        const GraspEvaluator* eval;
-        Eigen::Isometry3d T;
-        GraspCandidate* best;
-        size_t* evals;
-      } ctx{&eval, Tb, &polished, &refine_evals[j]};
-      local.set_max_objective(
-          [](unsigned, const double* xx, double*, void* data) -> double {
-            auto* c = static_cast<Ctx*>(data);
-            GraspCandidate g = c->eval->Evaluate(Perturb(c->T, xx));
-            ++*c->evals;
-            if (g.ok() && g.score() > c->best->score()) {
-              *c->best = g;
-              c->best->found_by = "polish";
-            }
-            return g.score();
-          },
-          &ctx);
-      std::vector<double> xv(6, 0.0);
-      double fx = 0;
-      try {
-        local.optimize(xv, fx);
-      } catch (const std::exception&) {
-        // NLopt stops by exception on round-off; the best pose seen so far is kept either way.
-      }
-      best = polished;
-    }
-    refined[j] = best;
-  });
-  for (size_t j = 0; j < refined.size(); ++j) {
-    result.candidates += refine_evals[j];
-    pool.push_back(refined[j]);
-  }
-  std::stable_sort(pool.begin(), pool.end(), Better);
-
-  // --- 3. distinct grasps, robust epsilon ----------------------------------------------------------
-  std::vector<GraspCandidate> kept = suppress(pool, size_t(opts.count), true);
-  ParallelFor(kept.size(), threads, [&](size_t i) {
-    if (opts.robust_samples == 0) {
-      kept[i].quality.robust_epsilon = kept[i].quality.epsilon;
-      return;
-    }
-    // The perturbations are keyed by the grasp's pose hash-free position in the sorted list, which
-    // does not depend on the thread count.
-    Rng rng(seed, {4, i});
-    double sum = 0;
-    for (int k = 0; k < opts.robust_samples; ++k) {
-      double x[6];
-      for (int d = 0; d < 3; ++d) x[d] = rng.Normal(0, opts.robust_sigma_m);
-      for (int d = 3; d < 6; ++d) x[d] = rng.Normal(0, opts.robust_sigma_deg * kDeg);
-      const GraspCandidate c = eval.Evaluate(Perturb(kept[i].T_obj_grasp, x));
-      sum += c.ok() ? c.quality.epsilon : 0.0;
-    }
-    kept[i].quality.robust_epsilon = sum / opts.robust_samples;
-  });
+  double narrowest_m = 0;
+  std::vector<Sample> samples =
+      AntipodalSamples(FindAntipodalPairs(eval, sampler, gripper, opts, seed, threads, &narrowest_m), opts);
+  AddApproachSamples(eval, opts, seed, &samples);
+  std::vector<GraspCandidate> pool = EvaluateSamples(eval, samples, threads, progress, &result);
+  AddRefined(eval, Suppress(pool, size_t(opts.anneal.starts), false, opts), opts.anneal, seed, threads, &pool,
+             &result);
+  std::vector<GraspCandidate> kept = Suppress(pool, size_t(opts.count), true, opts);
+  RankByRobustEpsilon(eval, opts, seed, threads, &kept);
   result.candidates += kept.size() * size_t(opts.robust_samples);
-  std::stable_sort(kept.begin(), kept.end(), [](const GraspCandidate& a, const GraspCandidate& b) {
-    if (a.quality.robust_epsilon != b.quality.robust_epsilon)
-      return a.quality.robust_epsilon > b.quality.robust_epsilon;
-    return a.quality.epsilon > b.quality.epsilon;
-  });
   result.grasps = std::move(kept);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-
-  if (result.grasps.empty()) {
-    std::ostringstream why;
-    const Eigen::Vector3d ext = info.bounds.sizes();
-    why << "no grasp found among " << result.candidates << " candidates: ";
-    if (!std::isfinite(narrowest_m) && ext.minCoeff() > W) {
-      why << "the object is wider than the gripper's " << W * 1000 << " mm stroke everywhere (smallest extent "
-          << ext.minCoeff() * 1000 << " mm)";
-    } else if (ext.maxCoeff() < 2 * opts.min_width_m || narrowest_m < opts.min_width_m) {
-      why << "the object is too small or too thin for the pads (narrowest opposite surfaces "
-          << narrowest_m * 1000 << " mm, minimum width " << opts.min_width_m * 1000 << " mm)";
-    } else if (!std::isfinite(narrowest_m)) {
-      why << "no two opposite surfaces lie within the " << W * 1000 << " mm stroke";
-    } else {
-      why << "every candidate failed (";
-      bool first = true;
-      for (const auto& [k, n] : result.failures) {
-        why << (first ? "" : ", ") << k << " " << n;
-        first = false;
-      }
-      why << "; " << result.valid_samples << " touched with both pads, " << result.force_closure_samples
-          << " in force closure)";
-    }
-    throw WorkError(why.str());
-  }
+  if (result.grasps.empty()) throw WorkError(WhyNoGrasp(result, gripper, opts, narrowest_m));
   return result;
 }
 

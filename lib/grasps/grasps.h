@@ -142,8 +142,9 @@ class GraspEvaluator {
   GraspEvaluator(const GraspEvaluator&) = delete;
   GraspEvaluator& operator=(const GraspEvaluator&) = delete;
 
-  /// Open-gripper test, closing, re-centring and quality of the pose (tool origin and axes).
-  GraspCandidate Evaluate(const Eigen::Isometry3d& T_obj_grasp) const;
+  /// Open-gripper test, closing, re-centring and quality of the tool pose T_obj_tool; the candidate's
+  /// T_obj_grasp is that pose re-centred between the contacts.
+  GraspCandidate Evaluate(const Eigen::Isometry3d& T_obj_tool) const;
   /// Whether the gripper with pads `opening_m` apart at this pose collides with object or table.
   bool Collides(const Eigen::Isometry3d& T_obj_grasp, double opening_m) const;
   /// First hit of the ray (origin, unit dir) within (t_min, t_max); returns t or -1, normal of the face.
