@@ -147,6 +147,9 @@ struct GraspEvaluator::Impl {
   std::mutex pool_mutex;
   std::vector<std::unique_ptr<Workspace>> pool;
 
+  void BuildBulletShapes(const TriMesh& mesh);
+  void BuildRayScene(const TriMesh& mesh);
+
   std::unique_ptr<Workspace> Acquire() {
     {
       std::lock_guard<std::mutex> lock(pool_mutex);
@@ -382,33 +385,35 @@ struct GraspEvaluator::Impl {
   }
 };
 
-GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options)
-    : impl_(std::make_unique<Impl>()) {
-  Impl& m = *impl_;
-  m.gripper = gripper;
-  m.options = options;
-  if (mesh.num_faces() == 0) throw std::invalid_argument("the mesh has no faces");
-  m.V = mesh.V;
-  m.F = mesh.F;
-  m.face_normals.resize(mesh.num_faces(), 3);
-  m.tri_spheres.resize(mesh.num_faces(), 4);
-  std::vector<double> areas(mesh.num_faces());
+namespace {
+
+// Each face's unit normal and bounding sphere; the area-weighted surface centroid (the bounds'
+// centre for a mesh without area).
+Eigen::Vector3d FaceData(const TriMesh& mesh, Eigen::MatrixX3d* face_normals, Eigen::MatrixX4d* tri_spheres) {
+  face_normals->resize(mesh.num_faces(), 3);
+  tri_spheres->resize(mesh.num_faces(), 4);
   Eigen::Vector3d area_centroid = Eigen::Vector3d::Zero();
   double area = 0;
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
     const Eigen::Vector3d n = (b - a).cross(c - a);
     const double len = n.norm();
-    m.face_normals.row(f) = len > 0 ? (n / len).transpose() : Eigen::RowVector3d(0, 0, 1);
+    face_normals->row(f) = len > 0 ? (n / len).transpose() : Eigen::RowVector3d(0, 0, 1);
     const Eigen::Vector3d cen = (a + b + c) / 3.0;
-    m.tri_spheres.row(f) << cen.transpose(), std::max({(a - cen).norm(), (b - cen).norm(), (c - cen).norm()}) * (1 + 1e-9);
+    tri_spheres->row(f) << cen.transpose(), std::max({(a - cen).norm(), (b - cen).norm(), (c - cen).norm()}) * (1 + 1e-9);
     area += 0.5 * len;
     area_centroid += 0.5 * len * (a + b + c) / 3.0;
   }
-  GraspObjectInfo& info = m.info;
+  return area > 0 ? Eigen::Vector3d(area_centroid / area) : mesh.Bounds().center();
+}
+
+// Bounds, table, centre (of mass when the mesh encloses it, else the surface centroid) and radius.
+GraspObjectInfo ObjectInfo(const TriMesh& mesh, const Eigen::Vector3d& surface_centroid,
+                           const GraspPlanOptions& options) {
+  GraspObjectInfo info;
   info.bounds = mesh.Bounds();
   info.table_z = info.bounds.min().z() - options.table_clearance_m;
-  info.center = area > 0 ? Eigen::Vector3d(area_centroid / area) : info.bounds.center();
+  info.center = surface_centroid;
   try {
     const MassProperties mp = ComputeMassProperties(mesh, 1000.0);
     if (info.bounds.exteriorDistance(mp.center_of_mass) == 0) {
@@ -421,47 +426,68 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
   for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
     info.radius_m = std::max(info.radius_m, (mesh.vertex(i) - info.center).norm());
   info.radius_m = std::max(info.radius_m, 1e-4);
+  return info;
+}
 
-  m.bt_vertices.resize(3 * mesh.num_vertices());
+}  // namespace
+
+// The mesh as a BVH triangle shape, the table plane and the gripper's boxes at full opening.
+void GraspEvaluator::Impl::BuildBulletShapes(const TriMesh& mesh) {
+  bt_vertices.resize(3 * mesh.num_vertices());
   for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
-    for (int k = 0; k < 3; ++k) m.bt_vertices[3 * i + k] = float(mesh.V(i, k));
-  m.bt_indices.resize(3 * mesh.num_faces());
+    for (int k = 0; k < 3; ++k) bt_vertices[3 * i + k] = float(mesh.V(i, k));
+  bt_indices.resize(3 * mesh.num_faces());
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) m.bt_indices[3 * f + k] = mesh.F(f, k);
-  m.mesh_array = std::make_unique<btTriangleIndexVertexArray>(
-      int(mesh.num_faces()), m.bt_indices.data(), int(3 * sizeof(int)), int(mesh.num_vertices()),
-      m.bt_vertices.data(), int(3 * sizeof(float)));
-  m.mesh_shape = std::make_unique<btBvhTriangleMeshShape>(m.mesh_array.get(), true, true);
-  m.mesh_shape->setMargin(0);
-  m.table_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(info.table_z));
-  m.table_shape->setMargin(0);
-  m.box_layout = GripperBoxes(gripper, gripper.stroke_max_m);
-  for (const auto& b : m.box_layout) {
+    for (int k = 0; k < 3; ++k) bt_indices[3 * f + k] = mesh.F(f, k);
+  mesh_array = std::make_unique<btTriangleIndexVertexArray>(int(mesh.num_faces()), bt_indices.data(),
+                                                            int(3 * sizeof(int)), int(mesh.num_vertices()),
+                                                            bt_vertices.data(), int(3 * sizeof(float)));
+  mesh_shape = std::make_unique<btBvhTriangleMeshShape>(mesh_array.get(), true, true);
+  mesh_shape->setMargin(0);
+  table_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(info.table_z));
+  table_shape->setMargin(0);
+  box_layout = GripperBoxes(gripper, gripper.stroke_max_m);
+  for (const auto& b : box_layout) {
     // btBoxShape keeps its outer extents with the margin inside them (rounded edges of that radius).
     auto s = std::make_unique<btBoxShape>(Bt(b.half_extents_m));
     s->setMargin(btScalar(std::min(gripper.collision_margin_m, 0.5 * b.half_extents_m.minCoeff())));
-    m.box_shapes.push_back(std::move(s));
+    box_shapes.push_back(std::move(s));
   }
+}
 
-  m.have_hull = ConvexHull3(mesh.V, &m.hull_planes, &m.hull_vertices);
-
+// The Embree scene of the ray casts, from the same float vertices as the BVH.
+void GraspEvaluator::Impl::BuildRayScene(const TriMesh& mesh) {
   // No "threads=N": with Embree's TBB tasking it caps TBB for the whole process (see render.cc).
-  m.device = rtcNewDevice(nullptr);
-  if (!m.device) throw std::runtime_error("Embree device creation failed");
-  m.scene = rtcNewScene(m.device);
-  rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
-  RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  device = rtcNewDevice(nullptr);
+  if (!device) throw std::runtime_error("Embree device creation failed");
+  scene = rtcNewScene(device);
+  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
+  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                          3 * sizeof(float), mesh.num_vertices()));
-  std::copy(m.bt_vertices.begin(), m.bt_vertices.end(), vb);
+  std::copy(bt_vertices.begin(), bt_vertices.end(), vb);
   auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                             3 * sizeof(unsigned), mesh.num_faces()));
-  for (size_t i = 0; i < m.bt_indices.size(); ++i) ib[i] = unsigned(m.bt_indices[i]);
+  for (size_t i = 0; i < bt_indices.size(); ++i) ib[i] = unsigned(bt_indices[i]);
   rtcCommitGeometry(geom);
-  rtcAttachGeometry(m.scene, geom);
+  rtcAttachGeometry(scene, geom);
   rtcReleaseGeometry(geom);
   tbb::task_arena single(1);  // a deterministic single-threaded BVH build, without a global cap
-  single.execute([&] { rtcCommitScene(m.scene); });
+  single.execute([&] { rtcCommitScene(scene); });
+}
+
+GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.gripper = gripper;
+  m.options = options;
+  if (mesh.num_faces() == 0) throw std::invalid_argument("the mesh has no faces");
+  m.V = mesh.V;
+  m.F = mesh.F;
+  m.info = ObjectInfo(mesh, FaceData(mesh, &m.face_normals, &m.tri_spheres), options);
+  m.BuildBulletShapes(mesh);
+  m.have_hull = ConvexHull3(mesh.V, &m.hull_planes, &m.hull_vertices);
+  m.BuildRayScene(mesh);
 }
 
 GraspEvaluator::~GraspEvaluator() {
