@@ -22,6 +22,66 @@ struct SimFlags {
   bool shake = false;
 };
 
+/// A grasps.json, or an exemplar.json (one grasp).
+GraspFile ReadGraspsOrExemplar(const std::string& path) {
+  GraspFile grasps;
+  const nlohmann::json head = ReadJsonFile(path);
+  if (head.is_object() && head.contains("grasp") && !head.contains("grasps")) {
+    const ExemplarFile ex = ReadExemplarFile(path);
+    grasps.gripper = ex.gripper;
+    grasps.object = ex.object;
+    grasps.grasps.push_back(ex.grasp);
+  } else {
+    grasps = ReadGraspFile(path);
+  }
+  return grasps;
+}
+
+int Run(const SimFlags& f, const CommonFlags& common) {
+  SimOptions opts;
+  ResolveOptions(common, &opts);
+  if (f.shake) opts.shake = true;
+  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+  MeshLoadOptions load;
+  load.scale = f.scale;
+  load.up = f.up;
+  if (auto why = load.Check(); !why.empty()) throw UsageError(why);
+
+  const GraspFile grasps = ReadGraspsOrExemplar(f.grasps);
+  const std::string gripper_name = !f.gripper.empty() ? f.gripper
+                                   : !grasps.gripper.empty() ? grasps.gripper
+                                                             : std::string("robotiq_2f85");
+  const GripperModel gripper = LoadGripper(FindGripperFile(gripper_name));
+  const double force = opts.GripForce(gripper);
+  if (force < gripper.force_min_n || force > gripper.force_max_n)
+    throw UsageError("--force " + std::to_string(force) + " N is outside " + gripper.name + "'s range [" +
+                     std::to_string(gripper.force_min_n) + ", " + std::to_string(gripper.force_max_n) + "] N");
+
+  const TriMesh mesh = LoadMesh(f.mesh, load);
+  SimObject object;
+  try {
+    object = MakeSimObject(mesh, opts.object);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(f.mesh, e.what());
+  }
+  const auto results = SimulateGrasps(object, grasps.grasps, gripper, opts, common.seed, common.threads,
+                                      MakeProgressBar(common.quiet));
+  nlohmann::json j = SimResultsToJson(results, object, gripper, opts, common.seed);
+  j["settings"]["mesh"] = f.mesh;
+  j["settings"]["grasps"] = f.grasps;
+  j["object"] = grasps.object;
+  const fs::path out(f.out);
+  WriteJsonFile(out, j);
+  WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "sim", OptionsToYaml(opts),
+                       common);
+  size_t ok = 0;
+  for (const auto& r : results) ok += r.success;
+  std::printf("sim: %zu/%zu grasps lift %s (%s, %zu parts, %.3f kg) -> %s\n", ok, results.size(),
+              grasps.object.empty() ? "the object" : grasps.object.c_str(), object.collision.c_str(),
+              object.convex_parts.size(), object.mass.mass_kg, f.out.c_str());
+  return 0;
+}
+
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<SimFlags>();
   app->add_option("--mesh", f->mesh, "object mesh (any format assimp reads; object frame, gravity along -z)")
@@ -41,60 +101,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   AddOptionFlag(app, common, "--force", "force_n", infos);
   AddOptionFlag(app, common, "--collision", "object.collision", infos);
   DescribeOptionsInHelp(app, infos);
-  return [=]() -> int {
-    SimOptions opts;
-    ResolveOptions(*common, &opts);
-    if (f->shake) opts.shake = true;
-    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-    MeshLoadOptions load;
-    load.scale = f->scale;
-    load.up = f->up;
-    if (auto why = load.Check(); !why.empty()) throw UsageError(why);
-
-    // A grasps.json, or an exemplar.json (one grasp).
-    GraspFile grasps;
-    const nlohmann::json head = ReadJsonFile(f->grasps);
-    if (head.is_object() && head.contains("grasp") && !head.contains("grasps")) {
-      const ExemplarFile ex = ReadExemplarFile(f->grasps);
-      grasps.gripper = ex.gripper;
-      grasps.object = ex.object;
-      grasps.grasps.push_back(ex.grasp);
-    } else {
-      grasps = ReadGraspFile(f->grasps);
-    }
-    const std::string gripper_name = !f->gripper.empty() ? f->gripper
-                                     : !grasps.gripper.empty() ? grasps.gripper
-                                                               : std::string("robotiq_2f85");
-    const GripperModel gripper = LoadGripper(FindGripperFile(gripper_name));
-    const double force = opts.GripForce(gripper);
-    if (force < gripper.force_min_n || force > gripper.force_max_n)
-      throw UsageError("--force " + std::to_string(force) + " N is outside " + gripper.name + "'s range [" +
-                       std::to_string(gripper.force_min_n) + ", " + std::to_string(gripper.force_max_n) + "] N");
-
-    const TriMesh mesh = LoadMesh(f->mesh, load);
-    SimObject object;
-    try {
-      object = MakeSimObject(mesh, opts.object);
-    } catch (const std::invalid_argument& e) {
-      throw InputError(f->mesh, e.what());
-    }
-    const auto results = SimulateGrasps(object, grasps.grasps, gripper, opts, common->seed, common->threads,
-                                        MakeProgressBar(common->quiet));
-    nlohmann::json j = SimResultsToJson(results, object, gripper, opts, common->seed);
-    j["settings"]["mesh"] = f->mesh;
-    j["settings"]["grasps"] = f->grasps;
-    j["object"] = grasps.object;
-    const fs::path out(f->out);
-    WriteJsonFile(out, j);
-    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "sim", OptionsToYaml(opts),
-                         *common);
-    size_t ok = 0;
-    for (const auto& r : results) ok += r.success;
-    std::printf("sim: %zu/%zu grasps lift %s (%s, %zu parts, %.3f kg) -> %s\n", ok, results.size(),
-                grasps.object.empty() ? "the object" : grasps.object.c_str(), object.collision.c_str(),
-                object.convex_parts.size(), object.mass.mass_kg, f->out.c_str());
-    return 0;
-  };
+  return [=]() -> int { return Run(*f, *common); };
 }
 
 }  // namespace

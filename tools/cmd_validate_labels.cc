@@ -31,6 +31,133 @@ fs::path FindMeshIn(const fs::path& dir, const std::string& object) {
   throw InputError(dir, "no mesh for object '" + object + "' (<object>.ply or <object>/mesh.ply)");
 }
 
+/// The manifest's samples, T_robot_cam from --robot-cam given to those that carry none.
+std::vector<LabelSample> ReadSamples(const Flags& f, const fs::path& manifest) {
+  std::vector<LabelSample> samples = ReadLabelManifest(manifest);
+  if (f.robot_cam.empty()) return samples;
+  const nlohmann::json j = ReadJsonFile(f.robot_cam);
+  Eigen::Isometry3d T_robot_cam;
+  try {
+    T_robot_cam = TransformFromJson(j.at("T_robot_cam"));
+  } catch (const std::exception& e) {
+    throw InputError(f.robot_cam, std::string("T_robot_cam: ") + e.what());
+  }
+  for (auto& s : samples)
+    if (!s.T_robot_cam) s.T_robot_cam = T_robot_cam;
+  return samples;
+}
+
+/// The object's mesh file and how to load it: --mesh, else --meshes, else the sample's own (metres,
+/// z up, as a labels folder writes it).
+fs::path MeshFileOf(const LabelSample& s, const Flags& f, const MeshLoadOptions& user_load, const fs::path& manifest,
+                    MeshLoadOptions* load) {
+  if (!f.mesh.empty()) {
+    *load = user_load;
+    return f.mesh;
+  }
+  if (!f.meshes.empty()) {
+    *load = user_load;
+    return FindMeshIn(f.meshes, s.object);
+  }
+  if (!s.mesh.empty()) return s.path_of(s.mesh);
+  throw InputError(manifest, "sample " + s.id + " names no mesh: give --mesh or --meshes");
+}
+
+/// One SimObject per object and one gripper per name (--gripper replacing the samples' own).
+void LoadObjectsAndGrippers(std::vector<LabelSample>* samples, const Flags& f, const ValidateLabelsOptions& opts,
+                            const MeshLoadOptions& user_load, const fs::path& manifest,
+                            std::map<std::string, SimObject>* objects, std::map<std::string, GripperModel>* grippers) {
+  for (auto& s : *samples) {
+    if (!f.gripper.empty()) s.gripper = f.gripper;
+    if (!grippers->count(s.gripper))
+      (*grippers)[s.gripper] = LoadGripper(FindGripperFile(s.gripper.empty() ? "robotiq_2f85" : s.gripper));
+    if (objects->count(s.object)) continue;
+    MeshLoadOptions load;
+    const fs::path mesh_file = MeshFileOf(s, f, user_load, manifest, &load);
+    SimObjectOptions oo = opts.sim.object;
+    // The mass evaluate simulates too: the mesh stage's mesh.json, unless --mass says otherwise.
+    if (!(oo.mass_kg > 0)) oo.mass_kg = PipelineMass(mesh_file);
+    try {
+      (*objects)[s.object] = MakeSimObject(LoadMesh(mesh_file, load), oo);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(mesh_file, e.what());
+    }
+  }
+}
+
+/// One line per object, then the first 20 samples that fail or are pose outliers.
+void PrintReport(const ValidateLabelsResult& r) {
+  for (const auto& o : r.objects)
+    std::printf("validate-labels: %-20s %zu/%zu lift (%.1f%%) from %zu distinct grasps%s\n", o.object.c_str(),
+                o.successes, o.samples, 100.0 * o.successes / std::max<size_t>(1, o.samples), o.trials,
+                o.consistent ? "" : "  <- LABEL BUG: its samples disagree");
+  size_t listed = 0;
+  for (const auto& c : r.samples) {
+    if (c.success && !c.pose_outlier) continue;
+    if (listed++ < 20)
+      std::printf("  %s %s: %s%s\n", c.object.c_str(), c.id.c_str(), c.success ? "lifts" : c.reason.c_str(),
+                  c.pose_outlier ? (" (grasp " + std::to_string(c.pose_error_m * 1000).substr(0, 6) + " mm / " +
+                                    std::to_string(c.pose_error_deg).substr(0, 5) + " deg off the exemplar)")
+                                       .c_str()
+                                 : "");
+  }
+  if (listed > 20) std::printf("  ... %zu more (see --out)\n", listed - 20);
+}
+
+/// validate_labels.json: every object's summary and every sample's check.
+nlohmann::json ReportJson(const ValidateLabelsResult& r, const fs::path& manifest, uint64_t seed) {
+  nlohmann::json j;
+  j["consistent"] = r.consistent;
+  j["objects"] = nlohmann::json::array();
+  for (const auto& o : r.objects)
+    j["objects"].push_back({{"object", o.object}, {"samples", o.samples}, {"successes", o.successes},
+                            {"success_rate", double(o.successes) / std::max<size_t>(1, o.samples)},
+                            {"distinct_grasps", o.trials}, {"pose_outliers", o.pose_outliers},
+                            {"consistent", o.consistent}});
+  j["samples"] = nlohmann::json::array();
+  for (const auto& c : r.samples)
+    j["samples"].push_back({{"id", c.id}, {"object", c.object}, {"success", c.success}, {"reason", c.reason},
+                            {"pose_error_m", c.pose_error_m}, {"pose_error_deg", c.pose_error_deg},
+                            {"pose_outlier", c.pose_outlier}});
+  j["manifest"] = manifest.string();
+  j["seed"] = seed;
+  return j;
+}
+
+int Run(const Flags& f, const CommonFlags& common) {
+  ValidateLabelsOptions opts;
+  ResolveOptions(common, &opts);
+  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+  MeshLoadOptions user_load;
+  user_load.scale = f.scale;
+  user_load.up = f.up;
+  if (auto why = user_load.Check(); !why.empty()) throw UsageError(why);
+  fs::path manifest(f.labels);
+  std::error_code ec;
+  if (fs::is_directory(manifest, ec)) manifest /= "manifest.jsonl";
+  std::vector<LabelSample> samples = ReadSamples(f, manifest);
+  std::map<std::string, SimObject> objects;
+  std::map<std::string, GripperModel> grippers;
+  LoadObjectsAndGrippers(&samples, f, opts, user_load, manifest, &objects, &grippers);
+  const ValidateLabelsResult r =
+      ValidateLabels(samples, objects, grippers, opts, common.seed, common.threads, MakeProgressBar(common.quiet));
+
+  PrintReport(r);
+  if (!f.out.empty()) {
+    const fs::path out(f.out);
+    WriteJsonFile(out, ReportJson(r, manifest, common.seed));
+    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "validate-labels",
+                         OptionsToYaml(opts), common);
+  }
+  size_t ok = 0;
+  for (const auto& c : r.samples) ok += c.success;
+  std::printf("validate-labels: %zu/%zu samples lift over %zu objects%s\n", ok, r.samples.size(), r.objects.size(),
+              r.consistent ? ", labels consistent" : "");
+  if (!r.consistent)
+    throw WorkError("label bug: samples of one object disagree (every label derives from one exemplar)");
+  return 0;
+}
+
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<Flags>();
   app->add_option("--labels", f->labels, "labels folder (or merged dataset) with manifest.jsonl, or the manifest")
@@ -49,106 +176,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   AddOptionFlag(app, common, "--mass", "sim.object.mass_kg", infos);
   AddOptionFlag(app, common, "--density", "sim.object.density_kg_m3", infos);
   DescribeOptionsInHelp(app, infos);
-  return [=]() -> int {
-    ValidateLabelsOptions opts;
-    ResolveOptions(*common, &opts);
-    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-    MeshLoadOptions user_load;
-    user_load.scale = f->scale;
-    user_load.up = f->up;
-    if (auto why = user_load.Check(); !why.empty()) throw UsageError(why);
-    fs::path manifest(f->labels);
-    std::error_code ec;
-    if (fs::is_directory(manifest, ec)) manifest /= "manifest.jsonl";
-    std::vector<LabelSample> samples = ReadLabelManifest(manifest);
-    if (!f->robot_cam.empty()) {
-      const nlohmann::json j = ReadJsonFile(f->robot_cam);
-      Eigen::Isometry3d T;
-      try {
-        T = TransformFromJson(j.at("T_robot_cam"));
-      } catch (const std::exception& e) {
-        throw InputError(f->robot_cam, std::string("T_robot_cam: ") + e.what());
-      }
-      for (auto& s : samples)
-        if (!s.T_robot_cam) s.T_robot_cam = T;
-    }
-    // One SimObject per object, one gripper per name.
-    std::map<std::string, SimObject> objects;
-    std::map<std::string, GripperModel> grippers;
-    for (auto& s : samples) {
-      if (!f->gripper.empty()) s.gripper = f->gripper;
-      if (!grippers.count(s.gripper))
-        grippers[s.gripper] = LoadGripper(FindGripperFile(s.gripper.empty() ? "robotiq_2f85" : s.gripper));
-      if (objects.count(s.object)) continue;
-      fs::path mesh_file;
-      MeshLoadOptions load;  // a labels folder's own mesh is in metres, z up
-      if (!f->mesh.empty()) {
-        mesh_file = f->mesh;
-        load = user_load;
-      } else if (!f->meshes.empty()) {
-        mesh_file = FindMeshIn(f->meshes, s.object);
-        load = user_load;
-      } else if (!s.mesh.empty()) {
-        mesh_file = s.path_of(s.mesh);
-      } else {
-        throw InputError(manifest, "sample " + s.id + " names no mesh: give --mesh or --meshes");
-      }
-      SimObjectOptions oo = opts.sim.object;
-      // The mass evaluate simulates too: the mesh stage's mesh.json, unless --mass says otherwise.
-      if (!(oo.mass_kg > 0)) oo.mass_kg = PipelineMass(mesh_file);
-      try {
-        objects[s.object] = MakeSimObject(LoadMesh(mesh_file, load), oo);
-      } catch (const std::invalid_argument& e) {
-        throw InputError(mesh_file, e.what());
-      }
-    }
-    const ValidateLabelsResult r =
-        ValidateLabels(samples, objects, grippers, opts, common->seed, common->threads, MakeProgressBar(common->quiet));
-
-    size_t ok = 0;
-    for (const auto& c : r.samples) ok += c.success;
-    for (const auto& o : r.objects)
-      std::printf("validate-labels: %-20s %zu/%zu lift (%.1f%%) from %zu distinct grasps%s\n", o.object.c_str(),
-                  o.successes, o.samples, 100.0 * o.successes / std::max<size_t>(1, o.samples), o.trials,
-                  o.consistent ? "" : "  <- LABEL BUG: its samples disagree");
-    size_t listed = 0;
-    for (const auto& c : r.samples) {
-      if (c.success && !c.pose_outlier) continue;
-      if (listed++ < 20)
-        std::printf("  %s %s: %s%s\n", c.object.c_str(), c.id.c_str(), c.success ? "lifts" : c.reason.c_str(),
-                    c.pose_outlier ? (" (grasp " + std::to_string(c.pose_error_m * 1000).substr(0, 6) + " mm / " +
-                                      std::to_string(c.pose_error_deg).substr(0, 5) + " deg off the exemplar)")
-                                         .c_str()
-                                   : "");
-    }
-    if (listed > 20) std::printf("  ... %zu more (see --out)\n", listed - 20);
-    if (!f->out.empty()) {
-      nlohmann::json j;
-      j["consistent"] = r.consistent;
-      j["objects"] = nlohmann::json::array();
-      for (const auto& o : r.objects)
-        j["objects"].push_back({{"object", o.object}, {"samples", o.samples}, {"successes", o.successes},
-                                {"success_rate", double(o.successes) / std::max<size_t>(1, o.samples)},
-                                {"distinct_grasps", o.trials}, {"pose_outliers", o.pose_outliers},
-                                {"consistent", o.consistent}});
-      j["samples"] = nlohmann::json::array();
-      for (const auto& c : r.samples)
-        j["samples"].push_back({{"id", c.id}, {"object", c.object}, {"success", c.success}, {"reason", c.reason},
-                                {"pose_error_m", c.pose_error_m}, {"pose_error_deg", c.pose_error_deg},
-                                {"pose_outlier", c.pose_outlier}});
-      j["manifest"] = manifest.string();
-      j["seed"] = common->seed;
-      const fs::path out(f->out);
-      WriteJsonFile(out, j);
-      WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "validate-labels",
-                           OptionsToYaml(opts), *common);
-    }
-    std::printf("validate-labels: %zu/%zu samples lift over %zu objects%s\n", ok, r.samples.size(), r.objects.size(),
-                r.consistent ? ", labels consistent" : "");
-    if (!r.consistent)
-      throw WorkError("label bug: samples of one object disagree (every label derives from one exemplar)");
-    return 0;
-  };
+  return [=]() -> int { return Run(*f, *common); };
 }
 
 }  // namespace
