@@ -130,89 +130,105 @@ bool RunSpeed(const BenchContext& c) {
 }
 
 #if defined(GF_SIM_HAVE_GRASPS) && defined(GF_SIM_HAVE_OBJECTS)
-/// Confusion matrix of the planner's "epsilon > 0" against "lifts in simulation", on planned grasps
-/// and random approach poses over several objects; written to <work>/sim_agreement.json.
-bool RunAgreement(const BenchContext& c) {
-  const GripperModel gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
-  struct Obj {
-    std::string name;
-    TriMesh mesh;
-    double mass;
-  };
-  std::vector<Obj> objects;
+struct AgreementObject {
+  std::string name;
+  TriMesh mesh;
+  double mass_kg;
+};
+
+/// The YCB boxes, a mug and a can (the first two with --quick).
+std::vector<AgreementObject> AgreementObjects(bool quick) {
+  std::vector<AgreementObject> objects;
   for (const auto& n : YcbBoxNames()) objects.push_back({n, MakeYcbBox(n), YcbBoxMassKg(n)});
   objects.push_back({"mug", MakeMug(MugParams{}), 0.35});
   objects.push_back({"can", MakeCylinder(0.033, 0.12), 0.35});
-  if (c.quick) objects.resize(2);
-  const int planned_per_object = c.quick ? 5 : 40, random_per_object = c.quick ? 10 : 60;
-  long counts[2][2] = {{0, 0}, {0, 0}};  // [epsilon > 0][lifts]
-  long by_source[2][2][2] = {};          // [planned][eps>0][lifts]
-  nlohmann::json per_object = nlohmann::json::object();
-  const auto t0 = std::chrono::steady_clock::now();
-  for (size_t oi = 0; oi < objects.size(); ++oi) {
-    const auto& o = objects[oi];
-    GraspPlanOptions plan_opts;
-    plan_opts.count = planned_per_object;
-    plan_opts.antipodal_samples = 400;
-    plan_opts.approach_samples = 40;
-    plan_opts.anneal.starts = 4;
-    plan_opts.anneal.steps = 40;
-    plan_opts.robust_samples = 0;
-    std::vector<Eigen::Isometry3d> poses;
-    std::vector<double> eps;
-    std::vector<int> planned;
-    try {
-      const auto plan = PlanGrasps(o.mesh, gripper, plan_opts, 1, c.threads);
-      for (const auto& g : plan.grasps) {
-        poses.push_back(g.T_obj_grasp);
-        eps.push_back(g.quality.force_closure ? g.quality.epsilon : 0.0);
-        planned.push_back(1);
-      }
-    } catch (const std::exception&) {
+  if (quick) objects.resize(2);
+  return objects;
+}
+
+/// Grasp poses to simulate with the planner's verdict on each.
+struct ScoredPoses {
+  std::vector<Eigen::Isometry3d> T_obj_grasp;
+  std::vector<double> eps;   // epsilon of a force-closure grasp, else 0
+  std::vector<int> planned;  // 1: from PlanGrasps, 0: a random approach
+};
+
+/// The planner's grasps (none when it finds none).
+void AddPlannedGrasps(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& plan_opts,
+                      int threads, ScoredPoses* out) {
+  try {
+    const auto plan = PlanGrasps(mesh, gripper, plan_opts, 1, threads);
+    for (const auto& g : plan.grasps) {
+      out->T_obj_grasp.push_back(g.T_obj_grasp);
+      out->eps.push_back(g.quality.force_closure ? g.quality.epsilon : 0.0);
+      out->planned.push_back(1);
     }
-    // Random approach poses: a direction toward the centre, the tool origin 0-4 cm inside the first
-    // hit, a random turn about the approach; the evaluator re-centres a pose it can close on.
-    GraspEvaluator evaluator(o.mesh, gripper, plan_opts);
-    Rng rng(2, {oi});
-    const Eigen::Vector3d centre = evaluator.object().center;
-    for (int i = 0; i < random_per_object; ++i) {
-      Eigen::Vector3d dir = rng.UnitVector();
-      if (dir.z() > 0.3) dir.z() = -dir.z();  // from above or the side: the table blocks from below
-      const Eigen::Vector3d start = centre - 0.5 * dir;
-      const double t = evaluator.RayCast(start, dir, 0, 1.0);
-      const Eigen::Vector3d hit = t > 0 ? Eigen::Vector3d(start + t * dir) : centre;
-      const Eigen::Vector3d z = dir;
-      Eigen::Vector3d y = z.unitOrthogonal();
-      const double turn = rng.Uniform(0, M_PI);
-      y = Eigen::AngleAxisd(turn, z) * y;
-      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear().col(0) = y.cross(z);
-      T.linear().col(1) = y;
-      T.linear().col(2) = z;
-      T.translation() = hit + rng.Uniform(0.0, 0.04) * dir;
-      const GraspCandidate cand = evaluator.Evaluate(T);
-      poses.push_back(cand.ok() ? cand.T_obj_grasp : T);
-      eps.push_back(cand.ok() && cand.quality.force_closure ? cand.quality.epsilon : 0.0);
-      planned.push_back(0);
-    }
-    SimObjectOptions oo;
-    oo.mass_kg = o.mass;
-    const SimObject object = MakeSimObject(o.mesh, oo);
-    std::vector<GraspRecord> recs(poses.size());
-    for (size_t i = 0; i < poses.size(); ++i) recs[i].T_obj_grasp = poses[i];
-    const auto res = SimulateGrasps(object, recs, gripper, SimOptions{}, 0, c.threads);
-    long m[2][2] = {{0, 0}, {0, 0}};
-    for (size_t i = 0; i < res.size(); ++i) {
-      const int e = eps[i] > 0, l = res[i].success;
-      ++counts[e][l];
-      ++m[e][l];
-      ++by_source[planned[i]][e][l];
-    }
-    per_object[o.name] = {{"grasps", res.size()},
-                          {"eps_pos_lift", m[1][1]}, {"eps_pos_fail", m[1][0]},
-                          {"eps_zero_lift", m[0][1]}, {"eps_zero_fail", m[0][0]}};
+  } catch (const std::exception&) {
   }
-  const long total = counts[0][0] + counts[0][1] + counts[1][0] + counts[1][1];
+}
+
+/// Random approach poses: a direction toward the centre, the tool origin 0-4 cm inside the first
+/// hit, a random turn about the approach; the evaluator re-centres a pose it can close on.
+void AddRandomGrasps(const GraspEvaluator& evaluator, Rng* rng, int n, ScoredPoses* out) {
+  const Eigen::Vector3d centre = evaluator.object().center;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d dir = rng->UnitVector();
+    if (dir.z() > 0.3) dir.z() = -dir.z();  // from above or the side: the table blocks from below
+    const Eigen::Vector3d start = centre - 0.5 * dir;
+    const double t = evaluator.RayCast(start, dir, 0, 1.0);
+    const Eigen::Vector3d hit = t > 0 ? Eigen::Vector3d(start + t * dir) : centre;
+    const Eigen::Vector3d z = dir;
+    Eigen::Vector3d y = z.unitOrthogonal();
+    const double turn = rng->Uniform(0, M_PI);
+    y = Eigen::AngleAxisd(turn, z) * y;
+    Eigen::Isometry3d T_obj_tool = Eigen::Isometry3d::Identity();
+    T_obj_tool.linear().col(0) = y.cross(z);
+    T_obj_tool.linear().col(1) = y;
+    T_obj_tool.linear().col(2) = z;
+    T_obj_tool.translation() = hit + rng->Uniform(0.0, 0.04) * dir;
+    const GraspCandidate cand = evaluator.Evaluate(T_obj_tool);
+    out->T_obj_grasp.push_back(cand.ok() ? cand.T_obj_grasp : T_obj_tool);
+    out->eps.push_back(cand.ok() && cand.quality.force_closure ? cand.quality.epsilon : 0.0);
+    out->planned.push_back(0);
+  }
+}
+
+/// Counts of [epsilon > 0][lifts], in all and by source ([planned][eps > 0][lifts]).
+struct Confusion {
+  long counts[2][2] = {{0, 0}, {0, 0}};
+  long by_source[2][2][2] = {};
+  long total() const { return counts[0][0] + counts[0][1] + counts[1][0] + counts[1][1]; }
+};
+
+nlohmann::json CountsJson(const long m[2][2]) {
+  return {{"eps_pos_lift", m[1][1]}, {"eps_pos_fail", m[1][0]}, {"eps_zero_lift", m[0][1]}, {"eps_zero_fail", m[0][0]}};
+}
+
+/// Simulates the poses on the object; adds them to *confusion and returns the object's own counts.
+nlohmann::json SimulateScored(const AgreementObject& o, const GripperModel& gripper, const ScoredPoses& poses,
+                              int threads, Confusion* confusion) {
+  SimObjectOptions oo;
+  oo.mass_kg = o.mass_kg;
+  const SimObject object = MakeSimObject(o.mesh, oo);
+  std::vector<GraspRecord> recs(poses.T_obj_grasp.size());
+  for (size_t i = 0; i < recs.size(); ++i) recs[i].T_obj_grasp = poses.T_obj_grasp[i];
+  const auto res = SimulateGrasps(object, recs, gripper, SimOptions{}, 0, threads);
+  long m[2][2] = {{0, 0}, {0, 0}};
+  for (size_t i = 0; i < res.size(); ++i) {
+    const int e = poses.eps[i] > 0, l = res[i].success;
+    ++confusion->counts[e][l];
+    ++m[e][l];
+    ++confusion->by_source[poses.planned[i]][e][l];
+  }
+  nlohmann::json j = {{"grasps", res.size()}};
+  j.update(CountsJson(m));
+  return j;
+}
+
+/// The figures, the per-source and per-object lines, and sim_agreement.json.
+nlohmann::json ReportAgreement(const Confusion& cf, const nlohmann::json& per_object) {
+  const auto& counts = cf.counts;
+  const long total = cf.total();
   ReportFigure("grasps compared", double(total), "");
   ReportFigure("eps>0 & lifts", double(counts[1][1]), "");
   ReportFigure("eps>0 & fails", double(counts[1][0]), "");
@@ -223,7 +239,7 @@ bool RunAgreement(const BenchContext& c) {
   ReportFigure("agreement", agree, "fraction");
   ReportFigure("P(lifts | eps>0)", precision, "fraction");
   for (int src : {1, 0}) {
-    const auto& b = by_source[src];
+    const auto& b = cf.by_source[src];
     std::printf("  %s grasps: eps>0 lift %ld, eps>0 fail %ld, eps=0 lift %ld, eps=0 fail %ld\n",
                 src ? "planned" : "random ", b[1][1], b[1][0], b[0][1], b[0][0]);
   }
@@ -232,19 +248,44 @@ bool RunAgreement(const BenchContext& c) {
                 m["grasps"].get<int>(), m["eps_pos_lift"].get<int>(), m["eps_pos_fail"].get<int>(),
                 m["eps_zero_lift"].get<int>(), m["eps_zero_fail"].get<int>());
   std::printf("  (sim_agreement.json in the work folder; keep it with --keep)\n");
+  return {{"confusion", CountsJson(counts)},
+          {"agreement", agree},
+          {"precision", precision},
+          {"planned", CountsJson(cf.by_source[1])},
+          {"random", CountsJson(cf.by_source[0])},
+          {"objects", per_object}};
+}
+
+/// Confusion matrix of the planner's "epsilon > 0" against "lifts in simulation", on planned grasps
+/// and random approach poses over several objects; written to <work>/sim_agreement.json.
+bool RunAgreement(const BenchContext& c) {
+  const GripperModel gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  const std::vector<AgreementObject> objects = AgreementObjects(c.quick);
+  GraspPlanOptions plan_opts;
+  plan_opts.count = c.quick ? 5 : 40;
+  plan_opts.antipodal_samples = 400;
+  plan_opts.approach_samples = 40;
+  plan_opts.anneal.starts = 4;
+  plan_opts.anneal.steps = 40;
+  plan_opts.robust_samples = 0;
+  const int random_per_object = c.quick ? 10 : 60;
+  Confusion confusion;
+  nlohmann::json per_object = nlohmann::json::object();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t oi = 0; oi < objects.size(); ++oi) {
+    const auto& o = objects[oi];
+    ScoredPoses poses;
+    AddPlannedGrasps(o.mesh, gripper, plan_opts, c.threads, &poses);
+    const GraspEvaluator evaluator(o.mesh, gripper, plan_opts);
+    Rng rng(2, {oi});
+    AddRandomGrasps(evaluator, &rng, random_per_object, &poses);
+    per_object[o.name] = SimulateScored(o, gripper, poses, c.threads, &confusion);
+  }
+  const nlohmann::json j = ReportAgreement(confusion, per_object);
   ReportFigure("agreement run time", Seconds(t0), "s");
-  nlohmann::json j = {{"confusion", {{"eps_pos_lift", counts[1][1]}, {"eps_pos_fail", counts[1][0]},
-                                     {"eps_zero_lift", counts[0][1]}, {"eps_zero_fail", counts[0][0]}}},
-                      {"agreement", agree},
-                      {"precision", precision},
-                      {"planned", {{"eps_pos_lift", by_source[1][1][1]}, {"eps_pos_fail", by_source[1][1][0]},
-                                   {"eps_zero_lift", by_source[1][0][1]}, {"eps_zero_fail", by_source[1][0][0]}}},
-                      {"random", {{"eps_pos_lift", by_source[0][1][1]}, {"eps_pos_fail", by_source[0][1][0]},
-                                  {"eps_zero_lift", by_source[0][0][1]}, {"eps_zero_fail", by_source[0][0][0]}}},
-                      {"objects", per_object}};
   std::filesystem::create_directories(c.work_dir);
   WriteJsonFile(std::filesystem::path(c.work_dir) / "sim_agreement.json", j);
-  return c.quick || total >= 500;
+  return c.quick || confusion.total() >= 500;
 }
 #endif
 
