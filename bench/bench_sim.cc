@@ -33,14 +33,15 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// T_obj_grasp of a top-down grasp (approach along -z of the object) at p, closing at `yaw` about z.
 Eigen::Isometry3d TopDown(const Eigen::Vector3d& p, double yaw) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_obj_grasp = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d approach(0, 0, -1), closing(std::cos(yaw), std::sin(yaw), 0);
-  T.linear().col(0) = closing.cross(approach);
-  T.linear().col(1) = closing;
-  T.linear().col(2) = approach;
-  T.translation() = p;
-  return T;
+  T_obj_grasp.linear().col(0) = closing.cross(approach);
+  T_obj_grasp.linear().col(1) = closing;
+  T_obj_grasp.linear().col(2) = approach;
+  T_obj_grasp.translation() = p;
+  return T_obj_grasp;
 }
 
 TriMesh BenchBox() {

@@ -46,13 +46,13 @@ constexpr double kLostTime_s = 0.1;
 /// The trial's error of the executed grasp frame against the planned one (T_planned_executed).
 Eigen::Isometry3d PoseNoise(const SimOptions& o, uint64_t seed, uint64_t trial_id) {
   Rng rng(seed, {trial_id, 0x5151});
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_planned_executed = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d t(rng.Normal(0, o.pose_noise_m), rng.Normal(0, o.pose_noise_m), rng.Normal(0, o.pose_noise_m));
   const Eigen::Vector3d axis = rng.UnitVector();
   const double angle = rng.Normal(0, o.pose_noise_deg * M_PI / 180.0);
-  T.linear() = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
-  T.translation() = t;
-  return T;
+  T_planned_executed.linear() = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+  T_planned_executed.translation() = t;
+  return T_planned_executed;
 }
 
 void NoProfileEnter(const char*) {}
