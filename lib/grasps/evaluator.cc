@@ -127,8 +127,8 @@ struct GraspEvaluator::Impl {
   GraspObjectInfo info;
   Eigen::MatrixX3d V;
   Eigen::MatrixX3i F;
-  Eigen::MatrixX3d face_normals;
-  Eigen::MatrixX4d tri_spheres;  // bounding sphere of each face: centroid, radius  // unit, as the faces are wound (may be inconsistent in a soup)
+  Eigen::MatrixX3d face_normals;  // unit, as the faces are wound (may be inconsistent in a soup)
+  Eigen::MatrixX4d tri_spheres;   // bounding sphere of each face: centroid, radius
   std::vector<float> bt_vertices;
   std::vector<int> bt_indices;
   std::unique_ptr<btTriangleIndexVertexArray> mesh_array;
@@ -146,6 +146,9 @@ struct GraspEvaluator::Impl {
 
   std::mutex pool_mutex;
   std::vector<std::unique_ptr<Workspace>> pool;
+
+  void BuildBulletShapes(const TriMesh& mesh);
+  void BuildRayScene(const TriMesh& mesh);
 
   std::unique_ptr<Workspace> Acquire() {
     {
@@ -168,17 +171,17 @@ struct GraspEvaluator::Impl {
     pool.push_back(std::move(ws));
   }
 
-  // Pose of box i when the pad on `side` has its inner face at y_inner (tool frame), the other side
-  // at its own; palm unchanged. Pads and fingers keep their layout offsets relative to the inner face.
+  // T_obj_box of box i when the pads' inner faces are at y_lo (side -1) and y_hi (side +1) in the tool
+  // frame; palm unchanged. Pads and fingers keep their layout offsets relative to the inner face.
   Eigen::Isometry3d BoxPose(const Eigen::Isometry3d& T_obj_grasp, size_t i, double y_lo, double y_hi) const {
     const GripperBox& b = box_layout[i];
-    Eigen::Isometry3d T = b.T_grasp_box;
+    Eigen::Isometry3d T_grasp_box = b.T_grasp_box;
     if (b.side != 0) {
       const double open_inner = b.side * 0.5 * gripper.stroke_max_m;
       const double inner = b.side < 0 ? y_lo : y_hi;
-      T.translation().y() += inner - open_inner;
+      T_grasp_box.translation().y() += inner - open_inner;
     }
-    return T_obj_grasp * T;
+    return T_obj_grasp * T_grasp_box;
   }
 
   // Whether box i at T_obj_box penetrates the object; with `acc`, also its contact patch.
@@ -218,14 +221,14 @@ struct GraspEvaluator::Impl {
   // test may miss a separation, never invent one).
   bool SeparatedFromHull(const Eigen::Isometry3d& T_obj_box, const Eigen::Vector3d& h) const {
     const Eigen::Vector3d c = T_obj_box.translation();
-    const Eigen::Matrix3d R = T_obj_box.linear();
+    const Eigen::Matrix3d R_obj_box = T_obj_box.linear();
     for (const auto& pl : hull_planes) {
       const Eigen::Vector3d n = pl.head<3>();
-      const double r = h.dot((R.transpose() * n).cwiseAbs());
+      const double r = h.dot((R_obj_box.transpose() * n).cwiseAbs());
       if (n.dot(c) + pl[3] - r > 1e-9) return true;
     }
     for (int i = 0; i < 3; ++i) {
-      const Eigen::Vector3d a = R.col(i);
+      const Eigen::Vector3d a = R_obj_box.col(i);
       const double cc = a.dot(c);
       double mn = std::numeric_limits<double>::infinity(), mx = -mn;
       for (const auto& v : hull_vertices) {
@@ -247,11 +250,11 @@ struct GraspEvaluator::Impl {
   }
 
   // Whether any box collides, pads' inner faces at y_lo / y_hi (pads left out with skip_pads).
-  bool AnyCollision(Workspace* ws, const Eigen::Isometry3d& T, double y_lo, double y_hi, bool* table_hit = nullptr,
-                    bool skip_pads = false) const {
+  bool AnyCollision(Workspace* ws, const Eigen::Isometry3d& T_obj_grasp, double y_lo, double y_hi,
+                    bool* table_hit = nullptr, bool skip_pads = false) const {
     // Table first: it is the cheapest test and rejects many approaches from below.
     for (size_t i = 0; i < box_layout.size(); ++i) {
-      if (BoxHitsTable(ws, i, BoxPose(T, i, y_lo, y_hi))) {
+      if (BoxHitsTable(ws, i, BoxPose(T_obj_grasp, i, y_lo, y_hi))) {
         if (table_hit) *table_hit = true;
         return true;
       }
@@ -259,27 +262,27 @@ struct GraspEvaluator::Impl {
     // Palm first among the object tests: it is the box most often in collision.
     for (size_t k = box_layout.size(); k-- > 0;) {
       if (skip_pads && box_layout[k].part == GripperBox::Part::kPad) continue;
-      if (BoxHitsObject(ws, k, BoxPose(T, k, y_lo, y_hi), nullptr)) return true;
+      if (BoxHitsObject(ws, k, BoxPose(T_obj_grasp, k, y_lo, y_hi), nullptr)) return true;
     }
     return false;
   }
 
   // Pad (and its finger) of `side` with its inner face at y: collision, and the pad's contact patch.
-  bool SideCollides(Workspace* ws, const Eigen::Isometry3d& T, int side, double y, ContactAccum* pad_acc,
+  bool SideCollides(Workspace* ws, const Eigen::Isometry3d& T_obj_grasp, int side, double y, ContactAccum* pad_acc,
                     bool* finger_hit) const {
     bool any = false;
     for (size_t i = 0; i < box_layout.size(); ++i) {
       if (box_layout[i].side != side) continue;
-      const Eigen::Isometry3d T_box = BoxPose(T, i, y, y);
+      const Eigen::Isometry3d T_obj_box = BoxPose(T_obj_grasp, i, y, y);
       const bool is_pad = box_layout[i].part == GripperBox::Part::kPad;
-      if (BoxHitsTable(ws, i, T_box)) {
+      if (BoxHitsTable(ws, i, T_obj_box)) {
         // The table stops the pad or finger as the object would; it is no contact with the object.
         if (finger_hit) *finger_hit = true;
         any = true;
         continue;
       }
       ContactAccum acc;
-      if (BoxHitsObject(ws, i, T_box, is_pad && pad_acc ? &acc : nullptr)) {
+      if (BoxHitsObject(ws, i, T_obj_box, is_pad && pad_acc ? &acc : nullptr)) {
         any = true;
         if (is_pad && pad_acc) *pad_acc = acc;
         if (!is_pad && finger_hit) *finger_hit = true;
@@ -287,35 +290,130 @@ struct GraspEvaluator::Impl {
     }
     return any;
   }
+
+  // Where a closing pad first touches: the pad of `side` steps by less than its thickness (so no
+  // surface is jumped over), then the first free-to-colliding interval is bisected down to the
+  // tolerance. lo: the free end (pad travel from open, m); hi < 0 when the pad closes on nothing.
+  struct PadStop {
+    double lo = 0, hi = -1;
+    bool finger = false;  // what stopped it was the finger link or the table, not the pad
+  };
+  PadStop FindPadStop(Workspace* ws, const Eigen::Isometry3d& T_obj_tool, int side) const {
+    const double travel = gripper.stroke_max_m - gripper.stroke_min_m;
+    const double h = std::min(options.close_step_m, 0.9 * gripper.pad_thickness_m);
+    PadStop stop;
+    for (double d = std::min(h, travel);; d = std::min(d + h, travel)) {
+      bool f = false;
+      if (SideCollides(ws, T_obj_tool, side, InnerFaceY(side, d), nullptr, &f)) {
+        stop.hi = d;
+        stop.finger = f;
+        break;
+      }
+      stop.lo = d;
+      if (d >= travel) break;
+    }
+    if (stop.hi < 0) return stop;
+    while (stop.hi - stop.lo > options.contact_tolerance_m) {
+      const double mid = 0.5 * (stop.lo + stop.hi);
+      bool f = false;
+      if (SideCollides(ws, T_obj_tool, side, InnerFaceY(side, mid), nullptr, &f)) {
+        stop.hi = mid;
+        stop.finger = f;
+      } else {
+        stop.lo = mid;
+      }
+    }
+    return stop;
+  }
+
+  // The tool-frame y of the inner face of the pad of `side` after travelling d from open.
+  double InnerFaceY(int side, double d) const {
+    const double y_open = side * 0.5 * gripper.stroke_max_m;
+    return y_open - side * d;
+  }
+
+  // Closes pad k (0: side -1, 1: side +1) alone: its resting inner face y (tool frame) and contact.
+  // Returns the failure, or null.
+  const char* ClosePad(Workspace* ws, const Eigen::Isometry3d& T_obj_tool, int k, double* inner,
+                       PadContact* contact) const {
+    const int side = k == 0 ? -1 : +1;
+    const double travel = gripper.stroke_max_m - gripper.stroke_min_m;
+    const PadStop stop = FindPadStop(ws, T_obj_tool, side);
+    if (stop.hi < 0) return "pad_missed";
+    // The finger link or the table stops the closing before the pad touches.
+    if (stop.finger) return "closed_collision";
+    // The contact patch: the surface within pad_compliance_m of the pad's face at first touch, as a
+    // rubber pad pressed on it (a rigid pad tilted by a degree would touch at one corner only).
+    ContactAccum patch;
+    bool f_unused = false;
+    SideCollides(ws, T_obj_tool, side, InnerFaceY(side, std::min(stop.lo + options.pad_compliance_m, travel)), &patch,
+                 &f_unused);
+    if (!patch.hit || !(patch.weight > 0)) return "closed_collision";
+    // Back off a hair, so the pads rest clear of the surface rather than exactly on it (round-number
+    // meshes make the bisection land on the touching position itself).
+    *inner = InnerFaceY(side, std::max(0.0, stop.lo - options.pad_clearance_m));
+    contact->side = side;
+    contact->point = patch.point_sum / patch.weight;
+    // The pad moves along -side*y; the surface facing it has its normal against that motion.
+    const Eigen::Vector3d y_obj = T_obj_tool.linear().col(1);
+    const Eigen::Vector3d motion = -side * y_obj;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (const auto& [tri, wgt] : patch.triangles) {
+      if (tri < 0 || tri >= face_normals.rows()) continue;
+      Eigen::Vector3d fn = face_normals.row(tri).transpose();
+      if (fn.dot(motion) > 0) fn = -fn;
+      n += wgt * fn;
+    }
+    contact->normal = n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d(-motion);
+    return nullptr;
+  }
+
+  // Whether the open gripper collides on its way to T_obj_grasp straight along its approach axis (as
+  // it is executed), from approach_check_m back; steps of 2 cm are shorter than every box's extent
+  // along z.
+  bool ApproachBlocked(Workspace* ws, const Eigen::Isometry3d& T_obj_grasp) const {
+    if (!(options.approach_check_m > 0)) return false;
+    const double W = gripper.stroke_max_m;
+    const Eigen::Vector3d z_obj = T_obj_grasp.linear().col(2);
+    const int n = int(std::ceil(options.approach_check_m / 0.02));
+    for (int s = 0; s <= n; ++s) {
+      Eigen::Isometry3d T_obj_back = T_obj_grasp;
+      T_obj_back.translation() -= z_obj * (options.approach_check_m * s / n);
+      if (AnyCollision(ws, T_obj_back, -0.5 * W, 0.5 * W)) return true;
+    }
+    return false;
+  }
 };
 
-GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options)
-    : impl_(std::make_unique<Impl>()) {
-  Impl& m = *impl_;
-  m.gripper = gripper;
-  m.options = options;
-  if (mesh.num_faces() == 0) throw ValueError("the mesh has no faces");
-  m.V = mesh.V;
-  m.F = mesh.F;
-  m.face_normals.resize(mesh.num_faces(), 3);
-  m.tri_spheres.resize(mesh.num_faces(), 4);
-  std::vector<double> areas(mesh.num_faces());
+namespace {
+
+// Each face's unit normal and bounding sphere; the area-weighted surface centroid (the bounds'
+// centre for a mesh without area).
+Eigen::Vector3d FaceData(const TriMesh& mesh, Eigen::MatrixX3d* face_normals, Eigen::MatrixX4d* tri_spheres) {
+  face_normals->resize(mesh.num_faces(), 3);
+  tri_spheres->resize(mesh.num_faces(), 4);
   Eigen::Vector3d area_centroid = Eigen::Vector3d::Zero();
   double area = 0;
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     const Eigen::Vector3d a = mesh.vertex(mesh.F(f, 0)), b = mesh.vertex(mesh.F(f, 1)), c = mesh.vertex(mesh.F(f, 2));
     const Eigen::Vector3d n = (b - a).cross(c - a);
     const double len = n.norm();
-    m.face_normals.row(f) = len > 0 ? (n / len).transpose() : Eigen::RowVector3d(0, 0, 1);
+    face_normals->row(f) = len > 0 ? (n / len).transpose() : Eigen::RowVector3d(0, 0, 1);
     const Eigen::Vector3d cen = (a + b + c) / 3.0;
-    m.tri_spheres.row(f) << cen.transpose(), std::max({(a - cen).norm(), (b - cen).norm(), (c - cen).norm()}) * (1 + 1e-9);
+    tri_spheres->row(f) << cen.transpose(), std::max({(a - cen).norm(), (b - cen).norm(), (c - cen).norm()}) * (1 + 1e-9);
     area += 0.5 * len;
     area_centroid += 0.5 * len * (a + b + c) / 3.0;
   }
-  GraspObjectInfo& info = m.info;
+  return area > 0 ? Eigen::Vector3d(area_centroid / area) : mesh.Bounds().center();
+}
+
+// Bounds, table, centre (of mass when the mesh encloses it, else the surface centroid) and radius.
+GraspObjectInfo ObjectInfo(const TriMesh& mesh, const Eigen::Vector3d& surface_centroid,
+                           const GraspPlanOptions& options) {
+  GraspObjectInfo info;
   info.bounds = mesh.Bounds();
   info.table_z = info.bounds.min().z() - options.table_clearance_m;
-  info.center = area > 0 ? Eigen::Vector3d(area_centroid / area) : info.bounds.center();
+  info.center = surface_centroid;
   try {
     const MassProperties mp = ComputeMassProperties(mesh, 1000.0);
     if (info.bounds.exteriorDistance(mp.center_of_mass) == 0) {
@@ -328,47 +426,68 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
   for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
     info.radius_m = std::max(info.radius_m, (mesh.vertex(i) - info.center).norm());
   info.radius_m = std::max(info.radius_m, 1e-4);
+  return info;
+}
 
-  m.bt_vertices.resize(3 * mesh.num_vertices());
+}  // namespace
+
+// The mesh as a BVH triangle shape, the table plane and the gripper's boxes at full opening.
+void GraspEvaluator::Impl::BuildBulletShapes(const TriMesh& mesh) {
+  bt_vertices.resize(3 * mesh.num_vertices());
   for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
-    for (int k = 0; k < 3; ++k) m.bt_vertices[3 * i + k] = float(mesh.V(i, k));
-  m.bt_indices.resize(3 * mesh.num_faces());
+    for (int k = 0; k < 3; ++k) bt_vertices[3 * i + k] = float(mesh.V(i, k));
+  bt_indices.resize(3 * mesh.num_faces());
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) m.bt_indices[3 * f + k] = mesh.F(f, k);
-  m.mesh_array = std::make_unique<btTriangleIndexVertexArray>(
-      int(mesh.num_faces()), m.bt_indices.data(), int(3 * sizeof(int)), int(mesh.num_vertices()),
-      m.bt_vertices.data(), int(3 * sizeof(float)));
-  m.mesh_shape = std::make_unique<btBvhTriangleMeshShape>(m.mesh_array.get(), true, true);
-  m.mesh_shape->setMargin(0);
-  m.table_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(info.table_z));
-  m.table_shape->setMargin(0);
-  m.box_layout = GripperBoxes(gripper, gripper.stroke_max_m);
-  for (const auto& b : m.box_layout) {
+    for (int k = 0; k < 3; ++k) bt_indices[3 * f + k] = mesh.F(f, k);
+  mesh_array = std::make_unique<btTriangleIndexVertexArray>(int(mesh.num_faces()), bt_indices.data(),
+                                                            int(3 * sizeof(int)), int(mesh.num_vertices()),
+                                                            bt_vertices.data(), int(3 * sizeof(float)));
+  mesh_shape = std::make_unique<btBvhTriangleMeshShape>(mesh_array.get(), true, true);
+  mesh_shape->setMargin(0);
+  table_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(info.table_z));
+  table_shape->setMargin(0);
+  box_layout = GripperBoxes(gripper, gripper.stroke_max_m);
+  for (const auto& b : box_layout) {
     // btBoxShape keeps its outer extents with the margin inside them (rounded edges of that radius).
     auto s = std::make_unique<btBoxShape>(Bt(b.half_extents_m));
     s->setMargin(btScalar(std::min(gripper.collision_margin_m, 0.5 * b.half_extents_m.minCoeff())));
-    m.box_shapes.push_back(std::move(s));
+    box_shapes.push_back(std::move(s));
   }
+}
 
-  m.have_hull = ConvexHull3(mesh.V, &m.hull_planes, &m.hull_vertices);
-
+// The Embree scene of the ray casts, from the same float vertices as the BVH.
+void GraspEvaluator::Impl::BuildRayScene(const TriMesh& mesh) {
   // No "threads=N": with Embree's TBB tasking it caps TBB for the whole process (see render.cc).
-  m.device = rtcNewDevice(nullptr);
-  if (!m.device) throw std::runtime_error("Embree device creation failed");
-  m.scene = rtcNewScene(m.device);
-  rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
-  RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  device = rtcNewDevice(nullptr);
+  if (!device) throw std::runtime_error("Embree device creation failed");
+  scene = rtcNewScene(device);
+  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
+  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                          3 * sizeof(float), mesh.num_vertices()));
-  std::copy(m.bt_vertices.begin(), m.bt_vertices.end(), vb);
+  std::copy(bt_vertices.begin(), bt_vertices.end(), vb);
   auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                             3 * sizeof(unsigned), mesh.num_faces()));
-  for (size_t i = 0; i < m.bt_indices.size(); ++i) ib[i] = unsigned(m.bt_indices[i]);
+  for (size_t i = 0; i < bt_indices.size(); ++i) ib[i] = unsigned(bt_indices[i]);
   rtcCommitGeometry(geom);
-  rtcAttachGeometry(m.scene, geom);
+  rtcAttachGeometry(scene, geom);
   rtcReleaseGeometry(geom);
   tbb::task_arena single(1);  // a deterministic single-threaded BVH build, without a global cap
-  single.execute([&] { rtcCommitScene(m.scene); });
+  single.execute([&] { rtcCommitScene(scene); });
+}
+
+GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.gripper = gripper;
+  m.options = options;
+  if (mesh.num_faces() == 0) throw ValueError("the mesh has no faces");
+  m.V = mesh.V;
+  m.F = mesh.F;
+  m.info = ObjectInfo(mesh, FaceData(mesh, &m.face_normals, &m.tri_spheres), options);
+  m.BuildBulletShapes(mesh);
+  m.have_hull = ConvexHull3(mesh.V, &m.hull_planes, &m.hull_vertices);
+  m.BuildRayScene(mesh);
 }
 
 GraspEvaluator::~GraspEvaluator() {
@@ -402,10 +521,10 @@ double GraspEvaluator::RayCast(const Eigen::Vector3d& o, const Eigen::Vector3d& 
   return rh.ray.tfar;
 }
 
-bool GraspEvaluator::Collides(const Eigen::Isometry3d& T, double opening_m) const {
+bool GraspEvaluator::Collides(const Eigen::Isometry3d& T_obj_grasp, double opening_m) const {
   auto ws = impl_->Acquire();
   const double w = std::clamp(opening_m, impl_->gripper.stroke_min_m, impl_->gripper.stroke_max_m);
-  const bool c = impl_->AnyCollision(ws.get(), T, -0.5 * w, 0.5 * w);
+  const bool c = impl_->AnyCollision(ws.get(), T_obj_grasp, -0.5 * w, 0.5 * w);
   impl_->Release(std::move(ws));
   return c;
 }
@@ -427,10 +546,10 @@ GraspQuality GraspEvaluator::Quality(const std::array<PadContact, 2>& contacts) 
   return q;
 }
 
-GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
+GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_obj_tool) const {
   Impl& m = *impl_;
   GraspCandidate c;
-  c.T_obj_grasp = T_in;
+  c.T_obj_grasp = T_obj_tool;
   auto ws = m.Acquire();
   struct ReleaseOnExit {
     Impl& m;
@@ -440,76 +559,16 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
 
   const double W = m.gripper.stroke_max_m;
   bool table_hit = false;
-  if (m.AnyCollision(ws.get(), T_in, -0.5 * W, 0.5 * W, &table_hit)) {
+  if (m.AnyCollision(ws.get(), T_obj_tool, -0.5 * W, 0.5 * W, &table_hit)) {
     c.failure = table_hit ? "table_collision" : "open_collision";
     return c;
   }
-  // Close each pad alone: step by less than the pad's thickness (so no surface is jumped over), then
-  // bisect the first free-to-colliding interval down to the tolerance. The free end is kept.
-  const double travel = W - m.gripper.stroke_min_m;
-  const double h = std::min(m.options.close_step_m, 0.9 * m.gripper.pad_thickness_m);
   double inner[2];
-  const Eigen::Vector3d y_obj = T_in.linear().col(1);
   for (int k = 0; k < 2; ++k) {
-    const int side = k == 0 ? -1 : +1;
-    const double y_open = side * 0.5 * W;
-    auto y_at = [&](double d) { return y_open - side * d; };
-    double lo = 0, hi = -1;
-    bool finger = false;
-    for (double d = std::min(h, travel);; d = std::min(d + h, travel)) {
-      bool f = false;
-      if (m.SideCollides(ws.get(), T_in, side, y_at(d), nullptr, &f)) {
-        hi = d;
-        finger = f;
-        break;
-      }
-      lo = d;
-      if (d >= travel) break;
-    }
-    if (hi < 0) {
-      c.failure = "pad_missed";
+    if (const char* why = m.ClosePad(ws.get(), T_obj_tool, k, &inner[k], &c.contacts[k])) {
+      c.failure = why;
       return c;
     }
-    while (hi - lo > m.options.contact_tolerance_m) {
-      const double mid = 0.5 * (lo + hi);
-      bool f = false;
-      if (m.SideCollides(ws.get(), T_in, side, y_at(mid), nullptr, &f)) {
-        hi = mid;
-        finger = f;
-      } else {
-        lo = mid;
-      }
-    }
-    if (finger) {
-      // The finger link or the table stops the closing before the pad touches.
-      c.failure = "closed_collision";
-      return c;
-    }
-    // The contact patch: the surface within pad_compliance_m of the pad's face at first touch, as a
-    // rubber pad pressed on it (a rigid pad tilted by a degree would touch at one corner only).
-    ContactAccum pad_cb;
-    bool f_unused = false;
-    m.SideCollides(ws.get(), T_in, side, y_at(std::min(lo + m.options.pad_compliance_m, travel)), &pad_cb, &f_unused);
-    if (!pad_cb.hit || !(pad_cb.weight > 0)) {
-      c.failure = "closed_collision";
-      return c;
-    }
-    // Back off a hair, so the pads rest clear of the surface rather than exactly on it (round-number
-    // meshes make the bisection land on the touching position itself).
-    inner[k] = y_at(std::max(0.0, lo - m.options.pad_clearance_m));
-    PadContact& pc = c.contacts[k];
-    pc.side = side;
-    pc.point = pad_cb.point_sum / pad_cb.weight;
-    // The pad moves along -side*y; the surface facing it has its normal against that motion.
-    const Eigen::Vector3d motion = -side * y_obj;
-    Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    for (const auto& [tri, wgt] : pad_cb.triangles) {
-      if (tri < 0 || tri >= m.face_normals.rows()) continue;
-      Eigen::Vector3d fn = m.face_normals.row(tri).transpose();
-      if (fn.dot(motion) > 0) fn = -fn;
-      n += wgt * fn;
-    }
-    pc.normal = n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d(-motion);
   }
   c.width_m = inner[1] - inner[0];
   if (c.width_m < std::max(m.options.min_width_m, m.gripper.stroke_min_m)) {
@@ -521,25 +580,16 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_in) const {
     return c;
   }
   // Re-centre the tool frame midway between the pads at contact (DESIGN.md).
+  const Eigen::Vector3d y_obj = T_obj_tool.linear().col(1);
   c.T_obj_grasp.translation() += y_obj * (0.5 * (inner[0] + inner[1]));
   // The pads are free there by the bisection; the palm moved with the re-centring, the fingers closed.
   if (m.AnyCollision(ws.get(), c.T_obj_grasp, -0.5 * c.width_m, 0.5 * c.width_m, nullptr, true)) {
     c.failure = "closed_collision";
     return c;
   }
-  // The open gripper must also reach the pose straight along its approach axis (as it is executed),
-  // from approach_check_m back; steps of 2 cm are shorter than every box's extent along z.
-  if (m.options.approach_check_m > 0) {
-    const Eigen::Vector3d z_obj = c.T_obj_grasp.linear().col(2);
-    const int n = int(std::ceil(m.options.approach_check_m / 0.02));
-    for (int s = 0; s <= n; ++s) {
-      Eigen::Isometry3d T_back = c.T_obj_grasp;
-      T_back.translation() -= z_obj * (m.options.approach_check_m * s / n);
-      if (m.AnyCollision(ws.get(), T_back, -0.5 * W, 0.5 * W)) {
-        c.failure = "approach_collision";
-        return c;
-      }
-    }
+  if (m.ApproachBlocked(ws.get(), c.T_obj_grasp)) {
+    c.failure = "approach_collision";
+    return c;
   }
   c.quality = Quality(c.contacts);
   return c;
