@@ -101,10 +101,11 @@ std::string LabelsOptions::Check() const {
   return {};
 }
 
-std::vector<double> Label12(const Eigen::Isometry3d& T) {
-  std::vector<double> l = {T.translation().x(), T.translation().y(), T.translation().z()};
+std::vector<double> Label12(const Eigen::Isometry3d& T_cam_grasp) {
+  const Eigen::Vector3d& t = T_cam_grasp.translation();
+  std::vector<double> l = {t.x(), t.y(), t.z()};
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) l.push_back(T.linear()(r, c));
+    for (int c = 0; c < 3; ++c) l.push_back(T_cam_grasp.linear()(r, c));
   return l;
 }
 
@@ -132,9 +133,9 @@ void RenderSampleImages(const cv::Mat& gray, const cv::Mat& depth, const cv::Mat
                         double depth_scale_out, double depth_discontinuity_m, cv::Mat* gray_out,
                         cv::Mat* depth_out, cv::Mat* mask_out) {
   const PinholeCamera& cam = view.camera;
-  const Eigen::Matrix3d& R = view.R_sample_source;
+  const Eigen::Matrix3d& R_sample_source = view.R_sample_source;
   // Sample pixel -> source pixel: a pure rotation about the optical centre maps rays to rays.
-  const Eigen::Matrix3d H_source_sample = source.K() * R.transpose() * cam.K().inverse();
+  const Eigen::Matrix3d H_source_sample = source.K() * R_sample_source.transpose() * cam.K().inverse();
   cv::Mat Hcv(3, 3, CV_64F);
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H_source_sample(r, c);
@@ -144,7 +145,7 @@ void RenderSampleImages(const cv::Mat& gray, const cv::Mat& depth, const cv::Mat
   *mask_out = cv::Mat::zeros(cam.height, cam.width, CV_8U);
   const int W = source.width, Hs = source.height;
   const double disc_units = depth_discontinuity_m / depth_scale_in;
-  const double r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  const double r20 = R_sample_source(2, 0), r21 = R_sample_source(2, 1), r22 = R_sample_source(2, 2);
   const double ifx = 1.0 / source.fx, ify = 1.0 / source.fy;
   const double to_out = depth_scale_in / depth_scale_out;
   auto tap = [&](int x, int y) -> double {
@@ -419,20 +420,11 @@ void DrawGripper(cv::Mat* bgr, const PinholeCamera& cam, const Eigen::Isometry3d
   }
 }
 
-}  // namespace
-
-LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_file, const fs::path& mesh_arg,
-                        const fs::path& out_dir, const LabelsOptions& o, uint64_t seed, int threads,
-                        const ProgressFn& progress) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (auto why = o.Check(); !why.empty()) throw UsageError(why);
-  const Capture capture = ReadCapture(capture_dir);
-  const ExemplarFile exemplar = ReadExemplarFile(exemplar_file);
-  const fs::path capture_json = capture.dir / "capture.json";
-
-  // Which object: flags, exemplar and capture must agree.
-  // The capture's object: its own "object" key, else the folder of the <object>/capture layout
-  // (docs/formats.md: one folder per object), which --set object=NAME overrides.
+// Which object the labels are of: flags, exemplar and capture must agree. The capture's object is its
+// own "object" key, else the folder of the <object>/capture layout (docs/formats.md: one folder per
+// object), which --set object=NAME overrides.
+std::string ResolveObjectName(const Capture& capture, const ExemplarFile& exemplar, const fs::path& exemplar_file,
+                              const LabelsOptions& o) {
   std::string capture_object, capture_object_from;
   const fs::path capture_abs = fs::absolute(capture.dir).lexically_normal();
   if (capture.extra.contains("object") && capture.extra["object"].is_string()) {
@@ -454,25 +446,28 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   for (char ch : object)
     if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
       throw InputError(exemplar_file, "object name '" + object + "' has characters other than [A-Za-z0-9_.-]");
+  return object;
+}
 
-  fs::path mesh_file = mesh_arg;
+fs::path ResolveMeshFile(const fs::path& mesh_arg, const Capture& capture) {
+  if (!mesh_arg.empty()) return mesh_arg;
+  const fs::path mesh_file = capture.dir.parent_path() / "mesh.ply";
   std::error_code ec;
-  if (mesh_file.empty()) {
-    mesh_file = capture.dir.parent_path() / "mesh.ply";
-    if (!fs::is_regular_file(mesh_file, ec))
-      throw InputError(mesh_file, "no mesh of the object here; pass --mesh");
-  }
-  const TriMesh mesh = LoadMesh(mesh_file, o.mesh);
-  GripperModel gripper;
-  try {
-    if (!exemplar.gripper.empty()) gripper = LoadGripper(FindGripperFile(exemplar.gripper));
-  } catch (const InputError&) {
-    // Only the pad size (for the fit check) and the contact-sheet outline use it: the default 2F-85
-    // will do for an unknown gripper.
-  }
-  internal::CheckExemplarFitsMesh(exemplar, exemplar_file, mesh, gripper, o.exemplar_tolerance_m);
+  if (!fs::is_regular_file(mesh_file, ec)) throw InputError(mesh_file, "no mesh of the object here; pass --mesh");
+  return mesh_file;
+}
 
-  CheckFramesComplete(capture);
+// The pads size the fit check and the contact sheet draws the gripper: a named gripper that does not
+// load is an InputError naming its file, never the default gripper in its place. Only an exemplar
+// that names no gripper gets the default.
+GripperModel LoadExemplarGripper(const ExemplarFile& exemplar) {
+  if (exemplar.gripper.empty()) return GripperModel{};
+  return LoadGripper(FindGripperFile(exemplar.gripper));
+}
+
+std::vector<FramePaths> ResolveFramePaths(const Capture& capture, const LabelsOptions& o) {
+  const fs::path capture_json = capture.dir / "capture.json";
+  std::error_code ec;
   std::vector<FramePaths> paths(capture.frames.size());
   for (size_t i = 0; i < capture.frames.size(); ++i) {
     const auto& f = capture.frames[i];
@@ -491,137 +486,268 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
     for (const auto* p : {&paths[i].rgb, &paths[i].depth, &paths[i].mask})
       if (!fs::is_regular_file(*p, ec)) throw InputError(*p, "missing image of " + what);
   }
+  return paths;
+}
 
-  // Splits by view, so that no view has samples on both sides.
-  const size_t nframes = capture.frames.size();
+// Splits by view, so that no view has samples on both sides.
+std::vector<std::string> SplitViews(size_t nframes, const LabelsOptions& o, uint64_t seed, const std::string& object) {
   std::vector<std::string> split(nframes, o.split == "test" ? "test" : "train");
-  if (o.split == "auto") {
-    std::vector<size_t> order(nframes);
-    for (size_t i = 0; i < nframes; ++i) order[i] = i;
-    Rng rng(seed, {HashString(object), HashString("split")});
-    for (size_t i = nframes; i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
-    const size_t nval = static_cast<size_t>(std::lround(o.val_fraction * nframes));
-    for (size_t i = 0; i < nval; ++i) split[order[i]] = "val";
-  }
+  if (o.split != "auto") return split;
+  std::vector<size_t> order(nframes);
+  for (size_t i = 0; i < nframes; ++i) order[i] = i;
+  Rng rng(seed, {HashString(object), HashString("split")});
+  for (size_t i = nframes; i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
+  const size_t nval = static_cast<size_t>(std::lround(o.val_fraction * nframes));
+  for (size_t i = 0; i < nval; ++i) split[order[i]] = "val";
+  return split;
+}
 
-  StagingDir staging(out_dir);
-  const fs::path root = staging.path();
-  for (const char* d : {"images/gray", "images/depth", "images/mask"}) fs::create_directories(root / d);
+// The files every sample of the object shares: its mesh, the mesh stage's mass properties (so that
+// physics on the labels alone, as in evaluate or merged datasets, uses the object's mass) and the
+// SRNet target.
+void WriteObjectFiles(const fs::path& root, const TriMesh& mesh, const fs::path& mesh_file, const LabelsOptions& o,
+                      uint64_t seed, const std::string& object) {
   SaveMesh(root / "mesh.ply", mesh);
-  // The mesh stage's mass properties travel with the mesh, so that physics on the labels alone
-  // (evaluate, merged datasets) uses the object's mass.
+  std::error_code ec;
   if (const fs::path props = fs::path(mesh_file).replace_extension(".json"); fs::is_regular_file(props, ec)) {
     const nlohmann::json j = ReadJsonFile(props);  // a corrupt file is an InputError naming it
     if (j.contains("mass_kg")) WriteJsonFile(root / "mesh.json", j);
   }
-  {
-    Rng rng(seed, {HashString(object), HashString("srnet")});
-    WriteNpyPoints(root / "srnet_target.npy", internal::SampleSurface(mesh, o.srnet_points, &rng));
-  }
+  Rng rng(seed, {HashString(object), HashString("srnet")});
+  WriteNpyPoints(root / "srnet_target.npy", internal::SampleSurface(mesh, o.srnet_points, &rng));
+}
 
-  const int per_frame = 1 + o.augment;
-  const size_t total = nframes * per_frame;
-  std::vector<size_t> tile_sample;
-  {
-    // Spread over the views; the +t keeps the cameras (frames interleaved by camera) mixed, t %
-    // per_frame cycles through unaugmented and augmented samples.
-    const size_t want = std::min<size_t>(o.contact_sheet_tiles, total);
-    for (size_t t = 0; t < want; ++t)
-      tile_sample.push_back(((t * nframes / want + t) % nframes) * per_frame + t % per_frame);
-    std::sort(tile_sample.begin(), tile_sample.end());
-    tile_sample.erase(std::unique(tile_sample.begin(), tile_sample.end()), tile_sample.end());
-  }
-  const size_t ntiles = tile_sample.size();
-  std::vector<cv::Mat> tiles(ntiles);
-  const double tile_scale = std::min(1.0, 224.0 / o.size);
-  const int tile_px = static_cast<int>(std::lround(o.size * tile_scale));
+// The samples shown on the contact sheet and their tiles, filled in by the frames' tasks.
+struct ContactSheet {
+  std::vector<size_t> samples;  ///< sorted sample indices (frame * per_frame + k)
+  std::vector<cv::Mat> tiles;   ///< one per entry of `samples`
+  double scale = 1;             ///< tile pixels per sample pixel
+  int tile_px = 0;
 
-  std::vector<std::vector<LabelSample>> lines(nframes);
-  std::vector<size_t> redraws(nframes, 0);
-  std::atomic<size_t> done{0};
-  const uint64_t object_id = HashString(object);
+  /// The tile of `sample`, or nullptr when it is not shown.
+  cv::Mat* TileOf(size_t sample) {
+    const auto it = std::lower_bound(samples.begin(), samples.end(), sample);
+    return it != samples.end() && *it == sample ? &tiles[it - samples.begin()] : nullptr;
+  }
+};
+
+ContactSheet PlanContactSheet(size_t nframes, int per_frame, const LabelsOptions& o) {
+  ContactSheet sheet;
+  // Spread over the views; the +t keeps the cameras (frames interleaved by camera) mixed, t %
+  // per_frame cycles through unaugmented and augmented samples.
+  const size_t want = std::min<size_t>(o.contact_sheet_tiles, nframes * per_frame);
+  for (size_t t = 0; t < want; ++t)
+    sheet.samples.push_back(((t * nframes / want + t) % nframes) * per_frame + t % per_frame);
+  std::sort(sheet.samples.begin(), sheet.samples.end());
+  sheet.samples.erase(std::unique(sheet.samples.begin(), sheet.samples.end()), sheet.samples.end());
+  sheet.tiles.resize(sheet.samples.size());
+  sheet.scale = std::min(1.0, 224.0 / o.size);
+  sheet.tile_px = static_cast<int>(std::lround(o.size * sheet.scale));
+  return sheet;
+}
+
+void WriteContactSheet(const fs::path& file, const ContactSheet& s, int columns) {
+  const size_t ntiles = s.tiles.size();
+  const int px = s.tile_px;
+  const int cols = std::min<int>(columns, ntiles);
+  const int rows = static_cast<int>((ntiles + cols - 1) / cols);
+  cv::Mat sheet(rows * px, cols * px, CV_8UC3, cv::Scalar(40, 40, 40));
+  for (size_t t = 0; t < ntiles; ++t) s.tiles[t].copyTo(sheet(cv::Rect((t % cols) * px, (t / cols) * px, px, px)));
+  for (int c = 1; c < cols; ++c) cv::line(sheet, {c * px, 0}, {c * px, sheet.rows}, {90, 90, 90});
+  for (int r = 1; r < rows; ++r) cv::line(sheet, {0, r * px}, {sheet.cols, r * px}, {90, 90, 90});
+  WritePng(file, sheet);
+}
+
+// What every frame's samples share.
+struct LabelsJob {
+  const Capture& capture;
+  const ExemplarFile& exemplar;
+  const GripperModel& gripper;
+  const LabelsOptions& o;
+  const std::string& object;
+  uint64_t seed;
+  fs::path root;  ///< the staging folder
+};
+
+// One source frame: masked grayscale, depth, mask and the convex hull of the mask (source pixels).
+struct SourceFrame {
+  cv::Mat gray, depth, mask;
+  std::vector<cv::Point> hull;
+};
+
+SourceFrame ReadSourceFrame(const FramePaths& paths, const PinholeCamera& K) {
+  SourceFrame s;
+  const cv::Mat rgb = ReadColorImage(paths.rgb, K);
+  s.depth = ReadDepthImage(paths.depth, K);
+  s.mask = ReadMaskImage(paths.mask, K);
+  cv::threshold(s.mask, s.mask, 127, 255, cv::THRESH_BINARY);
+  std::vector<cv::Point> nz;
+  cv::findNonZero(s.mask, nz);
+  if (nz.empty()) throw InputError(paths.mask, "empty mask: the object is not in this view");
+  cv::convexHull(nz, s.hull);
+  cv::cvtColor(rgb, s.gray, cv::COLOR_BGR2GRAY);
+  return s;
+}
+
+// Sample k of a frame (k = 0 the unaugmented crop), redrawn while the object leaves the view; the
+// number of rejected draws goes to `tries`.
+internal::SampleDraw DrawSample(const SourceFrame& src, const PinholeCamera& K, const LabelsOptions& o, int k,
+                                Rng* rng, const fs::path& rgb_file, int* tries) {
+  internal::SampleDraw d;
+  *tries = 0;
+  while (!internal::DrawSampleView(src.hull, K, o, k > 0, rng, &d)) {
+    if (k == 0 || ++*tries >= o.augmentation.max_redraws) {
+      throw InputError(rgb_file, k == 0 ? "the object does not fit the crop"
+                                        : "the augmentation range keeps the object out of view (" +
+                                              std::to_string(*tries) + " draws rejected)");
+    }
+  }
+  return d;
+}
+
+// The manifest line of one sample; its images are already at `rel_gray`, `rel_depth`, `rel_mask`.
+LabelSample MakeSampleLine(const LabelsJob& job, size_t i, const std::string& id, const std::string& split,
+                           const internal::SampleDraw& d, int tries, const Eigen::Isometry3d& T_cam_obj,
+                           const std::string& rel_gray, const std::string& rel_depth, const std::string& rel_mask) {
+  const CaptureFrame& f = job.capture.frames[i];
+  const ExemplarFile& exemplar = job.exemplar;
+  LabelSample line;
+  line.id = id;
+  line.object = job.object;
+  line.camera = f.camera;
+  line.turntable_deg = f.turntable_deg;
+  line.split = split;
+  line.gray = rel_gray;
+  line.depth = rel_depth;
+  line.mask = rel_mask;
+  line.depth_scale = job.o.depth_scale;
+  line.intrinsics = d.view.camera;
+  line.T_cam_obj = T_cam_obj;
+  line.T_cam_grasp = T_cam_obj * exemplar.grasp.T_obj_grasp;
+  line.label12 = Label12(line.T_cam_grasp);
+  line.T_obj_grasp = exemplar.grasp.T_obj_grasp;
+  line.gripper = exemplar.gripper.empty() ? job.gripper.name : exemplar.gripper;
+  line.srnet_target = "srnet_target.npy";
+  line.mesh = "mesh.ply";
+  const PinholeCamera& K_src = job.capture.camera(f.camera).intrinsics;
+  line.extra = {{"grasp_width_m", exemplar.grasp.width_m},
+                {"srnet_target_frame", "obj"},
+                {"source_frame", i},
+                {"augmentation", internal::DrawToJson(d, K_src, tries)}};
+  return line;
+}
+
+cv::Mat MakeTile(const LabelsJob& job, const CaptureFrame& f, int k, const cv::Mat& gray,
+                 const internal::SampleDraw& d, const Eigen::Isometry3d& T_cam_grasp, const ContactSheet& sheet) {
+  cv::Mat tile;
+  cv::cvtColor(gray, tile, cv::COLOR_GRAY2BGR);
+  if (sheet.scale < 1) cv::resize(tile, tile, cv::Size(sheet.tile_px, sheet.tile_px), 0, 0, cv::INTER_AREA);
+  DrawGripper(&tile, d.view.camera, T_cam_grasp, job.gripper, job.exemplar.grasp.width_m, sheet.scale);
+  cv::putText(tile,
+              f.camera + " " + std::to_string(static_cast<int>(std::lround(f.turntable_deg))) + (k ? " aug" : ""),
+              cv::Point(4, 14), cv::FONT_HERSHEY_PLAIN, 0.9, cv::Scalar(255, 255, 255), 1);
+  return tile;
+}
+
+// Every sample of frame i: draw its view, re-render and write its images, and its manifest line (to
+// `lines`) and contact-sheet tile. Returns the rejected draws.
+size_t LabelFrame(const LabelsJob& job, size_t i, const FramePaths& paths, const std::string& split,
+                  ContactSheet* sheet, std::vector<LabelSample>* lines) {
+  const LabelsOptions& o = job.o;
+  const CaptureFrame& f = job.capture.frames[i];
+  const PinholeCamera& K = job.capture.camera(f.camera).intrinsics;
+  const SourceFrame src = ReadSourceFrame(paths, K);
+  const Eigen::Isometry3d T_src_obj = job.capture.T_cam_obj(f);
+  const uint64_t object_id = HashString(job.object);
   // OpenCV's default PNG settings (SUB filter, fastest zlib level, RLE) are several times faster than
   // any explicit compression level, which switches libpng to trying every filter on every row.
   const std::vector<int> png;
+  const int per_frame = 1 + o.augment;
+  size_t redraws = 0;
+  for (int k = 0; k < per_frame; ++k) {
+    Rng rng(job.seed, {object_id, i, static_cast<uint64_t>(k)});
+    int tries = 0;
+    const internal::SampleDraw d = DrawSample(src, K, o, k, &rng, paths.rgb, &tries);
+    redraws += tries;
+    cv::Mat g, z, m;
+    RenderSampleImages(src.gray, src.depth, src.mask, K, job.capture.depth_scale, d.view, o.depth_scale,
+                       o.depth_discontinuity_m, &g, &z, &m);
+    internal::ApplyPhotometric(d, o.depth_scale, &g, &z, m);
+    char idbuf[64];
+    std::snprintf(idbuf, sizeof idbuf, "_f%04zu_a%02d", i, k);
+    const std::string id = job.object + "_" + f.camera + idbuf;
+    const std::string rel_g = "images/gray/" + id + ".png", rel_z = "images/depth/" + id + ".png",
+                      rel_m = "images/mask/" + id + ".png";
+    if (!cv::imwrite((job.root / rel_g).string(), g, png) || !cv::imwrite((job.root / rel_z).string(), z, png) ||
+        !cv::imwrite((job.root / rel_m).string(), m, png))
+      throw Error((job.root / rel_g).string() + ": cannot write PNG");
+    Eigen::Isometry3d T_cam_src = Eigen::Isometry3d::Identity();
+    T_cam_src.linear() = d.view.R_sample_source;
+    const Eigen::Isometry3d T_cam_obj = T_cam_src * T_src_obj;
+    lines->push_back(MakeSampleLine(job, i, id, split, d, tries, T_cam_obj, rel_g, rel_z, rel_m));
+    if (cv::Mat* tile = sheet->TileOf(i * per_frame + k))
+      *tile = MakeTile(job, f, k, g, d, lines->back().T_cam_grasp, *sheet);
+  }
+  return redraws;
+}
+
+void WriteLabelsSummary(const fs::path& file, const LabelsResult& result, const ExemplarFile& exemplar,
+                        const fs::path& capture_dir, const fs::path& exemplar_file, const fs::path& mesh_file,
+                        const LabelsOptions& o, uint64_t seed, bool contact_sheet) {
+  auto abs = [](const fs::path& p) { return fs::absolute(p).lexically_normal().string(); };
+  const nlohmann::json summary = {
+      {"object", result.object},
+      {"rule", exemplar.rule},
+      {"gripper", exemplar.gripper},
+      {"capture", abs(capture_dir)},
+      {"exemplar", abs(exemplar_file)},
+      {"mesh_source", abs(mesh_file)},
+      {"views", result.views},
+      {"samples", result.samples},
+      {"augment", o.augment},
+      {"splits", {{"train", result.train}, {"val", result.val}, {"test", result.test}}},
+      {"redraws", result.redraws},
+      {"size", o.size},
+      {"mask", o.mask},
+      {"seed", seed},
+      {"manifest", "manifest.jsonl"},
+      {"mesh", "mesh.ply"},
+      {"srnet_target", "srnet_target.npy"},
+      {"contact_sheet", contact_sheet ? "contact_sheet.png" : ""}};
+  WriteJsonFile(file, summary);
+}
+
+}  // namespace
+
+LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_file, const fs::path& mesh_arg,
+                        const fs::path& out_dir, const LabelsOptions& o, uint64_t seed, int threads,
+                        const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (auto why = o.Check(); !why.empty()) throw UsageError(why);
+  const Capture capture = ReadCapture(capture_dir);
+  const ExemplarFile exemplar = ReadExemplarFile(exemplar_file);
+  const std::string object = ResolveObjectName(capture, exemplar, exemplar_file, o);
+  const fs::path mesh_file = ResolveMeshFile(mesh_arg, capture);
+  const TriMesh mesh = LoadMesh(mesh_file, o.mesh);
+  const GripperModel gripper = LoadExemplarGripper(exemplar);
+  internal::CheckExemplarFitsMesh(exemplar, exemplar_file, mesh, gripper, o.exemplar_tolerance_m);
+  CheckFramesComplete(capture);
+  const std::vector<FramePaths> paths = ResolveFramePaths(capture, o);
+  const size_t nframes = capture.frames.size();
+  const std::vector<std::string> split = SplitViews(nframes, o, seed, object);
+
+  StagingDir staging(out_dir);
+  const fs::path root = staging.path();
+  for (const char* d : {"images/gray", "images/depth", "images/mask"}) fs::create_directories(root / d);
+  WriteObjectFiles(root, mesh, mesh_file, o, seed, object);
+
+  const LabelsJob job{capture, exemplar, gripper, o, object, seed, root};
+  ContactSheet sheet = PlanContactSheet(nframes, 1 + o.augment, o);
+  std::vector<std::vector<LabelSample>> lines(nframes);
+  std::vector<size_t> redraws(nframes, 0);
+  std::atomic<size_t> done{0};
   ParallelFor(nframes, threads, [&](size_t i) {
-    const CaptureFrame& f = capture.frames[i];
-    const CaptureCamera& cc = capture.camera(f.camera);
-    const PinholeCamera& K = cc.intrinsics;
-    const cv::Mat rgb = ReadColorImage(paths[i].rgb, K);
-    const cv::Mat depth = ReadDepthImage(paths[i].depth, K);
-    cv::Mat mask = ReadMaskImage(paths[i].mask, K);
-    cv::threshold(mask, mask, 127, 255, cv::THRESH_BINARY);
-    std::vector<cv::Point> nz, hull;
-    cv::findNonZero(mask, nz);
-    if (nz.empty()) throw InputError(paths[i].mask, "empty mask: the object is not in this view");
-    cv::convexHull(nz, hull);
-    cv::Mat gray;
-    cv::cvtColor(rgb, gray, cv::COLOR_BGR2GRAY);
-    const Eigen::Isometry3d T_src_obj = capture.T_cam_obj(f);
-    for (int k = 0; k < per_frame; ++k) {
-      Rng rng(seed, {object_id, i, static_cast<uint64_t>(k)});
-      internal::SampleDraw d;
-      int tries = 0;
-      while (!internal::DrawSampleView(hull, K, o, k > 0, &rng, &d)) {
-        if (k == 0 || ++tries >= o.augmentation.max_redraws) {
-          throw InputError(paths[i].rgb, k == 0 ? "the object does not fit the crop"
-                                                : "the augmentation range keeps the object out of view (" +
-                                                      std::to_string(tries) + " draws rejected)");
-        }
-      }
-      redraws[i] += tries;
-      cv::Mat g, z, m;
-      RenderSampleImages(gray, depth, mask, K, capture.depth_scale, d.view, o.depth_scale, o.depth_discontinuity_m,
-                         &g, &z, &m);
-      internal::ApplyPhotometric(d, o.depth_scale, &g, &z, m);
-      char idbuf[64];
-      std::snprintf(idbuf, sizeof idbuf, "_f%04zu_a%02d", i, k);
-      const std::string id = object + "_" + f.camera + idbuf;
-      const std::string rel_g = "images/gray/" + id + ".png", rel_z = "images/depth/" + id + ".png",
-                        rel_m = "images/mask/" + id + ".png";
-      if (!cv::imwrite((root / rel_g).string(), g, png) || !cv::imwrite((root / rel_z).string(), z, png) ||
-          !cv::imwrite((root / rel_m).string(), m, png))
-        throw Error((root / rel_g).string() + ": cannot write PNG");
-      Eigen::Isometry3d R = Eigen::Isometry3d::Identity();
-      R.linear() = d.view.R_sample_source;
-      const Eigen::Isometry3d T_cam_obj = R * T_src_obj;
-      const Eigen::Isometry3d T_cam_grasp = T_cam_obj * exemplar.grasp.T_obj_grasp;
-      LabelSample line;
-      line.id = id;
-      line.object = object;
-      line.camera = f.camera;
-      line.turntable_deg = f.turntable_deg;
-      line.split = split[i];
-      line.gray = rel_g;
-      line.depth = rel_z;
-      line.mask = rel_m;
-      line.depth_scale = o.depth_scale;
-      line.intrinsics = d.view.camera;
-      line.T_cam_obj = T_cam_obj;
-      line.T_cam_grasp = T_cam_grasp;
-      line.label12 = Label12(T_cam_grasp);
-      line.T_obj_grasp = exemplar.grasp.T_obj_grasp;
-      line.gripper = exemplar.gripper.empty() ? gripper.name : exemplar.gripper;
-      line.srnet_target = "srnet_target.npy";
-      line.mesh = "mesh.ply";
-      line.extra = {{"grasp_width_m", exemplar.grasp.width_m},
-                      {"srnet_target_frame", "obj"},
-                      {"source_frame", i},
-                      {"augmentation", internal::DrawToJson(d, K, tries)}};
-      lines[i].push_back(std::move(line));
-      const size_t sample = i * per_frame + k;
-      auto it = std::lower_bound(tile_sample.begin(), tile_sample.end(), sample);
-      if (it != tile_sample.end() && *it == sample) {
-        cv::Mat tile;
-        cv::cvtColor(g, tile, cv::COLOR_GRAY2BGR);
-        if (tile_scale < 1) cv::resize(tile, tile, cv::Size(tile_px, tile_px), 0, 0, cv::INTER_AREA);
-        DrawGripper(&tile, d.view.camera, T_cam_grasp, gripper, exemplar.grasp.width_m, tile_scale);
-        cv::putText(tile, f.camera + " " + std::to_string(static_cast<int>(std::lround(f.turntable_deg))) +
-                              (k ? " aug" : ""),
-                    cv::Point(4, 14), cv::FONT_HERSHEY_PLAIN, 0.9, cv::Scalar(255, 255, 255), 1);
-        tiles[it - tile_sample.begin()] = tile;
-      }
-    }
+    redraws[i] = LabelFrame(job, i, paths[i], split[i], &sheet, &lines[i]);
     Report(progress, ++done, nframes, "labels");
   });
 
@@ -637,36 +763,10 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
     result.redraws += redraws[i];
   }
   WriteManifest(root / "manifest.jsonl", manifest);
-  if (ntiles > 0) {
-    const int cols = std::min<int>(o.contact_sheet_columns, ntiles);
-    const int rows = static_cast<int>((ntiles + cols - 1) / cols);
-    cv::Mat sheet(rows * tile_px, cols * tile_px, CV_8UC3, cv::Scalar(40, 40, 40));
-    for (size_t t = 0; t < ntiles; ++t)
-      tiles[t].copyTo(sheet(cv::Rect((t % cols) * tile_px, (t / cols) * tile_px, tile_px, tile_px)));
-    for (int c = 1; c < cols; ++c) cv::line(sheet, {c * tile_px, 0}, {c * tile_px, sheet.rows}, {90, 90, 90});
-    for (int r = 1; r < rows; ++r) cv::line(sheet, {0, r * tile_px}, {sheet.cols, r * tile_px}, {90, 90, 90});
-    WritePng(root / "contact_sheet.png", sheet);
-  }
+  if (!sheet.tiles.empty()) WriteContactSheet(root / "contact_sheet.png", sheet, o.contact_sheet_columns);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  nlohmann::json summary = {{"object", object},
-                            {"rule", exemplar.rule},
-                            {"gripper", exemplar.gripper},
-                            {"capture", fs::absolute(capture.dir).lexically_normal().string()},
-                            {"exemplar", fs::absolute(exemplar_file).lexically_normal().string()},
-                            {"mesh_source", fs::absolute(mesh_file).lexically_normal().string()},
-                            {"views", result.views},
-                            {"samples", result.samples},
-                            {"augment", o.augment},
-                            {"splits", {{"train", result.train}, {"val", result.val}, {"test", result.test}}},
-                            {"redraws", result.redraws},
-                            {"size", o.size},
-                            {"mask", o.mask},
-                            {"seed", seed},
-                            {"manifest", "manifest.jsonl"},
-                            {"mesh", "mesh.ply"},
-                            {"srnet_target", "srnet_target.npy"},
-                            {"contact_sheet", ntiles ? "contact_sheet.png" : ""}};
-  WriteJsonFile(root / "labels.json", summary);
+  WriteLabelsSummary(root / "labels.json", result, exemplar, capture.dir, exemplar_file, mesh_file, o, seed,
+                     !sheet.tiles.empty());
   staging.Commit();
   result.manifest = out_dir / "manifest.jsonl";
   return result;

@@ -280,6 +280,31 @@ TEST(Labels, ExemplarOfAnotherObjectIsRejected) {
   for (const char* d : {"bad1", "bad2", "bad3"}) EXPECT_FALSE(fs::exists(Out(d)));
 }
 
+// The exemplar's gripper sizes the fit check and the contact sheet: a gripper file that does not
+// load is the user's error, never a reason to draw the default gripper instead.
+TEST(Labels, CorruptGripperFileIsAnInputErrorNamingIt) {
+  const auto& f = F();
+  const fs::path gripper = TempRoot() / "corrupt_gripper.yaml";
+  std::ofstream(gripper) << "name: broken\npad_width_m: wide\n";
+  ExemplarFile e = BoxExemplar(f.spec);
+  e.gripper = gripper.string();
+  const fs::path exemplar = TempRoot() / "corrupt_gripper.json";
+  WriteExemplarFile(exemplar, e);
+  try {
+    MakeLabels(f.capture, exemplar, f.mesh, Out("bad_gripper"), {}, 1, 2);
+    FAIL() << "labels made with the default gripper in place of " << gripper;
+  } catch (const InputError& err) {
+    EXPECT_EQ(err.exit_code(), 3);
+    EXPECT_EQ(err.file(), gripper) << err.what();
+  }
+  EXPECT_FALSE(fs::exists(Out("bad_gripper")));
+  EXPECT_EQ(testing::RunGraspforge("labels --capture " + f.capture.string() + " --mesh " + f.mesh.string() +
+                                   " --exemplar " + exemplar.string() + " --out " + Out("bad_gripper").string() +
+                                   " --quiet").code,
+            3);
+  EXPECT_FALSE(fs::exists(Out("bad_gripper")));
+}
+
 TEST(Labels, MissingFramesAreRejected) {
   const auto& f = F();
   const fs::path dir = TempRoot() / "missing";
