@@ -15,6 +15,7 @@
 #include "core/parallel.h"
 #include "core/transform.h"
 #include "io/capture.h"
+#include "io/manifest.h"
 #include "io/mesh_io.h"
 #include "labels/labels_internal.h"
 
@@ -131,122 +132,161 @@ Eigen::Matrix3d MatrixFromJson(const nlohmann::json& j) {
     for (int c = 0; c < 3; ++c) R(r, c) = j.at(r).at(c).get<double>();
   return R;
 }
-}  // namespace
-
-LabelsCheck CheckLabels(const fs::path& manifest_file, const fs::path& true_mesh, int pixel_stride, int threads) {
-  const fs::path dir = manifest_file.parent_path();
-  const auto samples = ReadManifest(manifest_file);
-  std::map<std::string, std::unique_ptr<internal::MeshDistance>> meshes;
-  std::map<std::string, TriMesh> mesh_files;
-  std::unique_ptr<internal::MeshDistance> override_mesh;
-  TriMesh override_tri;
-  if (!true_mesh.empty()) {
-    override_tri = LoadMesh(true_mesh);
-    override_mesh = std::make_unique<internal::MeshDistance>(override_tri);
-  }
-  for (const auto& s : samples) {
-    if (override_mesh) break;
-    const std::string m = s.value("mesh", "");
-    if (m.empty()) throw InputError(manifest_file, "sample '" + s["id"].get<std::string>() + "' has no mesh");
-    if (!meshes.count(m)) {
-      mesh_files[m] = LoadMesh(dir / m);
-      meshes[m] = std::make_unique<internal::MeshDistance>(mesh_files[m]);
+// The true meshes of a manifest's samples, each loaded once: `true_mesh` for every sample when given,
+// else each sample's own mesh.
+class CheckMeshes {
+ public:
+  CheckMeshes(const std::vector<LabelSample>& samples, const fs::path& manifest_file, const fs::path& true_mesh) {
+    if (!true_mesh.empty()) {
+      override_tri_ = LoadMesh(true_mesh);
+      override_ = std::make_unique<internal::MeshDistance>(override_tri_);
+      return;
+    }
+    for (const auto& s : samples) {
+      if (s.mesh.empty()) throw InputError(manifest_file, "sample '" + s.id + "' has no mesh");
+      if (!distance_.count(s.mesh)) {
+        tri_[s.mesh] = LoadMesh(s.path_of(s.mesh));
+        distance_[s.mesh] = std::make_unique<internal::MeshDistance>(tri_[s.mesh]);
+      }
     }
   }
-  const size_t n = samples.size();
-  // The unaugmented sample of each (object, camera, source frame): the source view of its augmentations.
+  const TriMesh& mesh(const LabelSample& s) const { return override_ ? override_tri_ : tri_.at(s.mesh); }
+  const internal::MeshDistance& distance(const LabelSample& s) const {
+    return override_ ? *override_ : *distance_.at(s.mesh);
+  }
+
+ private:
+  std::map<std::string, TriMesh> tri_;
+  std::map<std::string, std::unique_ptr<internal::MeshDistance>> distance_;
+  TriMesh override_tri_;
+  std::unique_ptr<internal::MeshDistance> override_;
+};
+
+const nlohmann::json& Augmentation(const LabelSample& s, const fs::path& manifest_file) {
+  if (!s.extra.contains("augmentation") || !s.extra["augmentation"].is_object())
+    throw InputError(manifest_file, "sample '" + s.id + "' has no augmentation");
+  return s.extra["augmentation"];
+}
+
+// The unaugmented sample of each (object, camera, source frame): the source view of its augmentations.
+std::string SourceKey(const LabelSample& s) {
+  return s.object + "/" + s.camera + "/" + std::to_string(s.extra.value("source_frame", -1));
+}
+std::map<std::string, size_t> SourceSamples(const std::vector<LabelSample>& samples) {
   std::map<std::string, size_t> source_of;
-  const auto source_key = [](const nlohmann::json& s) {
-    return s.value("object", "") + "/" + s.value("camera", "") + "/" +
-           std::to_string(s.value("source_frame", -1));
-  };
-  for (size_t i = 0; i < n; ++i)
-    if (samples[i].contains("augmentation") && !samples[i]["augmentation"].value("augmented", false))
-      source_of[source_key(samples[i])] = i;
-  std::vector<std::vector<float>> dist(n);
-  std::vector<double> label_err(n, 0), tool_px(n, -1), mask_iou(n, 1), depth_err(n, 0);
-  std::vector<char> augmented(n, 0);
-  ParallelFor(n, threads, [&](size_t i) {
-    const auto& s = samples[i];
-    WithJsonErrors(manifest_file, [&] {
-      const Eigen::Isometry3d T_cam_obj = TransformFromJson(s.at("T_cam_obj"));
-      const Eigen::Isometry3d T_cam_grasp = TransformFromJson(s.at("T_cam_grasp"));
-      const Eigen::Isometry3d T_obj_grasp = TransformFromJson(s.at("T_obj_grasp"));
-      double e = (T_cam_grasp.matrix() - (T_cam_obj * T_obj_grasp).matrix()).cwiseAbs().maxCoeff();
-      const auto l12 = s.at("label12").get<std::vector<double>>();
-      const auto want = Label12(T_cam_grasp);
-      if (l12.size() != 12) e = 1e300;
-      for (size_t k = 0; k < l12.size() && k < 12; ++k) e = std::max(e, std::abs(l12[k] - want[k]));
-      label_err[i] = e;
-      const PinholeCamera cam = CameraFromJson(s.at("intrinsics"));
-      const auto& a = s.at("augmentation");
-      augmented[i] = a.value("augmented", false);
-      const Eigen::Matrix3d R = MatrixFromJson(a.at("R_sample_source"));
-      const PinholeCamera src = CameraFromJson(a.at("source_intrinsics"));
-      // Where the tool point was in the source view (the unaugmented sample of the same frame and
-      // camera: the source camera's frame, independent of this sample's pose), carried into this
-      // sample by the augmentation's homography K R K_src^-1, against this sample's own projection.
-      if (const auto it = source_of.find(source_key(s)); augmented[i] && it != source_of.end()) {
-        const Eigen::Vector3d p_src = TransformFromJson(samples[it->second].at("T_cam_grasp")).translation();
-        const Eigen::Vector2d uv_src = src.Project(p_src);
-        const Eigen::Vector3d h = cam.K() * R * src.K().inverse() * Eigen::Vector3d(uv_src.x(), uv_src.y(), 1);
-        tool_px[i] = (h.head<2>() / h.z() - cam.Project(T_cam_grasp.translation())).norm();
-      }
-      const cv::Mat depth = ReadDepthImage(dir / s.at("depth").get<std::string>(), cam);
-      const cv::Mat mask = ReadMaskImage(dir / s.at("mask").get<std::string>(), cam);
-      const double scale = s.at("depth_scale").get<double>();
-      const internal::MeshDistance& md = override_mesh ? *override_mesh : *meshes.at(s.at("mesh").get<std::string>());
-      // The mesh projected through the sample's own intrinsics and pose, against its mask and depth.
-      const cv::Mat rendered =
-          RenderMeshDepth(override_mesh ? override_tri : mesh_files.at(s.at("mesh").get<std::string>()), cam, T_cam_obj);
-      size_t inter = 0, uni = 0;
-      std::vector<double> dz;
-      for (int v = 0; v < mask.rows; ++v)
-        for (int u = 0; u < mask.cols; ++u) {
-          const bool in_mask = mask.at<uint8_t>(v, u) != 0, in_mesh = rendered.at<float>(v, u) > 0;
-          inter += in_mask && in_mesh;
-          uni += in_mask || in_mesh;
-          const uint16_t z = depth.at<uint16_t>(v, u);
-          if (in_mask && in_mesh && z) dz.push_back(std::abs(z * scale - rendered.at<float>(v, u)));
-        }
-      mask_iou[i] = uni ? double(inter) / uni : 0.0;
-      if (!dz.empty()) {
-        std::nth_element(dz.begin(), dz.begin() + dz.size() / 2, dz.end());
-        depth_err[i] = dz[dz.size() / 2];
-      } else {
-        depth_err[i] = 1e300;
-      }
-      const Eigen::Isometry3d T_obj_cam = T_cam_obj.inverse();
-      for (int v = 0; v < depth.rows; v += pixel_stride)
-        for (int u = 0; u < depth.cols; u += pixel_stride) {
-          const uint16_t z = depth.at<uint16_t>(v, u);
-          if (!z) continue;
-          dist[i].push_back(static_cast<float>(md(T_obj_cam * cam.Backproject(u, v, z * scale))));
-        }
-      return 0;
-    });
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (samples[i].extra.contains("augmentation") && !samples[i].extra["augmentation"].value("augmented", false))
+      source_of[SourceKey(samples[i])] = i;
+  return source_of;
+}
+
+// The figures of one sample.
+struct SampleFigures {
+  bool augmented = false;
+  double label_error = 0;
+  double tool_px = -1;  ///< < 0: no source sample to compare with
+  double mask_iou = 1;
+  double median_depth_error_m = 0;
+  std::vector<float> surface_m;  ///< distance of each (strided) depth pixel to the mesh
+};
+
+// max |T_cam_grasp - T_cam_obj T_obj_grasp| and |label12 - T_cam_grasp|.
+double LabelError(const LabelSample& s, const fs::path& manifest_file) {
+  if (!s.T_obj_grasp) throw InputError(manifest_file, "sample '" + s.id + "' has no T_obj_grasp");
+  if (s.label12.empty()) throw InputError(manifest_file, "sample '" + s.id + "' has no label12");
+  double e = (s.T_cam_grasp.matrix() - (s.T_cam_obj * *s.T_obj_grasp).matrix()).cwiseAbs().maxCoeff();
+  const auto want = Label12(s.T_cam_grasp);
+  if (s.label12.size() != 12) e = 1e300;
+  for (size_t k = 0; k < s.label12.size() && k < 12; ++k) e = std::max(e, std::abs(s.label12[k] - want[k]));
+  return e;
+}
+
+// The mesh projected through the sample's own intrinsics and pose, against its mask (IoU) and its
+// depth (median |depth - mesh depth| over the pixels inside both).
+void CompareWithRenderedMesh(const TriMesh& mesh, const LabelSample& s, const cv::Mat& depth, const cv::Mat& mask,
+                             SampleFigures* fig) {
+  const cv::Mat rendered = RenderMeshDepth(mesh, *s.intrinsics, s.T_cam_obj);
+  size_t inter = 0, uni = 0;
+  std::vector<double> dz;
+  for (int v = 0; v < mask.rows; ++v)
+    for (int u = 0; u < mask.cols; ++u) {
+      const bool in_mask = mask.at<uint8_t>(v, u) != 0, in_mesh = rendered.at<float>(v, u) > 0;
+      inter += in_mask && in_mesh;
+      uni += in_mask || in_mesh;
+      const uint16_t z = depth.at<uint16_t>(v, u);
+      if (in_mask && in_mesh && z) dz.push_back(std::abs(z * *s.depth_scale - rendered.at<float>(v, u)));
+    }
+  fig->mask_iou = uni ? double(inter) / uni : 0.0;
+  if (!dz.empty()) {
+    std::nth_element(dz.begin(), dz.begin() + dz.size() / 2, dz.end());
+    fig->median_depth_error_m = dz[dz.size() / 2];
+  } else {
+    fig->median_depth_error_m = 1e300;
+  }
+}
+
+SampleFigures CheckSample(const LabelSample& s, const LabelSample* source, const CheckMeshes& meshes,
+                          const fs::path& manifest_file, int pixel_stride) {
+  for (const auto& [key, missing] : {std::pair<const char*, bool>{"depth", s.depth.empty()},
+                                     {"mask", s.mask.empty()},
+                                     {"depth_scale", !s.depth_scale},
+                                     {"intrinsics", !s.intrinsics}})
+    if (missing) throw InputError(manifest_file, "sample '" + s.id + "' has no " + key);
+  SampleFigures fig;
+  fig.label_error = LabelError(s, manifest_file);
+  const PinholeCamera& cam = *s.intrinsics;
+  const nlohmann::json& a = Augmentation(s, manifest_file);
+  fig.augmented = a.value("augmented", false);
+  // Where the tool point was in the source view (the unaugmented sample of the same frame and
+  // camera: the source camera's frame, independent of this sample's pose), carried into this
+  // sample by the augmentation's homography K R K_src^-1, against this sample's own projection.
+  WithJsonErrors(manifest_file, [&] {
+    const Eigen::Matrix3d R_sample_source = MatrixFromJson(a.at("R_sample_source"));
+    const PinholeCamera src = CameraFromJson(a.at("source_intrinsics"));
+    if (!fig.augmented || !source) return 0;
+    const Eigen::Vector2d uv_src = src.Project(source->T_cam_grasp.translation());
+    const Eigen::Vector3d h =
+        cam.K() * R_sample_source * src.K().inverse() * Eigen::Vector3d(uv_src.x(), uv_src.y(), 1);
+    fig.tool_px = (h.head<2>() / h.z() - cam.Project(s.T_cam_grasp.translation())).norm();
+    return 0;
   });
+  const cv::Mat depth = ReadDepthImage(s.path_of(s.depth), cam);
+  const cv::Mat mask = ReadMaskImage(s.path_of(s.mask), cam);
+  CompareWithRenderedMesh(meshes.mesh(s), s, depth, mask, &fig);
+  const internal::MeshDistance& md = meshes.distance(s);
+  const Eigen::Isometry3d T_obj_cam = s.T_cam_obj.inverse();
+  for (int v = 0; v < depth.rows; v += pixel_stride)
+    for (int u = 0; u < depth.cols; u += pixel_stride) {
+      const uint16_t z = depth.at<uint16_t>(v, u);
+      if (!z) continue;
+      fig.surface_m.push_back(static_cast<float>(md(T_obj_cam * cam.Backproject(u, v, z * *s.depth_scale))));
+    }
+  return fig;
+}
+
+LabelsCheck Summarise(const std::vector<SampleFigures>& figs) {
+  const size_t n = figs.size();
   LabelsCheck r;
   r.samples = n;
   r.min_mask_iou = n ? 1.0 : 0.0;
   std::vector<float> all;
-  for (size_t i = 0; i < n; ++i) r.augmented += augmented[i];
-  for (size_t i = 0; i < n; ++i) {
-    r.max_label_error = std::max(r.max_label_error, label_err[i]);
-    if (tool_px[i] >= 0) {
-      r.max_tool_point_px = std::max(r.max_tool_point_px, tool_px[i]);
+  for (const auto& f : figs) r.augmented += f.augmented;
+  for (const auto& f : figs) {
+    r.max_label_error = std::max(r.max_label_error, f.label_error);
+    if (f.tool_px >= 0) {
+      r.max_tool_point_px = std::max(r.max_tool_point_px, f.tool_px);
       ++r.tool_point_samples;
     }
-    r.min_mask_iou = std::min(r.min_mask_iou, mask_iou[i]);
-    r.max_median_depth_error_m = std::max(r.max_median_depth_error_m, depth_err[i]);
-    if (!dist[i].empty()) {
-      auto d = dist[i];
+    r.min_mask_iou = std::min(r.min_mask_iou, f.mask_iou);
+    r.max_median_depth_error_m = std::max(r.max_median_depth_error_m, f.median_depth_error_m);
+    if (!f.surface_m.empty()) {
+      auto d = f.surface_m;
       std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
       if (d[d.size() / 2] > 0.0015) ++r.failed_samples;
     } else {
       ++r.failed_samples;
     }
-    if (augmented[i] || r.augmented == 0) all.insert(all.end(), dist[i].begin(), dist[i].end());
+    if (f.augmented || r.augmented == 0) all.insert(all.end(), f.surface_m.begin(), f.surface_m.end());
   }
   r.surface_points = all.size();
   if (!all.empty()) {
@@ -255,6 +295,20 @@ LabelsCheck CheckLabels(const fs::path& manifest_file, const fs::path& true_mesh
     r.p95_surface_error_m = all[std::min(all.size() - 1, all.size() * 95 / 100)];
   }
   return r;
+}
+}  // namespace
+
+LabelsCheck CheckLabels(const fs::path& manifest_file, const fs::path& true_mesh, int pixel_stride, int threads) {
+  const std::vector<LabelSample> samples = ReadLabelManifest(manifest_file);
+  const CheckMeshes meshes(samples, manifest_file, true_mesh);
+  const std::map<std::string, size_t> source_of = SourceSamples(samples);
+  std::vector<SampleFigures> figs(samples.size());
+  ParallelFor(samples.size(), threads, [&](size_t i) {
+    const auto it = source_of.find(SourceKey(samples[i]));
+    const LabelSample* source = it != source_of.end() ? &samples[it->second] : nullptr;
+    figs[i] = CheckSample(samples[i], source, meshes, manifest_file, pixel_stride);
+  });
+  return Summarise(figs);
 }
 
 }  // namespace gf
