@@ -127,13 +127,13 @@ std::string RenderOptions::Check() const {
 }
 
 Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, const std::string& place) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  if (place == "never" || mesh_obj.num_vertices() == 0) return T;
+  Eigen::Isometry3d T_table_obj = Eigen::Isometry3d::Identity();
+  if (place == "never" || mesh_obj.num_vertices() == 0) return T_table_obj;
   const Eigen::AlignedBox3d box = mesh_obj.Bounds();
   const Eigen::Vector3d shift(-box.center().x(), -box.center().y(), -box.min().z());
-  if (place == "auto" && std::abs(shift.z()) <= 0.001 && shift.head<2>().norm() <= 0.05) return T;
-  T.translation() = shift;
-  return T;
+  if (place == "auto" && std::abs(shift.z()) <= 0.001 && shift.head<2>().norm() <= 0.05) return T_table_obj;
+  T_table_obj.translation() = shift;
+  return T_table_obj;
 }
 
 // ---------------------------------------------------------------- renderer
@@ -278,6 +278,204 @@ FrameImages Renderer::RenderFrame(int camera, double turntable_deg, uint64_t see
   return out;
 }
 
+namespace {
+
+// What every tile of one frame shares: the scene, the poses, the object's image boxes and the sensor,
+// noise and shading constants.
+struct FrameSetup {
+  RTCScene scene;
+  const PinholeCamera* K;
+  const Rig* rig;
+  bool shadows = false, write_rgb = false;
+  Eigen::Isometry3d T_obj_table;  ///< the object frame at this turntable angle
+  Eigen::Matrix3d R_obj_cam, R_table_cam, R_table_obj;
+  Eigen::Vector3d o_obj;        ///< camera centre, object frame
+  Eigen::Vector3d o_right_obj;  ///< right imager's centre, object frame
+  Eigen::Vector3d o_table;      ///< camera centre, table frame
+  ImageBox box_left, box_right;
+  double fB = 0, inv_fx = 0, inv_fy = 0, inv_unit = 0, noise_gain = 0, cos2_grazing = 0;
+  Eigen::Vector3d light_table;
+  double table_shade = 0, turntable_r2 = 0;
+  const float* normal_table = nullptr;
+  uint64_t frame_key = 0;  ///< noise: one key per (seed, camera, step)
+  int tiles_x = 0;
+};
+
+// One 4x4 tile's ray packet and what it hit.
+struct Tile {
+  int u0 = 0, v0 = 0;
+  bool obj_tile = false;  ///< the object's image box overlaps the tile: rays are traced
+  alignas(64) int valid[16];
+  RTCRayHit16 rh;
+  double t_table[16], dcx[16], dcy[16];  ///< table hit depth, camera-frame direction at z = 1
+  Eigen::Vector3d d_obj[16];             ///< direction, object frame (object tiles and shadow rays only)
+  bool is_obj[16], is_hit[16], shadowed[16];
+  double depth[16];
+};
+
+// Primary rays: the table by its plane, the object (only where its box projects) by Embree.
+void TracePrimary(const FrameSetup& s, RTCIntersectContext* context, Tile* t) {
+  const PinholeCamera& K = *s.K;
+  const float inf = std::numeric_limits<float>::infinity();
+  t->obj_tile = Overlaps(s.box_left, t->u0, t->u0 + kTile - 1, t->v0, t->v0 + kTile - 1);
+  RTCRayHit16& rh = t->rh;
+  for (int k = 0; k < 16; ++k) {
+    const int u = t->u0 + (k & 3), v = t->v0 + (k >> 2);
+    t->valid[k] = (u < K.width && v < K.height) ? -1 : 0;
+    // Unnormalised direction with z = 1 in the camera: the ray parameter is the depth.
+    t->dcx[k] = (u - K.cx) * s.inv_fx;
+    t->dcy[k] = (v - K.cy) * s.inv_fy;
+    const double dz_table = s.R_table_cam(2, 0) * t->dcx[k] + s.R_table_cam(2, 1) * t->dcy[k] + s.R_table_cam(2, 2);
+    t->t_table[k] = dz_table < 0 ? -s.o_table.z() / dz_table : std::numeric_limits<double>::infinity();
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    if (!t->obj_tile) continue;  // table-only tiles never need the object-frame direction
+    t->d_obj[k] = s.R_obj_cam * Eigen::Vector3d(t->dcx[k], t->dcy[k], 1.0);
+    rh.ray.org_x[k] = static_cast<float>(s.o_obj.x());
+    rh.ray.org_y[k] = static_cast<float>(s.o_obj.y());
+    rh.ray.org_z[k] = static_cast<float>(s.o_obj.z());
+    rh.ray.dir_x[k] = static_cast<float>(t->d_obj[k].x());
+    rh.ray.dir_y[k] = static_cast<float>(t->d_obj[k].y());
+    rh.ray.dir_z[k] = static_cast<float>(t->d_obj[k].z());
+    rh.ray.tnear[k] = 0.0f;
+    rh.ray.tfar[k] = std::isfinite(t->t_table[k]) ? static_cast<float>(t->t_table[k]) : inf;
+    rh.ray.time[k] = 0;
+    rh.ray.mask[k] = ~0u;
+    rh.ray.id[k] = k;
+    rh.ray.flags[k] = 0;
+    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  if (t->obj_tile) rtcIntersect16(t->valid, s.scene, context, &rh);
+}
+
+// Stereo shadow: is the point visible from the right imager? Only the object can block it, and only
+// if the point's image in the right camera falls inside the object's projection there.
+void TraceShadows(const FrameSetup& s, RTCIntersectContext* context, Tile* t) {
+  double u_right_min = 1e30, u_right_max = -1e30;
+  bool any_hit = false;
+  for (int k = 0; k < 16; ++k) {
+    t->is_obj[k] = t->valid[k] && t->rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    t->is_hit[k] = t->valid[k] && (t->is_obj[k] || std::isfinite(t->t_table[k]));
+    t->depth[k] = 0;
+    t->shadowed[k] = false;
+    if (!t->is_hit[k]) continue;
+    any_hit = true;
+    t->depth[k] = t->is_obj[k] ? static_cast<double>(t->rh.ray.tfar[k]) : t->t_table[k];
+    const double u = t->u0 + (k & 3) - s.fB / t->depth[k];
+    u_right_min = std::min(u_right_min, u);
+    u_right_max = std::max(u_right_max, u);
+  }
+  if (!s.shadows || !any_hit || !Overlaps(s.box_right, u_right_min, u_right_max, t->v0, t->v0 + kTile - 1)) return;
+  RTCRay16 sr;
+  alignas(64) int svalid[16];
+  for (int k = 0; k < 16; ++k) {
+    svalid[k] = t->is_hit[k] ? -1 : 0;
+    if (!t->is_hit[k]) {
+      sr.tnear[k] = 0;
+      sr.tfar[k] = -1;
+      continue;
+    }
+    if (!t->obj_tile) t->d_obj[k] = s.R_obj_cam * Eigen::Vector3d(t->dcx[k], t->dcy[k], 1.0);
+    const Eigen::Vector3d p = s.o_obj + t->depth[k] * t->d_obj[k];
+    const Eigen::Vector3d dir = s.o_right_obj - p;
+    sr.org_x[k] = static_cast<float>(p.x());
+    sr.org_y[k] = static_cast<float>(p.y());
+    sr.org_z[k] = static_cast<float>(p.z());
+    sr.dir_x[k] = static_cast<float>(dir.x());
+    sr.dir_y[k] = static_cast<float>(dir.y());
+    sr.dir_z[k] = static_cast<float>(dir.z());
+    sr.tnear[k] = static_cast<float>(2e-4 / dir.norm());  // 0.2 mm off the surface
+    sr.tfar[k] = 1.0f;
+    sr.time[k] = 0;
+    sr.mask[k] = ~0u;
+    sr.id[k] = k;
+    sr.flags[k] = 0;
+  }
+  rtcOccluded16(svalid, s.scene, context, &sr);
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 16; ++k) t->shadowed[k] = t->is_hit[k] && sr.tfar[k] == -inf;
+}
+
+// The colour of hit pixel k of the tile at depth z.
+void ShadePixel(const FrameSetup& s, const Tile& t, int k, double z, const Eigen::Vector3d& n_facing_obj,
+                uint8_t* rgb_px) {
+  double b, g, r;
+  if (t.is_obj[k]) {
+    const Eigen::Vector3d p_obj = s.o_obj + z * t.d_obj[k];
+    const Eigen::Vector3d n_table = s.R_table_obj * n_facing_obj;
+    const double shade = 255.0 * (0.25 + 0.75 * std::max(0.0, n_table.dot(s.light_table)));
+    const double tex = shade * (0.85 + 0.15 * Checker3(p_obj, 0.02));
+    b = 0.15 * tex, g = 0.35 * tex, r = 0.85 * tex;
+  } else {
+    const Eigen::Vector3d p_table = s.o_table + z * (s.R_table_cam * Eigen::Vector3d(t.dcx[k], t.dcy[k], 1.0));
+    if (p_table.x() * p_table.x() + p_table.y() * p_table.y() < s.turntable_r2) {
+      // The turntable turns with the object: a checker in the object frame.
+      const Eigen::Vector3d p_obj = s.T_obj_table * p_table;
+      const double c = s.table_shade * (0.35 + 0.4 * Checker3(Eigen::Vector3d(p_obj.x(), p_obj.y(), 0), 0.025));
+      b = g = r = c;
+    } else {
+      // Table top: 4 cm tiles with 1 cm stripes, fixed in the table frame.
+      const long tile = FastFloor(p_table.x() * 25.0) + FastFloor(p_table.y() * 25.0);
+      const long stripe = FastFloor((p_table.x() + 0.5 * p_table.y()) * 100.0);
+      const double c = s.table_shade * (0.75 + 0.15 * (tile & 1) + 0.1 * (stripe & 1));
+      b = 0.30 * c, g = 0.45 * c, r = 0.60 * c;
+    }
+  }
+  rgb_px[0] = static_cast<uint8_t>(std::min(b, 255.0));
+  rgb_px[1] = static_cast<uint8_t>(std::min(g, 255.0));
+  rgb_px[2] = static_cast<uint8_t>(std::min(r, 255.0));
+}
+
+// The tile's pixels: measured depth (range, incidence, shadow and disparity noise), true depth, mask
+// and colour.
+void WriteTile(const FrameSetup& s, const Tile& t, int tile_index, FrameImages* out) {
+  const Rig& rig = *s.rig;
+  const uint64_t tile_key = static_cast<uint64_t>(tile_index) * 4;
+  uint64_t bits = 0;
+  for (int k = 0; k < 16; ++k) {
+    // Five 12-bit draws per 64-bit word, one per lane whatever is hit, so the sequence never
+    // depends on the geometry: a SplitMix64 stream at (frame key, tile, word).
+    if (k % 5 == 0) bits = Mix64(s.frame_key + (tile_key + k / 5) * 0x9e3779b97f4a7c15ULL);
+    const double gauss = s.normal_table[bits & 4095];
+    bits >>= 12;
+    if (!t.valid[k]) continue;
+    const int u = t.u0 + (k & 3), v = t.v0 + (k >> 2);
+    uint16_t& depth_px = out->depth.ptr<uint16_t>(v)[u];
+    float& true_px = out->depth_true.ptr<float>(v)[u];
+    uint8_t& mask_px = out->mask_true.ptr<uint8_t>(v)[u];
+    uint8_t* rgb_px = out->rgb.ptr<uint8_t>(v) + 3 * u;
+    depth_px = 0;
+    true_px = 0;
+    mask_px = t.is_obj[k] ? 255 : 0;
+    if (!t.is_hit[k]) {
+      if (s.write_rgb) rgb_px[0] = rgb_px[1] = rgb_px[2] = 0;
+      continue;
+    }
+    const double z = t.depth[k];
+    true_px = static_cast<float>(z);
+    double cos2_inc;
+    Eigen::Vector3d n_facing_obj = Eigen::Vector3d::UnitZ();
+    if (t.is_obj[k]) {
+      const Eigen::Vector3d n(t.rh.hit.Ng_x[k], t.rh.hit.Ng_y[k], t.rh.hit.Ng_z[k]);
+      const double nd = n.dot(t.d_obj[k]);
+      cos2_inc = nd * nd / (n.squaredNorm() * t.d_obj[k].squaredNorm());
+      n_facing_obj = (nd > 0 ? -n : n).normalized();
+    } else {
+      const double dz_table = -s.o_table.z() / z;  // table-frame z of the direction (p_table.z = 0)
+      cos2_inc = dz_table * dz_table / (t.dcx[k] * t.dcx[k] + t.dcy[k] * t.dcy[k] + 1.0);
+    }
+    if (z >= rig.min_range_m && z <= rig.max_range_m && cos2_inc >= s.cos2_grazing && !t.shadowed[k]) {
+      // Disparity noise: z' = fB / (fB / z + s g) = z / (1 + z s g / (f B)).
+      const double denom = 1.0 + z * s.noise_gain * gauss;
+      const double z_meas = denom > 0 ? z / denom : 0.0;
+      const double units = z_meas * s.inv_unit + 0.5;  // positive: truncation rounds
+      if (units >= 1 && units < 65536) depth_px = static_cast<uint16_t>(units);
+    }
+    if (s.write_rgb) ShadePixel(s, t, k, z, n_facing_obj, rgb_px);
+  }
+}
+
+}  // namespace
+
 void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint64_t step_index,
                            FrameImages* out_images) const {
   // Embree's recommended denormal handling, per thread.
@@ -290,189 +488,52 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
   const Eigen::Isometry3d T_table_cam = m.cameras.at(camera).T_table_cam;
   const Eigen::Isometry3d T_cam_obj = T_table_cam.inverse() * T_table_obj_theta;
   const Eigen::Isometry3d T_obj_cam = T_cam_obj.inverse();
-  const Eigen::Isometry3d T_obj_table = T_table_obj_theta.inverse();
-  const Eigen::Matrix3d R_obj_cam = T_obj_cam.linear();
-  const Eigen::Vector3d o_obj = T_obj_cam.translation();
-  const Eigen::Vector3d o_right_obj = T_obj_cam * Eigen::Vector3d(rig.baseline_m, 0, 0);
-  const Eigen::Matrix3d R_table_cam = T_table_cam.linear();
-  const Eigen::Vector3d o_table = T_table_cam.translation();
-  const Eigen::Matrix3d R_table_obj = T_table_obj_theta.linear();
-  const ImageBox box_left = ProjectBox(m.box_obj, T_cam_obj, K, 0.0);
-  const ImageBox box_right = ProjectBox(m.box_obj, T_cam_obj, K, rig.baseline_m);
-  const double fB = K.fx * rig.baseline_m;
-  const double inv_fx = 1.0 / K.fx, inv_fy = 1.0 / K.fy, inv_unit = 1.0 / rig.depth_unit_m;
-  const double noise_gain = (m.options.noise ? rig.subpixel : 0.0) / fB;
+  FrameSetup s;
+  s.scene = m.scene;
+  s.K = &K;
+  s.rig = &rig;
+  s.shadows = m.options.shadows;
+  s.write_rgb = m.options.write_rgb;
+  s.T_obj_table = T_table_obj_theta.inverse();
+  s.R_obj_cam = T_obj_cam.linear();
+  s.o_obj = T_obj_cam.translation();
+  s.o_right_obj = T_obj_cam * Eigen::Vector3d(rig.baseline_m, 0, 0);
+  s.R_table_cam = T_table_cam.linear();
+  s.o_table = T_table_cam.translation();
+  s.R_table_obj = T_table_obj_theta.linear();
+  s.box_left = ProjectBox(m.box_obj, T_cam_obj, K, 0.0);
+  s.box_right = ProjectBox(m.box_obj, T_cam_obj, K, rig.baseline_m);
+  s.fB = K.fx * rig.baseline_m;
+  s.inv_fx = 1.0 / K.fx, s.inv_fy = 1.0 / K.fy, s.inv_unit = 1.0 / rig.depth_unit_m;
+  s.noise_gain = (m.options.noise ? rig.subpixel : 0.0) / s.fB;
   const double cos_grazing = std::cos(rig.grazing_deg * M_PI / 180);
-  const double cos2_grazing = cos_grazing * cos_grazing;
-  const Eigen::Vector3d light_table = Eigen::Vector3d(0.3, -0.4, 1.0).normalized();
-  const double table_shade = 255.0 * (0.25 + 0.75 * std::max(0.0, light_table.z()));
-  const double turntable_r2 = rig.turntable_radius_m * rig.turntable_radius_m;
-  const float* normal_table = NormalTable();
-  const bool write_rgb = m.options.write_rgb;
+  s.cos2_grazing = cos_grazing * cos_grazing;
+  s.light_table = Eigen::Vector3d(0.3, -0.4, 1.0).normalized();
+  s.table_shade = 255.0 * (0.25 + 0.75 * std::max(0.0, s.light_table.z()));
+  s.turntable_r2 = rig.turntable_radius_m * rig.turntable_radius_m;
+  s.normal_table = NormalTable();
   // Noise: one key per (seed, camera, step); each tile draws from its own position in the stream.
-  const uint64_t frame_key = Rng(seed, {static_cast<uint64_t>(camera), step_index}).Next();
+  s.frame_key = Rng(seed, {static_cast<uint64_t>(camera), step_index}).Next();
 
   FrameImages& out = *out_images;  // buffers are reused when the caller passes the same images again
   out.depth.create(K.height, K.width, CV_16U);
   out.depth_true.create(K.height, K.width, CV_32F);
   out.rgb.create(K.height, K.width, CV_8UC3);
   out.mask_true.create(K.height, K.width, CV_8U);
-  if (!write_rgb) out.rgb.setTo(cv::Scalar(0, 0, 0));
+  if (!s.write_rgb) out.rgb.setTo(cv::Scalar(0, 0, 0));
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // 4x4 tiles of neighbouring pixels
-  const float inf = std::numeric_limits<float>::infinity();
-  const int tiles_x = (K.width + kTile - 1) / kTile, tiles_y = (K.height + kTile - 1) / kTile;
+  s.tiles_x = (K.width + kTile - 1) / kTile;
+  const int tiles_y = (K.height + kTile - 1) / kTile;
   for (int ty = 0; ty < tiles_y; ++ty) {
-    for (int tx = 0; tx < tiles_x; ++tx) {
-      const int u0 = tx * kTile, v0 = ty * kTile;
-      alignas(64) int valid[16];
-      RTCRayHit16 rh;
-      double t_table[16], dcx[16], dcy[16];
-      Eigen::Vector3d d_obj[16];
-      const bool obj_tile = Overlaps(box_left, u0, u0 + kTile - 1, v0, v0 + kTile - 1);
-      for (int k = 0; k < 16; ++k) {
-        const int u = u0 + (k & 3), v = v0 + (k >> 2);
-        valid[k] = (u < K.width && v < K.height) ? -1 : 0;
-        // Unnormalised direction with z = 1 in the camera: the ray parameter is the depth.
-        dcx[k] = (u - K.cx) * inv_fx;
-        dcy[k] = (v - K.cy) * inv_fy;
-        const double dz_table = R_table_cam(2, 0) * dcx[k] + R_table_cam(2, 1) * dcy[k] + R_table_cam(2, 2);
-        t_table[k] = dz_table < 0 ? -o_table.z() / dz_table : std::numeric_limits<double>::infinity();
-        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-        if (!obj_tile) continue;  // table-only tiles never need the object-frame direction
-        d_obj[k] = R_obj_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0);
-        rh.ray.org_x[k] = static_cast<float>(o_obj.x());
-        rh.ray.org_y[k] = static_cast<float>(o_obj.y());
-        rh.ray.org_z[k] = static_cast<float>(o_obj.z());
-        rh.ray.dir_x[k] = static_cast<float>(d_obj[k].x());
-        rh.ray.dir_y[k] = static_cast<float>(d_obj[k].y());
-        rh.ray.dir_z[k] = static_cast<float>(d_obj[k].z());
-        rh.ray.tnear[k] = 0.0f;
-        rh.ray.tfar[k] = std::isfinite(t_table[k]) ? static_cast<float>(t_table[k]) : inf;
-        rh.ray.time[k] = 0;
-        rh.ray.mask[k] = ~0u;
-        rh.ray.id[k] = k;
-        rh.ray.flags[k] = 0;
-        rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-      }
-      if (obj_tile) rtcIntersect16(valid, m.scene, &context, &rh);
-      bool is_obj[16], is_hit[16];
-      double depth[16];
-      double u_right_min = 1e30, u_right_max = -1e30;
-      bool any_hit = false;
-      for (int k = 0; k < 16; ++k) {
-        is_obj[k] = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-        is_hit[k] = valid[k] && (is_obj[k] || std::isfinite(t_table[k]));
-        depth[k] = 0;
-        if (!is_hit[k]) continue;
-        any_hit = true;
-        depth[k] = is_obj[k] ? static_cast<double>(rh.ray.tfar[k]) : t_table[k];
-        const double u = u0 + (k & 3) - fB / depth[k];
-        u_right_min = std::min(u_right_min, u);
-        u_right_max = std::max(u_right_max, u);
-      }
-      // Stereo shadow: is the point visible from the right imager? Only the object can block it, and
-      // only if the point's image in the right camera falls inside the object's projection there.
-      bool shadowed[16] = {false};
-      if (m.options.shadows && any_hit && Overlaps(box_right, u_right_min, u_right_max, v0, v0 + kTile - 1)) {
-        RTCRay16 sr;
-        alignas(64) int svalid[16];
-        for (int k = 0; k < 16; ++k) {
-          svalid[k] = is_hit[k] ? -1 : 0;
-          if (!is_hit[k]) {
-            sr.tnear[k] = 0;
-            sr.tfar[k] = -1;
-            continue;
-          }
-          if (!obj_tile) d_obj[k] = R_obj_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0);
-          const Eigen::Vector3d p = o_obj + depth[k] * d_obj[k];
-          const Eigen::Vector3d dir = o_right_obj - p;
-          sr.org_x[k] = static_cast<float>(p.x());
-          sr.org_y[k] = static_cast<float>(p.y());
-          sr.org_z[k] = static_cast<float>(p.z());
-          sr.dir_x[k] = static_cast<float>(dir.x());
-          sr.dir_y[k] = static_cast<float>(dir.y());
-          sr.dir_z[k] = static_cast<float>(dir.z());
-          sr.tnear[k] = static_cast<float>(2e-4 / dir.norm());  // 0.2 mm off the surface
-          sr.tfar[k] = 1.0f;
-          sr.time[k] = 0;
-          sr.mask[k] = ~0u;
-          sr.id[k] = k;
-          sr.flags[k] = 0;
-        }
-        rtcOccluded16(svalid, m.scene, &context, &sr);
-        for (int k = 0; k < 16; ++k) shadowed[k] = is_hit[k] && sr.tfar[k] == -inf;
-      }
-      const uint64_t tile_key = static_cast<uint64_t>(ty * tiles_x + tx) * 4;
-      uint64_t bits = 0;
-      for (int k = 0; k < 16; ++k) {
-        // Five 12-bit draws per 64-bit word, one per lane whatever is hit, so the sequence never
-        // depends on the geometry: a SplitMix64 stream at (frame key, tile, word).
-        if (k % 5 == 0) bits = Mix64(frame_key + (tile_key + k / 5) * 0x9e3779b97f4a7c15ULL);
-        const double gauss = normal_table[bits & 4095];
-        bits >>= 12;
-        if (!valid[k]) continue;
-        const int u = u0 + (k & 3), v = v0 + (k >> 2);
-        uint16_t& depth_px = out.depth.ptr<uint16_t>(v)[u];
-        float& true_px = out.depth_true.ptr<float>(v)[u];
-        uint8_t& mask_px = out.mask_true.ptr<uint8_t>(v)[u];
-        uint8_t* rgb_px = out.rgb.ptr<uint8_t>(v) + 3 * u;
-        depth_px = 0;
-        true_px = 0;
-        mask_px = is_obj[k] ? 255 : 0;
-        if (!is_hit[k]) {
-          if (write_rgb) rgb_px[0] = rgb_px[1] = rgb_px[2] = 0;
-          continue;
-        }
-        const double z = depth[k];
-        true_px = static_cast<float>(z);
-        double cos2_inc;
-        Eigen::Vector3d n_facing_obj = Eigen::Vector3d::UnitZ();
-        if (is_obj[k]) {
-          const Eigen::Vector3d n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
-          const double nd = n.dot(d_obj[k]);
-          cos2_inc = nd * nd / (n.squaredNorm() * d_obj[k].squaredNorm());
-          n_facing_obj = (nd > 0 ? -n : n).normalized();
-        } else {
-          const double dz_table = -o_table.z() / z;  // table-frame z of the direction (p_table.z = 0)
-          cos2_inc = dz_table * dz_table / (dcx[k] * dcx[k] + dcy[k] * dcy[k] + 1.0);
-        }
-        if (z >= rig.min_range_m && z <= rig.max_range_m && cos2_inc >= cos2_grazing && !shadowed[k]) {
-          // Disparity noise: z' = fB / (fB / z + s g) = z / (1 + z s g / (f B)).
-          const double denom = 1.0 + z * noise_gain * gauss;
-          const double z_meas = denom > 0 ? z / denom : 0.0;
-          const double units = z_meas * inv_unit + 0.5;  // positive: truncation rounds
-          if (units >= 1 && units < 65536) depth_px = static_cast<uint16_t>(units);
-        }
-        if (!write_rgb) continue;
-        double b, g, r;
-        if (is_obj[k]) {
-          const Eigen::Vector3d p_obj = o_obj + z * d_obj[k];
-          const Eigen::Vector3d n_table = R_table_obj * n_facing_obj;
-          const double shade = 255.0 * (0.25 + 0.75 * std::max(0.0, n_table.dot(light_table)));
-          const double tex = shade * (0.85 + 0.15 * Checker3(p_obj, 0.02));
-          b = 0.15 * tex, g = 0.35 * tex, r = 0.85 * tex;
-        } else {
-          const Eigen::Vector3d p_table = o_table + z * (R_table_cam * Eigen::Vector3d(dcx[k], dcy[k], 1.0));
-          if (p_table.x() * p_table.x() + p_table.y() * p_table.y() < turntable_r2) {
-            // The turntable turns with the object: a checker in the object frame.
-            const Eigen::Vector3d p_obj = T_obj_table * p_table;
-            const double c = table_shade * (0.35 + 0.4 * Checker3(Eigen::Vector3d(p_obj.x(), p_obj.y(), 0), 0.025));
-            b = g = r = c;
-          } else {
-            // Table top: 4 cm tiles with 1 cm stripes, fixed in the table frame.
-            const long tile = FastFloor(p_table.x() * 25.0) + FastFloor(p_table.y() * 25.0);
-            const long stripe = FastFloor((p_table.x() + 0.5 * p_table.y()) * 100.0);
-            const double c = table_shade * (0.75 + 0.15 * (tile & 1) + 0.1 * (stripe & 1));
-            b = 0.30 * c, g = 0.45 * c, r = 0.60 * c;
-          }
-        }
-        rgb_px[0] = static_cast<uint8_t>(std::min(b, 255.0));
-        rgb_px[1] = static_cast<uint8_t>(std::min(g, 255.0));
-        rgb_px[2] = static_cast<uint8_t>(std::min(r, 255.0));
-      }
+    for (int tx = 0; tx < s.tiles_x; ++tx) {
+      Tile t;
+      t.u0 = tx * kTile, t.v0 = ty * kTile;
+      TracePrimary(s, &context, &t);
+      TraceShadows(s, &context, &t);
+      WriteTile(s, t, ty * s.tiles_x + tx, &out);
     }
   }
 }
