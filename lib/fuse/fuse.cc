@@ -116,14 +116,12 @@ Eigen::AlignedBox3f TrimmedBounds(std::vector<Eigen::Vector3f>* pts, double trim
   return box;
 }
 
-}  // namespace
-
-FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, const ProgressFn& progress) {
-  if (auto why = o.Check(); !why.empty()) throw UsageError("fuse options: " + why);
-  Capture capture = input;
+// Every frame's masked depth, and its point samples (object frame) for the grid's bounds; counts
+// the frames and readings into `r`.
+std::vector<View> ReadViews(const Capture& capture, const FuseOptions& o, int threads, const ProgressFn& progress,
+                            std::vector<Eigen::Vector3f>* samples_obj, FuseResult* r) {
   const size_t n = capture.frames.size();
   const fs::path json = capture.dir / "capture.json";
-
   std::vector<View> views(n);
   std::vector<std::vector<Eigen::Vector3f>> samples(n);
   std::atomic<size_t> done{0};
@@ -131,79 +129,103 @@ FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, 
     views[i] = LoadView(capture, i, o, &samples[i]);
     Report(progress, ++done, n, "read");
   });
-  FuseResult r;
-  std::vector<Eigen::Vector3f> all;
   for (size_t i = 0; i < n; ++i) {
-    if (views[i].points == 0) ++r.views_empty;
-    r.depth_points += views[i].points;
-    all.insert(all.end(), samples[i].begin(), samples[i].end());
+    if (views[i].points == 0) ++r->views_empty;
+    r->depth_points += views[i].points;
+    samples_obj->insert(samples_obj->end(), samples[i].begin(), samples[i].end());
   }
-  r.views_used = n - r.views_empty;
-  if (r.views_used == 0) throw InputError(json, "every mask is empty: nothing to fuse");
-  if (all.size() < 100) throw InputError(json, "only " + std::to_string(all.size()) + " masked depth readings: nothing to fuse");
+  r->views_used = n - r->views_empty;
+  if (r->views_used == 0) throw InputError(json, "every mask is empty: nothing to fuse");
+  if (samples_obj->size() < 100)
+    throw InputError(json, "only " + std::to_string(samples_obj->size()) + " masked depth readings: nothing to fuse");
+  return views;
+}
 
-  if (o.refine_poses) {
-    std::vector<RefineView> rv(n);
-    for (size_t i = 0; i < n; ++i) {
-      rv[i].camera = views[i].camera;
-      rv[i].roi = views[i].roi;
-      rv[i].depth = views[i].depth;
-    }
-    const PoseRefinement pr = RefineCameraPoses(capture, rv, o, threads);
-    for (size_t k = 0; k < capture.cameras.size(); ++k) {
-      capture.cameras[k].T_table_cam = pr.corrections[k] * capture.cameras[k].T_table_cam;
-      r.camera_corrections.emplace_back(capture.cameras[k].id, pr.corrections[k]);
-    }
-    r.refined = true;
-    r.icp_rmse_before_m = pr.rmse_before_m;
-    r.icp_rmse_after_m = pr.rmse_after_m;
-    // Bounds from the refined poses are within millimetres of these; the margin covers it.
+// Multi-view ICP on the cameras' calibration: corrects each capture->cameras[k].T_table_cam in place.
+void RefinePoses(const std::vector<View>& views, const FuseOptions& o, int threads, Capture* capture,
+                 FuseResult* r) {
+  std::vector<RefineView> rv(views.size());
+  for (size_t i = 0; i < views.size(); ++i) {
+    rv[i].camera = views[i].camera;
+    rv[i].roi = views[i].roi;
+    rv[i].depth = views[i].depth;
   }
+  const PoseRefinement pr = RefineCameraPoses(*capture, rv, o, threads);
+  for (size_t k = 0; k < capture->cameras.size(); ++k) {
+    capture->cameras[k].T_table_cam = pr.corrections[k] * capture->cameras[k].T_table_cam;
+    r->camera_corrections.emplace_back(capture->cameras[k].id, pr.corrections[k]);
+  }
+  r->refined = true;
+  r->icp_rmse_before_m = pr.rmse_before_m;
+  r->icp_rmse_after_m = pr.rmse_after_m;
+}
 
-  const float voxel = static_cast<float>(o.voxel_m), mu = static_cast<float>(o.truncation_m);
-  Eigen::AlignedBox3f bounds = TrimmedBounds(&all, 1e-4);
-  const float margin = mu + 2 * voxel;
-  const Eigen::Vector3f lo = bounds.min().array() - margin;
+// The TSDF over the object's (trimmed) bounds: value in [-1, 1] (units of the truncation) and weight
+// (observations) per voxel, x fastest.
+struct Tsdf {
+  Eigen::Vector3f lo;  ///< corner of voxel (0, 0, 0), object frame
+  float voxel = 0, mu = 0;
+  int nx = 0, ny = 0, nz = 0;
+  size_t slice = 0;  ///< voxels per z slice
+  std::vector<float> value, weight;
+  size_t at(int i, int j, int k) const {
+    return static_cast<size_t>(k) * slice + static_cast<size_t>(j) * nx + i;
+  }
+};
+
+Tsdf MakeTsdf(std::vector<Eigen::Vector3f>* samples_obj, const FuseOptions& o) {
+  Tsdf g;
+  g.voxel = static_cast<float>(o.voxel_m), g.mu = static_cast<float>(o.truncation_m);
+  // Bounds from the refined poses are within millimetres of these; the margin covers it.
+  Eigen::AlignedBox3f bounds = TrimmedBounds(samples_obj, 1e-4);
+  const float margin = g.mu + 2 * g.voxel;
+  g.lo = bounds.min().array() - margin;
   const Eigen::Vector3f extent = bounds.max() - bounds.min() + Eigen::Vector3f::Constant(2 * margin);
-  const Eigen::Vector3i dims = (extent / voxel).array().ceil().cast<int>();
+  const Eigen::Vector3i dims = (extent / g.voxel).array().ceil().cast<int>();
   const double voxels = static_cast<double>(dims.x()) * dims.y() * dims.z();
   if (voxels > 4e8)
     throw WorkError("fuse: the object spans " + std::to_string(dims.x()) + "x" + std::to_string(dims.y()) + "x" +
                     std::to_string(dims.z()) + " voxels; increase voxel_m or fix the masks");
-  r.grid = dims;
-  const int nx = dims.x(), ny = dims.y(), nz = dims.z();
-  const size_t slice = static_cast<size_t>(nx) * ny;
-  std::vector<float> tsdf(slice * nz, 0.f), weight(slice * nz, 0.f);
+  g.nx = dims.x(), g.ny = dims.y(), g.nz = dims.z();
+  g.slice = static_cast<size_t>(g.nx) * g.ny;
+  g.value.assign(g.slice * g.nz, 0.f);
+  g.weight.assign(g.slice * g.nz, 0.f);
+  return g;
+}
 
+// Voxel-centric integration, one z slice per task: each voxel's running average sees the frames in
+// capture order whatever the thread count, so the result is deterministic.
+void Integrate(const Capture& capture, const std::vector<View>& views, int threads, const ProgressFn& progress,
+               Tsdf* g) {
   struct ViewPose {
-    Eigen::Matrix3f R;
-    Eigen::Vector3f t;
+    Eigen::Matrix3f R_cam_obj;
+    Eigen::Vector3f t_cam_obj;
     float fx, fy, cx, cy;
   };
+  const size_t n = views.size();
   std::vector<ViewPose> poses(n);
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Isometry3f T = capture.T_cam_obj(capture.frames[i]).cast<float>();
+    const Eigen::Isometry3f T_cam_obj = capture.T_cam_obj(capture.frames[i]).cast<float>();
     const auto& K = capture.camera(capture.frames[i].camera).intrinsics;
-    poses[i] = {T.linear(), T.translation(), static_cast<float>(K.fx), static_cast<float>(K.fy),
+    poses[i] = {T_cam_obj.linear(), T_cam_obj.translation(), static_cast<float>(K.fx), static_cast<float>(K.fy),
                 static_cast<float>(K.cx), static_cast<float>(K.cy)};
   }
-
-  // Voxel-centric integration, one z slice per task: each voxel's running average sees the frames in
-  // capture order whatever the thread count, so the result is deterministic.
-  done = 0;
-  ParallelFor(static_cast<size_t>(nz), threads, [&](size_t k) {
-    float* T = tsdf.data() + k * slice;
-    float* W = weight.data() + k * slice;
+  const float voxel = g->voxel, mu = g->mu;
+  const int nx = g->nx, ny = g->ny;
+  std::atomic<size_t> done{0};
+  ParallelFor(static_cast<size_t>(g->nz), threads, [&](size_t k) {
+    float* T = g->value.data() + k * g->slice;
+    float* W = g->weight.data() + k * g->slice;
     for (size_t f = 0; f < n; ++f) {
       const View& view = views[f];
       if (view.points == 0) continue;
       const ViewPose& P = poses[f];
-      const Eigen::Vector3f dx = P.R.col(0) * voxel, dy = P.R.col(1) * voxel;
-      const Eigen::Vector3f p0 = lo + Eigen::Vector3f(0.5f, 0.5f, k + 0.5f) * voxel;
-      const Eigen::Vector3f c0 = P.R * p0 + P.t;
+      const Eigen::Vector3f dx = P.R_cam_obj.col(0) * voxel, dy = P.R_cam_obj.col(1) * voxel;
+      const Eigen::Vector3f p0_obj = g->lo + Eigen::Vector3f(0.5f, 0.5f, k + 0.5f) * voxel;
+      const Eigen::Vector3f c0 = P.R_cam_obj * p0_obj + P.t_cam_obj;
       const int rx = view.roi.x, ry = view.roi.y, rw = view.roi.width, rh = view.roi.height;
       for (int j = 0; j < ny; ++j) {
-        Eigen::Vector3f c = c0 + dy * static_cast<float>(j);
+        Eigen::Vector3f c = c0 + dy * static_cast<float>(j);  // voxel (i, j, k) in the camera frame
         for (int i = 0; i < nx; ++i, c += dx) {
           if (c.z() <= 0) continue;
           const float inv = 1.f / c.z();
@@ -222,59 +244,62 @@ FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, 
         }
       }
     }
-    Report(progress, ++done, static_cast<size_t>(nz), "integrate");
+    Report(progress, ++done, static_cast<size_t>(g->nz), "integrate");
   });
-  views.clear();
+}
 
-  // Zero crossings along the grid edges between two well observed, untruncated voxels.
+// Zero crossings along the grid edges between two well observed, untruncated voxels, with the
+// interpolated TSDF gradient as normal; points in slab (z) order.
+pcl::PointCloud<pcl::PointNormal>::Ptr ExtractSurface(const Tsdf& g, const FuseOptions& o, int threads) {
+  const int nx = g.nx, ny = g.ny, nz = g.nz;
+  const std::vector<float>& tsdf = g.value;
+  const std::vector<float>& weight = g.weight;
   const float min_w = static_cast<float>(o.min_weight);
-  auto at = [&](int i, int j, int k) { return static_cast<size_t>(k) * slice + static_cast<size_t>(j) * nx + i; };
-  auto gradient = [&](int i, int j, int k, Eigen::Vector3f* g) {
+  auto gradient = [&](int i, int j, int k, Eigen::Vector3f* grad) {
     const int ijk[3] = {i, j, k};
     const int lim[3] = {nx, ny, nz};
     for (int a = 0; a < 3; ++a) {
       int lo_ijk[3] = {i, j, k}, hi_ijk[3] = {i, j, k};
       lo_ijk[a] = std::max(0, ijk[a] - 1);
       hi_ijk[a] = std::min(lim[a] - 1, ijk[a] + 1);
-      const size_t a0 = at(lo_ijk[0], lo_ijk[1], lo_ijk[2]), a1 = at(hi_ijk[0], hi_ijk[1], hi_ijk[2]);
+      const size_t a0 = g.at(lo_ijk[0], lo_ijk[1], lo_ijk[2]), a1 = g.at(hi_ijk[0], hi_ijk[1], hi_ijk[2]);
       if (weight[a0] <= 0 || weight[a1] <= 0 || hi_ijk[a] == lo_ijk[a]) return false;
-      (*g)[a] = (tsdf[a1] - tsdf[a0]) / static_cast<float>(hi_ijk[a] - lo_ijk[a]);
+      (*grad)[a] = (tsdf[a1] - tsdf[a0]) / static_cast<float>(hi_ijk[a] - lo_ijk[a]);
     }
     return true;
   };
-  const float max_jump = 3.f * voxel / mu;
+  const float max_jump = 3.f * g.voxel / g.mu;
   std::vector<std::vector<Eigen::Matrix<float, 6, 1>>> slabs(static_cast<size_t>(nz));
   ParallelFor(static_cast<size_t>(nz), threads, [&](size_t kk) {
     const int k = static_cast<int>(kk);
     auto& out = slabs[kk];
     for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
-        const size_t a = at(i, j, k);
+        const size_t a = g.at(i, j, k);
         if (weight[a] < min_w) continue;
         const float t0 = tsdf[a];
         if (std::abs(t0) >= 1.f) continue;
         for (int axis = 0; axis < 3; ++axis) {
           const int i1 = i + (axis == 0), j1 = j + (axis == 1), k1 = k + (axis == 2);
           if (i1 >= nx || j1 >= ny || k1 >= nz) continue;
-          const size_t b = at(i1, j1, k1);
+          const size_t b = g.at(i1, j1, k1);
           if (weight[b] < min_w) continue;
           const float t1 = tsdf[b];
           if (std::abs(t1) >= 1.f || (t0 > 0) == (t1 > 0) || std::abs(t0 - t1) > max_jump) continue;
           const float s = t0 / (t0 - t1);
           Eigen::Vector3f g0, g1;
           if (!gradient(i, j, k, &g0) || !gradient(i1, j1, k1, &g1)) continue;
-          Eigen::Vector3f g = (1 - s) * g0 + s * g1;
-          if (!(g.norm() > 1e-6f)) continue;
+          Eigen::Vector3f grad = (1 - s) * g0 + s * g1;
+          if (!(grad.norm() > 1e-6f)) continue;
           Eigen::Matrix<float, 6, 1> pn;
-          pn.head<3>() = lo + (Eigen::Vector3f(i, j, k) + Eigen::Vector3f::Constant(0.5f)) * voxel;
-          pn[axis] += s * voxel;
-          pn.tail<3>() = g.normalized();
+          pn.head<3>() = g.lo + (Eigen::Vector3f(i, j, k) + Eigen::Vector3f::Constant(0.5f)) * g.voxel;
+          pn[axis] += s * g.voxel;
+          pn.tail<3>() = grad.normalized();
           out.push_back(pn);
         }
       }
     }
   });
-
   pcl::PointCloud<pcl::PointNormal>::Ptr pc(new pcl::PointCloud<pcl::PointNormal>);
   for (const auto& s : slabs)
     for (const auto& pn : s) {
@@ -284,7 +309,11 @@ FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, 
       p.curvature = 0;
       pc->push_back(p);
     }
-  if (pc->size() < 10) throw WorkError("fuse: no surface came out of the TSDF (check masks and poses)");
+  return pc;
+}
+
+// Statistical outlier removal (when enabled) into the result's cloud and bounds.
+void KeepInliers(const pcl::PointCloud<pcl::PointNormal>::Ptr& pc, const FuseOptions& o, FuseResult* r) {
   pcl::PointCloud<pcl::PointNormal> kept;
   if (o.outlier_neighbors > 0) {
     pcl::StatisticalOutlierRemoval<pcl::PointNormal> sor;
@@ -295,14 +324,32 @@ FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, 
   } else {
     kept = *pc;
   }
-  r.outliers_removed = pc->size() - kept.size();
-  r.cloud.points.resize(static_cast<Eigen::Index>(kept.size()), 3);
-  r.cloud.normals.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  r->outliers_removed = pc->size() - kept.size();
+  r->cloud.points.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  r->cloud.normals.resize(static_cast<Eigen::Index>(kept.size()), 3);
   for (size_t i = 0; i < kept.size(); ++i) {
-    r.cloud.points.row(static_cast<Eigen::Index>(i)) = kept[i].getVector3fMap().cast<double>().transpose();
-    r.cloud.normals.row(static_cast<Eigen::Index>(i)) = kept[i].getNormalVector3fMap().cast<double>().transpose();
-    r.bounds.extend(r.cloud.points.row(static_cast<Eigen::Index>(i)).transpose());
+    r->cloud.points.row(static_cast<Eigen::Index>(i)) = kept[i].getVector3fMap().cast<double>().transpose();
+    r->cloud.normals.row(static_cast<Eigen::Index>(i)) = kept[i].getNormalVector3fMap().cast<double>().transpose();
+    r->bounds.extend(r->cloud.points.row(static_cast<Eigen::Index>(i)).transpose());
   }
+}
+
+}  // namespace
+
+FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, const ProgressFn& progress) {
+  if (auto why = o.Check(); !why.empty()) throw UsageError("fuse options: " + why);
+  Capture capture = input;
+  FuseResult r;
+  std::vector<Eigen::Vector3f> samples_obj;
+  std::vector<View> views = ReadViews(capture, o, threads, progress, &samples_obj, &r);
+  if (o.refine_poses) RefinePoses(views, o, threads, &capture, &r);
+  Tsdf tsdf = MakeTsdf(&samples_obj, o);
+  r.grid = Eigen::Vector3i(tsdf.nx, tsdf.ny, tsdf.nz);
+  Integrate(capture, views, threads, progress, &tsdf);
+  views.clear();
+  const pcl::PointCloud<pcl::PointNormal>::Ptr pc = ExtractSurface(tsdf, o, threads);
+  if (pc->size() < 10) throw WorkError("fuse: no surface came out of the TSDF (check masks and poses)");
+  KeepInliers(pc, o, &r);
   return r;
 }
 
