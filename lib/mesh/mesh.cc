@@ -63,7 +63,9 @@ struct Grid {
   Eigen::Vector3d centre(int i, int j, int k) const { return lo + voxel * Eigen::Vector3d(i, j, k); }
 };
 
-Grid SignedDistance(const OrientedCloud& cloud, const MeshOptions& o, int threads, const ProgressFn& progress) {
+// The grid over the cloud's bounds plus the splat radius and a margin (down to the base with
+// flat_base), values unset.
+Grid MakeGrid(const OrientedCloud& cloud, const MeshOptions& o) {
   Grid g;
   g.voxel = o.voxel_m;
   const double R = o.splat_radius_voxels * o.voxel_m;
@@ -85,12 +87,15 @@ Grid SignedDistance(const OrientedCloud& cloud, const MeshOptions& o, int thread
   if (total > 3e8)
     throw WorkError("mesh: the cloud spans " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" +
                     std::to_string(g.nz) + " voxels; increase voxel_m");
-  const size_t n = static_cast<size_t>(total);
-  std::vector<float> acc(n, 0.f), wsum(n, 0.f);
+  return g;
+}
 
-  // Splat every point's tangent plane into the voxels around it. Done per z slab, each slab looping
-  // over the points in index order, so sums are identical for any thread count.
-  const int reach = static_cast<int>(std::ceil(o.splat_radius_voxels));
+// Splats every point's tangent plane into the voxels within R of it: the Gaussian-weighted sum of
+// signed plane distances (`acc`) and of weights (`wsum`) per voxel. Done per z slab, each slab
+// looping over the points in index order, so sums are identical for any thread count.
+void SplatTangentPlanes(const OrientedCloud& cloud, const Grid& g, double R, double reach_voxels, int threads,
+                        std::vector<float>* acc, std::vector<float>* wsum) {
+  const int reach = static_cast<int>(std::ceil(reach_voxels));
   const double inv2s2 = 1.0 / (2.0 * g.voxel * g.voxel);
   const Eigen::Index np = cloud.size();
   std::vector<std::vector<Eigen::Index>> by_slice(static_cast<size_t>(g.nz));
@@ -112,15 +117,20 @@ Grid SignedDistance(const OrientedCloud& cloud, const MeshOptions& o, int thread
           if (d2 > R * R) continue;
           const double w = std::exp(-d2 * inv2s2);
           const size_t a = g.at(i, j, k);
-          acc[a] += static_cast<float>(w * nrm.dot(d));
-          wsum[a] += static_cast<float>(w);
+          (*acc)[a] += static_cast<float>(w * nrm.dot(d));
+          (*wsum)[a] += static_cast<float>(w);
         }
     }
   });
-  Report(progress, 1, 3, "sdf");
+}
 
-  // Far from the cloud only the sign matters: that of the nearest point's tangent plane. The sign
-  // is what closes the model where nothing was seen.
+// Each voxel's value: the splatted average where points informed it; farther from the cloud only the
+// sign matters, that of the nearest point's tangent plane, which is what closes the model where
+// nothing was seen. The base and the grid's outer layer are outside, so the surface always closes.
+void ResolveValues(const OrientedCloud& cloud, const std::vector<float>& acc, const std::vector<float>& wsum,
+                   double R, const MeshOptions& o, int threads, Grid* grid) {
+  Grid& g = *grid;
+  const Eigen::Index np = cloud.size();
   pcl::PointCloud<pcl::PointXYZ>::Ptr pc(new pcl::PointCloud<pcl::PointXYZ>);
   pc->resize(static_cast<size_t>(np));
   for (Eigen::Index p = 0; p < np; ++p)
@@ -129,7 +139,7 @@ Grid SignedDistance(const OrientedCloud& cloud, const MeshOptions& o, int thread
                                                  static_cast<float>(cloud.points(p, 2)));
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(pc);
-  g.value.assign(n, 0.f);
+  g.value.assign(acc.size(), 0.f);
   constexpr float kMinWeight = 1e-3f;
   ParallelFor(static_cast<size_t>(g.nz), threads, [&](size_t kk) {
     const int k = static_cast<int>(kk);
@@ -150,13 +160,22 @@ Grid SignedDistance(const OrientedCloud& cloud, const MeshOptions& o, int thread
           v = static_cast<float>((s >= 0 ? 1.0 : -1.0) * std::max(R, std::sqrt(static_cast<double>(d2[0]))));
         }
         if (o.flat_base) v = std::max(v, static_cast<float>(o.base_z_m - c.z()));
-        // The grid's outer layer is outside, so the surface always closes.
         if (i == 0 || j == 0 || k == 0 || i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1)
           v = std::max(v, static_cast<float>(g.voxel));
         if (v == 0.f) v = 1e-9f;  // no vertex exactly on a grid corner: no degenerate triangles
         g.value[a] = v;
       }
   });
+}
+
+Grid SignedDistance(const OrientedCloud& cloud, const MeshOptions& o, int threads, const ProgressFn& progress) {
+  Grid g = MakeGrid(cloud, o);
+  const double R = o.splat_radius_voxels * o.voxel_m;
+  const size_t n = static_cast<size_t>(g.nx) * g.ny * g.nz;
+  std::vector<float> acc(n, 0.f), wsum(n, 0.f);
+  SplatTangentPlanes(cloud, g, R, o.splat_radius_voxels, threads, &acc, &wsum);
+  Report(progress, 1, 3, "sdf");
+  ResolveValues(cloud, acc, wsum, R, o, threads, &g);
   Report(progress, 2, 3, "sdf");
   return g;
 }
