@@ -95,9 +95,13 @@ TEST(Fuse, BoxCloudLiesOnTheSurfaceCoversItAndPointsOut) {
     d.push_back(testing::BoxSurfaceDistance(p, kBox));
     if (c.normals.row(i).dot((p - centre).transpose()) > 0) ++outward;
   }
-  EXPECT_LE(Percentile(d, 0.5), 0.001);
-  EXPECT_LE(Percentile(d, 0.95), 0.003);
-  EXPECT_GE(static_cast<double>(outward) / c.size(), 0.99);
+  // Measured on this capture (deterministic): median 0.132 mm, p95 0.446 mm, 7 of 9055 normals
+  // inward (0.08%). Limits: 1.5x the measured distances (rounded up to 0.01 mm), 2.5x the inward
+  // fraction. A 1 mm bias of every depth reading fails them (median 0.33 mm); the 1 mm / 3 mm limits
+  // these replace still passed a 2 mm bias.
+  EXPECT_LE(Percentile(d, 0.5), 0.00020);
+  EXPECT_LE(Percentile(d, 0.95), 0.00067);
+  EXPECT_GE(static_cast<double>(outward) / c.size(), 0.998);
 
   // Coverage of the sides and the top (the underside is never seen): a grid of surface samples.
   size_t covered = 0, total = 0;
@@ -118,7 +122,8 @@ TEST(Fuse, BoxCloudLiesOnTheSurfaceCoversItAndPointsOut) {
       check({lo.x() + a * e.x(), lo.y(), lo.z() + b * e.z()});
       check({lo.x() + a * e.x(), hi.y(), lo.z() + b * e.z()});
     }
-  EXPECT_GE(static_cast<double>(covered) / total, 0.98) << covered << " of " << total;
+  // Measured: 499 of 500 samples covered; the limit allows 2 misses.
+  EXPECT_GE(static_cast<double>(covered) / total, 0.996) << covered << " of " << total;
 }
 
 TEST(Fuse, DeterministicForAnyThreadCount) {
