@@ -84,8 +84,9 @@ struct LabelsResult {
 /// Makes the labels of one object into `out_dir` (built in a staging folder and moved into place only
 /// when complete). `mesh_file` is the object's mesh in the object frame (for the SRNet target and
 /// copied beside the manifest); empty = `<capture>/../mesh.ply`.
-/// @throws InputError for an exemplar of another object, missing frames or images, empty masks, an
-/// augmentation range that keeps the object out of view; UsageError for invalid options.
+/// @throws InputError for an exemplar of another object, a gripper the exemplar names that cannot be
+/// found or loaded (naming its file), missing frames or images, empty masks, an augmentation range that
+/// keeps the object out of view; UsageError for invalid options.
 LabelsResult MakeLabels(const std::filesystem::path& capture_dir, const std::filesystem::path& exemplar_file,
                         const std::filesystem::path& mesh_file, const std::filesystem::path& out_dir,
                         const LabelsOptions& options, uint64_t seed, int threads,
