@@ -1,5 +1,5 @@
 // labels throughput: samples per second at 224x224 with augmentation, reading the capture and
-// writing every image and the manifest included (issue 6: >= 300 samples/s on 2 cores).
+// writing every image and the manifest included (target: >= 300 samples/s on 2 cores).
 #include <ctime>
 #include <filesystem>
 

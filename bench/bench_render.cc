@@ -1,4 +1,4 @@
-// Benchmark: 216 frames of a 25k-triangle mesh, noise and PNG writing included (issue 2: <= 3 s on
+// Benchmark: 216 frames of a 25k-triangle mesh, noise and PNG writing included (target: <= 3 s on
 // 2 cores).
 #include <chrono>
 #include <ctime>

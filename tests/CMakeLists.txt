@@ -29,7 +29,7 @@ if(TARGET gf_runtime AND TARGET gf_sim)
   add_dependencies(documented_figures_test graspforge)
 endif()
 
-# Tiny GPNet/SRNet training (issue 8): `make test` trains both networks with --tiny on the demo
+# Tiny GPNet/SRNet training: `make test` trains both networks with --tiny on the demo
 # dataset (datasets/ycb-boxes, built into the build folder by the `demo_dataset` fixture, ~2 min on
 # 2 cores; the sugar box is the held-out test object), exports them, and the C++ runtime must
 # reproduce PyTorch's outputs on the saved inputs within 1e-4. GF_TINY_LABELS: `demo` (default),

@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/random.h"
+#include "core/rng_streams.h"
 #include "core/surface_sampling.h"
 #include "core/transform.h"
 
@@ -151,7 +152,7 @@ std::vector<std::array<AntipodalPair, 2>> FindAntipodalPairs(const GraspEvaluato
   std::vector<std::array<AntipodalPair, 2>> pairs(n_anti);
   std::vector<double> narrowest(n_anti, std::numeric_limits<double>::infinity());
   ParallelFor(n_anti, threads, [&](size_t i) {
-    Rng rng(seed, {1, i});
+    Rng rng(seed, {stream::kGraspAntipodalSample, i});
     const SurfacePoint sp = sampler.Draw(&rng, TrianglePoint::kFold);
     const Eigen::Vector3d p = sp.p, n = sp.n;
     const double phase = rng.Uniform(0, 2 * M_PI);
@@ -202,7 +203,7 @@ void AddApproachSamples(const GraspEvaluator& eval, const GraspPlanOptions& opts
                                        Eigen::Vector3d::UnitY(),  -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
   std::vector<double> phases(dirs.size(), 0.0);
   for (int i = 0; i < opts.approach_samples; ++i) {
-    Rng rng(seed, {2, uint64_t(i)});
+    Rng rng(seed, {stream::kGraspApproachDirection, uint64_t(i)});
     dirs.push_back(rng.UnitVector());
     phases.push_back(rng.Uniform(0, M_PI));
   }
@@ -372,7 +373,7 @@ void AddRefined(const GraspEvaluator& eval, const std::vector<GraspCandidate>& s
   std::vector<GraspCandidate> refined(starts.size());
   std::vector<size_t> refine_evals(starts.size(), 0);
   ParallelFor(starts.size(), threads, [&](size_t j) {
-    Rng rng(seed, {3, j});
+    Rng rng(seed, {stream::kGraspAnnealRun, j});
     GraspCandidate best = Anneal(eval, starts[j], an, &rng, &refine_evals[j]);
     if (an.polish) best = Polish(eval, best, an, &refine_evals[j]);
     refined[j] = best;
@@ -399,7 +400,7 @@ void RankByRobustEpsilon(const GraspEvaluator& eval, const GraspPlanOptions& opt
     }
     // The perturbations are keyed by the grasp's position in the sorted list, which does not depend
     // on the thread count.
-    Rng rng(seed, {4, i});
+    Rng rng(seed, {stream::kGraspRobustness, i});
     double sum = 0;
     for (int k = 0; k < opts.robust_samples; ++k) {
       double x[6];

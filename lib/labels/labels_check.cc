@@ -18,6 +18,7 @@
 #include "io/manifest.h"
 #include "io/mesh_io.h"
 #include "labels/labels_internal.h"
+#include "core/rng_streams.h"
 
 namespace fs = std::filesystem;
 
@@ -59,7 +60,7 @@ double MeshDistance::operator()(const Eigen::Vector3d& p) const {
 void CheckExemplarFitsMesh(const ExemplarFile& exemplar, const fs::path& exemplar_file, const TriMesh& mesh,
                            const GripperModel& gripper, double tolerance_m) {
   // The surface under the pads, from dense area-weighted samples in the tool frame.
-  Rng rng(0x1abe15);
+  Rng rng(stream::kLabelsCheckPadSurface);
   const auto pts = SampleSurface(mesh, 40000, &rng);
   const Eigen::Isometry3d T_grasp_obj = exemplar.grasp.T_obj_grasp.inverse();
   const double w = exemplar.grasp.width_m;

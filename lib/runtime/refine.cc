@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "core/rng_streams.h"
 #include "core/transform.h"
 #include "runtime/align.h"
 
@@ -379,7 +380,7 @@ Eigen::Isometry3d NaiveProposal(const Eigen::MatrixX3d& visible_cam, const Eigen
   const Eigen::MatrixX2d d = p.leftCols<2>().rowwise() - c.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(d.transpose() * d);
   const Eigen::Vector2d minor = es.eigenvectors().col(0);
-  Rng rng(seed, {0x4e41495645ULL});
+  Rng rng(seed, {stream::kNaiveProposal});
   const double ox = rng.Uniform(-offset_m, offset_m), oy = rng.Uniform(-offset_m, offset_m);
   Eigen::Isometry3d T_table_grasp = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d z(0, 0, -1), y(minor.x(), minor.y(), 0);

@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "core/rng_streams.h"
 #include "core/surface_sampling.h"
 #include "core/transform.h"
 #include "runtime/align.h"
@@ -18,7 +19,7 @@ SurfaceSample SampleMeshSurfaceWithNormals(const TriMesh& mesh, int n, uint64_t 
   s.points.resize(n, 3);
   s.normals.resize(n, 3);
   for (int i = 0; i < n; ++i) {
-    Rng rng(seed, {0x4d455348ULL, uint64_t(i)});  // the stream SampleMeshSurface has always used
+    Rng rng(seed, {stream::kMeshSurfaceSample, uint64_t(i)});
     const SurfacePoint p = sampler.Draw(&rng, TrianglePoint::kSqrt);
     s.points.row(i) = p.p.transpose();
     s.normals.row(i) = p.n.transpose();

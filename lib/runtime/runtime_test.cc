@@ -236,13 +236,6 @@ TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
   const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 3000, 4);
   AlignOptions global, centroid;
   centroid.init = "centroid";
-  if (const char* e = std::getenv("GF_ALIGN_SET")) {  // experiments: "refine_best=3,visibility_weight=2"
-    std::map<std::string, std::string> kv;
-    std::stringstream ss(e);
-    std::string item;
-    while (std::getline(ss, item, ',')) kv[item.substr(0, item.find('='))] = item.substr(item.find('=') + 1);
-    ApplyOptionOverrides(kv, &global);
-  }
   int views = 0, ok_global = 0, ok_centroid = 0;
   std::vector<double> et, er;
   for (double elev : {25.0, 45.0, 65.0})

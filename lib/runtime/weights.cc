@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/random.h"
+#include "core/rng_streams.h"
 #include "io/capture.h"
 
 namespace fs = std::filesystem;
@@ -340,7 +341,7 @@ Eigen::VectorXf OnnxNet::Run(const RgbdImage& image) const {
 Eigen::MatrixX3d UnitSpherePoints(int n, uint64_t seed) {
   Eigen::MatrixX3d p(n, 3);
   for (int i = 0; i < n; ++i) {
-    Rng rng(seed, {0x5352ULL, uint64_t(i)});
+    Rng rng(seed, {stream::kUnitSpherePoints, uint64_t(i)});
     p.row(i) = rng.UnitVector().transpose();
   }
   return p;

@@ -90,7 +90,7 @@ class OnnxNet {
   std::unique_ptr<Impl> impl_;
 };
 
-/// `n` points uniform on the unit sphere from Rng(seed, {ids}), rows x y z.
+/// `n` points uniform on the unit sphere, the i-th from Rng(seed, {stream::kUnitSpherePoints, i}), rows x y z.
 Eigen::MatrixX3d UnitSpherePoints(int n, uint64_t seed);
 
 /// f_θ(points) for the contract's MLP layout: ReLU (or the contract's activation) between layers, none

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/random.h"
+#include "core/rng_streams.h"
 #include "sim/bullet_convert.h"
 #include "sim/sim.h"
 #include "sim/world.h"
@@ -45,7 +46,7 @@ constexpr double kLostTime_s = 0.1;
 
 /// The trial's error of the executed grasp frame against the planned one (T_planned_executed).
 Eigen::Isometry3d PoseNoise(const SimOptions& o, uint64_t seed, uint64_t trial_id) {
-  Rng rng(seed, {trial_id, 0x5151});
+  Rng rng(seed, {trial_id, stream::kSimPoseNoise});
   Eigen::Isometry3d T_planned_executed = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d t(rng.Normal(0, o.pose_noise_m), rng.Normal(0, o.pose_noise_m), rng.Normal(0, o.pose_noise_m));
   const Eigen::Vector3d axis = rng.UnitVector();
@@ -148,7 +149,7 @@ bool Lift(TrialScene* t, const Eigen::Isometry3d& T_world_tool_closed, DropWatch
 bool Shake(TrialScene* t, const Eigen::Isometry3d& T_world_tool_lifted, DropWatch* watch, const SimOptions& o,
            uint64_t seed, uint64_t trial_id) {
   const double dt = o.time_step_s;
-  Rng rng(seed, {trial_id, 0x5ace});
+  Rng rng(seed, {trial_id, stream::kSimShake});
   const double phi = rng.Uniform(0, 2 * M_PI);
   const Eigen::Vector3d axis_tool(std::cos(phi), std::sin(phi), 0);  // perpendicular to the approach
   const int n_shake = int(std::ceil(o.shake_time_s / dt));

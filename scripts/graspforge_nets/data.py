@@ -100,7 +100,7 @@ def visible_cloud(s, gray=None, depth=None, mask=None, max_points=4000):
 
 
 def naive_translation(s, rng):
-    """The Naive proposal's position (issue 7): 20 cm above the table at the visible centroid with a
+    """The Naive proposal's position (gf::InferOptions' naive_height_m and naive_offset_m): 20 cm above the table at the visible centroid with a
     uniform +-2 cm offset in the table plane."""
     up, origin = table_up_and_origin(s)
     c = visible_cloud(s).mean(0)
