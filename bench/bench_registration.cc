@@ -64,7 +64,7 @@ bool Run(const BenchContext& c) {
     return false;
   }
   AlignOptions global, centroid;
-  centroid.init = "centroid";
+  centroid.init = AlignInit::kCentroid;
   InferOptions defaults;
   Tally all_g, all_c, low_g, low_c;  // low: views under 30% visible, for the record
   int skipped = 0;

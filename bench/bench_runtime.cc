@@ -92,7 +92,7 @@ bool Run(const BenchContext& c) {
   // views: bench registration): global initialisation against plain ICP.
   const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 3000, 2);
   AlignOptions global, centroid;
-  centroid.init = "centroid";
+  centroid.init = AlignInit::kCentroid;
   int n = 0, ok_g = 0, ok_c = 0;
   std::vector<double> tg, tc;
   for (double elev : {25.0, 45.0, 65.0})

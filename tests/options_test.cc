@@ -32,6 +32,7 @@ namespace {
 
 std::string YamlNumber(double x) {
   if (std::isnan(x)) return ".nan";
+  if (std::isinf(x)) return x > 0 ? ".inf" : "-.inf";
   std::ostringstream s;
   s.precision(17);
   s << x;
@@ -53,7 +54,6 @@ std::string AsYaml(const OptionInfo& info, double x) {
   const std::string n = YamlNumber(x);
   if (info.type == "list of floats") return "[" + n + "]";
   if (info.type == "[x, y, z]") return "[" + n + ", " + n + ", " + n + "]";
-  if (x == std::numeric_limits<double>::infinity()) return ".inf";
   return n;
 }
 

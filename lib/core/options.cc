@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -85,6 +86,14 @@ std::string FullDoc(const OptionsVisitor::Spec& s) {
   }
   if (!rule.empty()) doc += (doc.empty() ? "" : ", ") + rule;
   return doc;
+}
+
+// The shortest text that reads back as `x` ("0.05", not "0.050000000000000003").
+std::string ShortestText(double x) {
+  if (std::isnan(x)) return "nan";
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
 }
 
 // The numbers a field holds, for its range test.
@@ -209,7 +218,7 @@ class RangeChecker : public PathVisitor<RangeChecker> {
         if (s.range.Contains(x)) continue;
         const std::string rule = s.range.Text();
         error = path + " must be " + (rule.empty() ? std::string("a number") : rule) + " (got " +
-                YamlText(ToNode(*v)) + ")";
+                ShortestText(x) + ")";
         return;
       }
     }

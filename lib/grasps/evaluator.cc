@@ -187,7 +187,7 @@ struct GraspEvaluator::Impl {
   // Whether box i at T_obj_box penetrates the object; with `acc`, also its contact patch.
   bool BoxHitsObject(Workspace* ws, size_t i, const Eigen::Isometry3d& T_obj_box, ContactAccum* acc) const {
     const Eigen::Vector3d h = box_layout[i].half_extents_m;
-    if (options.collision == "gjk") {
+    if (options.collision == GraspCollision::kGjk) {
       ws->boxes[i].setWorldTransform(Bt(T_obj_box));
       PenetrationCallback cb;
       cb.object = &ws->object;

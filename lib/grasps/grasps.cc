@@ -44,7 +44,7 @@ void GraspPlanOptions::Serialize(OptionsVisitor* v) {
   v->Visit("rotations", &rotations, "rotations about the grasp or approach axis per sample", AtLeast(1));
   v->Visit("depths_m", &depths_m, "antipodal: tool origin offsets along the approach from the contacts' midpoint (m)", Finite());
   v->Visit("approach_depths_m", &approach_depths_m, "approach sampling: tool origin below the first surface hit (m)", Finite());
-  v->Visit("collision", &collision, "object collision test: sat (exact box-triangle SAT over Bullet's BVH) or gjk (Bullet contactPairTest)", {"sat", "gjk"});
+  v->VisitEnum("collision", &collision, "object collision test: sat (exact box-triangle SAT over Bullet's BVH) or gjk (Bullet contactPairTest)", kGraspCollisionNames);
   v->Visit("close_step_m", &close_step_m, "closing step of a pad (m), below the pad thickness", Above(0));
   v->Visit("contact_tolerance_m", &contact_tolerance_m, "bisection tolerance of a pad's contact (m)", Above(0));
   v->Visit("pad_clearance_m", &pad_clearance_m, "the pads stop this far before the bisected contact (m)", InRangeBelow(0, 0.0005));

@@ -62,6 +62,11 @@ struct AnnealOptions {
   std::string Check() const;
 };
 
+/// The object collision test of grasp planning (GraspPlanOptions::collision).
+enum class GraspCollision { kSat, kGjk };
+inline constexpr EnumNames<GraspCollision, 2> kGraspCollisionNames{{{GraspCollision::kSat, "sat"},
+                                                                     {GraspCollision::kGjk, "gjk"}}};
+
 struct GraspPlanOptions {
   int count = 100;                 ///< grasps returned (at most), >= 1
   int antipodal_samples = 800;     ///< surface points for antipodal sampling, >= 0
@@ -72,7 +77,7 @@ struct GraspPlanOptions {
   /// Object collision test: "sat" (exact separating-axis box-triangle tests over Bullet's BVH, which
   /// stop at the first overlap) or "gjk" (Bullet contactPairTest, GJK/EPA per triangle; about 10x
   /// slower on deep overlaps, same answers up to the boxes' rounded margins).
-  std::string collision = "sat";
+  GraspCollision collision = GraspCollision::kSat;
   double close_step_m = 0.006;     ///< closing step of a pad (m), < pad thickness
   double contact_tolerance_m = 0.0002;  ///< bisection tolerance of a pad's contact (m), > 0
   double pad_clearance_m = 0.0001;   ///< pads stop this far before the bisected contact (m)

@@ -185,8 +185,7 @@ void ExpectValidGrasps(const TriMesh& mesh, const GraspPlanResult& plan, const s
 TEST(GraspOptions, DefaultsAreValid) {
   EXPECT_EQ(GraspPlanOptions{}.Check(), "");
   GraspPlanOptions o;
-  o.collision = "ray";
-  EXPECT_NE(o.Check(), "");
+  EXPECT_THROW(ApplyOptionOverrides({{"collision", "ray"}}, &o), UsageError);
   o = GraspPlanOptions{};
   o.contact_tolerance_m = 0.01;
   EXPECT_NE(o.Check(), "");
@@ -243,7 +242,7 @@ TEST(Evaluator, TopDownOnBoxFindsFacesWithinTolerance) {
   U.translation() = Eigen::Vector3d(0, 0, 0.01);
   EXPECT_EQ(ev.Evaluate(U).failure, "table_collision");
   // The Bullet GJK mode agrees.
-  o.collision = "gjk";
+  o.collision = GraspCollision::kGjk;
   GraspEvaluator gjk(box, g, o);
   T.translation() = Eigen::Vector3d(0.007, 0, 0.08);
   const GraspCandidate c2 = gjk.Evaluate(T);

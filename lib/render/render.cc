@@ -28,12 +28,12 @@ namespace gf {
 
 void Rig::Serialize(OptionsVisitor* v) {
   v->Visit("name", &name, "rig name");
-  v->Visit("width", &width, "image width (px)");
-  v->Visit("height", &height, "image height (px)");
-  v->Visit("fx", &fx, "focal length x (px)");
-  v->Visit("fy", &fy, "focal length y (px)");
-  v->Visit("cx", &cx, "principal point x (px)");
-  v->Visit("cy", &cy, "principal point y (px)");
+  v->Visit("width", &width, "image width (px)", AtLeast(1));
+  v->Visit("height", &height, "image height (px)", AtLeast(1));
+  v->Visit("fx", &fx, "focal length x (px)", Above(0));
+  v->Visit("fy", &fy, "focal length y (px)", Above(0));
+  v->Visit("cx", &cx, "principal point x (px)", Finite());
+  v->Visit("cy", &cy, "principal point y (px)", Finite());
   v->Visit("distance_m", &distance_m, "distance from each camera to the look-at point on the axis (m)", InRangeOpen(0.05, 10));
   v->Visit("target_z_m", &target_z_m, "height of the look-at point on the turntable axis (m)", Finite());
   v->Visit("elevations_deg", &elevations_deg, "one camera per elevation above the table (deg)", InRangeOpen(0, 90));
@@ -50,8 +50,8 @@ void Rig::Serialize(OptionsVisitor* v) {
 }
 
 std::string Rig::Check() const {
-  if (auto why = Intrinsics().Check(); !why.empty()) return why;
   if (auto why = CheckOptionRanges(*this); !why.empty()) return why;
+  if (auto why = Intrinsics().Check(); !why.empty()) return why;
   if (elevations_deg.empty()) return "elevations_deg must list at least one camera";
   if (azimuths_deg.size() != elevations_deg.size()) return "azimuths_deg must have one entry per elevation";
   if (!(max_range_m > min_range_m)) return "ranges must satisfy 0 <= min < max";
@@ -105,7 +105,7 @@ void RenderOptions::Serialize(OptionsVisitor* v) {
   v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step in degrees (0 = the rig's)", InRange(0, 360));
   v->Visit("noise", &noise, "D435 depth noise (false: exact depth, still quantised)");
   v->Visit("shadows", &shadows, "no reading where the right imager cannot see the point");
-  v->Visit("place", &place, "rest the mesh on the turntable, centred", {"auto", "always", "never"});
+  v->VisitEnum("place", &place, "rest the mesh on the turntable, centred", kMeshPlacementNames);
   v->Visit("write_rgb", &write_rgb, "write rgb/ images");
   v->Visit("object", &object, "object name in capture.json (empty: the mesh file's stem)");
   v->Visit("mesh", &mesh, "how the mesh file is read");
@@ -117,12 +117,12 @@ std::string RenderOptions::Check() const {
   return {};
 }
 
-Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, const std::string& place) {
+Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, MeshPlacement place) {
   Eigen::Isometry3d T_table_obj = Eigen::Isometry3d::Identity();
-  if (place == "never" || mesh_obj.num_vertices() == 0) return T_table_obj;
+  if (place == MeshPlacement::kNever || mesh_obj.num_vertices() == 0) return T_table_obj;
   const Eigen::AlignedBox3d box = mesh_obj.Bounds();
   const Eigen::Vector3d shift(-box.center().x(), -box.center().y(), -box.min().z());
-  if (place == "auto" && std::abs(shift.z()) <= 0.001 && shift.head<2>().norm() <= 0.05) return T_table_obj;
+  if (place == MeshPlacement::kAuto && std::abs(shift.z()) <= 0.001 && shift.head<2>().norm() <= 0.05) return T_table_obj;
   T_table_obj.translation() = shift;
   return T_table_obj;
 }

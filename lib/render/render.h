@@ -65,6 +65,11 @@ Rig LoadRig(const std::filesystem::path& file);
 /// The built-in defaults (identical to configs/rigs/turntable_3x_d435.yaml).
 Rig DefaultRig();
 
+/// Whether render rests the mesh on the turntable, centred (RenderOptions::place).
+enum class MeshPlacement { kAuto, kAlways, kNever };
+inline constexpr EnumNames<MeshPlacement, 3> kMeshPlacementNames{
+    {{MeshPlacement::kAuto, "auto"}, {MeshPlacement::kAlways, "always"}, {MeshPlacement::kNever, "never"}}};
+
 struct RenderOptions {
   std::string rig = "turntable_3x_d435";  ///< rig name (configs/rigs/) or path
   int steps = 0;                ///< turntable steps to render (0 = the rig's); fewer for quick tests
@@ -75,7 +80,7 @@ struct RenderOptions {
   /// only when it does not already (lowest point off z = 0 by > 1 mm, or bounding-box centre > 5 cm
   /// off the axis); "always"; "never". The move is recorded as T_table_obj, so the object frame stays
   /// the mesh file's.
-  std::string place = "auto";
+  MeshPlacement place = MeshPlacement::kAuto;
   bool write_rgb = true;
   /// Object name written to capture.json ("object"); the command defaults it to the mesh file's stem.
   std::string object;
@@ -128,7 +133,7 @@ struct RenderResult {
 };
 
 /// Where `options.place` puts the mesh (identity when it stays).
-Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, const std::string& place);
+Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, MeshPlacement place);
 
 /// Renders every frame of the rig and writes the capture folder `out_dir` (capture.json, rgb/,
 /// depth/, truth/mask/, truth/mesh.ply), built in a staging folder and moved into place only when

@@ -278,8 +278,8 @@ TEST(Render, MeshesOffTheTableArePlacedAndTheMoveIsRecorded) {
   ASSERT_GT(dist.size(), 9 * 1000u);
   EXPECT_LE(Median(dist), 0.001);
   // Already on the table: left where it is.
-  EXPECT_TRUE(PlaceOnTable(MakeMug(), "auto").isApprox(Eigen::Isometry3d::Identity()));
-  EXPECT_FALSE(PlaceOnTable(mesh, "never").translation().any());
+  EXPECT_TRUE(PlaceOnTable(MakeMug(), MeshPlacement::kAuto).isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_FALSE(PlaceOnTable(mesh, MeshPlacement::kNever).translation().any());
 }
 
 std::string ReadBytes(const fs::path& p) {
@@ -370,12 +370,12 @@ TEST(Render, CentimetreYUpTriangleSoupRendersLikeTheBox) {
   EXPECT_NEAR(bounds.min().z(), 0.0, 1e-9);
   RenderOptions opts;
   opts.noise = false;
-  const Renderer r(soup, DefaultRig(), opts, PlaceOnTable(soup, "auto"));
+  const Renderer r(soup, DefaultRig(), opts, PlaceOnTable(soup, MeshPlacement::kAuto));
   size_t object_pixels = 0;
   double max_err_true = 0, max_err_png = 0;
   for (int camera = 0; camera < 3; ++camera) {
     const FrameImages img = r.RenderFrame(camera, 20.0, 1, 4);
-    ExpectAnalyticBoxDepth(r, img, camera, 20.0, bounds, PlaceOnTable(soup, "auto"), &object_pixels, &max_err_true,
+    ExpectAnalyticBoxDepth(r, img, camera, 20.0, bounds, PlaceOnTable(soup, MeshPlacement::kAuto), &object_pixels, &max_err_true,
                            &max_err_png);
   }
   std::printf("cm y-up soup: %zu object pixels, max |error| %.2e mm\n", object_pixels, max_err_true * 1e3);

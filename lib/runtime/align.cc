@@ -34,8 +34,8 @@ const bool kPclQuiet = [] {
 }  // namespace
 
 void AlignOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("init", &init, "initial estimate: global (candidates scored by fit and visibility) or centroid (plain ICP)",
-           {"global", "centroid"});
+  v->VisitEnum("init", &init, "initial estimate: global (candidates scored by fit and visibility) or centroid (plain ICP)",
+           kAlignInitNames);
   v->Visit("voxel_m", &voxel_m, "voxel grid on the visible cloud before ICP (m)", AtLeast(0));
   v->Visit("max_correspondence_m", &max_correspondence_m, "ICP correspondence distance (m)", Above(0));
   v->Visit("icp_iterations", &icp_iterations, "ICP iterations of the final refinement", Above(0));
@@ -353,7 +353,7 @@ Eigen::Isometry3d PlaceAtVisibleCentroid(const Eigen::Matrix3d& R_cam_obj, const
 std::vector<Eigen::Matrix3d> CandidateRotations(const ModelSamples& model, const VisibleSamples& visible,
                                                 const std::optional<TablePrior>& table, const AlignOptions& o) {
   std::vector<Eigen::Matrix3d> rotations;
-  if (o.init == "centroid") {
+  if (o.init == AlignInit::kCentroid) {
     rotations.push_back(table ? Eigen::Matrix3d(table->T_cam_table.linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity()));
   } else if (table) {
     for (int k = 0; k < o.yaw_candidates; ++k)
@@ -414,7 +414,7 @@ AlignResult AlignToVisible(const Eigen::MatrixX3d& model_obj, const Eigen::Matri
   const ModelSamples model = SampleModel(model_obj);
   CandidateFitter fitter(model, visible, o, image);
 
-  const bool global = o.init != "centroid";
+  const bool global = o.init != AlignInit::kCentroid;
   std::vector<Eigen::Isometry3d> guesses;
   for (const Eigen::Matrix3d& R_cam_obj : CandidateRotations(model, visible, table, o))
     guesses.push_back(PlaceAtVisibleCentroid(R_cam_obj, model, visible, table, global));

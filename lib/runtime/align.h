@@ -20,10 +20,15 @@
 
 namespace gf {
 
+/// The initial estimate of an alignment (AlignOptions::init).
+enum class AlignInit { kGlobal, kCentroid };
+inline constexpr EnumNames<AlignInit, 2> kAlignInitNames{{{AlignInit::kGlobal, "global"},
+                                                           {AlignInit::kCentroid, "centroid"}}};
+
 struct AlignOptions {
   /// "global" (candidates + visibility scoring, then ICP) or "centroid" (one ICP from the centroid
   /// guess, the paper's baseline).
-  std::string init = "global";
+  AlignInit init = AlignInit::kGlobal;
   double voxel_m = 0.003;         ///< voxel grid applied to the visible cloud before ICP (m), >= 0
   double max_correspondence_m = 0.02;  ///< ICP correspondence distance (m), > 0
   int icp_iterations = 15;        ///< ICP iterations of the final refinement, > 0

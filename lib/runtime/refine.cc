@@ -14,7 +14,7 @@
 namespace gf {
 
 void SnapOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("method", &method, "center (observed contacts, then depth) or nearest (the paper: grasp point to its nearest cloud point)", {"center", "nearest"});
+  v->VisitEnum("method", &method, "center (observed contacts, then depth) or nearest (the paper: grasp point to its nearest cloud point)", kSnapMethodNames);
   v->Visit("min_side_points", &min_side_points, "center: observed contact points needed on each side", AtLeast(1));
   v->Visit("region_slack_m", &region_slack_m, "widens the pads' region in x and z (m)", AtLeast(0));
   v->Visit("contact_band_m", &contact_band_m, "center: points this close to a side's extreme form its contact (m)", Above(0));
@@ -264,7 +264,7 @@ SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3
 SnapResult Snap(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
                 const SnapOptions& o, const NormalSource& normals, const RgbdImage* image = nullptr) {
   if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
-  if (o.method == "nearest") return SnapNearest(T_cam_tool, cloud_cam, gr);
+  if (o.method == SnapMethod::kNearest) return SnapNearest(T_cam_tool, cloud_cam, gr);
   return SnapCenter(T_cam_tool, cloud_cam, gr, o, normals, image);
 }
 

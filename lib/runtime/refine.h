@@ -34,10 +34,15 @@
 
 namespace gf {
 
+/// How a snapping refinement moves the grasp (SnapOptions::method).
+enum class SnapMethod { kCenter, kNearest };
+inline constexpr EnumNames<SnapMethod, 2> kSnapMethodNames{{{SnapMethod::kCenter, "center"},
+                                                             {SnapMethod::kNearest, "nearest"}}};
+
 struct SnapOptions {
   /// "center" (observed contacts, then depth; the default: see docs/reproduce.md for the measured
   /// comparison) or "nearest" (the paper: the grasp point to its nearest cloud point).
-  std::string method = "center";
+  SnapMethod method = SnapMethod::kCenter;
   int min_side_points = 3;        ///< center: observed contact points needed on each side, >= 1
   double region_slack_m = 0.002;  ///< widens the pads' region in x and z (m), >= 0
   double contact_band_m = 0.002;  ///< center: points this close to a side's extreme belong to its contact (m), > 0

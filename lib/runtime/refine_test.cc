@@ -51,7 +51,7 @@ const Scene& TheScene() {
 
 TEST(Snap, DefaultOptionsAreValidAndTheGripperHasAGraspPoint) {
   EXPECT_EQ(SnapOptions{}.Check(), "");
-  EXPECT_EQ(SnapOptions{}.method, "center");
+  EXPECT_EQ(SnapOptions{}.method, SnapMethod::kCenter);
   const GripperModel g = Gripper();
   EXPECT_LT(g.grasp_point_m.z(), 0);  // behind the pads' centre: the pads reach over the surface
   EXPECT_LE(std::abs(g.grasp_point_m.z()), g.pad_length_m / 2);
@@ -59,8 +59,7 @@ TEST(Snap, DefaultOptionsAreValidAndTheGripperHasAGraspPoint) {
   bad.grasp_point_m.y() = 0.01;
   EXPECT_NE(bad.Check(), "");
   SnapOptions o;
-  o.method = "centre";
-  EXPECT_NE(o.Check().find("method"), std::string::npos);
+  EXPECT_THROW(ApplyOptionOverrides({{"method", "centre"}}, &o), UsageError);
 }
 
 TEST(Snap, CorrectGraspIsLeftWhereItIs) {
@@ -68,7 +67,7 @@ TEST(Snap, CorrectGraspIsLeftWhereItIs) {
   const GripperModel g = Gripper();
   for (const std::string method : {"center", "nearest"}) {
     SnapOptions o;
-    o.method = method;
+    o.method = *ParseEnum(kSnapMethodNames, method);
     // The paper's nearest-point snap moves a deeper grasp's grasp point up onto the top face.
     const std::vector<double> depths = method == "center" ? std::vector<double>{0.0, 0.0127} : std::vector<double>{0.0};
     for (const double turntable : {20.0, 90.0, 200.0})
@@ -132,7 +131,7 @@ TEST(Snap, GraspPointEndsOnTheSurface) {
   // 15 mm short of the surface along the approach, 6 mm off across it.
   const Eigen::Isometry3d T_off = T_true * Eigen::Translation3d(0.006, 0, -0.015);
   SnapOptions nearest;
-  nearest.method = "nearest";
+  nearest.method = SnapMethod::kNearest;
   const SnapResult n = SnapGrasp(T_off, visible, g, nearest);
   EXPECT_EQ(n.how, "nearest");
   EXPECT_LE(DistanceToCloud(n.T_cam_grasp * g.grasp_point_m, visible), 1e-9);

@@ -256,8 +256,8 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
 }
 
 namespace {
-nlohmann::json AlignmentJson(const AlignResult& a, const std::string& init, const std::optional<Eigen::Isometry3d>& truth) {
-  nlohmann::json j{{"init", init}, {"T_cam_obj", TransformToJson(a.T_cam_obj)}, {"fitness", a.fitness},
+nlohmann::json AlignmentJson(const AlignResult& a, AlignInit init, const std::optional<Eigen::Isometry3d>& truth) {
+  nlohmann::json j{{"init", NameOf(kAlignInitNames, init)}, {"T_cam_obj", TransformToJson(a.T_cam_obj)}, {"fitness", a.fitness},
                    {"rmse_m", a.rmse_m}, {"visibility_violation", a.violation}, {"candidates", a.candidates},
                    {"seconds", a.seconds}};
   if (truth) {
@@ -276,7 +276,7 @@ nlohmann::json InferResult::ToJson(const InferOptions& o, const InferInputs& in)
     j["T_robot_grasp"] = TransformToJson(*in.T_robot_cam * T_cam_grasp);
     j["pregrasp"]["T_robot_pregrasp"] = TransformToJson(*in.T_robot_cam * T_cam_pregrasp);
   }
-  j["stages"] = {{"proposal", o.proposal}, {"refine", o.refine}, {"align_init", o.align.init}};
+  j["stages"] = {{"proposal", o.proposal}, {"refine", o.refine}, {"align_init", NameOf(kAlignInitNames, o.align.init)}};
   j["proposal"] = {{"kind", o.proposal}, {"T_cam_grasp", TransformToJson(T_cam_proposal)}};
   if (snap) {
     j["refinement"] = {{"kind", o.refine}, {"how", snap->how}, {"moved_m", snap->moved_m},

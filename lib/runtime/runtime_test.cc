@@ -235,7 +235,7 @@ TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
   const Eigen::MatrixX3d dense = SampleMeshSurface(mesh, 150000, 3);
   const Eigen::MatrixX3d model = SampleMeshSurface(mesh, 3000, 4);
   AlignOptions global, centroid;
-  centroid.init = "centroid";
+  centroid.init = AlignInit::kCentroid;
   int views = 0, ok_global = 0, ok_centroid = 0;
   std::vector<double> et, er;
   for (double elev : {25.0, 45.0, 65.0})
