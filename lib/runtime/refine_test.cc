@@ -1,5 +1,6 @@
 // Refinement by snapping, with known answers: a box whose faces the true grasp closes on, seen whole
 // (a reconstruction) and from one camera (a visible cloud).
+#include "core/error.h"
 #include "runtime/refine.h"
 
 #include <gtest/gtest.h>
