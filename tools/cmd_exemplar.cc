@@ -3,7 +3,7 @@
 
 #include "cli.h"
 #include "core/error.h"
-#include "grasps/exemplar.h"
+#include "exemplar/exemplar.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 

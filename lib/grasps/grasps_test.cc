@@ -9,11 +9,13 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/random.h"
-#include "grasps/exemplar.h"
 #include "grasps/wrench.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "testing/run_graspforge.h"
+#ifdef GF_HAVE_EXEMPLAR
+#include "exemplar/exemplar.h"
+#endif
 #ifdef GF_HAVE_OBJECTS
 #include "objects/objects.h"
 #endif
@@ -303,55 +305,9 @@ TEST(Plan, NoGraspSaysWhy) {
   }
 }
 
-TEST(Exemplar, RulesChooseAsDocumented) {
-  auto rec = [](Eigen::Vector3d t, Eigen::Vector3d z, Eigen::Vector3d y, double eps) {
-    GraspRecord r;
-    r.T_obj_grasp.linear().col(2) = z.normalized();
-    r.T_obj_grasp.linear().col(1) = y.normalized();
-    r.T_obj_grasp.linear().col(0) = y.normalized().cross(z.normalized());
-    r.T_obj_grasp.translation() = t;
-    r.extra["quality"] = {{"epsilon", eps}, {"robust_epsilon", eps}};
-    return r;
-  };
-  std::vector<GraspRecord> g = {
-      rec({0.02, 0, 0.05}, {0, 0, -1}, {1, 0, 0}, 0.5),    // top-down, off axis
-      rec({0.001, 0.002, 0.05}, {0, 0, -1}, {1, 0, 0}, 0.1),  // top-down on axis, across x
-      rec({0, 0, 0.05}, {0, 0, -1}, {0, 1, 0}, 0.9),       // on axis but across the wide side
-      rec({0.05, 0, 0.03}, {-1, 0, 0}, {0, 1, 0}, 0.7),    // from the side
-  };
-  ExemplarObject obj;
-  obj.bounds = Eigen::AlignedBox3d(Eigen::Vector3d(-0.03, -0.05, 0), Eigen::Vector3d(0.03, 0.05, 0.1));
-  obj.known = true;
-  EXPECT_EQ(ChooseExemplar(g, LoadCategoryRule("box"), obj).index, 1u);
-  EXPECT_EQ(ChooseExemplar(g, LoadCategoryRule("max_quality"), obj).index, 2u);
-  CategoryRule side;
-  side.rule = "side_point";
-  side.targets_m = {0.05, 0, 0.03};
-  side.approaches = {-1, 0, 0};
-  EXPECT_EQ(ChooseExemplar(g, side, obj).index, 3u);
-  EXPECT_THROW(ChooseExemplar(g, LoadCategoryRule("box"), ExemplarObject{}), UsageError);
-  // No top-down grasp: an error, or the fallback when the file names one.
-  std::vector<GraspRecord> only_side = {g[3]};
-  EXPECT_THROW(ChooseExemplar(only_side, LoadCategoryRule("box"), obj), WorkError);
-  for (const char* name : {"box", "shoe", "mug"}) EXPECT_NO_THROW(LoadCategoryRule(name)) << name;
-  EXPECT_THROW(LoadCategoryRule("no_such_category"), UsageError);
-}
-
-TEST(Cli, NonRigidGraspFileExitsThree) {
-  // grasps_test depends on the graspforge target (lib/grasps/CMakeLists.txt): a missing binary is a failure.
-  ASSERT_TRUE(fs::exists(testing::GraspforgeBinary())) << testing::GraspforgeBinary();
-  const fs::path dir = fs::path(GF_BINARY_DIR) / "grasps_test_tmp";
-  fs::create_directories(dir);
-  std::ofstream(dir / "bad.json") << R"({"gripper":"robotiq_2f85","object":"x","grasps":[{"T_obj_grasp":)"
-                                  << R"([[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],"width_m":0.05}]})";
-  const int rc = testing::RunGraspforge("exemplar --grasps " + (dir / "bad.json").string() +
-                                        " --category max_quality --out " + (dir / "ex.json").string())
-                     .code;
-  EXPECT_EQ(rc, 3);
-  EXPECT_FALSE(fs::exists(dir / "ex.json"));
-}
-
 #ifdef GF_HAVE_OBJECTS
+#ifdef GF_HAVE_EXEMPLAR
+// The exemplar stage's box rule on planned grasps of the YCB boxes (lib/exemplar).
 TEST(Plan, YcbBoxesTopDownExemplarOnTheAxisAcrossTheThinSide) {
   for (const std::string& name : YcbBoxNames()) {
     const TriMesh mesh = MakeYcbBox(name);
@@ -374,6 +330,7 @@ TEST(Plan, YcbBoxesTopDownExemplarOnTheAxisAcrossTheThinSide) {
     EXPECT_NEAR(file.grasps[ch.index].width_m, size.x(), 0.001) << name;
   }
 }
+#endif
 
 TEST(Plan, MugWiderThanTheStrokeIsGraspedByRimOrHandle) {
   MugParams p;
@@ -402,11 +359,13 @@ TEST(Plan, MugWiderThanTheStrokeIsGraspedByRimOrHandle) {
   }
   std::printf("mug: %zu grasps, %zu on the rim, %zu on the handle\n", plan.grasps.size(), rim, handle);
   EXPECT_GE(rim + handle, plan.grasps.size() / 2);
+#ifdef GF_HAVE_EXEMPLAR
   // The mug category picks one of them.
   const GraspFile file = ToGraspFile(plan, "robotiq_2f85", "mug");
   const ExemplarChoice ch = ChooseExemplar(file.grasps, LoadCategoryRule("mug"), ExemplarObjectFromGraspFile(file));
   EXPECT_FALSE(ch.fallback);
   EXPECT_TRUE(on_rim(plan.grasps[ch.index]) || on_handle(plan.grasps[ch.index]));
+#endif
 }
 #endif
 

@@ -1,4 +1,4 @@
-#include "grasps/exemplar.h"
+#include "exemplar/exemplar.h"
 
 #include <cmath>
 #include <limits>
