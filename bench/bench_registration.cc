@@ -14,9 +14,9 @@
 #include "core/statistics.h"
 #include "io/manifest.h"
 #include "io/mesh_io.h"
-#include "runtime/evaluate.h"
 #include "runtime/registration.h"
 #include "runtime/runtime.h"
+#include "runtime/sample_inputs.h"
 
 namespace fs = std::filesystem;
 

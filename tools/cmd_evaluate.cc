@@ -5,9 +5,9 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_io.h"
+#include "evaluate/evaluate.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
-#include "runtime/evaluate.h"
 
 namespace fs = std::filesystem;
 

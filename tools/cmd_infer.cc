@@ -10,8 +10,8 @@
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "io/manifest.h"
-#include "runtime/evaluate.h"  // InferInputsFromSample
 #include "runtime/runtime.h"
+#include "runtime/sample_inputs.h"  // InferInputsFromSample
 
 namespace fs = std::filesystem;
 

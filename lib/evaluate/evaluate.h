@@ -10,16 +10,10 @@
 
 #include "core/options.h"
 #include "core/progress.h"
-#include "io/manifest.h"  // LabelSample, ReadLabelManifest
 #include "runtime/runtime.h"
 #include "sim/sim.h"
 
 namespace gf {
-
-/// The InferInputs of one sample of `manifest` (image, true pose, label, table from the turntable
-/// angle). @throws InputError naming the manifest for a sample without images, or the image for a bad one.
-InferInputs InferInputsFromSample(const LabelSample& sample, const std::filesystem::path& manifest);
-
 
 struct EvaluateOptions {
   std::vector<std::string> proposals{"gpnet", "naive"};
