@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <fstream>
 #include <map>
+#include <iterator>
 #include <sstream>
 
 #include "core/error.h"
@@ -18,6 +18,7 @@
 #include "runtime/registration.h"
 #include "runtime/sample_inputs.h"
 
+#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -101,6 +102,7 @@ std::vector<LabelSample> SelectSamples(const fs::path& manifest, const EvaluateO
   return samples;
 }
 
+// One final grasp to execute in physics, and where its outcome goes in report.json.
 struct PhysicsTrial {
   std::string key;  // "proposal + refine"
   std::string object;
@@ -146,9 +148,7 @@ struct Outcomes {
 };
 
 std::string Percent(const Rate& r) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.0f [%.0f, %.0f]", 100 * r.rate(), 100 * r.lo, 100 * r.hi);
-  return buf;
+  return fmt::format("{:.0f} [{:.0f}, {:.0f}]", 100 * r.rate(), 100 * r.lo, 100 * r.hi);
 }
 
 nlohmann::json RateJson(const Rate& r) {
@@ -189,202 +189,279 @@ std::string ChartPng(const std::vector<std::pair<std::string, Rate>>& bars) {
   cv::imencode(".png", img, png);
   return std::string(png.begin(), png.end());
 }
+
+// Table III's columns: the objects in order of first appearance, those of the first split listed
+// (the held-out object) first.
+std::vector<std::string> ObjectOrder(const std::vector<LabelSample>& samples, const std::string& split) {
+  const std::vector<std::string> split_order = SplitList(split);
+  auto split_rank = [&](const LabelSample& s) {
+    return std::find(split_order.begin(), split_order.end(), s.split) - split_order.begin();
+  };
+  std::vector<std::pair<long, std::string>> seen;
+  for (const auto& s : samples)
+    if (std::none_of(seen.begin(), seen.end(), [&](const auto& e) { return e.second == s.object; }))
+      seen.emplace_back(split_rank(s), s.object);
+  std::stable_sort(seen.begin(), seen.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::string> objects;
+  for (const auto& e : seen) objects.push_back(e.second);
+  return objects;
+}
+
+// The meshes the trials run on, each loaded once: the simulated object, and the symmetries its
+// alignment errors are taken up to.
+struct SimScene {
+  std::vector<SimObject> objects;
+  std::vector<std::vector<Eigen::Isometry3d>> symmetries;
+  std::map<std::string, size_t> index_of;  // mesh path -> index
+};
+
+// The sample's mesh in `scene` (loaded on first use), its mass as EvaluateOptions::physics says.
+size_t SimObjectOf(const LabelSample& s, const fs::path& manifest, const SimObjectOptions& options,
+                   SimScene* scene) {
+  if (s.mesh.empty())
+    throw InputError(manifest, "sample " + s.id + " names no mesh (needed for physics; --set physics=false)");
+  const fs::path mesh = s.path_of(s.mesh);
+  if (const auto it = scene->index_of.find(mesh.string()); it != scene->index_of.end()) return it->second;
+  SimObjectOptions so = options;
+  if (!(so.mass_kg > 0)) so.mass_kg = PipelineMass(mesh);
+  try {
+    scene->objects.push_back(MakeSimObject(LoadMesh(mesh), so));
+    scene->symmetries.push_back(ModelSymmetries(SampleMeshSurface(scene->objects.back().mesh, 4000, 0)));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(mesh, e.what());
+  }
+  return scene->index_of.emplace(mesh.string(), scene->objects.size() - 1).first->second;
+}
+
+// Without --mesh/--exemplar, each sample's own: its mesh and its T_obj_grasp (the exemplar all of an
+// object's labels derive from), so a merged dataset of many objects evaluates as well.
+void AddSharedInputs(const LabelSample& s, const InferInputs& shared, const TriMesh* sample_mesh, InferInputs* in) {
+  in->gpnet = shared.gpnet;
+  in->srnet = shared.srnet;
+  in->gripper = shared.gripper;
+  in->library_mesh = shared.library_mesh ? shared.library_mesh : sample_mesh;
+  in->T_obj_exemplar = shared.T_obj_exemplar;
+  if (!in->T_obj_exemplar && s.T_obj_grasp) in->T_obj_exemplar = s.T_obj_grasp;
+  in->seed = shared.seed;
+}
+
+// Per system: errors against the labels, inference times, and the errors of its alignments.
+struct SystemErrors {
+  std::vector<double> t, r, ms, align_t, align_r;
+};
+
+// What the inference pass gathers for the physics pass and the report.
+struct Evaluation {
+  std::map<std::string, SystemErrors> errors;  // per system ("proposal + refine")
+  std::vector<std::string> keys;               // the systems in order of evaluation
+  nlohmann::json rows = nlohmann::json::array();  // report.json "results", one per sample and system
+  std::vector<PhysicsTrial> trials;
+  SimScene scene;
+
+  SystemErrors& System(const std::string& key) {
+    if (!errors.count(key)) keys.push_back(key);
+    return errors[key];
+  }
+};
+
+// One system on one sample: its errors against the label and, with physics, its trial.
+void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, const std::string& proposal,
+                    const std::string& refine, const EvaluateOptions& o, Evaluation* ev) {
+  InferOptions io = o.infer;
+  io.proposal = proposal;
+  io.refine = refine;
+  const std::string key = proposal + " + " + refine;
+  InferResult res;
+  try {
+    res = RunInfer(in, io);
+  } catch (const WorkError& e) {
+    // A system that finds no grasp on this view (GPD with no surviving hand) fails the trial.
+    ev->System(key);
+    ev->rows.push_back({{"id", s.id}, {"object", s.object}, {"proposal", proposal}, {"refine", refine},
+                        {"success", false}, {"failure", "no_grasp"}, {"error", e.what()}});
+    if (o.physics) {
+      PhysicsTrial tr{key, s.object, object, Eigen::Isometry3d::Identity(), ev->rows.size() - 1, {}};
+      tr.no_grasp = true;
+      tr.result.reason = "no_grasp";
+      ev->trials.push_back(tr);
+    }
+    return;
+  }
+  const auto& L = *in.T_cam_grasp_label;
+  const double t = (res.T_cam_grasp.translation() - L.translation()).norm();
+  const double deg = GraspRotationDistance(res.T_cam_grasp.linear(), L.linear()) * 180 / M_PI;
+  SystemErrors& a = ev->System(key);
+  a.t.push_back(t);
+  a.r.push_back(deg);
+  a.ms.push_back(res.stage_ms.back().second);
+  // Up to the object's symmetries when its mesh is known (physics on).
+  const std::vector<Eigen::Isometry3d> identity{Eigen::Isometry3d::Identity()};
+  const auto& symmetries = o.physics ? ev->scene.symmetries[object] : identity;
+  for (const auto* al : {&res.srnet_alignment, &res.library_alignment})
+    if (*al) {
+      const PoseError e = SymmetricPoseError((*al)->T_cam_obj, *in.T_cam_obj_true, symmetries);
+      a.align_t.push_back(e.t_m);
+      a.align_r.push_back(e.r_deg);
+    }
+  nlohmann::json row{{"id", s.id}, {"object", s.object}, {"proposal", proposal},
+                     {"refine", refine}, {"t_err_m", t}, {"r_err_deg", deg}};
+  if (res.snap) row["snap"] = res.snap->how;
+  ev->rows.push_back(row);
+  if (o.physics)
+    ev->trials.push_back(
+        {key, s.object, object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, ev->rows.size() - 1, {}});
+}
+
+// The inference pass: every system on every sample, in manifest order.
+Evaluation InferAll(const std::vector<LabelSample>& samples, const fs::path& manifest, const InferInputs& shared,
+                    const EvaluateOptions& o, const ProgressFn& progress) {
+  Evaluation ev;
+  size_t done = 0;
+  for (const auto& s : samples) {
+    InferInputs in = InferInputsFromSample(s, manifest);
+    const size_t object = o.physics ? SimObjectOf(s, manifest, o.sim.object, &ev.scene) : 0;
+    AddSharedInputs(s, shared, o.physics ? &ev.scene.objects[object].mesh : nullptr, &in);
+    for (const auto& p : o.proposals)
+      for (const auto& r : o.refines) EvaluateSystem(s, in, object, p, r, o, &ev);
+    Report(progress, ++done, samples.size(), "evaluate");
+  }
+  return ev;
+}
+
+// Physics after inference: the trials run in parallel, each from Rng(seed, {its index}).
+void RunTrials(const InferInputs& shared, const SimOptions& sim, const ProgressFn& progress, int threads,
+               Evaluation* ev) {
+  std::atomic<size_t> simulated{0};
+  ParallelFor(ev->trials.size(), threads, [&](size_t i) {
+    PhysicsTrial& tr = ev->trials[i];
+    if (tr.no_grasp) return;
+    tr.result = SimulateGrasp(ev->scene.objects[tr.sim_object], tr.T_obj_grasp, shared.gripper, sim, shared.seed, i);
+    Report(progress, ++simulated, ev->trials.size(), "physics");
+  });
+}
+
+struct PhysicsTally {
+  std::map<std::string, Outcomes> per_system;
+  std::map<std::pair<std::string, std::string>, Outcomes> per_object;  // per (system, object)
+};
+
+// Counts the outcomes per system and per system and object, and writes each into its result row.
+PhysicsTally TallyTrials(const std::vector<PhysicsTrial>& trials, nlohmann::json* rows) {
+  PhysicsTally tally;
+  for (const auto& tr : trials) {
+    for (Outcomes* oc : {&tally.per_system[tr.key], &tally.per_object[{tr.key, tr.object}]}) {
+      ++oc->trials;
+      oc->successes += tr.result.success;
+      if (!tr.result.success) ++oc->reasons[tr.result.reason];
+    }
+    (*rows)[tr.row]["success"] = tr.result.success;
+    if (!tr.result.success) (*rows)[tr.row]["failure"] = tr.result.reason;
+  }
+  return tally;
+}
+
+const Outcomes& OutcomesOf(const PhysicsTally& tally, const std::string& key) {
+  static const Outcomes none;
+  const auto it = tally.per_system.find(key);
+  return it == tally.per_system.end() ? none : it->second;
+}
+
+// report.json "summary": median errors and times per system, and its physics outcomes.
+nlohmann::json SummaryJson(const std::vector<std::string>& order, const Evaluation& ev, const PhysicsTally& tally) {
+  nlohmann::json summary = nlohmann::json::object();
+  for (const auto& k : order) {
+    const SystemErrors& a = ev.errors.at(k);
+    summary[k] = {{"median_t_err_m", Median(a.t)}, {"median_r_err_deg", Median(a.r)}, {"median_ms", Median(a.ms)},
+                  {"median_align_t_err_m", Median(a.align_t)}, {"median_align_r_err_deg", Median(a.align_r)}};
+    if (tally.per_system.count(k)) {
+      const Outcomes& oc = tally.per_system.at(k);
+      const Rate r = WilsonRate(oc.successes, oc.trials);
+      summary[k]["physics"] = {{"trials", oc.trials}, {"successes", oc.successes}, {"success_rate", r.rate()},
+                               {"ci95", {r.lo, r.hi}}, {"failures", oc.reasons}};
+    }
+  }
+  return summary;
+}
+
+// Table III: success (%) per system and object, the test object first, with 95% Wilson intervals, as
+// Markdown (appended to `md`), as report.json "table3" and as the chart.
+void AddTableIII(const std::vector<std::string>& order, const std::vector<std::string>& objects,
+                 const PhysicsTally& tally, const EvaluateOptions& o, std::string* md, EvaluateResult* out) {
+  auto md_out = std::back_inserter(*md);
+  fmt::format_to(md_out, "## Table III: grasp success in physics (%, [95% Wilson interval])\n\n| system |");
+  for (const auto& ob : objects) fmt::format_to(md_out, " {} |", ob);
+  fmt::format_to(md_out, " total | failures |\n|---|");
+  for (size_t i = 0; i <= objects.size(); ++i) fmt::format_to(md_out, "---|");
+  fmt::format_to(md_out, "---|\n");
+  nlohmann::json table = {{"objects", objects}, {"rows", nlohmann::json::array()}};
+  std::vector<std::pair<std::string, Rate>> bars;
+  for (const auto& k : order) {
+    const Outcomes& oc = OutcomesOf(tally, k);
+    const Rate total = WilsonRate(oc.successes, oc.trials);
+    const std::string system = SystemName(k, o);
+    fmt::format_to(md_out, "| {} |", system);
+    nlohmann::json row{{"key", k}, {"system", system}, {"per_object", nlohmann::json::object()},
+                       {"total", RateJson(total)}, {"failures", oc.reasons}};
+    for (const auto& ob : objects) {
+      const auto it = tally.per_object.find({k, ob});
+      const Rate r = it == tally.per_object.end() ? Rate{} : WilsonRate(it->second.successes, it->second.trials);
+      fmt::format_to(md_out, " {} |", r.trials ? Percent(r) : "-");
+      row["per_object"][ob] = RateJson(r);
+    }
+    fmt::format_to(md_out, " {} ({}/{}) | {} |\n", Percent(total), oc.successes, oc.trials, ReasonsText(oc.reasons));
+    table["rows"].push_back(row);
+    bars.emplace_back(system, total);
+  }
+  fmt::format_to(md_out, "\n![grasp success per system](table3.png)\n\n");
+  out->report["table3"] = table;
+  out->chart_png = ChartPng(bars);
+}
+
+// The Markdown table of median errors against the labels, alignment errors and times per system.
+std::string ErrorsTable(const std::vector<std::string>& order, const Evaluation& ev, const EvaluateOptions& o) {
+  std::string md =
+      "## Errors against the labels and times\n\n| system | median t error (mm) | median R error (deg) | "
+      "median alignment error (mm / deg) | median time (ms) |\n|---|---|---|---|---|\n";
+  for (const auto& k : order) {
+    const SystemErrors& a = ev.errors.at(k);
+    const std::string align =
+        a.align_t.empty() ? "-" : fmt::format("{:.2f} / {:.2f}", Median(a.align_t) * 1000, Median(a.align_r));
+    fmt::format_to(std::back_inserter(md), "| {} | {:.1f} | {:.1f} | {} | {:.1f} |\n", SystemName(k, o),
+                   Median(a.t) * 1000, Median(a.r), align, Median(a.ms));
+  }
+  return md;
+}
+
+// report.json and report.md from both passes.
+EvaluateResult MakeReport(const fs::path& manifest, const std::vector<LabelSample>& samples, const Evaluation& ev,
+                          const PhysicsTally& tally, const InferInputs& shared, const EvaluateOptions& o) {
+  EvaluateResult out;
+  out.samples = int(samples.size());
+  const std::vector<std::string> order = TableOrder(ev.keys);
+  std::string md = fmt::format("# graspforge evaluate: {}\n\n{} samples (split {})\n\n", manifest.string(),
+                               samples.size(), o.split.empty() ? "all" : o.split);
+  if (o.physics) AddTableIII(order, ObjectOrder(samples, o.split), tally, o, &md, &out);
+  md += ErrorsTable(order, ev, o);
+  out.report["manifest"] = manifest.string();
+  out.report["samples"] = samples.size();
+  out.report["summary"] = SummaryJson(order, ev, tally);
+  out.report["results"] = ev.rows;
+  out.report["physics"] = o.physics ? nlohmann::json{{"trials", ev.trials.size()}, {"seed", shared.seed},
+                                                     {"gripper", shared.gripper.name}}
+                                    : nlohmann::json("not run (physics=false)");
+  out.markdown = std::move(md);
+  return out;
+}
 }  // namespace
 
 EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, const EvaluateOptions& o,
                                 const ProgressFn& progress, int threads) {
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
   const std::vector<LabelSample> samples = SelectSamples(manifest, o);
-  struct Acc {
-    std::vector<double> t, r, ms, align_t, align_r;
-  };
-  std::map<std::string, Acc> acc;
-  std::vector<std::string> keys;  // in order of evaluation
-  std::vector<std::string> objects;  // in order of first appearance (the first split's first)
-  nlohmann::json rows = nlohmann::json::array();
-  size_t done = 0;
-  std::vector<SimObject> sim_objects;
-  std::vector<std::vector<Eigen::Isometry3d>> symmetries;  // per sim object
-  std::map<std::string, size_t> sim_object_of;  // mesh path -> index
-  std::vector<PhysicsTrial> trials;
-  const std::vector<std::string> split_order = SplitList(o.split);
-  auto split_rank = [&](const LabelSample& s) {
-    const auto it = std::find(split_order.begin(), split_order.end(), s.split);
-    return it - split_order.begin();
-  };
-  {
-    std::vector<std::pair<long, std::string>> seen;
-    for (const auto& s : samples) {
-      const std::string& name = s.object;
-      if (std::none_of(seen.begin(), seen.end(), [&](const auto& e) { return e.second == name; }))
-        seen.emplace_back(split_rank(s), name);
-    }
-    std::stable_sort(seen.begin(), seen.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (const auto& e : seen) objects.push_back(e.second);
-  }
-  for (const auto& s : samples) {
-    InferInputs in = InferInputsFromSample(s, manifest);
-    size_t object = 0;
-    if (o.physics) {
-      if (s.mesh.empty())
-        throw InputError(manifest, "sample " + s.id + " names no mesh (needed for physics; --set physics=false)");
-      const fs::path mesh = s.path_of(s.mesh);
-      auto it = sim_object_of.find(mesh.string());
-      if (it == sim_object_of.end()) {
-        SimObjectOptions so = o.sim.object;
-        if (!(so.mass_kg > 0)) so.mass_kg = PipelineMass(mesh);
-        try {
-          sim_objects.push_back(MakeSimObject(LoadMesh(mesh), so));
-          symmetries.push_back(ModelSymmetries(SampleMeshSurface(sim_objects.back().mesh, 4000, 0)));
-        } catch (const std::invalid_argument& e) {
-          throw InputError(mesh, e.what());
-        }
-        it = sim_object_of.emplace(mesh.string(), sim_objects.size() - 1).first;
-      }
-      object = it->second;
-    }
-    in.gpnet = shared.gpnet;
-    in.srnet = shared.srnet;
-    in.gripper = shared.gripper;
-    // Without --mesh/--exemplar, each sample's own: its mesh and its T_obj_grasp (the exemplar all of
-    // an object's labels derive from), so a merged dataset of many objects evaluates as well.
-    in.library_mesh = shared.library_mesh ? shared.library_mesh : (o.physics ? &sim_objects[object].mesh : nullptr);
-    in.T_obj_exemplar = shared.T_obj_exemplar;
-    if (!in.T_obj_exemplar && s.T_obj_grasp) in.T_obj_exemplar = s.T_obj_grasp;
-    in.seed = shared.seed;
-    for (const auto& p : o.proposals)
-      for (const auto& r : o.refines) {
-        InferOptions io = o.infer;
-        io.proposal = p;
-        io.refine = r;
-        const std::string key = p + " + " + r;
-        InferResult res;
-        try {
-          res = RunInfer(in, io);
-        } catch (const WorkError& e) {
-          // A system that finds no grasp on this view (GPD with no surviving hand) fails the trial.
-          if (!acc.count(key)) keys.push_back(key);
-          acc[key];
-          rows.push_back({{"id", s.id}, {"object", s.object}, {"proposal", p}, {"refine", r},
-                          {"success", false}, {"failure", "no_grasp"}, {"error", e.what()}});
-          if (o.physics) {
-            PhysicsTrial tr{key, s.object, object, Eigen::Isometry3d::Identity(), rows.size() - 1, {}};
-            tr.no_grasp = true;
-            tr.result.reason = "no_grasp";
-            trials.push_back(tr);
-          }
-          continue;
-        }
-        const auto& L = *in.T_cam_grasp_label;
-        const double t = (res.T_cam_grasp.translation() - L.translation()).norm();
-        const double deg = GraspRotationDistance(res.T_cam_grasp.linear(), L.linear()) * 180 / M_PI;
-        if (!acc.count(key)) keys.push_back(key);
-        Acc& a = acc[key];
-        a.t.push_back(t);
-        a.r.push_back(deg);
-        a.ms.push_back(res.stage_ms.back().second);
-        for (const auto* al : {&res.srnet_alignment, &res.library_alignment})
-          if (*al) {
-            // Up to the object's symmetries when its mesh is known (physics on).
-            const PoseError e = SymmetricPoseError((*al)->T_cam_obj, *in.T_cam_obj_true,
-                                                   o.physics ? symmetries[object] : std::vector<Eigen::Isometry3d>{Eigen::Isometry3d::Identity()});
-            a.align_t.push_back(e.t_m);
-            a.align_r.push_back(e.r_deg);
-          }
-        nlohmann::json row{{"id", s.id}, {"object", s.object}, {"proposal", p},
-                           {"refine", r}, {"t_err_m", t}, {"r_err_deg", deg}};
-        if (res.snap) row["snap"] = res.snap->how;
-        rows.push_back(row);
-        if (o.physics)
-          trials.push_back({key, s.object, object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, rows.size() - 1, {}});
-      }
-    Report(progress, ++done, samples.size(), "evaluate");
-  }
-  // Physics after inference: the trials run in parallel, each from Rng(seed, {its index}).
-  std::atomic<size_t> simulated{0};
-  ParallelFor(trials.size(), threads, [&](size_t i) {
-    PhysicsTrial& tr = trials[i];
-    if (tr.no_grasp) return;
-    tr.result = SimulateGrasp(sim_objects[tr.sim_object], tr.T_obj_grasp, shared.gripper, o.sim, shared.seed, i);
-    Report(progress, ++simulated, trials.size(), "physics");
-  });
-  std::map<std::string, Outcomes> physics;                          // per system
-  std::map<std::pair<std::string, std::string>, Outcomes> per_object;  // per (system, object)
-  for (const auto& tr : trials) {
-    for (Outcomes* oc : {&physics[tr.key], &per_object[{tr.key, tr.object}]}) {
-      ++oc->trials;
-      oc->successes += tr.result.success;
-      if (!tr.result.success) ++oc->reasons[tr.result.reason];
-    }
-    rows[tr.row]["success"] = tr.result.success;
-    if (!tr.result.success) rows[tr.row]["failure"] = tr.result.reason;
-  }
-
-  EvaluateResult out;
-  out.samples = int(samples.size());
-  const std::vector<std::string> order = TableOrder(keys);
-  std::ostringstream md;
-  md << "# graspforge evaluate: " << manifest.string() << "\n\n" << samples.size() << " samples (split "
-     << (o.split.empty() ? "all" : o.split) << ")\n\n";
-  nlohmann::json summary = nlohmann::json::object();
-  for (const auto& k : order) {
-    const Acc& a = acc[k];
-    summary[k] = {{"median_t_err_m", Median(a.t)}, {"median_r_err_deg", Median(a.r)}, {"median_ms", Median(a.ms)},
-                  {"median_align_t_err_m", Median(a.align_t)}, {"median_align_r_err_deg", Median(a.align_r)}};
-    if (physics.count(k)) {
-      const Outcomes& oc = physics[k];
-      const Rate r = WilsonRate(oc.successes, oc.trials);
-      summary[k]["physics"] = {{"trials", oc.trials}, {"successes", oc.successes}, {"success_rate", r.rate()},
-                               {"ci95", {r.lo, r.hi}}, {"failures", oc.reasons}};
-    }
-  }
-  if (o.physics) {
-    // Table III: success (%) per system and object, the test object first, with 95% Wilson intervals.
-    md << "## Table III: grasp success in physics (%, [95% Wilson interval])\n\n| system |";
-    for (const auto& ob : objects) md << " " << ob << " |";
-    md << " total | failures |\n|---|";
-    for (size_t i = 0; i <= objects.size(); ++i) md << "---|";
-    md << "---|\n";
-    nlohmann::json table = {{"objects", objects}, {"rows", nlohmann::json::array()}};
-    std::vector<std::pair<std::string, Rate>> bars;
-    for (const auto& k : order) {
-      const Outcomes& oc = physics[k];
-      const Rate total = WilsonRate(oc.successes, oc.trials);
-      md << "| " << SystemName(k, o) << " |";
-      nlohmann::json row{{"key", k}, {"system", SystemName(k, o)}, {"per_object", nlohmann::json::object()},
-                         {"total", RateJson(total)}, {"failures", oc.reasons}};
-      for (const auto& ob : objects) {
-        const auto it = per_object.find({k, ob});
-        const Rate r = it == per_object.end() ? Rate{} : WilsonRate(it->second.successes, it->second.trials);
-        md << " " << (r.trials ? Percent(r) : "-") << " |";
-        row["per_object"][ob] = RateJson(r);
-      }
-      md << " " << Percent(total) << " (" << oc.successes << "/" << oc.trials << ") | " << ReasonsText(oc.reasons) << " |\n";
-      table["rows"].push_back(row);
-      bars.emplace_back(SystemName(k, o), total);
-    }
-    md << "\n![grasp success per system](table3.png)\n\n";
-    out.report["table3"] = table;
-    out.chart_png = ChartPng(bars);
-  }
-  md << "## Errors against the labels and times\n\n| system | median t error (mm) | median R error (deg) | "
-     << "median alignment error (mm / deg) | median time (ms) |\n|---|---|---|---|---|\n";
-  for (const auto& k : order) {
-    const Acc& a = acc[k];
-    char align[64] = "-";
-    if (!a.align_t.empty()) std::snprintf(align, sizeof align, "%.2f / %.2f", Median(a.align_t) * 1000, Median(a.align_r));
-    char line[96];
-    std::snprintf(line, sizeof line, " | %.1f | %.1f | %s | %.1f |\n", Median(a.t) * 1000, Median(a.r), align, Median(a.ms));
-    md << "| " << SystemName(k, o) << line;
-  }
-  out.report["manifest"] = manifest.string();
-  out.report["samples"] = samples.size();
-  out.report["summary"] = summary;
-  out.report["results"] = rows;
-  out.report["physics"] = o.physics ? nlohmann::json{{"trials", trials.size()}, {"seed", shared.seed}, {"gripper", shared.gripper.name}}
-                                    : nlohmann::json("not run (physics=false)");
-  out.markdown = md.str();
-  return out;
+  Evaluation ev = InferAll(samples, manifest, shared, o, progress);
+  RunTrials(shared, o.sim, progress, threads, &ev);
+  const PhysicsTally tally = TallyTrials(ev.trials, &ev.rows);
+  return MakeReport(manifest, samples, ev, tally, shared, o);
 }
 
 }  // namespace gf
