@@ -16,7 +16,7 @@ endif()
 
 # Every stage's options: defaults valid, YAML round trip, every stated range enforced (options_test).
 graspforge_test(options_test options_test.cc)
-target_link_libraries(options_test PRIVATE gf_fuse gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects
+target_link_libraries(options_test PRIVATE gf_evaluate gf_exemplar gf_fuse gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects
                       gf_render gf_runtime gf_segment gf_sim)
 
 # evaluate with GPNet proposals executed in physics, through the real binary, on the committed fixtures.
