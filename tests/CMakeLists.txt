@@ -81,3 +81,11 @@ if(GF_SYSTEM_PYTHON3)
                    ${PROJECT_BINARY_DIR})
   set_tests_properties(train_bad_manifest PROPERTIES TIMEOUT 120)
 endif()
+
+# The second gripper (issue 14): configs/grippers/franka_panda.yaml planned, simulated and carried
+# through every stage that takes --gripper.
+if(TARGET gf_grasps AND TARGET gf_sim AND TARGET gf_labels AND TARGET gf_runtime)
+  graspforge_test(franka_panda_test franka_panda_test.cc)
+  target_link_libraries(franka_panda_test PRIVATE gf_grasps gf_sim)
+  add_dependencies(franka_panda_test graspforge)
+endif()

@@ -4,6 +4,7 @@
 #include "cli.h"
 #include "core/error.h"
 #include "grasps/exemplar.h"
+#include "gripper/gripper.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 
@@ -13,7 +14,7 @@ namespace gf::cli {
 namespace {
 
 struct ExemplarFlags {
-  std::string grasps, category, out, mesh;
+  std::string grasps, category, out, mesh, gripper;
   double scale = 1.0;
   std::string up = "z";
 };
@@ -29,6 +30,9 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   app->add_option("--mesh", f->mesh, "object mesh, for the object's bounds (default: grasps.json's object_info)");
   app->add_option("--scale", f->scale, "mesh coordinate scale (0.01 for centimetres)")->capture_default_str();
   app->add_option("--up", f->up, "the mesh's up axis: z or y")->capture_default_str();
+  app->add_option("--gripper", f->gripper,
+                  "gripper name or YAML file the grasps were planned for (checked against grasps.json; names it "
+                  "when grasps.json does not) [default: grasps.json's]");
   AddCommonFlags(app, common);
   return [=]() -> int {
     fs::path rule_file;
@@ -48,7 +52,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     ExemplarFile e;
     e.rule = choice.rule;
     e.object = grasps.object;
-    e.gripper = grasps.gripper;
+    e.gripper = AgreeingGripperName(f->gripper, grasps.gripper, f->grasps);
     e.grasp = grasps.grasps[choice.index];
     e.extra["category"] = f->category;
     e.extra["category_file"] = rule_file.string();

@@ -4,13 +4,15 @@
 
 #include "cli.h"
 #include "core/error.h"
+#include "gripper/gripper.h"
+#include "io/grasp_file.h"
 #include "labels/labels.h"
 
 namespace gf::cli {
 namespace {
 
 struct LabelsFlags {
-  std::string capture, exemplar, out, mesh;
+  std::string capture, exemplar, out, mesh, gripper;
   std::string merge_out;
   std::vector<std::string> merge_inputs;
   std::string check_manifest, check_mesh;
@@ -26,6 +28,9 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   app->add_option("--mesh", f->mesh,
                   "the object's mesh in the object frame (SRNet target, copied beside the manifest); "
                   "default <capture>/../mesh.ply");
+  app->add_option("--gripper", f->gripper,
+                  "gripper name or YAML file the exemplar was planned for (checked against exemplar.json) "
+                  "[default: exemplar.json's]");
   const auto infos = DescribeOptions(LabelsOptions{});
   AddCommonFlags(app, common);
   AddOptionFlag(app, common, "--augment", "augment", infos);
@@ -77,6 +82,14 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     LabelsOptions opts;
     ResolveOptions(*common, &opts);
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+    if (!f->gripper.empty()) {
+      // The labels draw and record the exemplar's own gripper, so the flag can only confirm it.
+      const std::string file_gripper = ReadExemplarFile(f->exemplar).gripper;
+      const std::string name = AgreeingGripperName(f->gripper, file_gripper, f->exemplar);
+      if (file_gripper.empty() && name != GripperModel{}.name)
+        throw InputError(f->exemplar, "gripper: names none (labels would use " + GripperModel{}.name +
+                                          "); run exemplar with --gripper " + name);
+    }
     const LabelsResult r = MakeLabels(f->capture, f->exemplar, f->mesh, f->out, opts, common->seed,
                                       common->threads, MakeProgressBar(common->quiet));
     WriteResolvedOptions(f->out, "labels", OptionsToYaml(opts), *common);

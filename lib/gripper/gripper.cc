@@ -84,4 +84,12 @@ GripperModel LoadGripper(const fs::path& file) {
 
 fs::path FindGripperFile(const std::string& name_or_path) { return FindConfigFile("grippers", name_or_path, "gripper"); }
 
+std::string AgreeingGripperName(const std::string& flag, const std::string& file_gripper, const fs::path& file) {
+  if (flag.empty()) return file_gripper;
+  const std::string name = LoadGripper(FindGripperFile(flag)).name;
+  if (!file_gripper.empty() && file_gripper != name)
+    throw InputError(file, "gripper: its grasps are for '" + file_gripper + "', not --gripper '" + name + "'");
+  return name;
+}
+
 }  // namespace gf

@@ -58,4 +58,11 @@ GripperModel LoadGripper(const std::filesystem::path& file);
 /// path to a YAML file.
 std::filesystem::path FindGripperFile(const std::string& name_or_path);
 
+/// The gripper a stage works with when it was told `--gripper flag` (a name or YAML file; empty: not
+/// told) and its input `file` names `file_gripper` (empty: names none): the file's when the flag is
+/// empty, else the flag's gripper name, which must be the file's, since the file's grasps were planned
+/// for that gripper's geometry. @throws InputError naming `file` when the two disagree.
+std::string AgreeingGripperName(const std::string& flag, const std::string& file_gripper,
+                                const std::filesystem::path& file);
+
 }  // namespace gf
