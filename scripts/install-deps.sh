@@ -10,10 +10,14 @@ PACKAGES=(
   libeigen3-dev libpcl-dev libcgal-dev libassimp-dev libopencv-dev libbullet-dev libbullet-extras-dev
   libnlopt-cxx-dev libembree-dev libqhull-dev libtbb-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libyaml-cpp-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # HDF5 (C++ API): ACRONYM export and BigBIRD import
+  libhdf5-dev
   # training scripts (Debian's PyTorch; OpenBLAS so small matrices are not 10x slower) and the
   # Open3D reference in the fusion benchmark
   python3 python3-numpy python3-yaml python3-pil python3-torch python3-torchvision libopenblas0-openmp
   python3-open3d
+  # the independent reader of exported ACRONYM files in the tests
+  python3-h5py
 )
 if [ -n "${GF_EXTRA_PACKAGES:-}" ]; then
   # shellcheck disable=SC2206

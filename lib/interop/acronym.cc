@@ -1,0 +1,210 @@
+#include "interop/acronym.h"
+
+#include <H5Cpp.h>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/mesh.h"
+#include "gripper/gripper.h"
+#include "io/grasp_file.h"
+#include "io/mesh_io.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+namespace {
+
+// What ACRONYM's files hold, in their units and frames (the mesh file's frame after scaling).
+struct AcronymFile {
+  std::vector<Eigen::Matrix4d> T_mesh_acronym;
+  std::vector<int64_t> object_in_gripper;
+  std::string object_file;
+  double scale = 1, mass_kg = 0, density_kg_m3 = 0, friction = 0, volume_m3 = 0;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+  std::string gripper_type;
+  double gripper_configuration = 0;  ///< the open finger position (m), as ACRONYM's [0.04] for the Panda
+};
+
+struct SimFile {
+  std::vector<int64_t> success;
+  std::string gripper;
+  double mass_kg = 0;
+  double object_friction = 0;
+};
+
+double NumberFrom(const nlohmann::json& v) {
+  // Settings' options hold YAML text ("0.8"); sim.json's own figures are numbers.
+  if (v.is_number()) return v.get<double>();
+  if (v.is_string()) {
+    size_t used = 0;
+    const std::string s = v.get<std::string>();
+    const double x = std::stod(s, &used);
+    if (used == s.size()) return x;
+  }
+  throw std::invalid_argument("not a number: " + v.dump());
+}
+
+SimFile ReadSimFile(const fs::path& file, size_t grasps) {
+  const nlohmann::json j = ReadJsonFile(file);
+  SimFile s;
+  WithJsonErrors(file, [&] {
+    const auto& results = j.at("results");
+    if (!results.is_array()) throw std::invalid_argument("results: not an array");
+    if (results.size() != grasps)
+      throw std::invalid_argument("results: " + std::to_string(results.size()) + " results for " +
+                                  std::to_string(grasps) + " grasps");
+    for (size_t i = 0; i < results.size(); ++i) {
+      const auto& r = results[i];
+      if (r.at("index").get<int64_t>() != static_cast<int64_t>(i))
+        throw std::invalid_argument("results[" + std::to_string(i) + "].index: " + r["index"].dump() +
+                                    ", results must be in grasp order");
+      const auto& ok = r.at("success");
+      if (!ok.is_boolean()) throw std::invalid_argument("results[" + std::to_string(i) + "].success: not a boolean");
+      s.success.push_back(ok.get<bool>() ? 1 : 0);
+    }
+    const auto& settings = j.at("settings");
+    s.gripper = settings.at("gripper").get<std::string>();
+    s.mass_kg = NumberFrom(settings.at("mass_kg"));
+    if (!(std::isfinite(s.mass_kg) && s.mass_kg > 0))
+      throw std::invalid_argument("settings.mass_kg: must be a positive number");
+    s.object_friction = NumberFrom(settings.at("options").at("object_friction"));
+    if (!(std::isfinite(s.object_friction) && s.object_friction >= 0))
+      throw std::invalid_argument("settings.options.object_friction: must be a non-negative number");
+    return 0;
+  });
+  return s;
+}
+
+// HDF5 writing, as ACRONYM's files store it (h5py defaults): float64 and int64 arrays row-major,
+// scalars as scalar dataspaces, strings variable-length.
+void WriteDoubles(H5::H5File& f, const std::string& key, const std::vector<hsize_t>& dims, const double* data) {
+  const H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
+  f.createDataSet(key, H5::PredType::IEEE_F64LE, space).write(data, H5::PredType::NATIVE_DOUBLE);
+}
+void WriteScalar(H5::H5File& f, const std::string& key, double x) {
+  f.createDataSet(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR)).write(&x, H5::PredType::NATIVE_DOUBLE);
+}
+void WriteString(H5::H5File& f, const std::string& key, const std::string& s) {
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  type.setCset(H5T_CSET_UTF8);
+  f.createDataSet(key, type, H5::DataSpace(H5S_SCALAR)).write(s, type);
+}
+
+void WriteAcronymHdf5(const fs::path& file, const AcronymFile& a) {
+  H5::Exception::dontPrint();
+  try {
+    H5::H5File f(file.string(), H5F_ACC_TRUNC);
+    for (const char* g : {"grasps", "grasps/qualities", "grasps/qualities/flex", "object", "gripper"})
+      f.createGroup(g);
+    const hsize_t n = a.T_mesh_acronym.size();
+    std::vector<double> T(16 * n);
+    for (hsize_t i = 0; i < n; ++i)
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) T[16 * i + 4 * r + c] = a.T_mesh_acronym[i](r, c);
+    WriteDoubles(f, "grasps/transforms", {n, 4, 4}, T.data());
+    const hsize_t dims[1] = {n};
+    f.createDataSet("grasps/qualities/flex/object_in_gripper", H5::PredType::STD_I64LE, H5::DataSpace(1, dims))
+        .write(a.object_in_gripper.data(), H5::PredType::NATIVE_INT64);
+    WriteString(f, "object/file", a.object_file);
+    WriteScalar(f, "object/scale", a.scale);
+    WriteScalar(f, "object/mass", a.mass_kg);
+    WriteScalar(f, "object/density", a.density_kg_m3);
+    WriteScalar(f, "object/friction", a.friction);
+    WriteScalar(f, "object/volume", a.volume_m3);
+    WriteDoubles(f, "object/com", {3}, a.com.data());
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> inertia = a.inertia;
+    WriteDoubles(f, "object/inertia", {3, 3}, inertia.data());
+    WriteString(f, "gripper/type", a.gripper_type);
+    WriteDoubles(f, "gripper/configuration", {1}, &a.gripper_configuration);
+  } catch (const H5::Exception& e) {
+    throw WorkError(file.string() + ": HDF5: " + e.getDetailMsg());
+  }
+}
+
+}  // namespace
+
+Eigen::Isometry3d AcronymGripperInToolFrame(double base_offset_m) {
+  Eigen::Isometry3d T_grasp_acronym = Eigen::Isometry3d::Identity();
+  T_grasp_acronym.linear().col(0) = Eigen::Vector3d::UnitY();
+  T_grasp_acronym.linear().col(1) = -Eigen::Vector3d::UnitX();
+  T_grasp_acronym.linear().col(2) = Eigen::Vector3d::UnitZ();
+  T_grasp_acronym.translation() = Eigen::Vector3d(0, 0, -base_offset_m);
+  return T_grasp_acronym;
+}
+
+double AcronymBaseOffset(const std::string& gripper_name) { return gripper_name == "franka_panda" ? 0.1034 : 0.0; }
+
+std::string AcronymExportOptions::Check() const {
+  if (!(std::isfinite(base_offset_m) && base_offset_m >= 0)) return "base_offset_m must be >= 0 (0 = the gripper's own)";
+  if (!(std::isfinite(scale) && scale > 0)) return "scale must be > 0";
+  if (up != "z" && up != "y") return "up must be 'z' or 'y', not '" + up + "'";
+  return {};
+}
+
+AcronymExportSummary ExportAcronym(const fs::path& grasps_file, const fs::path& sim_file, const fs::path& mesh_file,
+                                   const fs::path& out, const AcronymExportOptions& options) {
+  if (auto why = options.Check(); !why.empty()) throw UsageError(why);
+
+  // Inputs: the grasps, their physics outcome, the mesh as the simulator loaded it.
+  const GraspFile grasps = ReadGraspFile(grasps_file);
+  if (grasps.grasps.empty()) throw InputError(grasps_file, "grasps: holds no grasps");
+  const SimFile sim = ReadSimFile(sim_file, grasps.grasps.size());
+  if (!grasps.gripper.empty() && sim.gripper != grasps.gripper)
+    throw InputError(sim_file, "settings.gripper: '" + sim.gripper + "', but " + grasps_file.string() +
+                                   " was planned for '" + grasps.gripper + "'");
+  const std::string gripper_name = grasps.gripper.empty() ? sim.gripper : grasps.gripper;
+  const double base_offset_m = options.base_offset_m > 0 ? options.base_offset_m : AcronymBaseOffset(gripper_name);
+  if (base_offset_m <= 0)
+    throw UsageError("ACRONYM's gripper frame is defined for franka_panda; for '" + gripper_name +
+                     "' give the hand base to pads' centre distance (--base-offset-m)");
+  const GripperModel gripper = LoadGripper(FindGripperFile(gripper_name));
+  MeshLoadOptions load;
+  load.scale = options.scale;
+  load.up = options.up;
+  const TriMesh mesh = LoadMesh(mesh_file, load);
+
+  // The object's mass properties at the simulated mass, in the mesh file's (scaled) frame.
+  MassProperties unit;
+  try {
+    unit = ComputeMassProperties(mesh, 1.0);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(mesh_file, std::string("no volume for object/volume, com and inertia: ") + e.what());
+  }
+  Eigen::Isometry3d T_obj_mesh = Eigen::Isometry3d::Identity();
+  if (options.up == "y") T_obj_mesh.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Isometry3d T_mesh_obj = T_obj_mesh.inverse();
+  AcronymFile a;
+  a.object_file = options.object_file.empty() ? mesh_file.string() : options.object_file;
+  a.scale = options.scale;
+  a.mass_kg = sim.mass_kg;
+  a.volume_m3 = unit.volume_m3;
+  a.density_kg_m3 = sim.mass_kg / unit.volume_m3;
+  a.friction = sim.object_friction;
+  a.com = T_mesh_obj * unit.center_of_mass;
+  a.inertia = a.density_kg_m3 * T_mesh_obj.linear() * unit.inertia * T_mesh_obj.linear().transpose();
+  a.gripper_type = gripper_name == "franka_panda" ? "panda" : gripper_name;
+  a.gripper_configuration = 0.5 * gripper.stroke_max_m;
+
+  // The poses in ACRONYM's gripper frame, the outcomes as 0/1.
+  const Eigen::Isometry3d T_grasp_acronym = AcronymGripperInToolFrame(base_offset_m);
+  for (const auto& g : grasps.grasps)
+    a.T_mesh_acronym.push_back((T_mesh_obj * g.T_obj_grasp * T_grasp_acronym).matrix());
+  a.object_in_gripper = sim.success;
+
+  WriteAtomic(out, [&](const fs::path& tmp) { WriteAcronymHdf5(tmp, a); });
+
+  AcronymExportSummary s;
+  s.grasps = a.T_mesh_acronym.size();
+  for (auto ok : a.object_in_gripper) s.successes += ok;
+  s.base_offset_m = base_offset_m;
+  s.gripper_type = a.gripper_type;
+  return s;
+}
+
+}  // namespace gf
