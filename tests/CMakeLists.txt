@@ -89,3 +89,13 @@ if(TARGET gf_grasps AND TARGET gf_sim AND TARGET gf_labels AND TARGET gf_runtime
   target_link_libraries(franka_panda_test PRIVATE gf_grasps gf_sim)
   add_dependencies(franka_panda_test graspforge)
 endif()
+
+# BigBIRD import (issue 14), on the project's own renders written in BigBIRD's layout
+# (scripts/write_bigbird_layout.py: Debian's h5py and PIL under /usr/bin/python3).
+if(TARGET gf_interop AND TARGET gf_render AND TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_mesh)
+  find_program(GF_BIGBIRD_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+  graspforge_test(bigbird_test ${PROJECT_SOURCE_DIR}/lib/interop/bigbird_test.cc)
+  target_link_libraries(bigbird_test PRIVATE gf_interop gf_render gf_segment opencv_imgcodecs)
+  target_compile_definitions(bigbird_test PRIVATE GF_SYSTEM_PYTHON3="${GF_BIGBIRD_PYTHON3}")
+  add_dependencies(bigbird_test graspforge)
+endif()

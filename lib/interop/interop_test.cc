@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -239,13 +240,17 @@ TEST(ExportAcronym, TwoThousandGraspsUnderASecondAndReadBackByH5py) {
   o.scale = 0.01;
   o.up = "y";
   o.object_file = "meshes/Box/box_cm.obj";
+  // CPU time, which other work on the machine does not stretch (ctest and other builds share 2 cores:
+  // wall time under that load measured 2.9 s for 0.22 s alone).
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   const AcronymExportSummary s = ExportAcronym(dir / "g.json", dir / "s.json", dir / "box_cm.obj", dir / "box.h5", o);
+  const double cpu_seconds = double(std::clock() - c0) / CLOCKS_PER_SEC;
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("export of %zu grasps: %.3f s\n", s.grasps, seconds);
+  std::printf("export of %zu grasps: %.3f s CPU, %.3f s wall\n", s.grasps, cpu_seconds, seconds);
   EXPECT_EQ(s.grasps, 2000u);
   EXPECT_EQ(s.successes, 2000u - 667u);
-  EXPECT_LT(seconds, 1.0);
+  EXPECT_LT(cpu_seconds, 1.0);
   const Shell check = CheckWithH5py(dir / "box.h5", dir / "g.json", dir / "s.json", 0.1034, "y");
   EXPECT_EQ(check.code, 0) << check.out;
   std::printf("h5py: %s", check.out.c_str());

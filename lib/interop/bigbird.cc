@@ -1,0 +1,438 @@
+#include "interop/bigbird.h"
+
+#include <H5Cpp.h>
+
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <regex>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/transform.h"
+#include "io/capture.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+namespace {
+
+// One HDF5 file read strictly: every key must exist with the expected class and shape, so that a bad
+// file is an InputError naming the file and the key. The C++ API reads row-major, as the files are.
+class H5In {
+ public:
+  explicit H5In(const fs::path& file) : path_(file) {
+    H5::Exception::dontPrint();
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such file");
+    try {
+      file_.openFile(file.string(), H5F_ACC_RDONLY);
+    } catch (const H5::Exception& e) {
+      throw InputError(file, "not an HDF5 file (" + e.getDetailMsg() + ")");
+    }
+  }
+  bool Has(const std::string& key) const {
+    try {
+      return file_.nameExists(key);
+    } catch (const H5::Exception&) {
+      return false;
+    }
+  }
+  /// A float array whose shape, size-1 dimensions dropped, is rows x cols (cols 1: a vector).
+  Eigen::MatrixXd Doubles(const std::string& key, int rows, int cols) const {
+    H5::DataSet ds = Open(key);
+    if (ds.getTypeClass() != H5T_FLOAT) throw InputError(path_, key + ": not a float array");
+    const std::vector<hsize_t> dims = Dims(ds, key);
+    std::vector<hsize_t> want;
+    if (rows > 1) want.push_back(rows);
+    if (cols > 1) want.push_back(cols);
+    if (dims != want) throw InputError(path_, key + ": shape " + Shape(dims) + ", expected " + Shape(want));
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(rows, cols);
+    ds.read(m.data(), H5::PredType::NATIVE_DOUBLE);
+    if (!m.allFinite()) throw InputError(path_, key + ": NaN or infinite values");
+    return m;
+  }
+  Eigen::Isometry3d Rigid(const std::string& key) const {
+    const Eigen::Matrix4d M = Doubles(key, 4, 4);
+    std::string why;
+    if (!IsRigid(M, 1e-5, &why)) throw InputError(path_, key + ": not a rigid transform (" + why + ")");
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.matrix() = M;
+    return NearestRigid(T.linear(), T.translation());
+  }
+  /// A uint16 image of rows x cols.
+  cv::Mat Uint16Image(const std::string& key, int rows, int cols) const {
+    H5::DataSet ds = Open(key);
+    if (ds.getTypeClass() != H5T_INTEGER || ds.getIntType().getSize() != 2 || ds.getIntType().getSign() != H5T_SGN_NONE)
+      throw InputError(path_, key + ": not a uint16 array");
+    const std::vector<hsize_t> dims = Dims(ds, key);
+    const std::vector<hsize_t> want{hsize_t(rows), hsize_t(cols)};
+    if (dims != want) throw InputError(path_, key + ": shape " + Shape(dims) + ", expected " + Shape(want));
+    cv::Mat m(rows, cols, CV_16U);
+    ds.read(m.data, H5::PredType::NATIVE_UINT16);
+    return m;
+  }
+
+ private:
+  H5::DataSet Open(const std::string& key) const {
+    if (!Has(key)) throw InputError(path_, "no key '" + key + "'");
+    try {
+      return file_.openDataSet(key);
+    } catch (const H5::Exception& e) {
+      throw InputError(path_, key + ": " + e.getDetailMsg());
+    }
+  }
+  std::vector<hsize_t> Dims(const H5::DataSet& ds, const std::string& key) const {
+    const H5::DataSpace space = ds.getSpace();
+    std::vector<hsize_t> d(space.getSimpleExtentNdims());
+    if (!d.empty()) space.getSimpleExtentDims(d.data());
+    std::vector<hsize_t> kept;
+    for (hsize_t x : d)
+      if (x != 1) kept.push_back(x);
+    return kept;
+  }
+  static std::string Shape(const std::vector<hsize_t>& d) {
+    std::string s = "(";
+    for (size_t i = 0; i < d.size(); ++i) s += (i ? ", " : "") + std::to_string(d[i]);
+    return s + ")";
+  }
+  fs::path path_;
+  H5::H5File file_;
+};
+
+struct Sensor {
+  std::string id;  // "NP1"
+  int number = 0;
+  PinholeCamera depth_K, rgb_K;
+  Eigen::Isometry3d T_rgb_ref, T_ir_ref;  // H_NPi_from_NP5, H_NPi_ir_from_NP5
+  double depth_scale_m = 1e-4;          // metres per raw unit
+  double bias_raw = 0;
+};
+
+PinholeCamera CameraFromK(const Eigen::Matrix3d& K, int width, int height) {
+  PinholeCamera c;
+  c.width = width;
+  c.height = height;
+  c.fx = K(0, 0);
+  c.fy = K(1, 1);
+  c.cx = K(0, 2);
+  c.cy = K(1, 2);
+  return c;
+}
+
+std::string Substitute(std::string key, int number) {
+  const auto at = key.find("{i}");
+  if (at != std::string::npos) key.replace(at, 3, std::to_string(number));
+  return key;
+}
+
+// The turntable recovered from the poses (T_ref_obj at each angle): a turn about one axis.
+struct Turntable {
+  Eigen::Isometry3d T_ref_table = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_table_obj = Eigen::Isometry3d::Identity();  // at turntable_deg = 0
+  std::map<int, double> turntable_deg;                             // by file angle
+  double misfit_m = 0, misfit_deg = 0;
+  int worst_angle = 0;
+};
+
+Turntable FitTurntable(const std::map<int, Eigen::Isometry3d>& T_ref_obj, const fs::path& first_pose_file) {
+  if (T_ref_obj.size() < 3) throw InputError(first_pose_file, "fewer than 3 angles: the turntable axis needs 3 poses");
+  const int a0 = T_ref_obj.begin()->first;
+  const Eigen::Isometry3d& T0 = T_ref_obj.begin()->second;
+  // Relative motions M_a = T_ref_obj(a) inv(T_ref_obj(a0)) are turns about the axis: (R_a - I) n = 0.
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Isometry3d> M;
+  for (const auto& [a, T] : T_ref_obj) {
+    M.push_back(T * T0.inverse());
+    const Eigen::Matrix3d D = M.back().linear() - Eigen::Matrix3d::Identity();
+    S += D.transpose() * D;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S);
+  Eigen::Vector3d n = eig.eigenvectors().col(0);
+  if (n.dot(T0.linear().col(2)) < 0) n = -n;  // up: the board's own +z side
+  // The axis point in the board plane: (I - R_a) p = t_a for every a, and n.p = n.o (o: board origin).
+  Eigen::MatrixXd A(3 * M.size() + 1, 3);
+  Eigen::VectorXd b(3 * M.size() + 1);
+  for (size_t k = 0; k < M.size(); ++k) {
+    A.block<3, 3>(3 * k, 0) = Eigen::Matrix3d::Identity() - M[k].linear();
+    b.segment<3>(3 * k) = M[k].translation();
+  }
+  A.row(3 * M.size()) = n.transpose();
+  b(3 * M.size()) = n.dot(T0.translation());
+  const Eigen::Vector3d p = A.colPivHouseholderQr().solve(b);
+
+  Turntable t;
+  Eigen::Vector3d x = T0.linear().col(0) - n * n.dot(T0.linear().col(0));
+  if (x.norm() < 1e-6) x = n.unitOrthogonal();
+  x.normalize();
+  t.T_ref_table.linear().col(0) = x;
+  t.T_ref_table.linear().col(1) = n.cross(x);
+  t.T_ref_table.linear().col(2) = n;
+  t.T_ref_table.translation() = p;
+  const Eigen::Isometry3d T_table_obj_a0 = t.T_ref_table.inverse() * T0;
+  t.T_table_obj = RotZ(-a0 * M_PI / 180) * T_table_obj_a0;
+  for (const auto& [a, T] : T_ref_obj) {
+    // The angle of the turn about n, unwrapped to the file's nominal angle.
+    const Eigen::Matrix3d R_rel = t.T_ref_table.linear().transpose() * (T * T0.inverse()).linear() * t.T_ref_table.linear();
+    double theta = std::atan2(R_rel(1, 0) - R_rel(0, 1), R_rel(0, 0) + R_rel(1, 1)) * 180 / M_PI + a0;
+    theta += 360 * std::round((a - theta) / 360);
+    t.turntable_deg[a] = theta;
+    const Eigen::Isometry3d predicted = t.T_ref_table * RotZ(theta * M_PI / 180) * t.T_table_obj;
+    const double dt = (predicted.translation() - T.translation()).norm();
+    const double dr = RotationAngle(predicted.linear(), T.linear()) * 180 / M_PI;
+    if (dt > t.misfit_m || dr > t.misfit_deg) t.worst_angle = a;
+    t.misfit_m = std::max(t.misfit_m, dt);
+    t.misfit_deg = std::max(t.misfit_deg, dr);
+  }
+  return t;
+}
+
+// YCB's filter: a reading is dropped when the most different reading in its window (zeros included)
+// differs by more than `thresh`; the border the window does not fit is kept, as there.
+void FilterDiscontinuities(cv::Mat* depth, int window, int thresh) {
+  const int r = window / 2;
+  const cv::Mat in = depth->clone();
+  for (int v = r; v < in.rows - r; ++v)
+    for (int u = r; u < in.cols - r; ++u) {
+      const int mid = in.at<uint16_t>(v, u);
+      if (mid == 0) continue;
+      int lo = mid, hi = mid;
+      for (int dv = -r; dv <= r; ++dv) {
+        const uint16_t* row = in.ptr<uint16_t>(v + dv);
+        for (int du = -r; du <= r; ++du) {
+          lo = std::min<int>(lo, row[u + du]);
+          hi = std::max<int>(hi, row[u + du]);
+        }
+      }
+      if (std::max(mid - lo, hi - mid) > thresh) depth->at<uint16_t>(v, u) = 0;
+    }
+}
+
+std::string FrameName(const std::string& sensor, int angle) { return sensor + "_" + std::to_string(angle); }
+
+}  // namespace
+
+std::string BigbirdImportOptions::Check() const {
+  for (const auto& c : cameras)
+    if (!std::regex_match(c, std::regex("NP[1-5]"))) return "cameras must be NP1..NP5, not '" + c + "'";
+  for (int a : angles)
+    if (a < 0 || a >= 360) return "angles must be in [0, 360)";
+  if (!(depth_scale_factor > 0) || !std::isfinite(depth_scale_factor)) return "depth_scale_factor must be > 0";
+  if (discontinuity_raw < 0) return "discontinuity_raw must be >= 0 (0 = off)";
+  if (discontinuity_window < 3 || discontinuity_window % 2 == 0) return "discontinuity_window must be odd and >= 3";
+  if (!(max_pose_misfit_m > 0 && max_pose_misfit_deg > 0)) return "the pose misfit bounds must be > 0";
+  if (fill_window < 0 || (fill_window > 0 && fill_window % 2 == 0)) return "fill_window must be 0 or odd";
+  if (!(out_depth_scale > 0 && out_depth_scale <= 0.01)) return "out_depth_scale must be in (0, 0.01]";
+  return {};
+}
+
+BigbirdImportSummary ImportBigbird(const fs::path& dir, const fs::path& out_dir, const BigbirdImportOptions& o,
+                                   int threads) {
+  if (auto why = o.Check(); !why.empty()) throw UsageError(why);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(dir, "no such folder");
+
+  // Angles: every poses/NP5_<a>_pose.h5, an unbroken sequence of equal steps.
+  std::set<int> all_angles;
+  const std::regex pose_name("NP5_([0-9]+)_pose\\.h5");
+  if (fs::is_directory(dir / "poses", ec))
+    for (const auto& e : fs::directory_iterator(dir / "poses")) {
+      std::smatch m;
+      const std::string name = e.path().filename().string();
+      if (std::regex_match(name, m, pose_name)) all_angles.insert(std::stoi(m[1]));
+    }
+  if (all_angles.size() < 3) throw InputError(dir / "poses", "fewer than 3 NP5_<angle>_pose.h5 files");
+  const int step = *std::next(all_angles.begin()) - *all_angles.begin();
+  for (int k = 0, a = *all_angles.begin(); a <= *all_angles.rbegin(); ++k, a += step)
+    if (!all_angles.count(a))
+      throw InputError(dir / "poses" / ("NP5_" + std::to_string(a) + "_pose.h5"),
+                       "missing: a gap in the angle sequence (step " + std::to_string(step) + " deg)");
+  if (static_cast<int>(all_angles.size()) != (*all_angles.rbegin() - *all_angles.begin()) / step + 1)
+    throw InputError(dir / "poses", "angles are not equally spaced");
+  std::vector<int> angles;
+  for (int a : o.angles.empty() ? std::vector<int>(all_angles.begin(), all_angles.end()) : o.angles) {
+    if (!all_angles.count(a)) throw InputError(dir / "poses" / ("NP5_" + std::to_string(a) + "_pose.h5"), "missing");
+    angles.push_back(a);
+  }
+
+  // The turntable from the poses.
+  std::map<int, Eigen::Isometry3d> T_ref_obj;
+  for (int a : all_angles) {
+    const fs::path f = dir / "poses" / ("NP5_" + std::to_string(a) + "_pose.h5");
+    T_ref_obj[a] = H5In(f).Rigid("H_table_from_reference_camera").inverse();
+  }
+  const Turntable table = FitTurntable(T_ref_obj, dir / "poses" / ("NP5_" + std::to_string(*all_angles.begin()) + "_pose.h5"));
+  if (table.misfit_m > o.max_pose_misfit_m || table.misfit_deg > o.max_pose_misfit_deg)
+    throw InputError(dir / "poses" / ("NP5_" + std::to_string(table.worst_angle) + "_pose.h5"),
+                     "H_table_from_reference_camera: not a turn about the axis of the other poses (" +
+                         std::to_string(table.misfit_m * 1000) + " mm, " + std::to_string(table.misfit_deg) + " deg off)");
+
+  // The sensors from calibration.h5 (depth image size from the first depth file).
+  const fs::path calib_file = dir / "calibration.h5";
+  const H5In calib(calib_file);
+  std::vector<Sensor> sensors;
+  for (int i = 1; i <= 5; ++i) {
+    const std::string id = "NP" + std::to_string(i);
+    const bool wanted = o.cameras.empty() ? calib.Has(id + "_depth_K") && fs::exists(dir / (FrameName(id, angles[0]) + ".h5"))
+                                          : std::find(o.cameras.begin(), o.cameras.end(), id) != o.cameras.end();
+    if (!wanted) continue;
+    Sensor s;
+    s.id = id;
+    s.number = i;
+    const cv::Mat first = H5In(dir / (FrameName(id, angles[0]) + ".h5")).Uint16Image("depth", 480, 640);
+    s.depth_K = CameraFromK(calib.Doubles(id + "_depth_K", 3, 3), first.cols, first.rows);
+    const fs::path jpg = dir / (FrameName(id, angles[0]) + ".jpg");
+    const cv::Size rgb_size = ReadImageSize(jpg);
+    s.rgb_K = CameraFromK(calib.Doubles(id + "_rgb_K", 3, 3), rgb_size.width, rgb_size.height);
+    s.T_rgb_ref = calib.Rigid("H_" + id + "_from_NP5");
+    s.T_ir_ref = calib.Rigid("H_" + id + "_ir_from_NP5");
+    const double key_scale = o.ignore_depth_scale_key ? 1.0 : calib.Doubles(id + "_ir_depth_scale", 1, 1)(0, 0);
+    if (!(key_scale > 0)) throw InputError(calib_file, id + "_ir_depth_scale: must be > 0");
+    s.depth_scale_m = key_scale * o.depth_scale_factor;
+    if (!o.depth_bias_key.empty()) {
+      const std::string key = Substitute(o.depth_bias_key, i);
+      if (calib.Has(key)) s.bias_raw = calib.Doubles(key, 1, 1)(0, 0);
+    }
+    sensors.push_back(s);
+  }
+  if (sensors.empty()) throw InputError(calib_file, "no sensor with depth files (NP<i>_depth_K and NP<i>_<angle>.h5)");
+
+  Capture capture;
+  capture.depth_scale = o.out_depth_scale;
+  capture.T_table_obj = table.T_table_obj;
+  for (const auto& s : sensors) {
+    CaptureCamera cam;
+    cam.id = s.id;
+    cam.intrinsics = s.depth_K;
+    cam.T_table_cam = table.T_ref_table.inverse() * s.T_ir_ref.inverse();
+    capture.cameras.push_back(cam);
+  }
+  struct Job {
+    const Sensor* sensor;
+    int angle;
+  };
+  std::vector<Job> jobs;
+  for (const auto& s : sensors)
+    for (int a : angles) {
+      jobs.push_back({&s, a});
+      CaptureFrame f;
+      f.camera = s.id;
+      f.turntable_deg = table.turntable_deg.at(a);
+      const std::string name = FrameName(s.id, a);
+      f.rgb = "rgb/" + name + ".png";
+      f.depth = "depth/" + name + ".png";
+      f.mask = "mask/" + name + ".png";
+      capture.frames.push_back(f);
+    }
+  // Every input exists before any work, so that a missing file names itself first.
+  for (const auto& j : jobs) {
+    const std::string name = FrameName(j.sensor->id, j.angle);
+    for (const fs::path& f : {dir / (name + ".h5"), dir / (name + ".jpg"), dir / "masks" / (name + "_mask.pbm")})
+      if (!fs::is_regular_file(f, ec)) throw InputError(f, "no such file");
+  }
+
+  StagingDir staging(out_dir);
+  for (const char* sub : {"rgb", "depth", "mask"}) fs::create_directories(staging.path() / sub);
+  std::mutex error_mutex;
+  std::exception_ptr first_error;
+  ParallelFor(jobs.size(), threads, [&](size_t k) {
+    try {
+      const Sensor& s = *jobs[k].sensor;
+      const std::string name = FrameName(s.id, jobs[k].angle);
+      cv::Mat raw = H5In(dir / (name + ".h5")).Uint16Image("depth", s.depth_K.height, s.depth_K.width);
+      const cv::Mat rgb = cv::imread((dir / (name + ".jpg")).string(), cv::IMREAD_COLOR);
+      if (rgb.empty()) throw InputError(dir / (name + ".jpg"), "cannot be read as an image");
+      if (rgb.cols != s.rgb_K.width || rgb.rows != s.rgb_K.height)
+        throw InputError(dir / (name + ".jpg"), "size differs from the camera's first image");
+      const fs::path mask_file = dir / "masks" / (name + "_mask.pbm");
+      const cv::Mat mask = cv::imread(mask_file.string(), cv::IMREAD_GRAYSCALE);
+      if (mask.empty()) throw InputError(mask_file, "cannot be read as an image");
+      if (mask.size() != rgb.size())
+        throw InputError(mask_file, std::to_string(mask.cols) + "x" + std::to_string(mask.rows) +
+                                        ", but the RGB image is " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows));
+      if (o.discontinuity_raw > 0) FilterDiscontinuities(&raw, o.discontinuity_window, o.discontinuity_raw);
+      // Each depth pixel's point into the RGB camera: its mask (black = object) and colour.
+      const Eigen::Isometry3d T_rgb_ir = s.T_rgb_ref * s.T_ir_ref.inverse();
+      cv::Mat depth(raw.size(), CV_16U, cv::Scalar(0)), out_mask(raw.size(), CV_8U, cv::Scalar(0)),
+          out_rgb(raw.size(), CV_8UC3, cv::Scalar(0, 0, 0));
+      // Pixels without a reading (grazing faces, shadows) take the mask when the nearest and farthest
+      // readings around them (a fill_window square) both land on the object in the RGB mask: then the
+      // pixel's own surface, which lies in between on a smooth object, does too.
+      cv::Mat near_raw, far_raw;
+      if (o.fill_window > 0) {
+        const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.fill_window, o.fill_window));
+        cv::Mat none_far = raw.clone();
+        none_far.setTo(65535, raw == 0);
+        cv::erode(none_far, near_raw, kernel);
+        cv::dilate(raw, far_raw, kernel);
+      }
+      auto on_mask = [&](double u, double v, double z, cv::Vec3b* colour) {
+        const Eigen::Vector3d p_rgb = T_rgb_ir * s.depth_K.Backproject(u, v, z);
+        if (p_rgb.z() <= 0) return false;
+        const Eigen::Vector2d px = s.rgb_K.Project(p_rgb);
+        const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+        if (x < 0 || y < 0 || x >= rgb.cols || y >= rgb.rows) return false;
+        if (colour) *colour = rgb.at<cv::Vec3b>(y, x);
+        return mask.at<uint8_t>(y, x) < 128;
+      };
+      for (int v = 0; v < raw.rows; ++v)
+        for (int u = 0; u < raw.cols; ++u) {
+          const int r = raw.at<uint16_t>(v, u);
+          if (r == 0 && o.fill_window > 0) {
+            const int lo = near_raw.at<uint16_t>(v, u), hi = far_raw.at<uint16_t>(v, u);
+            if (hi == 0 || lo == 65535) continue;
+            if (on_mask(u, v, (lo - s.bias_raw) * s.depth_scale_m, &out_rgb.at<cv::Vec3b>(v, u)) &&
+                on_mask(u, v, (hi - s.bias_raw) * s.depth_scale_m, nullptr))
+              out_mask.at<uint8_t>(v, u) = 255;
+            continue;
+          }
+          if (r == 0) continue;
+          const double z = (r - s.bias_raw) * s.depth_scale_m;
+          if (!(z > 0)) continue;
+          depth.at<uint16_t>(v, u) = static_cast<uint16_t>(std::min(65535.0, std::round(z / o.out_depth_scale)));
+          if (on_mask(u, v, z, &out_rgb.at<cv::Vec3b>(v, u))) out_mask.at<uint8_t>(v, u) = 255;
+        }
+      WritePng(staging.path() / "depth" / (name + ".png"), depth);
+      WritePng(staging.path() / "mask" / (name + ".png"), out_mask);
+      WritePng(staging.path() / "rgb" / (name + ".png"), out_rgb);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!first_error) first_error = std::current_exception();
+    }
+  });
+  if (first_error) std::rethrow_exception(first_error);
+
+  capture.dir = staging.path();
+  capture.extra["object"] = dir.filename().string();
+  capture.extra["imported_from"] = {{"format", "bigbird"},
+                                    {"dir", dir.string()},
+                                    {"depth_scale_factor", o.depth_scale_factor},
+                                    {"ignore_depth_scale_key", o.ignore_depth_scale_key},
+                                    {"depth_bias_key", o.depth_bias_key},
+                                    {"discontinuity_raw", o.discontinuity_raw},
+                                    {"discontinuity_window", o.discontinuity_window},
+                                    {"masks", "RGB masks sampled at each depth pixel's point"},
+                                    {"fill_window", o.fill_window},
+                                    {"axis_misfit_m", table.misfit_m},
+                                    {"axis_misfit_deg", table.misfit_deg}};
+  WriteCapture(capture);
+  staging.Commit();
+
+  BigbirdImportSummary sum;
+  sum.frames = jobs.size();
+  for (const auto& s : sensors) sum.cameras.push_back(s.id);
+  sum.angles = angles.size();
+  sum.axis_misfit_m = table.misfit_m;
+  sum.axis_misfit_deg = table.misfit_deg;
+  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sum;
+}
+
+}  // namespace gf
