@@ -95,7 +95,11 @@ TEST(Options, RangesAreStatedOnceAndChecked) {
   EXPECT_EQ(infos[4].doc, "anything but NaN");
   EXPECT_EQ(infos[5].doc, "the shape, one of box sphere");
   EXPECT_EQ(infos[5].choices, (std::vector<std::string>{"box", "sphere"}));
-  EXPECT_NE(OptionsToYaml(Ranged{}).find("# torsion (m), in [0, 0.05)\ntorsion_m: 0"), std::string::npos);
+  // Each key's documentation on its own line, after its value.
+  const std::string yaml = OptionsToYaml(Ranged{});
+  EXPECT_NE(yaml.find("\ntorsion_m: 0  # torsion (m), in [0, 0.05)\n"), std::string::npos) << yaml;
+  EXPECT_EQ(yaml.rfind("voxel_m: 0.002", 0), 0u) << yaml;
+  EXPECT_NE(yaml.find("\ninner:  # nested\n  radius_m: 0.5  # radius (m)\n"), std::string::npos) << yaml;
 }
 
 TEST(Options, EnumsReadWriteAndRejectByName) {

@@ -289,15 +289,17 @@ class Writer : public PathVisitor<Writer> {
   YAML::Emitter out;
   Writer() { out << YAML::BeginMap; }
 
+  // yaml-cpp writes a comment where it is emitted, at the end of the current line: after the value,
+  // so that each key's documentation sits on its own line ("voxel_m: 0.002  # voxel edge (m), > 0").
   template <class T>
   void Handle(const std::string& path, const Spec& s, T* v, const char*) {
-    out << YAML::Comment(FullDoc(s)) << YAML::Key << path.substr(path.rfind('.') + 1) << YAML::Value;
+    out << YAML::Key << path.substr(path.rfind('.') + 1) << YAML::Value;
     const YAML::Node n = ToNode(*v);
     if (n.IsSequence()) out << YAML::Flow;
-    out << n;
+    out << n << YAML::Comment(FullDoc(s));
   }
   void Group(const std::string& path, const char* doc) {
-    out << YAML::Comment(doc) << YAML::Key << path.substr(path.rfind('.') + 1) << YAML::Value
+    out << YAML::Key << path.substr(path.rfind('.') + 1) << YAML::Value << YAML::Comment(doc)
         << YAML::BeginMap;
   }
   void GroupEnd() { out << YAML::EndMap; }
