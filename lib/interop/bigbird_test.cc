@@ -24,20 +24,8 @@ namespace fs = std::filesystem;
 namespace gf {
 namespace {
 
-struct Shell {
-  int code;
-  std::string out;
-};
-Shell RunShell(const std::string& cmd) {
-  Shell r{-1, ""};
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using gf::testing::RunShell;
+using Shell = gf::testing::CliResult;
 
 Shell Graspforge(const std::string& args) {
   const testing::CliResult r = testing::RunGraspforge(args);

@@ -30,20 +30,8 @@ std::string ReadText(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-struct Shell {
-  int code;
-  std::string out;
-};
-Shell RunShell(const std::string& cmd) {
-  Shell r{-1, ""};
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using gf::testing::RunShell;
+using Shell = gf::testing::CliResult;
 
 // The independent reader: h5py, as ACRONYM's tools read the file, against grasps.json and sim.json.
 Shell CheckWithH5py(const fs::path& h5, const fs::path& grasps, const fs::path& sim, double base_offset,

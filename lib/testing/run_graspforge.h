@@ -19,4 +19,8 @@ struct CliResult {
 /// and waits for it; stdout and stderr are captured, never shown.
 CliResult RunGraspforge(const std::string& args);
 
+/// Runs `command_line` through the shell (a helper script, an independent reader) and waits for it;
+/// stdout and stderr together in `out` (in the order written), `err` empty.
+CliResult RunShell(const std::string& command_line);
+
 }  // namespace gf::testing
