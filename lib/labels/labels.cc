@@ -56,11 +56,11 @@ std::string AugmentOptions::Check() const {
 void LabelsOptions::Serialize(OptionsVisitor* v) {
   v->Visit("size", &size, "network input width and height (px)", InRange(16, 4096));
   v->Visit("crop_margin", &crop_margin, "unaugmented crop = the object's extent * (1 + margin)", InRange(0, 10));
-  v->Visit("mask", &mask, "object masks: capture (the frames' mask/, from segment) or truth (capture/truth/)",
-           {"capture", "truth"});
-  v->Visit("split", &split,
+  v->VisitEnum("mask", &mask, "object masks: capture (the frames' mask/, from segment) or truth (capture/truth/)",
+           kLabelMasksNames);
+  v->VisitEnum("split", &split,
            "auto (training object: views split train/val by val_fraction), train (all train), test (held out)",
-           {"auto", "train", "test"});
+           kLabelSplitNames);
   v->Visit("val_fraction", &val_fraction, "fraction of a training object's views in val with split auto", InRangeBelow(0, 1));
   v->Visit("augment", &augment, "augmented samples per view, besides the unaugmented one", InRange(0, 1000));
   v->Visit("augmentation", &augmentation, "ranges of the augmentation");
@@ -458,7 +458,7 @@ std::vector<FramePaths> ResolveFramePaths(const Capture& capture, const LabelsOp
     if (f.rgb.empty()) throw InputError(capture_json, what + " has no rgb image");
     paths[i].rgb = capture.path_of(f.rgb);
     paths[i].depth = capture.path_of(f.depth);
-    if (o.mask == "truth") {
+    if (o.mask == LabelMasks::kTruth) {
       paths[i].mask = ResolveTruthMask(capture, i);
     } else {
       if (f.mask.empty())
@@ -473,8 +473,8 @@ std::vector<FramePaths> ResolveFramePaths(const Capture& capture, const LabelsOp
 
 // Splits by view, so that no view has samples on both sides.
 std::vector<std::string> SplitViews(size_t nframes, const LabelsOptions& o, uint64_t seed, const std::string& object) {
-  std::vector<std::string> split(nframes, o.split == "test" ? "test" : "train");
-  if (o.split != "auto") return split;
+  std::vector<std::string> split(nframes, o.split == LabelSplit::kTest ? "test" : "train");
+  if (o.split != LabelSplit::kAuto) return split;
   std::vector<size_t> order(nframes);
   for (size_t i = 0; i < nframes; ++i) order[i] = i;
   Rng rng(seed, {HashString(object), HashString("split")});
@@ -690,7 +690,7 @@ void WriteLabelsSummary(const fs::path& file, const LabelsResult& result, const 
       {"splits", {{"train", result.train}, {"val", result.val}, {"test", result.test}}},
       {"redraws", result.redraws},
       {"size", o.size},
-      {"mask", o.mask},
+      {"mask", NameOf(kLabelMasksNames, o.mask)},
       {"seed", seed},
       {"manifest", "manifest.jsonl"},
       {"mesh", "mesh.ply"},

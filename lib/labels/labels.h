@@ -50,11 +50,21 @@ struct AugmentOptions {
   std::string Check() const;
 };
 
+/// Which masks labels uses: the frames' mask/ from segment (capture) or the render's capture/truth/.
+enum class LabelMasks { kCapture, kTruth };
+inline constexpr EnumNames<LabelMasks, 2> kLabelMasksNames{{{LabelMasks::kCapture, "capture"},
+                                                             {LabelMasks::kTruth, "truth"}}};
+/// The split of an object's samples: auto (a training object, views split train/val), train, or test
+/// (the held-out object).
+enum class LabelSplit { kAuto, kTrain, kTest };
+inline constexpr EnumNames<LabelSplit, 3> kLabelSplitNames{
+    {{LabelSplit::kAuto, "auto"}, {LabelSplit::kTrain, "train"}, {LabelSplit::kTest, "test"}}};
+
 struct LabelsOptions {
   int size = 224;              ///< network input width and height (px)
   double crop_margin = 0.30;   ///< unaugmented crop = object's extent * (1 + margin)
-  std::string mask = "capture";  ///< "capture" (the frames' mask/, from segment) or "truth" (capture/truth/)
-  std::string split = "auto";  ///< "auto": training object, views split train/val; "train"; "test": held out
+  LabelMasks mask = LabelMasks::kCapture;
+  LabelSplit split = LabelSplit::kAuto;
   double val_fraction = 0.1;   ///< fraction of a training object's views in "val" with split auto
   int augment = 0;             ///< augmented samples per view, besides the unaugmented one
   AugmentOptions augmentation;

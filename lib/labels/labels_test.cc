@@ -79,8 +79,7 @@ TEST(Labels, DefaultOptionsAreValid) {
   o.augmentation.scale_min = 2, o.augmentation.scale_max = 1;
   EXPECT_NE(o.Check(), "");
   o = {};
-  o.split = "validation";
-  EXPECT_NE(o.Check(), "");
+  EXPECT_THROW(ApplyOptionOverrides({{"split", "validation"}}, &o), UsageError);
   o = {};
   o.augmentation.pan_deg = 90;
   EXPECT_NE(o.Check(), "");
@@ -219,7 +218,7 @@ TEST(Labels, SplitsByViewAndHeldOutObjectsAreTest) {
   for (const auto& s : ReadManifest(Out("split") / "manifest.jsonl"))
     per_view[s["source_frame"].get<size_t>()].insert(s["split"].get<std::string>());
   for (const auto& [v, splits] : per_view) EXPECT_EQ(splits.size(), 1u) << v;
-  o.split = "test";
+  o.split = LabelSplit::kTest;
   const LabelsResult t = MakeLabels(f.capture, f.exemplar, f.mesh, Out("split_test"), o, 1, 2);
   EXPECT_EQ(t.test, t.samples);
 }
@@ -235,7 +234,7 @@ TEST(Labels, MergeJoinsObjects) {
   WriteSyntheticCapture(dir / "capture", other);
   WriteExemplarFile(dir / "exemplar.json", BoxExemplar(other));
   LabelsOptions o;
-  o.split = "test";
+  o.split = LabelSplit::kTest;
   MakeLabels(dir / "capture", dir / "exemplar.json", dir / "capture/truth/mesh.ply", Out("m_tall"), o, 1, 2);
   const auto& f = F();
   MakeLabels(f.capture, f.exemplar, f.mesh, Out("m_box"), LabelsOptions{}, 1, 2);
@@ -332,7 +331,7 @@ TEST(Labels, MissingFramesAreRejected) {
   fs::copy_file(f.capture / full.frames[7].depth, dir / "capture" / full.frames[7].depth);
   EXPECT_THROW(MakeLabels(dir / "capture", f.exemplar, f.mesh, Out("missing3"), {}, 1, 2), InputError);
   LabelsOptions truth;
-  truth.mask = "truth";
+  truth.mask = LabelMasks::kTruth;
   EXPECT_NO_THROW(MakeLabels(dir / "capture", f.exemplar, f.mesh, Out("truthmask"), truth, 1, 2));
   for (const char* d : {"missing1", "missing2", "missing3"}) EXPECT_FALSE(fs::exists(Out(d)));
 }
