@@ -216,6 +216,279 @@ void FilterDiscontinuities(cv::Mat* depth, int window, int thresh) {
 
 std::string FrameName(const std::string& sensor, int angle) { return sensor + "_" + std::to_string(angle); }
 
+fs::path PoseFile(const fs::path& dir, int angle) {
+  return dir / "poses" / ("NP5_" + std::to_string(angle) + "_pose.h5");
+}
+
+struct Angles {
+  std::set<int> all;        // every pose file's angle: all of them go into the axis fit
+  std::vector<int> chosen;  // the angles to import
+};
+
+// Every poses/NP5_<a>_pose.h5, an unbroken sequence of equal steps; `wanted` empty = all of them.
+Angles ReadAngles(const fs::path& dir, const std::vector<int>& wanted) {
+  std::error_code ec;
+  Angles angles;
+  std::set<int>& all = angles.all;
+  const std::regex pose_name("NP5_([0-9]+)_pose\\.h5");
+  if (fs::is_directory(dir / "poses", ec))
+    for (const auto& e : fs::directory_iterator(dir / "poses")) {
+      std::smatch m;
+      const std::string name = e.path().filename().string();
+      if (std::regex_match(name, m, pose_name)) all.insert(std::stoi(m[1]));
+    }
+  if (all.size() < 3) throw InputError(dir / "poses", "fewer than 3 NP5_<angle>_pose.h5 files");
+  const int step = *std::next(all.begin()) - *all.begin();
+  for (int k = 0, a = *all.begin(); a <= *all.rbegin(); ++k, a += step)
+    if (!all.count(a))
+      throw InputError(PoseFile(dir, a), "missing: a gap in the angle sequence (step " + std::to_string(step) + " deg)");
+  if (static_cast<int>(all.size()) != (*all.rbegin() - *all.begin()) / step + 1)
+    throw InputError(dir / "poses", "angles are not equally spaced");
+  for (int a : wanted.empty() ? std::vector<int>(all.begin(), all.end()) : wanted) {
+    if (!all.count(a)) throw InputError(PoseFile(dir, a), "missing");
+    angles.chosen.push_back(a);
+  }
+  return angles;
+}
+
+// The turntable axis and table plane from every angle's pose, which must all fit one turn.
+Turntable ReadTurntable(const fs::path& dir, const std::set<int>& angles, const BigbirdImportOptions& o) {
+  std::map<int, Eigen::Isometry3d> T_ref_obj;
+  for (int a : angles) T_ref_obj[a] = H5In(PoseFile(dir, a)).Rigid("H_table_from_reference_camera").inverse();
+  const Turntable table = FitTurntable(T_ref_obj, PoseFile(dir, *angles.begin()));
+  if (table.misfit_m > o.max_pose_misfit_m || table.misfit_deg > o.max_pose_misfit_deg)
+    throw InputError(PoseFile(dir, table.worst_angle),
+                     "H_table_from_reference_camera: not a turn about the axis of the other poses (" +
+                         std::to_string(table.misfit_m * 1000) + " mm, " + std::to_string(table.misfit_deg) + " deg off)");
+  return table;
+}
+
+// Sensor NP<i> from calibration.h5; its image sizes from its files at `first_angle`.
+Sensor ReadSensor(const fs::path& dir, const H5In& calib, const fs::path& calib_file, int i, int first_angle,
+                  const BigbirdImportOptions& o) {
+  Sensor s;
+  s.id = "NP" + std::to_string(i);
+  s.number = i;
+  const std::string& id = s.id;
+  const cv::Mat first = H5In(dir / (FrameName(id, first_angle) + ".h5")).Uint16Image("depth", 480, 640);
+  s.depth_K = CameraFromK(calib.Doubles(id + "_depth_K", 3, 3), first.cols, first.rows);
+  const fs::path jpg = dir / (FrameName(id, first_angle) + ".jpg");
+  const cv::Size rgb_size = ReadImageSize(jpg);
+  s.rgb_K = CameraFromK(calib.Doubles(id + "_rgb_K", 3, 3), rgb_size.width, rgb_size.height);
+  s.T_rgb_ref = calib.Rigid("H_" + id + "_from_NP5");
+  s.T_ir_ref = calib.Rigid("H_" + id + "_ir_from_NP5");
+  const double key_scale = o.ignore_depth_scale_key ? 1.0 : calib.Doubles(id + "_ir_depth_scale", 1, 1)(0, 0);
+  if (!(key_scale > 0)) throw InputError(calib_file, id + "_ir_depth_scale: must be > 0");
+  s.depth_scale_m = key_scale * o.depth_scale_factor;
+  if (!o.depth_bias_key.empty()) {
+    const std::string key = Substitute(o.depth_bias_key, i);
+    if (calib.Has(key)) s.bias_raw = calib.Doubles(key, 1, 1)(0, 0);
+  }
+  return s;
+}
+
+// The sensors asked for, or else every one that calibration.h5 and the files at `first_angle` have.
+std::vector<Sensor> ReadSensors(const fs::path& dir, int first_angle, const BigbirdImportOptions& o) {
+  const fs::path calib_file = dir / "calibration.h5";
+  const H5In calib(calib_file);
+  std::vector<Sensor> sensors;
+  for (int i = 1; i <= 5; ++i) {
+    const std::string id = "NP" + std::to_string(i);
+    const bool wanted = o.cameras.empty() ? calib.Has(id + "_depth_K") && fs::exists(dir / (FrameName(id, first_angle) + ".h5"))
+                                          : std::find(o.cameras.begin(), o.cameras.end(), id) != o.cameras.end();
+    if (wanted) sensors.push_back(ReadSensor(dir, calib, calib_file, i, first_angle, o));
+  }
+  if (sensors.empty()) throw InputError(calib_file, "no sensor with depth files (NP<i>_depth_K and NP<i>_<angle>.h5)");
+  return sensors;
+}
+
+// The capture's cameras (the depth cameras) and frames, sensor by sensor, without its folder.
+Capture CaptureLayout(const std::vector<Sensor>& sensors, const std::vector<int>& angles, const Turntable& table,
+                      const BigbirdImportOptions& o) {
+  Capture capture;
+  capture.depth_scale = o.out_depth_scale;
+  capture.T_table_obj = table.T_table_obj;
+  for (const auto& s : sensors) {
+    CaptureCamera cam;
+    cam.id = s.id;
+    cam.intrinsics = s.depth_K;
+    cam.T_table_cam = table.T_ref_table.inverse() * s.T_ir_ref.inverse();
+    capture.cameras.push_back(cam);
+  }
+  for (const auto& s : sensors)
+    for (int a : angles) {
+      CaptureFrame f;
+      f.camera = s.id;
+      f.turntable_deg = table.turntable_deg.at(a);
+      const std::string name = FrameName(s.id, a);
+      f.rgb = "rgb/" + name + ".png";
+      f.depth = "depth/" + name + ".png";
+      f.mask = "mask/" + name + ".png";
+      capture.frames.push_back(f);
+    }
+  return capture;
+}
+
+struct Job {
+  const Sensor* sensor;
+  int angle;
+};
+
+// One job a frame, in the order of CaptureLayout's frames.
+std::vector<Job> Jobs(const std::vector<Sensor>& sensors, const std::vector<int>& angles) {
+  std::vector<Job> jobs;
+  for (const auto& s : sensors)
+    for (int a : angles) jobs.push_back({&s, a});
+  return jobs;
+}
+
+// Every input exists before any work, so that a missing file names itself first.
+void CheckInputsExist(const fs::path& dir, const std::vector<Job>& jobs) {
+  std::error_code ec;
+  for (const auto& j : jobs) {
+    const std::string name = FrameName(j.sensor->id, j.angle);
+    for (const fs::path& f : {dir / (name + ".h5"), dir / (name + ".jpg"), dir / "masks" / (name + "_mask.pbm")})
+      if (!fs::is_regular_file(f, ec)) throw InputError(f, "no such file");
+  }
+}
+
+struct FrameInput {
+  cv::Mat raw;   // uint16 raw depth, in the depth camera
+  cv::Mat rgb;   // in the RGB camera
+  cv::Mat mask;  // in the RGB camera, black = object
+};
+
+// One frame's depth, colour and mask, checked against the sensor's image sizes.
+FrameInput ReadFrame(const fs::path& dir, const Sensor& s, const std::string& name) {
+  FrameInput in;
+  in.raw = H5In(dir / (name + ".h5")).Uint16Image("depth", s.depth_K.height, s.depth_K.width);
+  in.rgb = cv::imread((dir / (name + ".jpg")).string(), cv::IMREAD_COLOR);
+  if (in.rgb.empty()) throw InputError(dir / (name + ".jpg"), "cannot be read as an image");
+  if (in.rgb.cols != s.rgb_K.width || in.rgb.rows != s.rgb_K.height)
+    throw InputError(dir / (name + ".jpg"), "size differs from the camera's first image");
+  const fs::path mask_file = dir / "masks" / (name + "_mask.pbm");
+  in.mask = cv::imread(mask_file.string(), cv::IMREAD_GRAYSCALE);
+  if (in.mask.empty()) throw InputError(mask_file, "cannot be read as an image");
+  if (in.mask.size() != in.rgb.size())
+    throw InputError(mask_file, std::to_string(in.mask.cols) + "x" + std::to_string(in.mask.rows) +
+                                    ", but the RGB image is " + std::to_string(in.rgb.cols) + "x" + std::to_string(in.rgb.rows));
+  return in;
+}
+
+// A depth pixel's point seen from the RGB camera, at the nearest RGB pixel.
+class RgbLookup {
+ public:
+  RgbLookup(const Sensor& s, const FrameInput& in)
+      : s_(s), T_rgb_ir_(s.T_rgb_ref * s.T_ir_ref.inverse()), rgb_(in.rgb), mask_(in.mask) {}
+  /// Whether depth pixel (u, v) at depth z (m) lands on the object; its colour into `colour` (if
+  /// given) whenever it lands in the image.
+  bool OnMask(double u, double v, double z, cv::Vec3b* colour) const {
+    const Eigen::Vector3d p_rgb = T_rgb_ir_ * s_.depth_K.Backproject(u, v, z);
+    if (p_rgb.z() <= 0) return false;
+    const Eigen::Vector2d px = s_.rgb_K.Project(p_rgb);
+    const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+    if (x < 0 || y < 0 || x >= rgb_.cols || y >= rgb_.rows) return false;
+    if (colour) *colour = rgb_.at<cv::Vec3b>(y, x);
+    return mask_.at<uint8_t>(y, x) < 128;
+  }
+
+ private:
+  const Sensor& s_;
+  const Eigen::Isometry3d T_rgb_ir_;
+  const cv::Mat& rgb_;
+  const cv::Mat& mask_;
+};
+
+// The nearest and farthest readings in a `window` square around each pixel; no reading around: 65535
+// nearest, 0 farthest.
+void ReadingRange(const cv::Mat& raw, int window, cv::Mat* near_raw, cv::Mat* far_raw) {
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(window, window));
+  cv::Mat none_far = raw.clone();
+  none_far.setTo(65535, raw == 0);
+  cv::erode(none_far, *near_raw, kernel);
+  cv::dilate(raw, *far_raw, kernel);
+}
+
+struct FrameOutput {
+  cv::Mat depth, mask, rgb;  // all in the depth camera
+};
+
+// Depth in the capture's unit, and each depth pixel's mask (255 = object) and colour from the RGB camera.
+FrameOutput ConvertFrame(const FrameInput& in, const Sensor& s, const BigbirdImportOptions& o) {
+  const cv::Mat& raw = in.raw;
+  const RgbLookup rgb(s, in);
+  FrameOutput out;
+  out.depth = cv::Mat(raw.size(), CV_16U, cv::Scalar(0));
+  out.mask = cv::Mat(raw.size(), CV_8U, cv::Scalar(0));
+  out.rgb = cv::Mat(raw.size(), CV_8UC3, cv::Scalar(0, 0, 0));
+  // Pixels without a reading (grazing faces, shadows) take the mask when the nearest and farthest
+  // readings around them (a fill_window square) both land on the object in the RGB mask: then the
+  // pixel's own surface, which lies in between on a smooth object, does too.
+  cv::Mat near_raw, far_raw;
+  if (o.fill_window > 0) ReadingRange(raw, o.fill_window, &near_raw, &far_raw);
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = 0; u < raw.cols; ++u) {
+      const int r = raw.at<uint16_t>(v, u);
+      if (r == 0 && o.fill_window > 0) {
+        const int lo = near_raw.at<uint16_t>(v, u), hi = far_raw.at<uint16_t>(v, u);
+        if (hi == 0 || lo == 65535) continue;
+        if (rgb.OnMask(u, v, (lo - s.bias_raw) * s.depth_scale_m, &out.rgb.at<cv::Vec3b>(v, u)) &&
+            rgb.OnMask(u, v, (hi - s.bias_raw) * s.depth_scale_m, nullptr))
+          out.mask.at<uint8_t>(v, u) = 255;
+        continue;
+      }
+      if (r == 0) continue;
+      const double z = (r - s.bias_raw) * s.depth_scale_m;
+      if (!(z > 0)) continue;
+      out.depth.at<uint16_t>(v, u) = static_cast<uint16_t>(std::min(65535.0, std::round(z / o.out_depth_scale)));
+      if (rgb.OnMask(u, v, z, &out.rgb.at<cv::Vec3b>(v, u))) out.mask.at<uint8_t>(v, u) = 255;
+    }
+  return out;
+}
+
+// One frame read, filtered, converted and written under `staging`.
+void ImportFrame(const fs::path& dir, const fs::path& staging, const Job& job, const BigbirdImportOptions& o) {
+  const Sensor& s = *job.sensor;
+  const std::string name = FrameName(s.id, job.angle);
+  FrameInput in = ReadFrame(dir, s, name);
+  if (o.discontinuity_raw > 0) FilterDiscontinuities(&in.raw, o.discontinuity_window, o.discontinuity_raw);
+  const FrameOutput out = ConvertFrame(in, s, o);
+  WritePng(staging / "depth" / (name + ".png"), out.depth);
+  WritePng(staging / "mask" / (name + ".png"), out.mask);
+  WritePng(staging / "rgb" / (name + ".png"), out.rgb);
+}
+
+// Every frame, in parallel; the first error (in time) is rethrown once all have ended.
+void ImportFrames(const fs::path& dir, const fs::path& staging, const std::vector<Job>& jobs,
+                  const BigbirdImportOptions& o, int threads) {
+  std::mutex error_mutex;
+  std::exception_ptr first_error;
+  ParallelFor(jobs.size(), threads, [&](size_t k) {
+    try {
+      ImportFrame(dir, staging, jobs[k], o);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!first_error) first_error = std::current_exception();
+    }
+  });
+  if (first_error) std::rethrow_exception(first_error);
+}
+
+// capture.json's record of where the capture came from and how it was read.
+nlohmann::json ImportRecord(const fs::path& dir, const BigbirdImportOptions& o, const Turntable& table) {
+  return {{"format", "bigbird"},
+          {"dir", dir.string()},
+          {"depth_scale_factor", o.depth_scale_factor},
+          {"ignore_depth_scale_key", o.ignore_depth_scale_key},
+          {"depth_bias_key", o.depth_bias_key},
+          {"discontinuity_raw", o.discontinuity_raw},
+          {"discontinuity_window", o.discontinuity_window},
+          {"masks", "RGB masks sampled at each depth pixel's point"},
+          {"fill_window", o.fill_window},
+          {"axis_misfit_m", table.misfit_m},
+          {"axis_misfit_deg", table.misfit_deg}};
+}
+
 }  // namespace
 
 std::string BigbirdImportOptions::Check() const {
@@ -239,196 +512,26 @@ BigbirdImportSummary ImportBigbird(const fs::path& dir, const fs::path& out_dir,
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir, "no such folder");
 
-  // Angles: every poses/NP5_<a>_pose.h5, an unbroken sequence of equal steps.
-  std::set<int> all_angles;
-  const std::regex pose_name("NP5_([0-9]+)_pose\\.h5");
-  if (fs::is_directory(dir / "poses", ec))
-    for (const auto& e : fs::directory_iterator(dir / "poses")) {
-      std::smatch m;
-      const std::string name = e.path().filename().string();
-      if (std::regex_match(name, m, pose_name)) all_angles.insert(std::stoi(m[1]));
-    }
-  if (all_angles.size() < 3) throw InputError(dir / "poses", "fewer than 3 NP5_<angle>_pose.h5 files");
-  const int step = *std::next(all_angles.begin()) - *all_angles.begin();
-  for (int k = 0, a = *all_angles.begin(); a <= *all_angles.rbegin(); ++k, a += step)
-    if (!all_angles.count(a))
-      throw InputError(dir / "poses" / ("NP5_" + std::to_string(a) + "_pose.h5"),
-                       "missing: a gap in the angle sequence (step " + std::to_string(step) + " deg)");
-  if (static_cast<int>(all_angles.size()) != (*all_angles.rbegin() - *all_angles.begin()) / step + 1)
-    throw InputError(dir / "poses", "angles are not equally spaced");
-  std::vector<int> angles;
-  for (int a : o.angles.empty() ? std::vector<int>(all_angles.begin(), all_angles.end()) : o.angles) {
-    if (!all_angles.count(a)) throw InputError(dir / "poses" / ("NP5_" + std::to_string(a) + "_pose.h5"), "missing");
-    angles.push_back(a);
-  }
-
-  // The turntable from the poses.
-  std::map<int, Eigen::Isometry3d> T_ref_obj;
-  for (int a : all_angles) {
-    const fs::path f = dir / "poses" / ("NP5_" + std::to_string(a) + "_pose.h5");
-    T_ref_obj[a] = H5In(f).Rigid("H_table_from_reference_camera").inverse();
-  }
-  const Turntable table = FitTurntable(T_ref_obj, dir / "poses" / ("NP5_" + std::to_string(*all_angles.begin()) + "_pose.h5"));
-  if (table.misfit_m > o.max_pose_misfit_m || table.misfit_deg > o.max_pose_misfit_deg)
-    throw InputError(dir / "poses" / ("NP5_" + std::to_string(table.worst_angle) + "_pose.h5"),
-                     "H_table_from_reference_camera: not a turn about the axis of the other poses (" +
-                         std::to_string(table.misfit_m * 1000) + " mm, " + std::to_string(table.misfit_deg) + " deg off)");
-
-  // The sensors from calibration.h5 (depth image size from the first depth file).
-  const fs::path calib_file = dir / "calibration.h5";
-  const H5In calib(calib_file);
-  std::vector<Sensor> sensors;
-  for (int i = 1; i <= 5; ++i) {
-    const std::string id = "NP" + std::to_string(i);
-    const bool wanted = o.cameras.empty() ? calib.Has(id + "_depth_K") && fs::exists(dir / (FrameName(id, angles[0]) + ".h5"))
-                                          : std::find(o.cameras.begin(), o.cameras.end(), id) != o.cameras.end();
-    if (!wanted) continue;
-    Sensor s;
-    s.id = id;
-    s.number = i;
-    const cv::Mat first = H5In(dir / (FrameName(id, angles[0]) + ".h5")).Uint16Image("depth", 480, 640);
-    s.depth_K = CameraFromK(calib.Doubles(id + "_depth_K", 3, 3), first.cols, first.rows);
-    const fs::path jpg = dir / (FrameName(id, angles[0]) + ".jpg");
-    const cv::Size rgb_size = ReadImageSize(jpg);
-    s.rgb_K = CameraFromK(calib.Doubles(id + "_rgb_K", 3, 3), rgb_size.width, rgb_size.height);
-    s.T_rgb_ref = calib.Rigid("H_" + id + "_from_NP5");
-    s.T_ir_ref = calib.Rigid("H_" + id + "_ir_from_NP5");
-    const double key_scale = o.ignore_depth_scale_key ? 1.0 : calib.Doubles(id + "_ir_depth_scale", 1, 1)(0, 0);
-    if (!(key_scale > 0)) throw InputError(calib_file, id + "_ir_depth_scale: must be > 0");
-    s.depth_scale_m = key_scale * o.depth_scale_factor;
-    if (!o.depth_bias_key.empty()) {
-      const std::string key = Substitute(o.depth_bias_key, i);
-      if (calib.Has(key)) s.bias_raw = calib.Doubles(key, 1, 1)(0, 0);
-    }
-    sensors.push_back(s);
-  }
-  if (sensors.empty()) throw InputError(calib_file, "no sensor with depth files (NP<i>_depth_K and NP<i>_<angle>.h5)");
-
-  Capture capture;
-  capture.depth_scale = o.out_depth_scale;
-  capture.T_table_obj = table.T_table_obj;
-  for (const auto& s : sensors) {
-    CaptureCamera cam;
-    cam.id = s.id;
-    cam.intrinsics = s.depth_K;
-    cam.T_table_cam = table.T_ref_table.inverse() * s.T_ir_ref.inverse();
-    capture.cameras.push_back(cam);
-  }
-  struct Job {
-    const Sensor* sensor;
-    int angle;
-  };
-  std::vector<Job> jobs;
-  for (const auto& s : sensors)
-    for (int a : angles) {
-      jobs.push_back({&s, a});
-      CaptureFrame f;
-      f.camera = s.id;
-      f.turntable_deg = table.turntable_deg.at(a);
-      const std::string name = FrameName(s.id, a);
-      f.rgb = "rgb/" + name + ".png";
-      f.depth = "depth/" + name + ".png";
-      f.mask = "mask/" + name + ".png";
-      capture.frames.push_back(f);
-    }
-  // Every input exists before any work, so that a missing file names itself first.
-  for (const auto& j : jobs) {
-    const std::string name = FrameName(j.sensor->id, j.angle);
-    for (const fs::path& f : {dir / (name + ".h5"), dir / (name + ".jpg"), dir / "masks" / (name + "_mask.pbm")})
-      if (!fs::is_regular_file(f, ec)) throw InputError(f, "no such file");
-  }
+  const Angles angles = ReadAngles(dir, o.angles);
+  const Turntable table = ReadTurntable(dir, angles.all, o);
+  const std::vector<Sensor> sensors = ReadSensors(dir, angles.chosen[0], o);
+  Capture capture = CaptureLayout(sensors, angles.chosen, table, o);
+  const std::vector<Job> jobs = Jobs(sensors, angles.chosen);
+  CheckInputsExist(dir, jobs);
 
   StagingDir staging(out_dir);
   for (const char* sub : {"rgb", "depth", "mask"}) fs::create_directories(staging.path() / sub);
-  std::mutex error_mutex;
-  std::exception_ptr first_error;
-  ParallelFor(jobs.size(), threads, [&](size_t k) {
-    try {
-      const Sensor& s = *jobs[k].sensor;
-      const std::string name = FrameName(s.id, jobs[k].angle);
-      cv::Mat raw = H5In(dir / (name + ".h5")).Uint16Image("depth", s.depth_K.height, s.depth_K.width);
-      const cv::Mat rgb = cv::imread((dir / (name + ".jpg")).string(), cv::IMREAD_COLOR);
-      if (rgb.empty()) throw InputError(dir / (name + ".jpg"), "cannot be read as an image");
-      if (rgb.cols != s.rgb_K.width || rgb.rows != s.rgb_K.height)
-        throw InputError(dir / (name + ".jpg"), "size differs from the camera's first image");
-      const fs::path mask_file = dir / "masks" / (name + "_mask.pbm");
-      const cv::Mat mask = cv::imread(mask_file.string(), cv::IMREAD_GRAYSCALE);
-      if (mask.empty()) throw InputError(mask_file, "cannot be read as an image");
-      if (mask.size() != rgb.size())
-        throw InputError(mask_file, std::to_string(mask.cols) + "x" + std::to_string(mask.rows) +
-                                        ", but the RGB image is " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows));
-      if (o.discontinuity_raw > 0) FilterDiscontinuities(&raw, o.discontinuity_window, o.discontinuity_raw);
-      // Each depth pixel's point into the RGB camera: its mask (black = object) and colour.
-      const Eigen::Isometry3d T_rgb_ir = s.T_rgb_ref * s.T_ir_ref.inverse();
-      cv::Mat depth(raw.size(), CV_16U, cv::Scalar(0)), out_mask(raw.size(), CV_8U, cv::Scalar(0)),
-          out_rgb(raw.size(), CV_8UC3, cv::Scalar(0, 0, 0));
-      // Pixels without a reading (grazing faces, shadows) take the mask when the nearest and farthest
-      // readings around them (a fill_window square) both land on the object in the RGB mask: then the
-      // pixel's own surface, which lies in between on a smooth object, does too.
-      cv::Mat near_raw, far_raw;
-      if (o.fill_window > 0) {
-        const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.fill_window, o.fill_window));
-        cv::Mat none_far = raw.clone();
-        none_far.setTo(65535, raw == 0);
-        cv::erode(none_far, near_raw, kernel);
-        cv::dilate(raw, far_raw, kernel);
-      }
-      auto on_mask = [&](double u, double v, double z, cv::Vec3b* colour) {
-        const Eigen::Vector3d p_rgb = T_rgb_ir * s.depth_K.Backproject(u, v, z);
-        if (p_rgb.z() <= 0) return false;
-        const Eigen::Vector2d px = s.rgb_K.Project(p_rgb);
-        const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
-        if (x < 0 || y < 0 || x >= rgb.cols || y >= rgb.rows) return false;
-        if (colour) *colour = rgb.at<cv::Vec3b>(y, x);
-        return mask.at<uint8_t>(y, x) < 128;
-      };
-      for (int v = 0; v < raw.rows; ++v)
-        for (int u = 0; u < raw.cols; ++u) {
-          const int r = raw.at<uint16_t>(v, u);
-          if (r == 0 && o.fill_window > 0) {
-            const int lo = near_raw.at<uint16_t>(v, u), hi = far_raw.at<uint16_t>(v, u);
-            if (hi == 0 || lo == 65535) continue;
-            if (on_mask(u, v, (lo - s.bias_raw) * s.depth_scale_m, &out_rgb.at<cv::Vec3b>(v, u)) &&
-                on_mask(u, v, (hi - s.bias_raw) * s.depth_scale_m, nullptr))
-              out_mask.at<uint8_t>(v, u) = 255;
-            continue;
-          }
-          if (r == 0) continue;
-          const double z = (r - s.bias_raw) * s.depth_scale_m;
-          if (!(z > 0)) continue;
-          depth.at<uint16_t>(v, u) = static_cast<uint16_t>(std::min(65535.0, std::round(z / o.out_depth_scale)));
-          if (on_mask(u, v, z, &out_rgb.at<cv::Vec3b>(v, u))) out_mask.at<uint8_t>(v, u) = 255;
-        }
-      WritePng(staging.path() / "depth" / (name + ".png"), depth);
-      WritePng(staging.path() / "mask" / (name + ".png"), out_mask);
-      WritePng(staging.path() / "rgb" / (name + ".png"), out_rgb);
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!first_error) first_error = std::current_exception();
-    }
-  });
-  if (first_error) std::rethrow_exception(first_error);
-
+  ImportFrames(dir, staging.path(), jobs, o, threads);
   capture.dir = staging.path();
   capture.extra["object"] = dir.filename().string();
-  capture.extra["imported_from"] = {{"format", "bigbird"},
-                                    {"dir", dir.string()},
-                                    {"depth_scale_factor", o.depth_scale_factor},
-                                    {"ignore_depth_scale_key", o.ignore_depth_scale_key},
-                                    {"depth_bias_key", o.depth_bias_key},
-                                    {"discontinuity_raw", o.discontinuity_raw},
-                                    {"discontinuity_window", o.discontinuity_window},
-                                    {"masks", "RGB masks sampled at each depth pixel's point"},
-                                    {"fill_window", o.fill_window},
-                                    {"axis_misfit_m", table.misfit_m},
-                                    {"axis_misfit_deg", table.misfit_deg}};
+  capture.extra["imported_from"] = ImportRecord(dir, o, table);
   WriteCapture(capture);
   staging.Commit();
 
   BigbirdImportSummary sum;
   sum.frames = jobs.size();
   for (const auto& s : sensors) sum.cameras.push_back(s.id);
-  sum.angles = angles.size();
+  sum.angles = angles.chosen.size();
   sum.axis_misfit_m = table.misfit_m;
   sum.axis_misfit_deg = table.misfit_deg;
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
