@@ -16,6 +16,7 @@
 #include "testing/meshes.h"
 #include "testing/run_graspforge.h"
 #include "testing/temp_dir.h"
+#include "testing/fast_plan_options.h"
 
 namespace fs = std::filesystem;
 
@@ -24,18 +25,7 @@ namespace {
 
 GripperModel Panda() { return LoadGripper(FindGripperFile("franka_panda")); }
 
-GraspPlanOptions FastOptions(int count) {
-  GraspPlanOptions o;
-  o.count = count;
-  o.antipodal_samples = 300;
-  o.approach_samples = 30;
-  o.rotations = 6;
-  o.anneal.starts = 4;
-  o.anneal.steps = 40;
-  o.anneal.polish_evaluations = 20;
-  o.robust_samples = 4;
-  return o;
-}
+GraspPlanOptions FastOptions(int count) { return testing::FastPlanOptions(count, 300); }
 
 // A 5 x 9 x 12 cm, 0.3 kg box: the Panda's planned grasps close within its 80 mm and lift it.
 TEST(FrankaPanda, PlannedGraspsOnABoxLiftInPhysics) {

@@ -21,6 +21,7 @@
 #endif
 #ifdef GF_HAVE_SIM
 #include "sim/sim.h"
+#include "testing/fast_plan_options.h"
 #endif
 
 namespace fs = std::filesystem;
@@ -55,18 +56,7 @@ TriMesh Box(const Eigen::Vector3d& size, bool soup = false, uint64_t seed = 1) {
 }
 
 // Small, fast settings for tests.
-GraspPlanOptions FastOptions() {
-  GraspPlanOptions o;
-  o.count = 40;
-  o.antipodal_samples = 250;
-  o.approach_samples = 30;
-  o.rotations = 6;
-  o.anneal.starts = 4;
-  o.anneal.steps = 40;
-  o.anneal.polish_evaluations = 20;
-  o.robust_samples = 4;
-  return o;
-}
+GraspPlanOptions FastOptions() { return gf::testing::FastPlanOptions(40, 250); }
 
 // Independent of the planner's separating-axis test: exact geometry by other means. A box and a
 // triangle intersect iff a triangle vertex lies in the box, a triangle edge crosses the box (slabs),
