@@ -19,6 +19,13 @@ graspforge_test(options_test options_test.cc)
 target_link_libraries(options_test PRIVATE gf_evaluate gf_exemplar gf_fuse gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects
                       gf_render gf_runtime gf_segment gf_sim)
 
+# Each <stage>.options.yaml, fed back with --config, regenerates its output (grasps, sim, exemplar).
+if(TARGET gf_grasps AND TARGET gf_sim AND TARGET gf_exemplar)
+  graspforge_test(options_regenerate_test options_regenerate_test.cc)
+  target_link_libraries(options_regenerate_test PRIVATE gf_io)
+  add_dependencies(options_regenerate_test graspforge)
+endif()
+
 # evaluate with GPNet proposals executed in physics, through the real binary, on the committed fixtures.
 if(TARGET gf_runtime AND TARGET gf_sim)
   graspforge_test(gpnet_cli_test gpnet_cli_test.cc)

@@ -7,6 +7,7 @@
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "with_mesh_load.h"
 
 namespace fs = std::filesystem;
 
@@ -15,8 +16,6 @@ namespace {
 
 struct ExemplarFlags {
   std::string grasps, category, out, mesh, gripper;
-  double scale = 1.0;
-  std::string up = "z";
 };
 
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
@@ -28,23 +27,26 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       ->required();
   app->add_option("--out", f->out, "output exemplar.json")->required();
   app->add_option("--mesh", f->mesh, "object mesh, for the object's bounds (default: grasps.json's object_info)");
-  app->add_option("--scale", f->scale, "mesh coordinate scale (0.01 for centimetres)")->capture_default_str();
-  app->add_option("--up", f->up, "the mesh's up axis: z or y")->capture_default_str();
   app->add_option("--gripper", f->gripper,
                   "gripper name or YAML file the grasps were planned for (checked against grasps.json; names it "
                   "when grasps.json does not) [default: grasps.json's]");
+  const auto infos = DescribeOptions(WithMeshLoad<CategoryRule>{});
   AddCommonFlags(app, common);
+  AddOptionFlag(app, common, "--scale", "mesh.scale", infos);
+  AddOptionFlag(app, common, "--up", "mesh.up", infos);
+  DescribeOptionsInHelp(app, infos);
   return [=]() -> int {
+    // The category's rule, then --config/--set over it: exemplar.options.yaml regenerates the choice.
+    WithMeshLoad<CategoryRule> opts;
     fs::path rule_file;
-    const CategoryRule rule = LoadCategoryRule(f->category, &rule_file);
+    opts.stage = LoadCategoryRule(f->category, &rule_file);
+    ResolveOptions(*common, &opts);
+    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+    const CategoryRule& rule = opts.stage;
     const GraspFile grasps = ReadGraspFile(f->grasps);
     ExemplarObject object = ExemplarObjectFromGraspFile(grasps);
     if (!f->mesh.empty()) {
-      MeshLoadOptions load;
-      load.scale = f->scale;
-      load.up = f->up;
-      if (auto why = load.Check(); !why.empty()) throw UsageError(why);
-      object.bounds = LoadMesh(f->mesh, load).Bounds();
+      object.bounds = LoadMesh(f->mesh, opts.mesh).Bounds();
       object.known = true;
     }
     if (grasps.grasps.empty()) throw InputError(f->grasps, "holds no grasps");
@@ -64,7 +66,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     const fs::path out(f->out);
     WriteExemplarFile(out, e);
     WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "exemplar",
-                         OptionsToYaml(rule), *common);
+                         OptionsToYaml(opts), *common);
     const auto& t = e.grasp.T_obj_grasp.translation();
     std::printf("exemplar: rule %s%s chose grasp %zu of %zu at [%.4f %.4f %.4f] width %.1f mm -> %s\n",
                 choice.rule.c_str(), choice.fallback ? " (fallback)" : "", choice.index, grasps.grasps.size(),

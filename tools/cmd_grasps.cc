@@ -7,6 +7,7 @@
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "with_mesh_load.h"
 #ifdef GF_HAVE_SIM
 #include "sim/sim.h"
 #endif
@@ -18,8 +19,6 @@ namespace {
 
 struct GraspsFlags {
   std::string mesh, out, gripper = "robotiq_2f85", object;
-  double scale = 1.0;
-  std::string up = "z";
   bool verify = false;
 };
 
@@ -30,29 +29,24 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   app->add_option("--object", f->object, "object name recorded in grasps.json (default: the mesh file's stem)");
   app->add_option("--gripper", f->gripper, "gripper name (configs/grippers/<name>.yaml) or YAML file")
       ->capture_default_str();
-  app->add_option("--scale", f->scale, "multiplies the mesh's coordinates (0.01 for centimetres)")
-      ->capture_default_str();
-  app->add_option("--up", f->up, "the mesh's up axis: z or y")->capture_default_str();
   app->add_flag("--verify", f->verify,
                 "execute every planned grasp in the physics simulator (lib/sim) and record the outcome");
-  const auto infos = DescribeOptions(GraspPlanOptions{});
+  const auto infos = DescribeOptions(WithMeshLoad<GraspPlanOptions>{});
   AddCommonFlags(app, common);
   AddOptionFlag(app, common, "--count", "count", infos);
+  AddOptionFlag(app, common, "--scale", "mesh.scale", infos);
+  AddOptionFlag(app, common, "--up", "mesh.up", infos);
   DescribeOptionsInHelp(app, infos);
   return [=]() -> int {
-    GraspPlanOptions opts;
+    WithMeshLoad<GraspPlanOptions> opts;
     ResolveOptions(*common, &opts);
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-    MeshLoadOptions load;
-    load.scale = f->scale;
-    load.up = f->up;
-    if (auto why = load.Check(); !why.empty()) throw UsageError(why);
 #ifndef GF_HAVE_SIM
     if (f->verify) throw UsageError("--verify needs the sim stage, which this build leaves out");
 #endif
     const GripperModel gripper = LoadGripper(FindGripperFile(f->gripper));
-    const TriMesh mesh = LoadMesh(f->mesh, load);
-    const GraspPlanResult plan = PlanGrasps(mesh, gripper, opts, common->seed, common->threads,
+    const TriMesh mesh = LoadMesh(f->mesh, opts.mesh);
+    const GraspPlanResult plan = PlanGrasps(mesh, gripper, opts.stage, common->seed, common->threads,
                                             MakeProgressBar(common->quiet));
     GraspFile file = ToGraspFile(plan, gripper.name,
                                  f->object.empty() ? fs::path(f->mesh).stem().string() : f->object);

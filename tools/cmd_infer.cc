@@ -9,6 +9,7 @@
 #include "core/transform.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "with_mesh_load.h"
 #include "io/manifest.h"
 #include "runtime/runtime.h"
 #include "runtime/sample_inputs.h"  // InferInputsFromSample
@@ -22,8 +23,6 @@ struct InferFlags {
   std::string labels, sample, gray, depth, mask, intrinsics, out;
   double depth_scale = 0.001;
   std::string gpnet, srnet, mesh, exemplar, grasps_file, table, robot_cam, gripper = "robotiq_2f85";
-  double mesh_scale = 1.0;
-  std::string mesh_up = "z";
 };
 
 Eigen::Isometry3d ReadTransformFile(const fs::path& file, const std::string& key) {
@@ -52,8 +51,6 @@ void AddInferFlags(CLI::App* app, InferFlags* f) {
   app->add_option("--gpnet", f->gpnet, "GPNet contract (weights/gpnet.json)");
   app->add_option("--srnet", f->srnet, "SRNet contract (weights/srnet.json)");
   app->add_option("--mesh", f->mesh, "the object's mesh, object frame (library proposal/refinement)");
-  app->add_option("--mesh-scale", f->mesh_scale, "mesh unit scale (0.01 for centimetres)")->capture_default_str();
-  app->add_option("--mesh-up", f->mesh_up, "mesh up axis: z or y")->capture_default_str();
   app->add_option("--exemplar", f->exemplar, "exemplar.json of the object (library proposal)");
   app->add_option("--grasps-file", f->grasps_file,
                   "proposal file: JSON {\"grasps\":[{\"T_cam_grasp\":4x4},...]} (first grasp used)");
@@ -92,14 +89,6 @@ std::vector<Eigen::Isometry3d> ReadProposalGrasps(const fs::path& file) {
   return grasps_cam;
 }
 
-TriMesh ReadObjectMesh(const InferFlags& f) {
-  MeshLoadOptions mo;
-  mo.scale = f.mesh_scale;
-  mo.up = f.mesh_up;
-  if (auto why = mo.Check(); !why.empty()) throw UsageError(why);
-  return LoadMesh(f.mesh, mo);
-}
-
 // What the command holds for RunInfer's borrowed pointers.
 struct InferResources {
   std::unique_ptr<OnnxNet> gpnet, srnet;
@@ -107,7 +96,7 @@ struct InferResources {
 };
 
 // The optional inputs given by flags, added to `in`; `res` keeps what `in` points to.
-void AddFlagInputs(const InferFlags& f, InferInputs* in, InferResources* res) {
+void AddFlagInputs(const InferFlags& f, const MeshLoadOptions& mesh_load, InferInputs* in, InferResources* res) {
   if (!f.table.empty()) in->T_cam_table = ReadTransformFile(f.table, "T_cam_table");
   if (!f.robot_cam.empty()) in->T_robot_cam = ReadTransformFile(f.robot_cam, "T_robot_cam");
   if (!f.gpnet.empty()) res->gpnet = std::make_unique<OnnxNet>(f.gpnet);
@@ -115,7 +104,7 @@ void AddFlagInputs(const InferFlags& f, InferInputs* in, InferResources* res) {
   in->gpnet = res->gpnet.get();
   in->srnet = res->srnet.get();
   if (!f.mesh.empty()) {
-    res->mesh = ReadObjectMesh(f);
+    res->mesh = LoadMesh(f.mesh, mesh_load);
     in->library_mesh = &res->mesh;
   }
   if (!f.exemplar.empty()) in->T_obj_exemplar = ReadExemplarFile(f.exemplar).grasp.T_obj_grasp;
@@ -135,27 +124,30 @@ void PrintSummary(const InferOptions& opts, const InferResult& r, const fs::path
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<InferFlags>();
   AddInferFlags(app, f.get());
-  const auto infos = DescribeOptions(InferOptions{});
+  const auto infos = DescribeOptions(WithMeshLoad<InferOptions>{});
   AddCommonFlags(app, common);
+  AddOptionFlag(app, common, "--mesh-scale", "mesh.scale", infos);
+  AddOptionFlag(app, common, "--mesh-up", "mesh.up", infos);
   AddOptionFlag(app, common, "--proposal", "proposal", infos);
   AddOptionFlag(app, common, "--refine", "refine", infos);
   AddOptionFlag(app, common, "--align", "align.init", infos);
   DescribeOptionsInHelp(app, infos);
   return [f, common]() -> int {
-    InferOptions opts;
-    ResolveOptions(*common, &opts);
+    WithMeshLoad<InferOptions> resolved;
+    ResolveOptions(*common, &resolved);
     if (common->threads > 0) cv::setNumThreads(common->threads);  // OpenCV DNN's worker threads
-    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+    if (auto why = resolved.Check(); !why.empty()) throw UsageError(why);
+    const InferOptions& opts = resolved.stage;
     const GripperModel gripper = LoadGripper(FindGripperFile(f->gripper));
     InferInputs in = ReadImageInputs(*f);
     in.seed = common->seed;
     in.gripper = gripper;
     InferResources resources;
-    AddFlagInputs(*f, &in, &resources);
+    AddFlagInputs(*f, resolved.mesh, &in, &resources);
     const InferResult r = RunInfer(in, opts);
     const fs::path out(f->out);
     WriteJsonFile(out, r.ToJson(opts, in));
-    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "infer", OptionsToYaml(opts), *common);
+    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "infer", OptionsToYaml(resolved), *common);
     PrintSummary(opts, r, out);
     return 0;
   };

@@ -9,6 +9,7 @@
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "sim/sim.h"
+#include "with_mesh_load.h"
 
 namespace fs = std::filesystem;
 
@@ -17,8 +18,6 @@ namespace {
 
 struct SimFlags {
   std::string mesh, grasps, out, gripper;
-  double scale = 1.0;
-  std::string up = "z";
   bool shake = false;
 };
 
@@ -38,14 +37,11 @@ GraspFile ReadGraspsOrExemplar(const std::string& path) {
 }
 
 int Run(const SimFlags& f, const CommonFlags& common) {
-  SimOptions opts;
-  ResolveOptions(common, &opts);
-  if (f.shake) opts.shake = true;
-  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-  MeshLoadOptions load;
-  load.scale = f.scale;
-  load.up = f.up;
-  if (auto why = load.Check(); !why.empty()) throw UsageError(why);
+  WithMeshLoad<SimOptions> resolved;
+  ResolveOptions(common, &resolved);
+  if (f.shake) resolved.stage.shake = true;
+  if (auto why = resolved.Check(); !why.empty()) throw UsageError(why);
+  const SimOptions& opts = resolved.stage;
 
   const GraspFile grasps = ReadGraspsOrExemplar(f.grasps);
   const std::string gripper_name = !f.gripper.empty() ? f.gripper
@@ -57,7 +53,7 @@ int Run(const SimFlags& f, const CommonFlags& common) {
     throw UsageError("--force " + std::to_string(force) + " N is outside " + gripper.name + "'s range [" +
                      std::to_string(gripper.force_min_n) + ", " + std::to_string(gripper.force_max_n) + "] N");
 
-  const TriMesh mesh = LoadMesh(f.mesh, load);
+  const TriMesh mesh = LoadMesh(f.mesh, resolved.mesh);
   SimObject object;
   try {
     object = MakeSimObject(mesh, opts.object);
@@ -72,7 +68,7 @@ int Run(const SimFlags& f, const CommonFlags& common) {
   j["object"] = grasps.object;
   const fs::path out(f.out);
   WriteJsonFile(out, j);
-  WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "sim", OptionsToYaml(opts),
+  WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "sim", OptionsToYaml(resolved),
                        common);
   size_t ok = 0;
   for (const auto& r : results) ok += r.success;
@@ -90,12 +86,11 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   app->add_option("--out", f->out, "output sim.json")->required();
   app->add_option("--gripper", f->gripper,
                   "gripper name (configs/grippers/<name>.yaml) or YAML file [default: the grasp file's gripper]");
-  app->add_option("--scale", f->scale, "multiplies the mesh's coordinates (0.01 for centimetres)")
-      ->capture_default_str();
-  app->add_option("--up", f->up, "the mesh's up axis: z or y")->capture_default_str();
   app->add_flag("--shake", f->shake, "shake after lifting (ACRONYM-style); same as --set shake=true");
-  const auto infos = DescribeOptions(SimOptions{});
+  const auto infos = DescribeOptions(WithMeshLoad<SimOptions>{});
   AddCommonFlags(app, common);
+  AddOptionFlag(app, common, "--scale", "mesh.scale", infos);
+  AddOptionFlag(app, common, "--up", "mesh.up", infos);
   AddOptionFlag(app, common, "--mass", "object.mass_kg", infos);
   AddOptionFlag(app, common, "--density", "object.density_kg_m3", infos);
   AddOptionFlag(app, common, "--force", "force_n", infos);

@@ -9,6 +9,7 @@
 #include "core/transform.h"
 #include "gripper/gripper.h"
 #include "io/mesh_io.h"
+#include "with_mesh_load.h"
 #include "sim/validate_labels.h"
 
 namespace fs = std::filesystem;
@@ -18,8 +19,6 @@ namespace {
 
 struct Flags {
   std::string labels, mesh, meshes, gripper, out, robot_cam;
-  double scale = 1.0;
-  std::string up = "z";
 };
 
 fs::path FindMeshIn(const fs::path& dir, const std::string& object) {
@@ -125,13 +124,11 @@ nlohmann::json ReportJson(const ValidateLabelsResult& r, const fs::path& manifes
 }
 
 int Run(const Flags& f, const CommonFlags& common) {
-  ValidateLabelsOptions opts;
-  ResolveOptions(common, &opts);
-  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-  MeshLoadOptions user_load;
-  user_load.scale = f.scale;
-  user_load.up = f.up;
-  if (auto why = user_load.Check(); !why.empty()) throw UsageError(why);
+  WithMeshLoad<ValidateLabelsOptions> resolved;
+  ResolveOptions(common, &resolved);
+  if (auto why = resolved.Check(); !why.empty()) throw UsageError(why);
+  const ValidateLabelsOptions& opts = resolved.stage;
+  const MeshLoadOptions& user_load = resolved.mesh;
   fs::path manifest(f.labels);
   std::error_code ec;
   if (fs::is_directory(manifest, ec)) manifest /= "manifest.jsonl";
@@ -147,7 +144,7 @@ int Run(const Flags& f, const CommonFlags& common) {
     const fs::path out(f.out);
     WriteJsonFile(out, ReportJson(r, manifest, common.seed));
     WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "validate-labels",
-                         OptionsToYaml(opts), common);
+                         OptionsToYaml(resolved), common);
   }
   size_t ok = 0;
   for (const auto& c : r.samples) ok += c.success;
@@ -168,11 +165,10 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   app->add_option("--robot-cam", f->robot_cam,
                   "JSON file with T_robot_cam (gravity along -z of the robot) for samples that carry none");
   app->add_option("--out", f->out, "write the full report (every sample) to this JSON file");
-  app->add_option("--scale", f->scale, "multiplies --mesh/--meshes coordinates (0.01 for centimetres)")
-      ->capture_default_str();
-  app->add_option("--up", f->up, "up axis of --mesh/--meshes: z or y")->capture_default_str();
-  const auto infos = DescribeOptions(ValidateLabelsOptions{});
+  const auto infos = DescribeOptions(WithMeshLoad<ValidateLabelsOptions>{});
   AddCommonFlags(app, common);
+  AddOptionFlag(app, common, "--scale", "mesh.scale", infos);  // of --mesh/--meshes, not the samples' own
+  AddOptionFlag(app, common, "--up", "mesh.up", infos);
   AddOptionFlag(app, common, "--mass", "sim.object.mass_kg", infos);
   AddOptionFlag(app, common, "--density", "sim.object.density_kg_m3", infos);
   DescribeOptionsInHelp(app, infos);

@@ -1,0 +1,89 @@
+// Every <stage>.options.yaml regenerates its stage's output (issue 12): fed back with --config, the
+// file alone (no --scale, --up) gives the same bytes. The mesh here is in centimetres with y up, so a
+// file that forgot how the mesh was read would re-read it 100 times too large and lying on its side.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <fstream>
+#include <sstream>
+
+#include "core/mesh.h"
+#include "io/mesh_io.h"
+#include "testing/meshes.h"
+#include "testing/run_graspforge.h"
+#include "testing/temp_dir.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+namespace {
+
+std::string Slurp(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A 5 x 9 x 12 cm box (z up, metres) written as a centimetre, y-up file: LoadMesh with scale 0.01 and
+// up y gives the box back.
+fs::path WriteCentimetreYUpBox(const fs::path& dir) {
+  TriMesh box = testing::MakeBox({0.05, 0.09, 0.12}, 2);
+  Eigen::Isometry3d T_y_z = Eigen::Isometry3d::Identity();
+  T_y_z.linear() = Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  box.Transform(T_y_z);
+  box.V *= 100.0;
+  const fs::path file = dir / "box_cm_yup.ply";
+  SaveMesh(file, box);
+  return file;
+}
+
+// The planner settings of testing::FastPlanOptions(4, 300), as --set flags.
+const char* kFastPlan =
+    " --count 4 --set antipodal_samples=300 --set approach_samples=30 --set rotations=6 --set anneal.starts=4"
+    " --set anneal.steps=40 --set anneal.polish_evaluations=20 --set robust_samples=4";
+
+testing::CliResult Ok(const std::string& args) {
+  testing::CliResult r = testing::RunGraspforge(args + " --quiet --threads 2");
+  EXPECT_EQ(r.code, 0) << args << "\n" << r.err;
+  return r;
+}
+
+TEST(OptionsRegenerate, GraspsSimAndExemplarFromTheirOptionsFilesAlone) {
+  const fs::path dir = testing::TempDir("options_regenerate");
+  const std::string mesh = WriteCentimetreYUpBox(dir).string();
+  const fs::path a = dir / "a", b = dir / "b";
+  fs::create_directories(a);
+  fs::create_directories(b);
+  const std::string read_as = " --mesh " + mesh + " --scale 0.01 --up y";
+
+  Ok("grasps" + read_as + kFastPlan + " --object box --out " + (a / "grasps.json").string());
+  Ok("grasps --mesh " + mesh + " --config " + (a / "grasps.options.yaml").string() +
+      " --object box --out " + (b / "grasps.json").string());
+  EXPECT_EQ(Slurp(a / "grasps.json"), Slurp(b / "grasps.json"));
+  EXPECT_EQ(Slurp(a / "grasps.options.yaml"), Slurp(b / "grasps.options.yaml"));
+
+  const std::string grasps = " --grasps " + (a / "grasps.json").string();
+  Ok("sim" + read_as + grasps + " --out " + (a / "sim.json").string());
+  Ok("sim --mesh " + mesh + grasps + " --config " + (a / "sim.options.yaml").string() + " --out " +
+      (b / "sim.json").string());
+  EXPECT_EQ(Slurp(a / "sim.json"), Slurp(b / "sim.json"));
+
+  Ok("exemplar" + read_as + grasps + " --category box --out " + (a / "exemplar.json").string());
+  Ok("exemplar --mesh " + mesh + grasps + " --category box --config " + (a / "exemplar.options.yaml").string() +
+      " --out " + (b / "exemplar.json").string());
+  EXPECT_EQ(Slurp(a / "exemplar.json"), Slurp(b / "exemplar.json"));
+
+  // The files must say how the mesh was read: without that, the same commands read another object.
+  for (const char* stage : {"grasps", "sim", "exemplar"}) {
+    const std::string yaml = Slurp(a / (std::string(stage) + ".options.yaml"));
+    EXPECT_NE(yaml.find("scale: 0.01"), std::string::npos) << stage << ":\n" << yaml;
+    EXPECT_NE(yaml.find("up: y"), std::string::npos) << stage << ":\n" << yaml;
+  }
+  const testing::CliResult as_metres = testing::RunGraspforge("sim --mesh " + mesh + grasps + " --quiet --out " +
+                                                              (dir / "as_metres.json").string());
+  EXPECT_NE(Slurp(a / "sim.json"), Slurp(dir / "as_metres.json")) << as_metres.err;
+}
+
+}  // namespace
+}  // namespace gf
