@@ -242,6 +242,14 @@ TEST(Options, YamlRoundTripAndStrictKeys) {
   EXPECT_EQ(back.count, 9);
   EXPECT_DOUBLE_EQ(back.inner.radius_m, 0.25);
   EXPECT_TRUE(back.point.isApprox(Eigen::Vector3d(4, 5, 6)));
+  // Numbers are written in their shortest exact form: as typed where they were typed, and every double
+  // reads back bit for bit.
+  o.list = {0.2, 0.1 + 0.2, 1.0 / 3, 1e-300};
+  const std::string numbers = OptionsToYaml(o);
+  EXPECT_NE(numbers.find("list: [0.2, 0.30000000000000004, 0.3333333333333333, 1e-300]"), std::string::npos)
+      << numbers;
+  ReadOptionsYamlText(numbers, "test", &back);
+  EXPECT_EQ(back.list, o.list);
 
   Opts x;
   EXPECT_THROW(ReadOptionsYamlText("cuont: 3\n", "f.yaml", &x), InputError);
@@ -263,6 +271,14 @@ TEST(Options, OverridesAndDescribe) {
   EXPECT_TRUE(o.flag);
   EXPECT_DOUBLE_EQ(o.inner.radius_m, 0.1);
   EXPECT_THROW(ApplyOptionOverrides({{"nope", "1"}}, &o), UsageError);
+  // An empty value (`--split ''`) is the empty string, in a flag and in a file, not YAML's "null".
+  ApplyOptionOverrides({{"name", ""}}, &o);
+  EXPECT_EQ(o.name, "");
+  o.name = "box";
+  ReadOptionsYamlText("name:\n", "f.yaml", &o);
+  EXPECT_EQ(o.name, "");
+  ApplyOptionOverrides({{"name", "null"}}, &o);
+  EXPECT_EQ(o.name, "");
   const auto infos = DescribeOptions(Opts{});
   ASSERT_EQ(infos.size(), 6u);
   EXPECT_EQ(infos[5].key, "inner.radius_m");

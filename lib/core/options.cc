@@ -104,7 +104,14 @@ std::vector<double> Numbers(const uint64_t* v) { return {static_cast<double>(*v)
 std::vector<double> Numbers(const std::vector<double>* v) { return *v; }
 std::vector<double> Numbers(const Eigen::Vector3d* v) { return {(*v)[0], (*v)[1], (*v)[2]}; }
 
-YAML::Node ToNode(double v) { return YAML::Node(v); }
+// The shortest text that reads back as the same double ("0.2", not yaml-cpp's "0.20000000000000001"),
+// so that options files and --help show the values as written.
+YAML::Node ToNode(double v) {
+  if (!std::isfinite(v)) return YAML::Node(v);  // .inf, .nan as YAML spells them
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof(text), v);
+  return YAML::Node(std::string(text, r.ptr));
+}
 YAML::Node ToNode(int v) { return YAML::Node(v); }
 YAML::Node ToNode(int64_t v) { return YAML::Node(static_cast<long long>(v)); }
 YAML::Node ToNode(uint64_t v) { return YAML::Node(static_cast<unsigned long long>(v)); }
@@ -112,7 +119,7 @@ YAML::Node ToNode(bool v) { return YAML::Node(v); }
 YAML::Node ToNode(const std::string& v) { return YAML::Node(v); }
 YAML::Node ToNode(const std::vector<double>& v) {
   YAML::Node n(YAML::NodeType::Sequence);
-  for (double x : v) n.push_back(x);
+  for (double x : v) n.push_back(ToNode(x));
   return n;
 }
 YAML::Node ToNode(const std::vector<std::string>& v) {
@@ -122,7 +129,7 @@ YAML::Node ToNode(const std::vector<std::string>& v) {
 }
 YAML::Node ToNode(const Eigen::Vector3d& v) {
   YAML::Node n(YAML::NodeType::Sequence);
-  for (int i = 0; i < 3; ++i) n.push_back(v[i]);
+  for (int i = 0; i < 3; ++i) n.push_back(ToNode(v[i]));
   return n;
 }
 
@@ -134,6 +141,15 @@ void FromNode(const YAML::Node& n, T* v) {
   } catch (const YAML::Exception&) {
     throw std::runtime_error("not a valid value");
   }
+}
+void FromNode(const YAML::Node& n, std::string* v) {
+  // An empty flag value (`--split ''`, `--set fallback=`) or a bare `key:` in a file is the empty
+  // string, not the "null" yaml-cpp would read.
+  if (n.IsNull()) {
+    v->clear();
+    return;
+  }
+  FromNode<std::string>(n, v);
 }
 void FromNode(const YAML::Node& n, int64_t* v) {
   long long x;

@@ -100,31 +100,31 @@ class OptionsVisitor {
   };
 
   void Visit(const char* key, double* value, const char* doc, const Range& range = {}) {
-    Field({key, doc, range}, value);
+    Field({key, doc, range, nullptr}, value);
   }
   void Visit(const char* key, int* value, const char* doc, const Range& range = {}) {
-    Field({key, doc, range}, value);
+    Field({key, doc, range, nullptr}, value);
   }
   void Visit(const char* key, int64_t* value, const char* doc, const Range& range = {}) {
-    Field({key, doc, range}, value);
+    Field({key, doc, range, nullptr}, value);
   }
   void Visit(const char* key, uint64_t* value, const char* doc, const Range& range = {}) {
-    Field({key, doc, range}, value);
+    Field({key, doc, range, nullptr}, value);
   }
-  void Visit(const char* key, bool* value, const char* doc) { Field({key, doc}, value); }
-  void Visit(const char* key, std::string* value, const char* doc) { Field({key, doc}, value); }
+  void Visit(const char* key, bool* value, const char* doc) { Field({key, doc, {}, nullptr}, value); }
+  void Visit(const char* key, std::string* value, const char* doc) { Field({key, doc, {}, nullptr}, value); }
   /// A string that must be one of `choices` (prefer VisitEnum where code branches on the value).
   void Visit(const char* key, std::string* value, const char* doc, const std::vector<std::string>& choices) {
     Field({key, doc, {}, &choices}, value);
   }
   void Visit(const char* key, std::vector<double>* value, const char* doc, const Range& range = {}) {
-    Field({key, doc, range}, value);
+    Field({key, doc, range, nullptr}, value);
   }
   void Visit(const char* key, std::vector<std::string>* value, const char* doc) {
-    Field({key, doc}, value);
+    Field({key, doc, {}, nullptr}, value);
   }
   void Visit(const char* key, Eigen::Vector3d* value, const char* doc, const Range& range = {}) {
-    Field({key, doc, range}, value);
+    Field({key, doc, range, nullptr}, value);
   }
 
   /// An enum option, read and written by its names; a name outside `names` is an error where it is
