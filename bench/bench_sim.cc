@@ -104,7 +104,7 @@ bool RunSpeed(const BenchContext& c) {
     oo.mass_kg = 0.35;
     const auto t0 = std::chrono::steady_clock::now();
     const SimObject mug = MakeSimObject(BenchMug(), oo);
-    ReportFigure("mug preparation (" + mug.collision + ", " + std::to_string(mug.convex_parts.size()) + " parts)",
+    ReportFigure("mug preparation (" + std::string(NameOf(kObjectCollisionNames, mug.collision)) + ", " + std::to_string(mug.convex_parts.size()) + " parts)",
                  Seconds(t0) * 1000, "ms");
     // Rim grasps all round the rim, closing radially (one pad inside the cup).
     const int n = c.quick ? 8 : 120;

@@ -14,6 +14,7 @@
 #include "exemplar/exemplar.h"
 #include "grasps/grasps.h"
 #include "gripper/gripper.h"
+#include "interop/acronym.h"
 #include "io/mesh_io.h"
 #include "labels/labels.h"
 #include "mesh/mesh.h"
@@ -110,6 +111,7 @@ TEST(Options, EveryStagesDefaultsAreValidAndEveryRangeIsChecked) {
   ExpectRangesEnforced(SegmentOptions{}, "segment");
   ExpectRangesEnforced(MeshLoadOptions{}, "mesh load");
   ExpectRangesEnforced(RenderOptions{}, "render");
+  ExpectRangesEnforced(AcronymExportOptions{}, "export acronym");
   EXPECT_EQ(ObjectsOptions{}.Check(), "");
 }
 

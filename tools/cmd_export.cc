@@ -15,7 +15,6 @@ namespace {
 
 struct ExportFlags {
   std::string grasps, sim, mesh, out;
-  AcronymExportOptions acronym;
 };
 
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
@@ -26,25 +25,24 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   acronym->add_option("--sim", f->sim, "sim.json of those grasps, one result per grasp in order")->required();
   acronym->add_option("--mesh", f->mesh, "the object's mesh as sim loaded it")->required();
   acronym->add_option("--out", f->out, "output .h5 file")->required();
-  acronym->add_option("--scale", f->acronym.scale, "the mesh's coordinate scale, as given to sim (object/scale)")
-      ->capture_default_str();
-  acronym->add_option("--up", f->acronym.up, "the mesh's up axis, as given to sim: z or y")->capture_default_str();
-  acronym->add_option("--base-offset-m", f->acronym.base_offset_m,
-                      "hand base to pads' centre along the approach axis (m) [default: the gripper's published "
-                      "value; 0.1034 for franka_panda]");
-  acronym->add_option("--object-file", f->acronym.object_file,
-                      "object/file as written (the mesh path below ACRONYM's mesh root) [default: --mesh]");
+  // Flags for the options, as sim takes them (--scale, --up); the rest by --set (see --help).
+  const auto infos = DescribeOptions(AcronymExportOptions{});
   AddCommonFlags(acronym, common);
+  AddOptionFlag(acronym, common, "--scale", "mesh.scale", infos);
+  AddOptionFlag(acronym, common, "--up", "mesh.up", infos);
+  AddOptionFlag(acronym, common, "--base-offset-m", "base_offset_m", infos);
+  AddOptionFlag(acronym, common, "--object-file", "object_file", infos);
+  DescribeOptionsInHelp(acronym, infos);
   return [=]() -> int {
-    if (auto why = f->acronym.Check(); !why.empty()) throw UsageError(why);
+    AcronymExportOptions opts;
+    ResolveOptions(*common, &opts);
+    if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
     const auto t0 = std::chrono::steady_clock::now();
-    const AcronymExportSummary s = ExportAcronym(f->grasps, f->sim, f->mesh, f->out, f->acronym);
+    const AcronymExportSummary s = ExportAcronym(f->grasps, f->sim, f->mesh, f->out, opts);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const fs::path out(f->out);
-    std::ostringstream yaml;
-    yaml << "format: acronym\nbase_offset_m: " << s.base_offset_m << "\nscale: " << f->acronym.scale
-         << "\nup: " << f->acronym.up << "\nobject_file: \"" << f->acronym.object_file << "\"\n";
-    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "export", yaml.str(), *common);
+    WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "export", OptionsToYaml(opts),
+                         *common);
     std::printf("export acronym: %zu grasps (%zu lift) for gripper %s, base %.4f m behind the pads, %.3f s -> %s\n",
                 s.grasps, s.successes, s.gripper_type.c_str(), s.base_offset_m, seconds, f->out.c_str());
     return 0;

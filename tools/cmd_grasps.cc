@@ -46,8 +46,12 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
 #endif
     const GripperModel gripper = LoadGripper(FindGripperFile(f->gripper));
     const TriMesh mesh = LoadMesh(f->mesh, opts.mesh);
-    const GraspPlanResult plan = PlanGrasps(mesh, gripper, opts.stage, common->seed, common->threads,
-                                            MakeProgressBar(common->quiet));
+    GraspPlanResult plan;
+    try {
+      plan = PlanGrasps(mesh, gripper, opts.stage, common->seed, common->threads, MakeProgressBar(common->quiet));
+    } catch (const ValueError& e) {
+      throw InputError(f->mesh, e.what());
+    }
     GraspFile file = ToGraspFile(plan, gripper.name,
                                  f->object.empty() ? fs::path(f->mesh).stem().string() : f->object);
     file.extra["mesh"] = f->mesh;

@@ -73,7 +73,7 @@ int Run(const SimFlags& f, const CommonFlags& common) {
   size_t ok = 0;
   for (const auto& r : results) ok += r.success;
   std::printf("sim: %zu/%zu grasps lift %s (%s, %zu parts, %.3f kg) -> %s\n", ok, results.size(),
-              grasps.object.empty() ? "the object" : grasps.object.c_str(), object.collision.c_str(),
+              grasps.object.empty() ? "the object" : grasps.object.c_str(), NameOf(kObjectCollisionNames, object.collision),
               object.convex_parts.size(), object.mass.mass_kg, f.out.c_str());
   return 0;
 }

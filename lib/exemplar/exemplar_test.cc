@@ -39,7 +39,7 @@ TEST(Exemplar, RulesChooseAsDocumented) {
   EXPECT_EQ(ChooseExemplar(g, LoadCategoryRule("box"), obj).index, 1u);
   EXPECT_EQ(ChooseExemplar(g, LoadCategoryRule("max_quality"), obj).index, 2u);
   CategoryRule side;
-  side.rule = "side_point";
+  side.rule = ExemplarRule::kSidePoint;
   side.targets_m = {0.05, 0, 0.03};
   side.approaches = {-1, 0, 0};
   EXPECT_EQ(ChooseExemplar(g, side, obj).index, 3u);

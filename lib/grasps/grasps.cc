@@ -498,7 +498,7 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
   GraspPlanResult result;
   result.object = eval.object();
   const SurfaceSampler sampler(mesh);
-  if (!(sampler.area() > 0)) throw InputError("mesh", "the mesh has no area");
+  if (!(sampler.area() > 0)) throw ValueError("the mesh has no area");
 
   double narrowest_m = 0;
   std::vector<Sample> samples =

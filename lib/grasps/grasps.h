@@ -176,7 +176,8 @@ struct GraspPlanResult {
 };
 
 /// Plans up to options.count distinct grasps. @throws WorkError saying why when none is found
-/// (wider than the stroke everywhere, too small, too thin...), UsageError for invalid options.
+/// (wider than the stroke everywhere, too small, too thin...), UsageError for invalid options,
+/// ValueError for a mesh without area (callers name their file).
 GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options,
                            uint64_t seed = 0, int threads = 0, const ProgressFn& progress = {});
 

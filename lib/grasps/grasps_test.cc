@@ -255,7 +255,7 @@ TEST(Plan, TriangleSoupInCentimetresYUp) {
   SaveMesh(dir / "soup.stl", soup);
   MeshLoadOptions load;
   load.scale = 0.01;
-  load.up = "y";
+  load.up = UpAxis::kY;
   const TriMesh mesh = LoadMesh(dir / "soup.stl", load);
   EXPECT_NEAR(mesh.Bounds().sizes().x(), 0.04, 1e-6);
   EXPECT_NEAR(mesh.Bounds().sizes().z(), 0.07, 1e-6);
@@ -351,7 +351,9 @@ TEST(Plan, MugWiderThanTheStrokeIsGraspedByRimOrHandle) {
 #ifdef GF_HAVE_EXEMPLAR
   // The mug category picks one of them.
   const GraspFile file = ToGraspFile(plan, "robotiq_2f85", "mug");
-  const ExemplarChoice ch = ChooseExemplar(file.grasps, LoadCategoryRule("mug"), ExemplarObjectFromGraspFile(file));
+  ExemplarObject object = ExemplarObjectFromGraspFile(file);
+  object.vertices = mesh.V;  // the rule finds the rim and the handle on the mesh
+  const ExemplarChoice ch = ChooseExemplar(file.grasps, LoadCategoryRule("mug"), object);
   EXPECT_FALSE(ch.fallback);
   EXPECT_TRUE(on_rim(plan.grasps[ch.index]) || on_handle(plan.grasps[ch.index]));
 #endif

@@ -140,10 +140,16 @@ Eigen::Isometry3d AcronymGripperInToolFrame(double base_offset_m) {
 
 double AcronymBaseOffset(const std::string& gripper_name) { return gripper_name == "franka_panda" ? 0.1034 : 0.0; }
 
+void AcronymExportOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("base_offset_m", &base_offset_m, "hand base to pads' centre (m); 0 = the gripper's published value",
+           InRangeBelow(0, 1));
+  v->Visit("mesh", &mesh, "how sim loaded the mesh (mesh.scale is object/scale)");
+  v->Visit("object_file", &object_file, "object/file as written; empty = the --mesh path as given");
+}
+
 std::string AcronymExportOptions::Check() const {
-  if (!(std::isfinite(base_offset_m) && base_offset_m >= 0)) return "base_offset_m must be >= 0 (0 = the gripper's own)";
-  if (!(std::isfinite(scale) && scale > 0)) return "scale must be > 0";
-  if (up != "z" && up != "y") return "up must be 'z' or 'y', not '" + up + "'";
+  if (std::string why = CheckOptionRanges(*this); !why.empty()) return why;
+  if (mesh.recenter) return "mesh.recenter is not supported by export acronym (give the mesh as sim loaded it)";
   return {};
 }
 
@@ -164,10 +170,7 @@ AcronymExportSummary ExportAcronym(const fs::path& grasps_file, const fs::path& 
     throw UsageError("ACRONYM's gripper frame is defined for franka_panda; for '" + gripper_name +
                      "' give the hand base to pads' centre distance (--base-offset-m)");
   const GripperModel gripper = LoadGripper(FindGripperFile(gripper_name));
-  MeshLoadOptions load;
-  load.scale = options.scale;
-  load.up = options.up;
-  const TriMesh mesh = LoadMesh(mesh_file, load);
+  const TriMesh mesh = LoadMesh(mesh_file, options.mesh);
 
   // The object's mass properties at the simulated mass, in the mesh file's (scaled) frame.
   MassProperties unit;
@@ -176,12 +179,10 @@ AcronymExportSummary ExportAcronym(const fs::path& grasps_file, const fs::path& 
   } catch (const ValueError& e) {
     throw InputError(mesh_file, std::string("no volume for object/volume, com and inertia: ") + e.what());
   }
-  Eigen::Isometry3d T_obj_mesh = Eigen::Isometry3d::Identity();
-  if (options.up == "y") T_obj_mesh.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Eigen::Isometry3d T_mesh_obj = T_obj_mesh.inverse();
+  const Eigen::Isometry3d T_mesh_obj = UpAxisToZ(options.mesh.up).inverse();
   AcronymFile a;
   a.object_file = options.object_file.empty() ? mesh_file.string() : options.object_file;
-  a.scale = options.scale;
+  a.scale = options.mesh.scale;
   a.mass_kg = sim.mass_kg;
   a.volume_m3 = unit.volume_m3;
   a.density_kg_m3 = sim.mass_kg / unit.volume_m3;

@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "io/mesh_io.h"
+
 namespace gf {
 
 /// ACRONYM's gripper frame in our tool frame, for a hand whose base lies `base_offset_m` behind the
@@ -35,14 +37,15 @@ struct AcronymExportOptions {
   /// Hand base to pads' centre (m), > 0; 0 = AcronymBaseOffset(the grasp file's gripper), which must
   /// then be known. Default 0.
   double base_offset_m = 0;
-  /// The mesh's coordinate scale as `sim` loaded it (`--scale`), written as object/scale. Default 1.
-  double scale = 1.0;
-  /// The mesh file's up axis as `sim` loaded it: "z" or "y". Default "z".
-  std::string up = "z";
+  /// How `sim` loaded the mesh (`--scale`, `--up`): mesh.scale is written as object/scale, and the
+  /// up axis's turn is undone in the exported transforms. recenter is not supported (the export would
+  /// need the shift too).
+  MeshLoadOptions mesh;
   /// object/file, the mesh path ACRONYM's loader joins to its mesh root; empty = the --mesh path as
   /// given. Default empty.
   std::string object_file;
 
+  void Serialize(OptionsVisitor* v);
   /// Empty when valid, else the reason.
   std::string Check() const;
 };

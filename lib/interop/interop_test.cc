@@ -225,8 +225,8 @@ TEST(ExportAcronym, TwoThousandGraspsUnderASecondAndReadBackByH5py) {
   WriteGraspFile(dir / "g.json", RandomGrasps(2000, "franka_panda", 11));
   WriteJsonFile(dir / "s.json", FakeSim(2000, "franka_panda"));
   AcronymExportOptions o;
-  o.scale = 0.01;
-  o.up = "y";
+  o.mesh.scale = 0.01;
+  o.mesh.up = UpAxis::kY;
   o.object_file = "meshes/Box/box_cm.obj";
   // CPU time, which other work on the machine does not stretch (ctest and other builds share 2 cores:
   // wall time under that load measured 2.9 s for 0.22 s alone).

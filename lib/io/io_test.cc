@@ -49,7 +49,7 @@ TEST(MeshIo, TriangleSoupInCentimetresYUp) {
   WriteText(dir / "box.obj", CubeSoupObjCmYUp());
   MeshLoadOptions o;
   o.scale = 0.01;
-  o.up = "y";
+  o.up = UpAxis::kY;
   const TriMesh m = LoadMesh(dir / "box.obj", o);
   EXPECT_EQ(m.num_faces(), 12);
   EXPECT_EQ(m.num_vertices(), 8);  // soup vertices merged

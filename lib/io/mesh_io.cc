@@ -19,6 +19,12 @@ namespace gf {
 
 std::string MeshLoadOptions::Check() const { return CheckOptionRanges(*this); }
 
+Eigen::Isometry3d UpAxisToZ(UpAxis up) {
+  Eigen::Isometry3d T_obj_file = Eigen::Isometry3d::Identity();
+  if (up == UpAxis::kY) T_obj_file.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return T_obj_file;
+}
+
 double PipelineMass(const fs::path& mesh) {
   for (const fs::path& j : {mesh.parent_path() / "mesh.json", mesh.parent_path().parent_path() / "mesh.json"}) {
     std::error_code ec;
@@ -119,11 +125,7 @@ TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadR
   for (size_t f = 0; f < c.faces.size(); ++f)
     for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = remap[c.faces[f][k]];
 
-  if (options.up == "y") {
-    Eigen::Isometry3d T_z_y = Eigen::Isometry3d::Identity();
-    T_z_y.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    mesh.Transform(T_z_y);
-  }
+  if (options.up != UpAxis::kZ) mesh.Transform(UpAxisToZ(options.up));
   if (options.recenter) {
     const Eigen::AlignedBox3d box = mesh.Bounds();
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

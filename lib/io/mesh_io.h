@@ -10,22 +10,30 @@
 
 namespace gf {
 
+/// A mesh file's up axis: z as graspforge, or y as most DCC tools write.
+enum class UpAxis { kZ, kY };
+inline constexpr EnumNames<UpAxis, 2> kUpAxisNames{{{UpAxis::kZ, "z"}, {UpAxis::kY, "y"}}};
+
 struct MeshLoadOptions {
   /// Multiplies every coordinate, e.g. 0.01 for a mesh in centimetres. > 0. Default 1 (metres).
   double scale = 1.0;
-  /// The file's up axis: "z" (as graspforge) or "y" (most DCC tools); "y" rotates +90 deg about x.
-  std::string up = "z";
+  /// The file's up axis; y rotates +90 deg about x (UpAxisToZ).
+  UpAxis up = UpAxis::kZ;
   /// Move the mesh so that it rests on z = 0 centred on the z axis (its bounding box centre in x, y).
   bool recenter = false;
 
   void Serialize(OptionsVisitor* v) {
     v->Visit("scale", &scale, "multiplies coordinates (0.01 for centimetres)", Above(0));
-    v->Visit("up", &up, "up axis of the file", {"z", "y"});
+    v->VisitEnum("up", &up, "up axis of the file", kUpAxisNames);
     v->Visit("recenter", &recenter, "rest the mesh on z = 0, centred on the z axis");
   }
   /// Empty when valid, else the reason.
   std::string Check() const;
 };
+
+/// The rotation LoadMesh applies to a file with up axis `up` (T_obj_file, before the scale): +90 deg
+/// about x for y up, so that the file's +y becomes the object's +z.
+Eigen::Isometry3d UpAxisToZ(UpAxis up);
 
 struct MeshLoadReport {
   size_t faces_read = 0;

@@ -370,7 +370,7 @@ TEST(Labels, UsersMeshInCentimetresYUp) {
   SaveMesh(TempRoot() / "box_cm_yup.obj", m);
   LabelsOptions o;
   o.mesh.scale = 0.01;
-  o.mesh.up = "y";
+  o.mesh.up = UpAxis::kY;
   MakeLabels(f.capture, f.exemplar, TempRoot() / "box_cm_yup.obj", Out("cm"), o, 1, 2);
   const TriMesh copied = LoadMesh(Out("cm") / "mesh.ply");
   const auto b = copied.Bounds();

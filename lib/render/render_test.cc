@@ -363,7 +363,7 @@ TEST(Render, CentimetreYUpTriangleSoupRendersLikeTheBox) {
   }
   MeshLoadOptions load;
   load.scale = 0.01;
-  load.up = "y";
+  load.up = UpAxis::kY;
   const TriMesh soup = LoadMesh(dir / "soup.obj", load);
   const Eigen::AlignedBox3d bounds = soup.Bounds();
   EXPECT_NEAR(bounds.sizes().z(), 0.12, 1e-9);

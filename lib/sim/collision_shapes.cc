@@ -352,7 +352,7 @@ void SetMass(SimObject* obj, const TriMesh& hull, double hull_volume, const SimO
 /// Resolves options.collision ("auto" by the convexity) and computes the convex parts.
 void ChooseCollision(SimObject* obj, const TriMesh& hull, double hull_volume, const SimObjectOptions& o) {
   obj->collision = o.collision;
-  if (obj->collision == "auto" && !obj->watertight_mass) {
+  if (obj->collision == ObjectCollision::kAuto && !obj->watertight_mass) {
     // An open mesh has no volume of its own: estimate its convexity from its voxel solid (ray
     // parity, right where the holes are small); a mesh too open for that is taken by its hull.
     auto parts = VoxelParts(obj->mesh, o);
@@ -360,18 +360,18 @@ void ChooseCollision(SimObject* obj, const TriMesh& hull, double hull_volume, co
     for (const auto& P : parts) voxel_volume += (P.colwise().maxCoeff() - P.colwise().minCoeff()).prod();
     obj->convexity = std::min(1.0, voxel_volume / hull_volume);
     if (obj->convexity < o.convexity_threshold && obj->convexity > 0.2) {
-      obj->collision = "voxel";
+      obj->collision = ObjectCollision::kVoxel;
       obj->convex_parts = std::move(parts);
     } else {
-      obj->collision = "convex";
+      obj->collision = ObjectCollision::kConvex;
     }
   }
-  if (obj->collision == "auto") obj->collision = obj->convexity >= o.convexity_threshold ? "convex" : "voxel";
-  if (obj->collision == "voxel" && obj->convex_parts.empty()) obj->convex_parts = VoxelParts(obj->mesh, o);
-  if (obj->collision == "voxel" && obj->convex_parts.empty())
+  if (obj->collision == ObjectCollision::kAuto) obj->collision = obj->convexity >= o.convexity_threshold ? ObjectCollision::kConvex : ObjectCollision::kVoxel;
+  if (obj->collision == ObjectCollision::kVoxel && obj->convex_parts.empty()) obj->convex_parts = VoxelParts(obj->mesh, o);
+  if (obj->collision == ObjectCollision::kVoxel && obj->convex_parts.empty())
     throw ValueError("the mesh's voxel solid is empty (open mesh?): use collision convex or gimpact");
-  if (obj->collision == "convex") obj->convex_parts.push_back(FarthestPoints(hull.V, o.hull_max_vertices));
-  if (obj->collision == "hacd") {
+  if (obj->collision == ObjectCollision::kConvex) obj->convex_parts.push_back(FarthestPoints(hull.V, o.hull_max_vertices));
+  if (obj->collision == ObjectCollision::kHacd) {
     obj->convex_parts = HacdParts(obj->mesh, o);
     if (obj->convex_parts.empty()) throw WorkError("HACD found no convex parts");
   }

@@ -38,6 +38,14 @@
 
 namespace gf {
 
+/// The object's collision shape in Bullet: see SimObjectOptions::collision.
+enum class ObjectCollision { kAuto, kConvex, kVoxel, kHacd, kGimpact };
+inline constexpr EnumNames<ObjectCollision, 5> kObjectCollisionNames{{{ObjectCollision::kAuto, "auto"},
+                                                                      {ObjectCollision::kConvex, "convex"},
+                                                                      {ObjectCollision::kVoxel, "voxel"},
+                                                                      {ObjectCollision::kHacd, "hacd"},
+                                                                      {ObjectCollision::kGimpact, "gimpact"}}};
+
 /// How the object's mesh becomes a Bullet body.
 struct SimObjectOptions {
   /// Object mass (kg); 0 = from density and the mesh's volume.
@@ -47,7 +55,7 @@ struct SimObjectOptions {
   /// "auto" (convex hull when the mesh is nearly convex, else "voxel"), "convex" (one hull),
   /// "voxel" (the solid voxelised and merged into boxes: keeps cavities and thin walls), "hacd"
   /// (Bullet's HACD on a decimated copy) or "gimpact" (the triangle mesh itself).
-  std::string collision = "auto";
+  ObjectCollision collision = ObjectCollision::kAuto;
   /// Voxel edge for "voxel" (m); 0 = the smaller of 3 mm and the largest extent / 40. Vertical walls
   /// much thinner than this may open holes: set it below the thinnest wall.
   double voxel_m = 0;
@@ -110,7 +118,7 @@ struct SimOptions {
 struct SimObject {
   TriMesh mesh;          ///< object frame, metres
   MassProperties mass;   ///< mass_kg set from the options
-  std::string collision; ///< resolved: "convex", "voxel", "hacd" or "gimpact"
+  ObjectCollision collision = ObjectCollision::kConvex;  ///< resolved: never kAuto
   double convexity = 1;  ///< volume(mesh) / volume(convex hull)
   bool watertight_mass = true;  ///< false: the mesh was open and mass properties come from its hull
   /// Convex parts (object frame), each a point set whose hull is one collision shape ("convex",

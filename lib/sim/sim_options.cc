@@ -7,9 +7,9 @@ namespace gf {
 void SimObjectOptions::Serialize(OptionsVisitor* v) {
   v->Visit("mass_kg", &mass_kg, "object mass (kg); 0 = density x mesh volume", AtLeast(0));
   v->Visit("density_kg_m3", &density_kg_m3, "density (kg/m^3) used when mass_kg is 0", Above(0));
-  v->Visit("collision", &collision,
-           "object collision shape: auto (convex hull if nearly convex, else voxel), convex, voxel, hacd, gimpact",
-           {"auto", "convex", "voxel", "hacd", "gimpact"});
+  v->VisitEnum("collision", &collision,
+               "object collision shape: auto (convex hull if nearly convex, else voxel), convex, voxel, hacd, gimpact",
+               kObjectCollisionNames);
   v->Visit("voxel_m", &voxel_m, "voxel edge for collision voxel (m); 0 = min(3 mm, largest extent / 40); keep below the thinnest wall",
            AtLeast(0));
   v->Visit("convexity_threshold", &convexity_threshold,

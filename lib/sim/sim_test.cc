@@ -68,8 +68,7 @@ std::vector<BoxCase> YcbBoxes() {
 TEST(Sim, DefaultOptionsAreValid) {
   EXPECT_EQ(SimOptions{}.Check(), "");
   SimOptions bad;
-  bad.object.collision = "mesh";
-  EXPECT_NE(bad.Check(), "");
+  EXPECT_THROW(ApplyOptionOverrides({{"object.collision", "mesh"}}, &bad), UsageError);
   bad = SimOptions{};
   bad.time_step_s = 0;
   EXPECT_NE(bad.Check(), "");
@@ -85,7 +84,7 @@ TEST(Sim, YcbBoxes) {
     SimObjectOptions oo;
     oo.mass_kg = box.mass_kg;
     const SimObject object = MakeSimObject(box.mesh, oo);
-    EXPECT_EQ(object.collision, "convex");
+    EXPECT_EQ(object.collision, ObjectCollision::kConvex);
     EXPECT_NEAR(object.mass.mass_kg, box.mass_kg, 1e-9);
     const double z = box.size.z() - 0.025;
     const auto centred = Records({TopDown({0, 0, z}, {1, 0, 0})});
@@ -122,7 +121,7 @@ TEST(Sim, Mug) {
   SimObjectOptions oo;
   oo.mass_kg = 0.35;
   const SimObject object = MakeSimObject(Mug(), oo);
-  EXPECT_EQ(object.collision, "voxel");
+  EXPECT_EQ(object.collision, ObjectCollision::kVoxel);
   EXPECT_LT(object.convexity, 0.6);
   const double r_wall = mug.outer_radius_m - 0.5 * mug.wall_m;
   const double z = mug.height_m - 0.015;

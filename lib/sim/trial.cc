@@ -277,7 +277,7 @@ nlohmann::json SimResultsToJson(const std::vector<TrialResult>& results, const S
   nlohmann::json opts = nlohmann::json::object();
   for (const auto& info : DescribeOptions(options)) opts[info.key] = info.value;
   j["settings"] = {{"engine", "bullet " + std::to_string(BT_BULLET_VERSION)},
-                   {"collision", object.collision},
+                   {"collision", NameOf(kObjectCollisionNames, object.collision)},
                    {"convex_parts", object.convex_parts.size()},
                    {"convexity", object.convexity},
                    {"mass_kg", object.mass.mass_kg},

@@ -136,7 +136,7 @@ ValidateLabelsResult ValidateLabels(const std::vector<LabelSample>& samples,
   for (size_t i = 0; i < samples.size(); ++i) {
     const LabelSample& s = samples[i];
     if (!objects.count(s.object)) throw InputError(s.path_of(s.mesh), "no mesh for object '" + s.object + "'");
-    if (!grippers.count(s.gripper)) throw InputError(s.gripper, "no gripper for sample " + s.id);
+    if (!grippers.count(s.gripper)) throw ValueError("no gripper '" + s.gripper + "' given for sample " + s.id);
     const Eigen::Isometry3d T_obj_grasp = s.T_cam_obj.inverse() * s.T_cam_grasp;
     result.samples.push_back(CheckPose(s, T_obj_grasp, options, &reference));
     trial_of[i] = FindOrAddTrial(s, T_obj_grasp, GravityTilt(s), options, &trials);

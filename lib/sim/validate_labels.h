@@ -53,8 +53,9 @@ struct ValidateLabelsResult {
 /// Simulates each distinct grasp (samples within the pose tolerance of each other share one trial,
 /// with the same generator per object, so identical labels cannot disagree by chance).
 /// `objects` maps an object name to its SimObject (object frame, z up); `grippers` maps the
-/// samples' gripper names ("" for none given) to models. @throws InputError for a sample whose
-/// object or gripper is missing from the maps.
+/// samples' gripper names ("" for none given) to models. @throws InputError naming the sample's
+/// mesh for a sample whose object is missing from `objects`, ValueError for one whose gripper is
+/// missing from `grippers`.
 ValidateLabelsResult ValidateLabels(const std::vector<LabelSample>& samples,
                                     const std::map<std::string, SimObject>& objects,
                                     const std::map<std::string, GripperModel>& grippers,

@@ -111,8 +111,8 @@ btCollisionShape* ConvexHullsShape(BulletWorld* w, const std::vector<Eigen::Matr
 
 btCollisionShape* ObjectShape(BulletWorld* w, const SimObject& object, const Eigen::Isometry3d& T_body_obj,
                               double margin) {
-  if (object.collision == "gimpact") return GImpactShape(w, object.mesh, T_body_obj, margin);
-  if (object.collision == "voxel") return VoxelBoxesShape(w, object.convex_parts, T_body_obj, margin);
+  if (object.collision == ObjectCollision::kGimpact) return GImpactShape(w, object.mesh, T_body_obj, margin);
+  if (object.collision == ObjectCollision::kVoxel) return VoxelBoxesShape(w, object.convex_parts, T_body_obj, margin);
   return ConvexHullsShape(w, object.convex_parts, T_body_obj, margin);
 }
 
@@ -163,7 +163,7 @@ void TrialScene::Build(const Eigen::Isometry3d& T_world_obj, const Eigen::Isomet
 void TrialScene::CreateDynamicsWorld() {
   w_.config = std::make_unique<btDefaultCollisionConfiguration>();
   w_.dispatcher = std::make_unique<btCollisionDispatcher>(w_.config.get());
-  if (object_.collision == "gimpact") btGImpactCollisionAlgorithm::registerAlgorithm(w_.dispatcher.get());
+  if (object_.collision == ObjectCollision::kGimpact) btGImpactCollisionAlgorithm::registerAlgorithm(w_.dispatcher.get());
   w_.broadphase = std::make_unique<btDbvtBroadphase>();
   w_.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
   w_.world = std::make_unique<btDiscreteDynamicsWorld>(w_.dispatcher.get(), w_.broadphase.get(), w_.solver.get(),
