@@ -2,9 +2,12 @@
 """Unit tests of graspforge_nets and the --check-baseline rule of train_gpnet (CTest `python_unit`):
   /usr/bin/python3 -m unittest discover -s scripts -p 'test_*.py'
 """
+import json
 import math
 import os
+import subprocess
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -139,6 +142,35 @@ class CheckBaselineTest(unittest.TestCase):
             self.assertNotEqual(train_gpnet.check_baseline(f), [], key)
         f = dict(self.GOOD, const_median_r_err_deg=float("nan"))
         self.assertNotEqual(train_gpnet.check_baseline(f), [])
+
+
+class NaiveBaselineTest(unittest.TestCase):
+    """The Naive baseline train_gpnet reports is the runtime's: its defaults read from the binary, its
+    position the one `graspforge infer --proposal naive` computes (with the random offset at 0)."""
+    MANIFEST = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "fixtures", "runtime",
+                            "labels", "box_a", "labels", "manifest.jsonl")
+
+    def test_defaults_are_the_runtimes(self):
+        d = gn.runtime_defaults("infer")
+        self.assertGreater(d["naive_height_m"], 0)
+        self.assertGreaterEqual(d["naive_offset_m"], 0)
+        d2 = gn.runtime_defaults("evaluate")
+        self.assertEqual(d2["infer.naive_height_m"], d["naive_height_m"])
+
+    def test_position_matches_the_runtimes_naive_proposal(self):
+        binary = gn.find_graspforge()
+        height = gn.runtime_defaults("infer")["naive_height_m"]
+        samples = gn.read_manifests([self.MANIFEST])
+        with tempfile.TemporaryDirectory() as tmp:
+            for s in samples[:3]:
+                out = os.path.join(tmp, "grasp.json")
+                subprocess.run([binary, "infer", "--labels", self.MANIFEST, "--sample", s["id"], "--proposal", "naive",
+                                "--refine", "none", "--set", "naive_offset_m=0", "--quiet", "--out", out],
+                               check=True, capture_output=True)
+                with open(out) as f:
+                    t_cpp = np.asarray(json.load(f)["T_cam_grasp"], dtype=np.float64)[:3, 3]
+                t_py = gn.naive_translation(s, np.random.default_rng(0), height, 0.0)
+                self.assertLess(np.linalg.norm(t_py - t_cpp), 1e-4, s["id"])
 
 
 if __name__ == "__main__":

@@ -43,7 +43,14 @@ def main():
     ap.add_argument("--check-baseline", action="store_true",
                     help="exit 1 unless the final test figures beat the baselines: translation below the Naive "
                          "proposal's, rotation below the best constant rotation's (CI)")
+    ap.add_argument("--graspforge", help="the graspforge binary, whose `infer` defaults place the Naive baseline "
+                                         "[default: $GRASPFORGE, build/bin/graspforge, or PATH]")
     args = ap.parse_args()
+    try:
+        naive = gn.runtime_defaults("infer", args.graspforge)
+    except gn.GraspforgeNotFound as e:
+        sys.stderr.write(f"error: {e}\n")
+        raise SystemExit(3)
     train, val, test = gn.setup(args, TINY)
     if args.dropout is None:
         args.dropout = TINY_DROPOUT if args.tiny else 0.0
@@ -67,8 +74,9 @@ def main():
                                                                 ds.labels[:, 3:].double().numpy(), half_turn)))
                  for split, ds in (("test", test_ds), ("val", val_ds)) if ds is not None and len(ds)}
     naive_rng = np.random.default_rng(args.seed)
-    naive_err = {split: [float(np.linalg.norm(gn.naive_translation(s, naive_rng) - np.asarray(s["label12"][:3])))
-                         for s in ss] for split, ss in (("test", test), ("val", val))}
+    naive_t = lambda s: gn.naive_translation(s, naive_rng, naive["naive_height_m"], naive["naive_offset_m"])  # noqa: E731
+    naive_err = {split: [float(np.linalg.norm(naive_t(s) - np.asarray(s["label12"][:3]))) for s in ss]
+                 for split, ss in (("test", test), ("val", val))}
     if not args.quiet:
         sys.stderr.write(f"gpnet: {len(train)} train, {len(val)} val, {len(test)} test samples read in "
                          f"{time.time() - t0:.1f} s\n")

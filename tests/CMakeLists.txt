@@ -16,7 +16,7 @@ endif()
 
 # Every stage's options: defaults valid, YAML round trip, every stated range enforced (options_test).
 graspforge_test(options_test options_test.cc)
-target_link_libraries(options_test PRIVATE gf_evaluate gf_exemplar gf_fuse gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects
+target_link_libraries(options_test PRIVATE gf_evaluate gf_exemplar gf_fuse gf_interop gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects
                       gf_render gf_runtime gf_segment gf_sim)
 
 # Each <stage>.options.yaml, fed back with --config, regenerates its output (grasps, sim, exemplar).
@@ -81,7 +81,8 @@ GRASPFORGE=${PROJECT_BINARY_DIR}/bin/graspforge OUT=${demo_out} THREADS=2")
   list(JOIN tiny_labels " " tiny_labels_args)
   add_test(NAME train_tiny
            COMMAND sh -c "rm -rf ${tiny_dir}/weights && ${make_labels} && \
-${GF_SYSTEM_PYTHON3} ${scripts}/train_gpnet.py --labels ${tiny_labels_args} --out ${tiny_dir}/weights --tiny --quiet --check-baseline && \
+${GF_SYSTEM_PYTHON3} ${scripts}/train_gpnet.py --labels ${tiny_labels_args} --out ${tiny_dir}/weights --tiny --quiet --check-baseline \
+--graspforge ${PROJECT_BINARY_DIR}/bin/graspforge && \
 ${GF_SYSTEM_PYTHON3} ${scripts}/train_srnet.py --labels ${tiny_labels_args} --out ${tiny_dir}/weights --tiny --quiet --check-baseline")
   set_tests_properties(train_tiny PROPERTIES FIXTURES_SETUP gf_tiny_weights TIMEOUT 900)
   if(tiny_requires)
@@ -105,7 +106,8 @@ if(GF_SYSTEM_PYTHON3)
   # --check-baseline rule): scripts/test_*.py, a few seconds.
   add_test(NAME python_unit
            COMMAND ${GF_SYSTEM_PYTHON3} -m unittest discover -s ${PROJECT_SOURCE_DIR}/scripts -p "test_*.py")
-  set_tests_properties(python_unit PROPERTIES TIMEOUT 60)
+  # GRASPFORGE: the Naive-baseline tests read the runtime's defaults from this build's binary.
+  set_tests_properties(python_unit PROPERTIES TIMEOUT 60 ENVIRONMENT GRASPFORGE=${PROJECT_BINARY_DIR}/bin/graspforge)
   add_test(NAME train_bad_manifest
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/fixtures/runtime/check_bad_manifest.sh ${PROJECT_SOURCE_DIR}
                    ${PROJECT_BINARY_DIR})

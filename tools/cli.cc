@@ -51,6 +51,17 @@ void DescribeOptionsInHelp(CLI::App* app, const std::vector<OptionInfo>& infos) 
   s << "\nOptions for --config / --set (key = default: meaning):\n";
   for (const auto& i : infos) s << "  " << i.key << " = " << i.value << ": " << i.doc << "\n";
   app->footer(s.str());
+  // Machine-readable defaults, so that scripts (the training scripts' Naive baseline) read the runtime's
+  // values instead of keeping copies. Runs at parse time, before required flags are checked.
+  app->add_flag_callback(
+         "--print-defaults",
+         [infos] {
+           for (const auto& i : infos) std::printf("%s: %s\n", i.key.c_str(), i.value.c_str());
+           std::fflush(stdout);
+           throw CLI::Success();
+         },
+         "print every option's default, one `key: value` a line (dotted keys as --set takes them), and exit")
+      ->trigger_on_parse();
 }
 
 ProgressFn MakeProgressBar(bool quiet) {

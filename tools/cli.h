@@ -46,7 +46,8 @@ void AddCommonFlags(CLI::App* app, CommonFlags* common);
 void AddOptionFlag(CLI::App* app, CommonFlags* common, const std::string& flag, const std::string& key,
                    const std::vector<OptionInfo>& infos);
 
-/// Adds every option of `infos` to the command's --help footer, so `--set` keys are discoverable.
+/// Adds every option of `infos` to the command's --help footer, so `--set` keys are discoverable, and
+/// --print-defaults, which prints them as `key: value` lines and exits 0.
 void DescribeOptionsInHelp(CLI::App* app, const std::vector<OptionInfo>& infos);
 
 /// Applies --config, then named flags, then --set to `opts` (later wins).

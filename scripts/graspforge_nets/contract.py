@@ -3,14 +3,41 @@ them (nearest-neighbour resize at pixel centres, mask >= 128, value = (v - offse
 with a reading and `background` elsewhere), the GPNet view frame, ONNX export and the contract JSON."""
 import json
 import os
+import shutil
+import subprocess
 
 import numpy as np
 import torch
+import yaml
 
 from .files import atomic_write, read_png
 
 
 CONTRACT_VERSION = 1
+
+
+class GraspforgeNotFound(Exception):
+    pass
+
+
+def find_graspforge(explicit=None):
+    """The graspforge binary: `explicit`, else $GRASPFORGE, else the build folder beside these scripts
+    (build/bin/graspforge), else `graspforge` on PATH."""
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    for candidate in (explicit, os.environ.get("GRASPFORGE"), os.path.join(here, "build", "bin", "graspforge"),
+                      shutil.which("graspforge")):
+        if candidate and os.path.isfile(candidate) and os.access(candidate, os.X_OK):
+            return candidate
+    raise GraspforgeNotFound("graspforge binary not found (build it with `make build`, or give --graspforge / "
+                        "$GRASPFORGE)")
+
+
+def runtime_defaults(stage, graspforge=None):
+    """The C++ runtime's option defaults of `stage` (`graspforge <stage> --print-defaults`), a dict by
+    dotted key, so that baselines computed here use the runtime's own values rather than copies."""
+    binary = find_graspforge(graspforge)
+    out = subprocess.run([binary, stage, "--print-defaults"], check=True, capture_output=True, text=True).stdout
+    return yaml.safe_load(out)
 
 
 def nearest_indices(src, dst):

@@ -99,15 +99,17 @@ def visible_cloud(s, gray=None, depth=None, mask=None, max_points=4000):
     return np.stack([x, y, z], 1)
 
 
-def naive_translation(s, rng):
-    """The Naive proposal's position (gf::InferOptions' naive_height_m and naive_offset_m): 20 cm above the table at the visible centroid with a
-    uniform +-2 cm offset in the table plane."""
+def naive_translation(s, rng, height_m, offset_m):
+    """The Naive proposal's position as lib/runtime makes it: `height_m` above the table at the visible
+    centroid, with a uniform +-`offset_m` offset in the table plane (gf::InferOptions' naive_height_m and
+    naive_offset_m: read them with runtime_defaults("infer"))."""
     up, origin = table_up_and_origin(s)
     c = visible_cloud(s).mean(0)
     c_plane = c - np.dot(c - origin, up) * up
     T = np.asarray(s["T_cam_obj"], dtype=np.float64)
     ex, ey = T[:3, 0], T[:3, 1]
-    return c_plane + 0.20 * up + rng.uniform(-0.02, 0.02) * ex + rng.uniform(-0.02, 0.02) * ey
+    return (c_plane + height_m * up + rng.uniform(-offset_m, offset_m) * ex
+            + rng.uniform(-offset_m, offset_m) * ey)
 
 
 def read_ply(path):
