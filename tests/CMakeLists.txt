@@ -26,6 +26,13 @@ if(TARGET gf_grasps AND TARGET gf_sim AND TARGET gf_exemplar)
   add_dependencies(options_regenerate_test graspforge)
 endif()
 
+# Category rules on instances they were not written for: the rim anchor on mugs turned every way,
+# and the YCB boxes, planned and chosen; the exemplar must land in the intended region.
+if(TARGET gf_grasps AND TARGET gf_exemplar AND TARGET gf_objects)
+  graspforge_test(exemplar_categories_test exemplar_categories_test.cc)
+  target_link_libraries(exemplar_categories_test PRIVATE gf_grasps gf_exemplar gf_objects gf_gripper gf_io)
+endif()
+
 # evaluate with GPNet proposals executed in physics, through the real binary, on the committed fixtures.
 if(TARGET gf_runtime AND TARGET gf_sim)
   graspforge_test(gpnet_cli_test gpnet_cli_test.cc)

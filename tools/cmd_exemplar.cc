@@ -46,7 +46,9 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     const GraspFile grasps = ReadGraspFile(f->grasps);
     ExemplarObject object = ExemplarObjectFromGraspFile(grasps);
     if (!f->mesh.empty()) {
-      object.bounds = LoadMesh(f->mesh, opts.mesh).Bounds();
+      const TriMesh mesh = LoadMesh(f->mesh, opts.mesh);
+      object.bounds = mesh.Bounds();
+      object.vertices = mesh.V;
       object.known = true;
     }
     if (grasps.grasps.empty()) throw InputError(f->grasps, "holds no grasps");
@@ -58,7 +60,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     e.grasp = grasps.grasps[choice.index];
     e.extra["category"] = f->category;
     e.extra["category_file"] = rule_file.string();
-    e.extra["requested_rule"] = rule.rule;
+    e.extra["requested_rule"] = NameOf(kExemplarRuleNames, rule.rule);
     e.extra["fallback"] = choice.fallback;
     e.extra["index"] = choice.index;
     e.extra["figures"] = choice.details;

@@ -1,5 +1,6 @@
 #include "exemplar/exemplar.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -11,16 +12,24 @@ namespace fs = std::filesystem;
 namespace gf {
 
 void CategoryRule::Serialize(OptionsVisitor* v) {
-  v->Visit("rule", &rule, "how the grasp is chosen", {"box", "side_point", "max_quality"});
+  v->VisitEnum("rule", &rule, "how the grasp is chosen", kExemplarRuleNames);
   v->Visit("max_approach_deg", &max_approach_deg, "box: approach within this of -z of the object (deg)", InRangeAbove(0, 180));
   v->Visit("closing_tolerance_deg", &closing_tolerance_deg,
            "box: closing axis within this of the thinner horizontal side (deg)", InRangeAbove(0, 90));
   v->Visit("tie_m", &tie_m, "box: axis distances within this of the best tie; robust epsilon decides (m)", AtLeast(0));
-  v->Visit("targets_m", &targets_m, "side_point: object-frame points [x, y, z, ...] (m)", Finite());
+  v->Visit("targets_m", &targets_m, "side_point: points [x, y, z, ...] in targets_frame", Finite());
   v->Visit("approaches", &approaches, "side_point: approach direction per point [ax, ay, az, ...]", Finite());
+  v->Visit("closings", &closings, "side_point: closing axis per point [cx, cy, cz, ...], sign ignored; empty = not scored",
+           Finite());
+  v->VisitEnum("targets_frame", &targets_frame,
+               "side_point: targets_m in object-frame metres (object) or -1..1 across the bounding box (extent)",
+               kTargetsFrameNames);
+  v->VisitEnum("anchor", &anchor, "side_point: a target found from the geometry instead of targets_m", kRuleAnchorNames);
+  v->Visit("rim_depth_m", &rim_depth_m, "rim_opposite_handle: tool point this far below the rim's top (m)",
+           InRangeBelow(0, 0.05));
   v->Visit("position_scale_m", &position_scale_m, "side_point: metres worth one unit of cost", Above(0));
   v->Visit("angle_scale_deg", &angle_scale_deg, "side_point: degrees worth one unit of cost", Above(0));
-  v->Visit("fallback", &fallback, "when no grasp passes: \"\" (error) or max_quality", {"", "max_quality"});
+  v->VisitEnum("fallback", &fallback, "when no grasp passes: \"\" (error) or max_quality", kExemplarFallbackNames);
 }
 
 std::string CategoryRule::Check() const {
@@ -30,7 +39,14 @@ std::string CategoryRule::Check() const {
   for (size_t i = 0; i + 2 < approaches.size(); i += 3)
     if (Eigen::Vector3d(approaches[i], approaches[i + 1], approaches[i + 2]).norm() < 1e-9)
       return "approaches must be non-zero directions";
-  if (rule == "side_point" && targets_m.empty()) return "side_point needs at least one target";
+  if (!closings.empty() && closings.size() != targets_m.size())
+    return "closings must be empty or hold one axis (3 numbers) per target";
+  for (size_t i = 0; i + 2 < closings.size(); i += 3)
+    if (Eigen::Vector3d(closings[i], closings[i + 1], closings[i + 2]).norm() < 1e-9)
+      return "closings must be non-zero directions";
+  if (anchor != RuleAnchor::kNone && !targets_m.empty()) return "give targets_m or an anchor, not both";
+  if (rule == ExemplarRule::kSidePoint && targets_m.empty() && anchor == RuleAnchor::kNone)
+    return "side_point needs at least one target (targets_m) or an anchor";
   return {};
 }
 
@@ -44,11 +60,13 @@ CategoryRule LoadCategoryRule(const std::string& name, fs::path* file_used) {
   }
   CategoryRule r;
   if (file.empty()) {
-    r.rule = name;
-    if (name == "side_point" || r.Check().size())
+    // A bare rule name: only the rules that need no settings (side_point needs its targets).
+    const auto rule = ParseEnum(kExemplarRuleNames, name);
+    if (!rule || *rule == ExemplarRule::kSidePoint)
       throw UsageError("unknown category '" + name + "' (no " +
                        ConfigFilePath("categories", name).string() +
                        ", and not the rule box or max_quality)");
+    r.rule = *rule;
     if (file_used) *file_used = fs::path();
     return r;
   }
@@ -103,73 +121,193 @@ ExemplarChoice MaxQuality(const std::vector<GraspRecord>& grasps) {
 
 }  // namespace
 
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) / kDeg;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+// A cup-like object's rim and handle, from its vertices (object frame, z up): the rim is the ring of
+// vertices within a few millimetres of the top; its centre the middle of their extent once points
+// far outside the ring (a handle reaching the top) are dropped. The handle is what lies well outside
+// the rim's outer radius below it, and its direction the mean of those points about the centre.
+RuleTarget RimOppositeHandle(const Eigen::MatrixX3d& V, double rim_depth_m) {
+  const double z_top = V.col(2).maxCoeff(), z_bottom = V.col(2).minCoeff(), height = z_top - z_bottom;
+  const double band = std::max(0.002, 0.02 * height);
+  std::vector<Eigen::Vector2d> ring;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if (V(i, 2) > z_top - band) ring.emplace_back(V(i, 0), V(i, 1));
+  if (ring.size() < 8) throw WorkError("rim_opposite_handle: no rim found (too few vertices at the top)");
+  auto centre_of = [](const std::vector<Eigen::Vector2d>& pts) {
+    Eigen::AlignedBox2d box;
+    for (const auto& p : pts) box.extend(p);
+    return Eigen::Vector2d(box.center());
+  };
+  Eigen::Vector2d centre = centre_of(ring);
+  std::vector<double> radii;
+  for (const auto& p : ring) radii.push_back((p - centre).norm());
+  const double typical = Percentile(radii, 0.5);
+  std::vector<Eigen::Vector2d> kept;
+  for (const auto& p : ring)
+    if ((p - centre).norm() < 1.5 * typical) kept.push_back(p);
+  centre = centre_of(kept);
+  radii.clear();
+  for (const auto& p : kept) radii.push_back((p - centre).norm());
+  const double r_outer = Percentile(radii, 0.98), r_inner = Percentile(radii, 0.02);
+
+  const double outside = r_outer + std::max(0.003, 0.05 * r_outer);
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  size_t handle_points = 0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    if (V(i, 2) < z_bottom + 0.1 * height || V(i, 2) > z_top - band) continue;
+    const Eigen::Vector2d d = Eigen::Vector2d(V(i, 0), V(i, 1)) - centre;
+    if (d.norm() > outside) {
+      sum += d.normalized();
+      ++handle_points;
+    }
+  }
+  if (handle_points < 8 || sum.norm() < 1e-9)
+    throw WorkError("rim_opposite_handle: no handle found outside the rim (" + std::to_string(handle_points) +
+                    " points beyond " + std::to_string(outside * 1000).substr(0, 5) + " mm)");
+  const Eigen::Vector2d handle = sum.normalized();
+  const double r_wall = 0.5 * (r_inner + r_outer);
+  RuleTarget t;
+  t.region = "rim opposite the handle";
+  const Eigen::Vector2d p = centre - r_wall * handle;
+  t.point_obj = Eigen::Vector3d(p.x(), p.y(), z_top - rim_depth_m);
+  t.approach_obj = -Eigen::Vector3d::UnitZ();
+  t.closing_obj = Eigen::Vector3d(handle.x(), handle.y(), 0);
+  t.found = {{"rim_centre_m", {centre.x(), centre.y()}},
+             {"rim_radius_m", {r_inner, r_outer}},
+             {"rim_top_m", z_top},
+             {"handle_azimuth_deg", std::atan2(handle.y(), handle.x()) / kDeg},
+             {"handle_points", handle_points}};
+  return t;
+}
+
+Eigen::Vector3d Triple(const std::vector<double>& v, size_t k) { return {v[k], v[k + 1], v[k + 2]}; }
+
+// The best grasp among those that pass the box rule's filters (approach from above, closing across
+// the thinner side), by distance of the tool point to the vertical axis through the top's centre.
+bool ChooseBox(const std::vector<GraspRecord>& grasps, const CategoryRule& rule, const ExemplarObject& object,
+               ExemplarChoice* best) {
+  if (!object.known) throw UsageError("the box rule needs the object's bounds: pass --mesh");
+  const Eigen::Vector3d ext = object.bounds.sizes();
+  const Eigen::Vector3d thin = ext.x() <= ext.y() ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector2d axis = object.bounds.center().head<2>();
+  auto approach_deg = [](const Eigen::Matrix3d& R) { return AngleDeg(R.col(2), -Eigen::Vector3d::UnitZ()); };
+  auto closing_deg = [&](const Eigen::Matrix3d& R) {
+    return std::acos(std::clamp(std::abs(R.col(1).dot(thin)), 0.0, 1.0)) / kDeg;
+  };
+  double best_d = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<size_t, double>> passing;
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    const Eigen::Matrix3d R = grasps[i].T_obj_grasp.linear();
+    if (approach_deg(R) > rule.max_approach_deg || closing_deg(R) > rule.closing_tolerance_deg) continue;
+    const double d = (grasps[i].T_obj_grasp.translation().head<2>() - axis).norm();
+    passing.push_back({i, d});
+    best_d = std::min(best_d, d);
+  }
+  bool found = false;
+  for (const auto& [i, d] : passing) {
+    if (d > best_d + rule.tie_m) continue;
+    if (!found || RobustEps(grasps[i]) > RobustEps(grasps[best->index])) {
+      best->index = i;
+      best->cost = d;
+      found = true;
+    }
+  }
+  if (!found) return false;
+  const Eigen::Matrix3d R = grasps[best->index].T_obj_grasp.linear();
+  best->details = {{"region", "top centre, across the thinner side"},
+                   {"axis_distance_m", best->cost},
+                   {"approach_deg", approach_deg(R)},
+                   {"closing_deg", closing_deg(R)},
+                   {"thin_axis", ext.x() <= ext.y() ? "x" : "y"},
+                   {"candidates", passing.size()}};
+  return true;
+}
+
+// The grasp of least cost to any target; the details say which region it chose and by how much it
+// missed the target (distance, approach and closing angles).
+bool ChooseNearestTarget(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
+                         const std::vector<RuleTarget>& targets, ExemplarChoice* best) {
+  bool found = false;
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    const Eigen::Vector3d t = grasps[i].T_obj_grasp.translation();
+    const Eigen::Matrix3d R = grasps[i].T_obj_grasp.linear();
+    for (size_t k = 0; k < targets.size(); ++k) {
+      const RuleTarget& target = targets[k];
+      const double dist = (t - target.point_obj).norm();
+      const double approach = AngleDeg(R.col(2), target.approach_obj);
+      const double closing = target.closing_obj
+                                 ? std::acos(std::clamp(std::abs(R.col(1).dot(target.closing_obj->normalized())), 0.0, 1.0)) / kDeg
+                                 : 0.0;
+      const double cost = dist / rule.position_scale_m + (approach + closing) / rule.angle_scale_deg;
+      if (found && !(cost < best->cost)) continue;
+      found = true;
+      best->index = i;
+      best->cost = cost;
+      best->details = {{"target", k},
+                       {"region", target.region},
+                       {"target_m", {target.point_obj.x(), target.point_obj.y(), target.point_obj.z()}},
+                       {"distance_m", dist},
+                       {"approach_angle_deg", approach}};
+      if (target.closing_obj) best->details["closing_angle_deg"] = closing;
+      if (!target.found.empty()) best->details["found"] = target.found;
+    }
+  }
+  return found;
+}
+
+}  // namespace
+
+std::vector<RuleTarget> ResolveTargets(const CategoryRule& rule, const ExemplarObject& object) {
+  if (rule.anchor == RuleAnchor::kRimOppositeHandle) {
+    if (object.vertices.rows() == 0)
+      throw UsageError("the rim_opposite_handle anchor finds the rim and handle on the mesh: pass --mesh");
+    return {RimOppositeHandle(object.vertices, rule.rim_depth_m)};
+  }
+  if (rule.targets_frame == TargetsFrame::kExtent && !object.known)
+    throw UsageError("targets_frame extent needs the object's bounds: pass --mesh");
+  std::vector<RuleTarget> targets;
+  for (size_t k = 0; k + 2 < rule.targets_m.size(); k += 3) {
+    RuleTarget t;
+    t.region = "target " + std::to_string(k / 3);
+    t.point_obj = Triple(rule.targets_m, k);
+    if (rule.targets_frame == TargetsFrame::kExtent)
+      t.point_obj = object.bounds.center() + 0.5 * object.bounds.sizes().cwiseProduct(t.point_obj);
+    t.approach_obj = Triple(rule.approaches, k).normalized();
+    if (!rule.closings.empty()) t.closing_obj = Triple(rule.closings, k).normalized();
+    targets.push_back(std::move(t));
+  }
+  return targets;
+}
+
 ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
                               const ExemplarObject& object) {
   if (grasps.empty()) throw WorkError("the grasp file holds no grasps");
-  if (rule.rule == "max_quality") return MaxQuality(grasps);
-  constexpr double kDeg = M_PI / 180.0;
+  if (rule.rule == ExemplarRule::kMaxQuality) return MaxQuality(grasps);
   ExemplarChoice best;
-  best.rule = rule.rule;
-  bool found = false;
-  if (rule.rule == "box") {
-    if (!object.known) throw UsageError("the box rule needs the object's bounds: pass --mesh");
-    const Eigen::Vector3d ext = object.bounds.sizes();
-    const Eigen::Vector3d thin = ext.x() <= ext.y() ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-    const Eigen::Vector2d axis = object.bounds.center().head<2>();
-    double best_d = std::numeric_limits<double>::infinity();
-    std::vector<std::pair<size_t, double>> passing;
-    for (size_t i = 0; i < grasps.size(); ++i) {
-      const Eigen::Matrix3d R = grasps[i].T_obj_grasp.linear();
-      const double approach = std::acos(std::clamp(-R.col(2).z(), -1.0, 1.0));
-      const double closing = std::acos(std::clamp(std::abs(R.col(1).dot(thin)), 0.0, 1.0));
-      if (approach > rule.max_approach_deg * kDeg || closing > rule.closing_tolerance_deg * kDeg) continue;
-      const double d = (grasps[i].T_obj_grasp.translation().head<2>() - axis).norm();
-      passing.push_back({i, d});
-      best_d = std::min(best_d, d);
-    }
-    for (const auto& [i, d] : passing) {
-      if (d > best_d + rule.tie_m) continue;
-      if (!found || RobustEps(grasps[i]) > RobustEps(grasps[best.index])) {
-        best.index = i;
-        best.cost = d;
-        found = true;
-      }
-    }
-    if (found) {
-      const Eigen::Matrix3d R = grasps[best.index].T_obj_grasp.linear();
-      best.details = {{"axis_distance_m", best.cost},
-                      {"approach_deg", std::acos(std::clamp(-R.col(2).z(), -1.0, 1.0)) / kDeg},
-                      {"closing_deg", std::acos(std::clamp(std::abs(R.col(1).dot(thin)), 0.0, 1.0)) / kDeg},
-                      {"thin_axis", ext.x() <= ext.y() ? "x" : "y"},
-                      {"candidates", passing.size()}};
-    }
-  } else {  // side_point
-    for (size_t i = 0; i < grasps.size(); ++i) {
-      const Eigen::Vector3d t = grasps[i].T_obj_grasp.translation();
-      const Eigen::Vector3d z = grasps[i].T_obj_grasp.linear().col(2);
-      for (size_t k = 0; k + 2 < rule.targets_m.size(); k += 3) {
-        const Eigen::Vector3d p(rule.targets_m[k], rule.targets_m[k + 1], rule.targets_m[k + 2]);
-        const Eigen::Vector3d a =
-            Eigen::Vector3d(rule.approaches[k], rule.approaches[k + 1], rule.approaches[k + 2]).normalized();
-        const double dist = (t - p).norm();
-        const double ang = std::acos(std::clamp(z.dot(a), -1.0, 1.0)) / kDeg;
-        const double cost = dist / rule.position_scale_m + ang / rule.angle_scale_deg;
-        if (!found || cost < best.cost) {
-          found = true;
-          best.index = i;
-          best.cost = cost;
-          best.details = {{"target", k / 3}, {"distance_m", dist}, {"approach_angle_deg", ang}};
-        }
-      }
-    }
-  }
+  best.rule = NameOf(kExemplarRuleNames, rule.rule);
+  const bool found = rule.rule == ExemplarRule::kBox
+                         ? ChooseBox(grasps, rule, object, &best)
+                         : ChooseNearestTarget(grasps, rule, ResolveTargets(rule, object), &best);
   if (!found) {
-    if (rule.fallback == "max_quality") {
+    if (rule.fallback == ExemplarFallback::kMaxQuality) {
       ExemplarChoice c = MaxQuality(grasps);
       c.fallback = true;
       return c;
     }
-    throw WorkError("no grasp satisfies the " + rule.rule + " rule (approach within " +
+    throw WorkError("no grasp satisfies the " + best.rule + " rule (approach within " +
                     std::to_string(rule.max_approach_deg) + " deg of -z, closing across the thinner side)");
   }
   best.details["robust_epsilon"] = RobustEps(grasps[best.index]);

@@ -6,14 +6,19 @@
 //    of -z_obj, jaws closing within closing_tolerance_deg of the thinner horizontal side of the
 //    object's bounding box, and the tool point nearest the vertical axis through the top face's
 //    centre; ties (within tie_m) go to the higher robust epsilon.
-//  - "side_point": the grasp nearest one of `targets_m` (object-frame points) and its approach
-//    direction: cost |t - p| / position_scale_m + angle(z, a) / angle_scale_deg (the paper's shoes,
-//    grasped on the left of the mouth; mugs by the rim or the handle).
+//  - "side_point": the grasp nearest one of `targets_m` and its approach direction: cost
+//    |t - p| / position_scale_m + angle(z, a) / angle_scale_deg (+ angle(y, closing) / angle_scale_deg
+//    where the rule gives closing axes). Targets are stated in the object's own terms, so that one
+//    rule fits every instance of a category: in metres (targets_frame object), normalised to the
+//    object's bounding box (extent: -1..1 per axis; the paper's shoes, grasped on the left of the
+//    mouth), or found from the geometry (anchor rim_opposite_handle: a mug's rim on the side opposite
+//    its handle, wherever the handle is).
 //  - "max_quality": the highest robust epsilon, then epsilon.
 #pragma once
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,17 +27,43 @@
 
 namespace gf {
 
+/// The rules above, by their names in category files.
+enum class ExemplarRule { kMaxQuality, kBox, kSidePoint };
+inline constexpr EnumNames<ExemplarRule, 3> kExemplarRuleNames{{{ExemplarRule::kMaxQuality, "max_quality"},
+                                                                {ExemplarRule::kBox, "box"},
+                                                                {ExemplarRule::kSidePoint, "side_point"}}};
+/// How side_point targets are stated: object-frame metres, or -1..1 across the object's bounding box.
+enum class TargetsFrame { kObject, kExtent };
+inline constexpr EnumNames<TargetsFrame, 2> kTargetsFrameNames{
+    {{TargetsFrame::kObject, "object"}, {TargetsFrame::kExtent, "extent"}}};
+/// A target found from the object's geometry instead of targets_m (written "" for none).
+enum class RuleAnchor { kNone, kRimOppositeHandle };
+inline constexpr EnumNames<RuleAnchor, 2> kRuleAnchorNames{
+    {{RuleAnchor::kNone, ""}, {RuleAnchor::kRimOppositeHandle, "rim_opposite_handle"}}};
+/// What a rule does when no grasp passes its filters: fail (written "") or take the best by quality.
+enum class ExemplarFallback { kNone, kMaxQuality };
+inline constexpr EnumNames<ExemplarFallback, 2> kExemplarFallbackNames{
+    {{ExemplarFallback::kNone, ""}, {ExemplarFallback::kMaxQuality, "max_quality"}}};
+
 struct CategoryRule {
-  std::string rule = "max_quality";  ///< "box", "side_point" or "max_quality"
+  ExemplarRule rule = ExemplarRule::kMaxQuality;
   double max_approach_deg = 20;       ///< box: approach within this of -z_obj
   double closing_tolerance_deg = 20;  ///< box: closing axis within this of the thinner horizontal side
   double tie_m = 0.001;               ///< box: grasps this close to the best distance tie
-  std::vector<double> targets_m;      ///< side_point: object-frame points, 3 numbers each
+  std::vector<double> targets_m;      ///< side_point: points, 3 numbers each, in targets_frame
   std::vector<double> approaches;     ///< side_point: an approach direction per point, 3 numbers each
+  /// side_point: a closing axis per point (3 numbers each, sign ignored); empty = closing not scored.
+  std::vector<double> closings;
+  TargetsFrame targets_frame = TargetsFrame::kObject;  ///< side_point: how targets_m is stated
+  /// side_point: a target from the geometry instead of targets_m. rim_opposite_handle: on the rim's
+  /// wall, rim_depth_m below its top, on the side opposite the handle, approached from above and
+  /// closing across the wall.
+  RuleAnchor anchor = RuleAnchor::kNone;
+  double rim_depth_m = 0.005;         ///< rim_opposite_handle: tool point below the rim's top (m)
   double position_scale_m = 0.01;     ///< side_point: metres worth one unit of cost
   double angle_scale_deg = 30;        ///< side_point: degrees worth one unit of cost
-  /// When no grasp passes the rule's filters: "" (an error) or "max_quality".
-  std::string fallback;
+  /// When no grasp passes the rule's filters: kNone (an error) or kMaxQuality.
+  ExemplarFallback fallback = ExemplarFallback::kNone;
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;
@@ -46,7 +77,22 @@ CategoryRule LoadCategoryRule(const std::string& name_or_path, std::filesystem::
 struct ExemplarObject {
   Eigen::AlignedBox3d bounds;
   bool known = false;
+  Eigen::MatrixX3d vertices;  ///< object frame; anchors need them (from --mesh), empty otherwise
 };
+
+/// One side_point target in the object frame, with the region it stands for.
+struct RuleTarget {
+  std::string region;         ///< "target 0", ..., or the anchor's region ("rim opposite the handle")
+  Eigen::Vector3d point_obj;  ///< where the tool point should be
+  Eigen::Vector3d approach_obj;
+  std::optional<Eigen::Vector3d> closing_obj;  ///< closing axis, sign ignored
+  nlohmann::json found = nlohmann::json::object();  ///< what the anchor measured (handle azimuth, rim radius)
+};
+
+/// The rule's targets for this object: targets_m as stated (scaled by the bounds for extent), or the
+/// anchor found on `object.vertices`. @throws UsageError when the rule needs bounds or vertices that
+/// `object` lacks, WorkError when the anchor is not found (a mug without a handle).
+std::vector<RuleTarget> ResolveTargets(const CategoryRule& rule, const ExemplarObject& object);
 
 struct ExemplarChoice {
   size_t index = 0;      ///< into the grasp list

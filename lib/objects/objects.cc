@@ -236,7 +236,13 @@ TriMesh MakeMug(const MugParams& m) {
   params.bound_radius_m = 1.2 * std::hypot(R + m.handle_offset_m + m.handle_radius_m + m.handle_tube_m, H);
   params.facet_size_m = m.resolution_m;
   params.distance_m = std::min(0.0003, 0.1 * w);
-  return RestOnTable(internal::MeshImplicit(sdf, params));
+  TriMesh mesh = internal::MeshImplicit(sdf, params);
+  if (m.handle_azimuth_deg != 0) {
+    Eigen::Isometry3d T_obj_mug = Eigen::Isometry3d::Identity();
+    T_obj_mug.linear() = Eigen::AngleAxisd(m.handle_azimuth_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    mesh.Transform(T_obj_mug);
+  }
+  return RestOnTable(std::move(mesh));
 }
 
 TriMesh MakeShoe(const ShoeParams& s) {
@@ -297,7 +303,8 @@ std::map<std::string, double> FamilyDefaults(const std::string& family) {
     MugParams m;
     return {{"outer_radius_m", m.outer_radius_m}, {"height_m", m.height_m}, {"wall_m", m.wall_m},
             {"bottom_m", m.bottom_m}, {"handle_radius_m", m.handle_radius_m}, {"handle_tube_m", m.handle_tube_m},
-            {"handle_offset_m", m.handle_offset_m}, {"edge_radius_m", m.edge_radius_m},
+            {"handle_offset_m", m.handle_offset_m}, {"handle_azimuth_deg", m.handle_azimuth_deg},
+            {"edge_radius_m", m.edge_radius_m},
             {"resolution_m", m.resolution_m}};
   }
   if (family == "shoe") {
@@ -426,6 +433,7 @@ GeneratedObject MakeObject(const ObjectSpec& spec, uint64_t seed, int index) {
       m.handle_radius_m = p["handle_radius_m"];
       m.handle_tube_m = p["handle_tube_m"];
       m.handle_offset_m = p["handle_offset_m"];
+      m.handle_azimuth_deg = p["handle_azimuth_deg"];
       m.edge_radius_m = p["edge_radius_m"];
       m.resolution_m = p["resolution_m"];
       o.mesh = MakeMug(m);

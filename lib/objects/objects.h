@@ -48,6 +48,9 @@ struct MugParams {
   double handle_radius_m = 0.032;  ///< radius of the handle's centre line (a circle in the xz plane)
   double handle_tube_m = 0.006;    ///< radius of the handle's cross-section
   double handle_offset_m = 0.012;  ///< how far the handle's centre-line circle sits outside the wall
+  /// Where the handle is, about the body's axis from +x (deg): real mugs come in any orientation, so a
+  /// category rule must find the handle rather than assume +x.
+  double handle_azimuth_deg = 0;
   double edge_radius_m = 0.002;    ///< fillet of the rim and bottom edges
   double resolution_m = 0.004;     ///< target triangle size
 };
