@@ -25,6 +25,7 @@
 #include "core/camera.h"
 #include "core/options.h"
 #include "core/progress.h"
+#include "io/crop.h"  // SampleView, RenderSampleImages, the crop labels and infer share
 #include "io/mesh_io.h"
 #include "io/manifest.h"  // ReadManifest, used with these labels
 
@@ -61,15 +62,16 @@ inline constexpr EnumNames<LabelSplit, 3> kLabelSplitNames{
     {{LabelSplit::kAuto, "auto"}, {LabelSplit::kTrain, "train"}, {LabelSplit::kTest, "test"}}};
 
 struct LabelsOptions {
-  int size = 224;              ///< network input width and height (px)
-  double crop_margin = 0.30;   ///< unaugmented crop = object's extent * (1 + margin)
+  int size = CropOptions{}.size;  ///< network input width and height (px)
+  double crop_margin = CropOptions{}.margin;  ///< unaugmented crop = object's extent * (1 + margin)
   LabelMasks mask = LabelMasks::kCapture;
   LabelSplit split = LabelSplit::kAuto;
   double val_fraction = 0.1;   ///< fraction of a training object's views in "val" with split auto
   int augment = 0;             ///< augmented samples per view, besides the unaugmented one
   AugmentOptions augmentation;
-  double depth_scale = 0.001;  ///< metres per unit of the written 16-bit depth
-  double depth_discontinuity_m = 0.01;  ///< depth steps larger than this are not interpolated across
+  double depth_scale = CropOptions{}.depth_scale;  ///< metres per unit of the written 16-bit depth
+  /// depth steps larger than this are not interpolated across
+  double depth_discontinuity_m = CropOptions{}.depth_discontinuity_m;
   int srnet_points = 2048;     ///< points sampled on the mesh for the SRNet target
   int contact_sheet_tiles = 48;  ///< samples shown on the contact sheet
   int contact_sheet_columns = 8;
@@ -142,19 +144,10 @@ LabelsCheck CheckLabels(const std::filesystem::path& manifest_file, const std::f
 
 // ---- building blocks, exposed for tests and benchmarks ----
 
-/// The view of one sample: rotation from the source camera and the sample camera's intrinsics.
-struct SampleView {
-  Eigen::Matrix3d R_sample_source = Eigen::Matrix3d::Identity();
-  PinholeCamera camera;
-};
+// SampleView and RenderSampleImages: io/crop.h, shared with infer --raw.
 
-/// Re-renders masked gray (CV_8U), depth (CV_16U, units of `depth_scale_out`) and mask for `view`
-/// from a source frame (gray CV_8U, depth CV_16U in `depth_scale_in`, mask CV_8U). Pixels outside the
-/// mask are 0 in all three.
-void RenderSampleImages(const cv::Mat& gray, const cv::Mat& depth, const cv::Mat& mask,
-                        const PinholeCamera& source, double depth_scale_in, const SampleView& view,
-                        double depth_scale_out, double depth_discontinuity_m, cv::Mat* gray_out,
-                        cv::Mat* depth_out, cv::Mat* mask_out);
+/// The crop framing of `options` (size, crop_margin, depth_scale, depth_discontinuity_m).
+CropOptions CropOptionsOf(const LabelsOptions& options);
 
 /// GPNet's 12-vector [tx, ty, tz, r00, r01, ..., r22].
 std::vector<double> Label12(const Eigen::Isometry3d& T_cam_grasp);

@@ -137,6 +137,36 @@ TEST(Labels, EverySampleLabelIsExactAndDepthLiesOnTheSurface) {
   EXPECT_EQ(sheet.rows, 6 * 224);
 }
 
+// infer --raw builds a raw frame's crop with MakeTrainingCrop (io/crop.h): it must be, to the bit, the
+// unaugmented sample labels wrote of that frame (images and intrinsics), augmenting or not.
+TEST(Labels, UnaugmentedSampleIsTheTrainingCropOfItsFrame) {
+  const auto& f = F();
+  const fs::path out = Out("training_crop");
+  const LabelsOptions o = Augmenting(1);
+  MakeLabels(f.capture, f.exemplar, f.mesh, out, o, 5, 2);
+  const Capture cap = ReadCapture(f.capture);
+  size_t compared = 0;
+  for (const auto& s : ReadManifest(out / "manifest.jsonl")) {
+    if (s["augmentation"]["augmented"].get<bool>()) continue;
+    const CaptureFrame& frame = cap.frames[s["source_frame"].get<size_t>()];
+    const PinholeCamera& K = cap.camera(frame.camera).intrinsics;
+    const CropSource source =
+        ReadCropSource(cap.path_of(frame.rgb), cap.path_of(frame.depth), cap.path_of(frame.mask), K);
+    const TrainingCrop crop = MakeTrainingCrop(source, K, cap.depth_scale, CropOptionsOf(o), cap.path_of(frame.rgb));
+    EXPECT_TRUE(crop.view.R_sample_source.isIdentity(0));
+    EXPECT_EQ(CameraToJson(crop.view.camera), s["intrinsics"]);
+    const std::pair<const cv::Mat*, const char*> images[] = {{&crop.gray, "gray"}, {&crop.depth, "depth"}, {&crop.mask, "mask"}};
+    for (const auto& [image, key] : images) {
+      const cv::Mat written = cv::imread((out / s[key].get<std::string>()).string(), cv::IMREAD_UNCHANGED);
+      ASSERT_EQ(written.type(), image->type()) << key;
+      ASSERT_EQ(written.size(), image->size()) << key;
+      EXPECT_EQ(cv::countNonZero(written != *image), 0) << key << " of " << s["id"];
+    }
+    ++compared;
+  }
+  EXPECT_EQ(compared, 36u);
+}
+
 TEST(Labels, NoiseFreeAugmentationIsSubMillimetre) {
   const auto& f = F();
   LabelsOptions o = Augmenting(2);
