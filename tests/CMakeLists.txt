@@ -29,6 +29,13 @@ if(TARGET gf_runtime AND TARGET gf_sim)
   add_dependencies(documented_figures_test graspforge)
 endif()
 
+# infer --raw on a capture's frames against their label crops, through the real binary (labels, infer).
+if(TARGET gf_runtime AND TARGET gf_labels)
+  graspforge_test(infer_raw_frame_test infer_raw_frame_test.cc)
+  target_link_libraries(infer_raw_frame_test PRIVATE gf_io)
+  add_dependencies(infer_raw_frame_test graspforge)
+endif()
+
 # Tiny GPNet/SRNet training: `make test` trains both networks with --tiny on the demo
 # dataset (datasets/ycb-boxes, built into the build folder by the `demo_dataset` fixture, ~2 min on
 # 2 cores; the sugar box is the held-out test object), exports them, and the C++ runtime must

@@ -1,4 +1,6 @@
-// graspforge infer: the paper's online system on one segmented RGB-D image (or one labels sample).
+// graspforge infer: the paper's online system on one segmented RGB-D image: a labels sample, an image
+// given as the networks take it (a crop, or a frame whose principal point is centred), or a raw camera
+// frame (--raw) whose training crop infer builds as labels does.
 #include <cstdio>
 #include <fstream>
 #include <opencv2/core.hpp>
@@ -7,11 +9,12 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/transform.h"
+#include "io/crop.h"  // CropOptions
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "io/manifest.h"
 #include "runtime/runtime.h"
-#include "runtime/sample_inputs.h"  // InferInputsFromSample
+#include "runtime/sample_inputs.h"  // InferInputsFromSample, InferInputsFromRawFrame
 
 namespace fs = std::filesystem;
 
@@ -24,6 +27,8 @@ struct InferFlags {
   std::string gpnet, srnet, mesh, exemplar, grasps_file, table, robot_cam, gripper = "robotiq_2f85";
   double mesh_scale = 1.0;
   std::string mesh_up = "z";
+  bool raw = false;  ///< the image is a raw camera frame: the networks get the labels' training crop of it
+  CropOptions crop;
 };
 
 Eigen::Isometry3d ReadTransformFile(const fs::path& file, const std::string& key) {
@@ -49,6 +54,14 @@ void AddInferFlags(CLI::App* app, InferFlags* f) {
   app->add_option("--mask", f->mask, "8-bit mask PNG (255 = object)");
   app->add_option("--intrinsics", f->intrinsics, "JSON {fx,fy,cx,cy,width,height} (or with an 'intrinsics' key)");
   app->add_option("--depth-scale", f->depth_scale, "metres per depth unit (with --depth)")->capture_default_str();
+  app->add_flag("--raw", f->raw,
+                "the image is a raw camera frame (a robot's, or a capture's rgb/depth/mask): GPNet and SRNet "
+                "get the crop labels would make of it (--crop-size, --crop-margin: those of the training "
+                "labels), the geometry the frame itself; grasps are in the frame's camera");
+  app->add_option("--crop-size", f->crop.size, "with --raw: the labels' size (px)")
+      ->capture_default_str()->check(CLI::Range(16, 4096));
+  app->add_option("--crop-margin", f->crop.margin, "with --raw: the labels' crop_margin")
+      ->capture_default_str()->check(CLI::Range(0.0, 10.0));
   app->add_option("--gpnet", f->gpnet, "GPNet contract (weights/gpnet.json)");
   app->add_option("--srnet", f->srnet, "SRNet contract (weights/srnet.json)");
   app->add_option("--mesh", f->mesh, "the object's mesh, object frame (library proposal/refinement)");
@@ -68,6 +81,7 @@ void AddInferFlags(CLI::App* app, InferFlags* f) {
 InferInputs ReadImageInputs(const InferFlags& f) {
   if (!f.labels.empty()) {
     if (f.sample.empty()) throw UsageError("--labels needs --sample ID");
+    if (f.raw) throw UsageError("--raw is for a camera frame (--gray, --depth, --mask, --intrinsics): labels samples are crops already");
     fs::path manifest;
     const LabelSample sample = FindSample(f.labels, f.sample, &manifest);
     return InferInputsFromSample(sample, manifest);
@@ -76,6 +90,7 @@ InferInputs ReadImageInputs(const InferFlags& f) {
     throw UsageError("give --labels DIR --sample ID, or --gray, --depth, --mask and --intrinsics");
   const auto j = ReadJsonFile(f.intrinsics);
   const PinholeCamera cam = WithJsonErrors(f.intrinsics, [&] { return CameraFromJson(j.contains("intrinsics") ? j.at("intrinsics") : j); });
+  if (f.raw) return InferInputsFromRawFrame(f.gray, f.depth, f.mask, f.depth_scale, cam, f.crop);
   InferInputs in;
   in.image = LoadRgbdImage(f.gray, f.depth, f.mask, f.depth_scale, cam);
   return in;

@@ -125,17 +125,26 @@ class InferRun {
     if (srnet_cam_) return *srnet_cam_;
     if (!in.srnet) throw UsageError("refine " + o.refine + " needs SRNet weights (--srnet)");
     const auto& c = in.srnet->contract();
-    const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(in.image); });
+    const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(NetworkImage()); });
     const Eigen::MatrixX3d sphere = UnitSpherePoints(o.srnet_points, in.seed);
     const Eigen::MatrixX3d recon = time("srnet_mlp", [&] { return EvaluateHof(theta, c.mlp_layers, sphere, c.mlp_activation); });
     if (!recon.allFinite()) throw InputError(in.image.source, "the SRNet reconstruction is not finite");
     if (c.output_frame == "cam") {
-      srnet_cam_ = recon;
+      srnet_cam_ = in.network_crop ? Transformed(CamFromCrop(), recon) : recon;
     } else {
       r_->srnet_alignment = time("align", [&] { return AlignToVisible(recon, visible, o.align, table, &in.image); });
       srnet_cam_ = Transformed(r_->srnet_alignment->T_cam_obj, recon);
     }
     return *srnet_cam_;
+  }
+
+  // The image the networks run on: the training crop of a raw frame, else the input itself.
+  const RgbdImage& NetworkImage() const { return in.network_crop ? in.network_crop->image : in.image; }
+  // Maps the crop camera's frame into the input image's camera (the identity without a crop).
+  Eigen::Isometry3d CamFromCrop() const {
+    Eigen::Isometry3d T_cam_crop = Eigen::Isometry3d::Identity();
+    if (in.network_crop) T_cam_crop.linear() = in.network_crop->R_crop_cam.transpose();
+    return T_cam_crop;
   }
 
   bool RefinesBySrnet() const { return o.refine == "srnet" || o.refine == "srnet+orient"; }
@@ -155,8 +164,12 @@ class InferRun {
 
 Eigen::Isometry3d ProposeGpnet(InferRun& run) {
   if (!run.in.gpnet) throw UsageError("proposal gpnet needs GPNet weights (--gpnet)");
-  const Eigen::VectorXf label12 = run.time("gpnet", [&] { return run.in.gpnet->Run(run.in.image); });
-  return GpnetGraspInCamera(label12, run.in.gpnet->contract().output_frame, run.in.image.camera, run.in.image.source);
+  const RgbdImage& image = run.NetworkImage();
+  const Eigen::VectorXf label12 = run.time("gpnet", [&] { return run.in.gpnet->Run(image); });
+  // The network's grasp is in the camera of the image it saw (the crop's, for a raw frame).
+  const Eigen::Isometry3d T_crop_grasp =
+      GpnetGraspInCamera(label12, run.in.gpnet->contract().output_frame, image.camera, image.source);
+  return run.in.network_crop ? run.CamFromCrop() * T_crop_grasp : T_crop_grasp;
 }
 
 Eigen::Isometry3d ProposeNaive(InferRun& run) {
@@ -240,6 +253,7 @@ Eigen::Isometry3d GpnetGraspInCamera(const Eigen::VectorXf& label12, const std::
 InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
   CheckRgbdImage(in.image);
+  if (in.network_crop) CheckRgbdImage(in.network_crop->image);
   InferResult r;
   const auto t_all = std::chrono::steady_clock::now();
   InferRun run(in, o, &r);

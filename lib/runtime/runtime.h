@@ -50,8 +50,18 @@ struct InferOptions {
   std::string Check() const;
 };
 
-struct InferInputs {
+/// What the networks see of a raw camera frame: the labels' training crop of it (io/crop.h), a camera
+/// turned by R_crop_cam about the same optical centre (the identity for the unaugmented crop).
+struct NetworkCrop {
   RgbdImage image;
+  Eigen::Matrix3d R_crop_cam = Eigen::Matrix3d::Identity();
+};
+
+struct InferInputs {
+  RgbdImage image;  ///< what the geometry (visible cloud, alignment, refinement) works on
+  /// Set for a raw camera frame (infer --raw): GPNet and SRNet run on this crop of `image` and their
+  /// outputs are mapped back into `image`'s camera; unset, they run on `image` itself (a label crop).
+  std::optional<NetworkCrop> network_crop;
   const OnnxNet* gpnet = nullptr;  ///< needed for proposal gpnet
   const OnnxNet* srnet = nullptr;  ///< needed for refine srnet / srnet+orient
   GripperModel gripper;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/error.h"
 #include "core/json_io.h"
 #include "core/transform.h"
 
@@ -21,6 +22,29 @@ InferInputs InferInputsFromSample(const LabelSample& s, const fs::path& manifest
     in.T_cam_table = s.T_cam_obj * RotZ(-s.turntable_or_zero() * M_PI / 180);
     return in;
   });
+}
+
+InferInputs InferInputsFromRawFrame(const fs::path& rgb, const fs::path& depth, const fs::path& mask,
+                                    double depth_scale, const PinholeCamera& camera, const CropOptions& crop) {
+  if (auto why = camera.Check(); !why.empty()) throw InputError(rgb, "intrinsics: " + why);
+  if (!(depth_scale > 0) || !std::isfinite(depth_scale)) throw InputError(depth, "depth_scale must be > 0");
+  // Read as labels reads a capture's frame, so that the crop is the label's to the bit.
+  const CropSource source = ReadCropSource(rgb, depth, mask, camera);
+  const TrainingCrop training = MakeTrainingCrop(source, camera, depth_scale, crop, rgb);
+  InferInputs in;
+  in.image = RgbdImage{source.gray, source.depth, source.mask, depth_scale, camera, rgb.string()};
+  NetworkCrop net;
+  net.image = RgbdImage{training.gray, training.depth, training.mask, crop.depth_scale, training.view.camera,
+                        rgb.string() + " (training crop)"};
+  net.R_crop_cam = training.view.R_sample_source;
+  in.network_crop = std::move(net);
+  try {
+    CheckRgbdImage(in.image);
+  } catch (const InputError& e) {
+    if (e.reason().rfind("empty mask", 0) == 0) throw InputError(mask, e.reason());
+    throw;
+  }
+  return in;
 }
 
 }  // namespace gf

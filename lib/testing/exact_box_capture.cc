@@ -44,8 +44,8 @@ void WriteSyntheticCapture(const fs::path& dir, const SyntheticCaptureSpec& spec
     CaptureCamera cam;
     cam.id = "cam" + std::to_string(i);
     cam.intrinsics = K;
-    cam.T_table_cam = LookAt(target + spec.distance_m * Eigen::Vector3d(std::cos(el), 0, std::sin(el)), target,
-                             Eigen::Vector3d::UnitZ());
+    cam.T_table_cam = LookAt(target + spec.distance_m * Eigen::Vector3d(std::cos(el), 0, std::sin(el)),
+                             target + spec.look_at_offset_m, Eigen::Vector3d::UnitZ());
     c.cameras.push_back(cam);
   }
   for (const char* d : {"rgb", "depth", "mask", "truth/mask"}) fs::create_directories(dir / d);

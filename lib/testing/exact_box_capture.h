@@ -20,6 +20,9 @@ struct SyntheticCaptureSpec {
   int steps = 24;  ///< turntable steps over 360 deg
   int width = 320, height = 240;
   double fx = 300;
+  /// The cameras look at the box centre plus this (table frame, m): nonzero puts the box off the
+  /// optical axis, as a robot's camera sees it.
+  Eigen::Vector3d look_at_offset_m = Eigen::Vector3d::Zero();
 };
 
 /// A top-down exemplar across the box's thin (x) side, 15 mm below its top, its tool point moved by
