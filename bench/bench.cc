@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 
 namespace gf::bench {
 
@@ -15,6 +16,17 @@ std::vector<Benchmark>& BenchTable() {
 std::filesystem::path SourceDir() { return GF_SOURCE_DIR; }
 std::filesystem::path BinaryDir() { return GF_BINARY_DIR; }
 std::filesystem::path GraspforgeBinary() { return BinaryDir() / "bin" / "graspforge"; }
+
+std::filesystem::path DemoDataset() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("GF_DEMO_DATASET")) return env;
+  std::error_code ec;
+  const fs::path demo = SourceDir() / "datasets/ycb-boxes/out";
+  // `make test`'s copy (the demo_dataset test builds it into the build folder) when `make demo` has not run.
+  if (!fs::exists(demo / "dataset", ec) && fs::exists(BinaryDir() / "demo_dataset/dataset", ec))
+    return BinaryDir() / "demo_dataset";
+  return demo;
+}
 
 RegisterBench::RegisterBench(Benchmark bench) { BenchTable().push_back(std::move(bench)); }
 

@@ -18,6 +18,11 @@ std::filesystem::path BinaryDir();
 /// The graspforge binary of this build (BinaryDir()/bin/graspforge), for benchmarks that time commands.
 std::filesystem::path GraspforgeBinary();
 
+/// The demo dataset (datasets/ycb-boxes' output: <object>/labels/, dataset/): $GF_DEMO_DATASET, else
+/// datasets/ycb-boxes/out in the source tree (`make demo` builds it), else the build folder's
+/// demo_dataset (`make test` builds it).
+std::filesystem::path DemoDataset();
+
 struct BenchContext {
   std::string work_dir;  ///< scratch folder for inputs and outputs (removed afterwards unless --keep)
   int threads = 0;

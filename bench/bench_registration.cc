@@ -2,8 +2,7 @@
 // of the demo dataset (no augmentation) showing >= 30% of the object, with the global initialisation and
 // with plain ICP from the centroid (the paper's baseline). Errors are up to the object's symmetries: a
 // box seen in depth alone looks the same turned half way round.
-// The dataset: $GF_DEMO_DATASET, else datasets/ycb-boxes/out in the source tree (`make demo` builds it),
-// else the build folder's demo_dataset (`make test` builds it).
+// The dataset: DemoDataset() (bench.h).
 // GF_REG_DEBUG=1 prints every view the global initialisation gets wrong.
 #include <algorithm>
 #include <cstdio>
@@ -22,16 +21,6 @@ namespace fs = std::filesystem;
 
 namespace gf::bench {
 namespace {
-
-fs::path DemoDataset() {
-  if (const char* env = std::getenv("GF_DEMO_DATASET")) return env;
-  std::error_code ec;
-  const fs::path demo = SourceDir() / "datasets/ycb-boxes/out";
-  // `make test`'s copy (the demo_dataset test builds it into the build folder) when `make demo` has not run.
-  if (!fs::exists(demo / "dataset", ec) && fs::exists(BinaryDir() / "demo_dataset/dataset", ec))
-    return BinaryDir() / "demo_dataset";
-  return demo;
-}
 
 struct Tally {
   std::vector<double> t_mm, r_deg, ms;
