@@ -9,6 +9,8 @@
 #   grasps.json grasps      sim.json              sim (physics check of the planned grasps)
 #   exemplar.json exemplar  labels/               labels (GPNet/SRNet samples, contact_sheet.png)
 # and $(OUT)/dataset/ (labels merge of all objects) with validate_labels.json.
+# `make object-<o>` makes one object's chain up to its labels, and `make print-VAR` prints a variable:
+# scripts/slurm/submit-dataset.sh runs `objects` once, then one cluster task per object-<o>, then `all`.
 # Every target depends on $(GRASPFORGE) itself: a rebuilt binary remakes every output (an up-to-date
 # dataset is one made by this binary, not by an older one).
 GRASPFORGE ?= ../../build/bin/graspforge
@@ -29,6 +31,7 @@ GF = $(GRASPFORGE)
 mass = $$(python3 -c "import json;print(json.load(open('$(OUT)/objects/$(1).json'))['mass_kg'])")
 
 .PHONY: all objects captures segment clouds meshes grasps sims exemplars labels dataset validate clean
+.PHONY: $(addprefix object-,$(OBJECTS))
 .SECONDARY:
 .DELETE_ON_ERROR:
 
@@ -75,6 +78,9 @@ $(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply $(GRASP
 	  --out $(OUT)/$*/labels --augment $(AUGMENT) \
 	  --split $(if $(filter $*,$(TEST_OBJECTS)),test,auto) $(FLAGS)
 
+# One object's chain, for batch drivers (one cluster task per object).
+$(addprefix object-,$(OBJECTS)): object-%: $(OUT)/%/labels/manifest.jsonl
+
 dataset: $(OUT)/dataset/manifest.jsonl
 $(OUT)/dataset/manifest.jsonl: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl) $(GRASPFORGE)
 	$(GF) labels merge --out $(OUT)/dataset $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels)
@@ -85,3 +91,6 @@ $(OUT)/dataset/validate_labels.json: $(OUT)/dataset/manifest.jsonl $(GRASPFORGE)
 
 clean:
 	rm -rf $(OUT)
+
+print-%:
+	@echo '$($*)'
