@@ -18,6 +18,10 @@ PACKAGES=(
   python3-open3d
   # the independent reader of exported ACRONYM files in the tests
   python3-h5py
+  # scripts/slurm/submit-dataset.sh's test: a one-node Slurm cluster that tests/slurm_test.sh starts
+  # itself (without recommends: 6 packages, slurm-wlm pulls in 34; Slurm's own services do not start
+  # without /etc/slurm/slurm.conf, and the test never uses them)
+  slurmctld slurmd slurm-client munge
 )
 if [ -n "${GF_EXTRA_PACKAGES:-}" ]; then
   # shellcheck disable=SC2206
