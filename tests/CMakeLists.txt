@@ -129,3 +129,13 @@ if(TARGET gf_interop AND TARGET gf_render AND TARGET gf_segment AND TARGET gf_fu
   target_compile_definitions(bigbird_test PRIVATE GF_SYSTEM_PYTHON3="${GF_BIGBIRD_PYTHON3}")
   add_dependencies(bigbird_test graspforge)
 endif()
+
+# scripts/slurm/submit-dataset.sh on a one-node Slurm cluster that the test starts and stops itself
+# (issue 15): a failed task, its resubmission alone, and the outputs byte for byte equal to a local make of
+# the same 3-object config; the Slurm overhead per array task at most 2 s. Skipped (77) only when
+# slurmctld is not installed; scripts/install-deps.sh installs it. ~1-2 min on 2 cores.
+if(have_demo_stages AND TARGET gf_exemplar)
+  add_test(NAME slurm_dataset
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/bin/graspforge)
+  set_tests_properties(slurm_dataset PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
