@@ -74,7 +74,7 @@ start_cluster() {
   chmod 400 "$d/munge/munge.key"
   munged -F --socket="$d/munge/munge.socket" --key-file="$d/munge/munge.key" \
     --pid-file="$d/munge/munged.pid" --seed-file="$d/munge/munged.seed" \
-    --log-file="$d/munge/munged.log" &
+    --log-file="$d/munge/munged.log" 2>"$d/munge/munged.out" &
   munged_pid=$!
   for _ in $(seq 100); do
     [ -S "$d/munge/munge.socket" ] && break

@@ -73,7 +73,7 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-[ -n "$recipe" ] || usage 2
+[ -n "$recipe" ] || usage 2 >&2
 [ -f "$recipe/Makefile" ] || die "$recipe/Makefile: no such recipe"
 recipe_dir=$(cd "$recipe" && pwd)
 name=$(basename "$recipe_dir")
