@@ -200,7 +200,7 @@ for o in "${objects[@]}"; do
   [ "$(grep -c 'submit-dataset: .* exit 0 ' "$tmp/logs/$o.log")" = 1 ] || fail "$o.log: not one successful attempt"
 done
 [ -s "$out/dataset/validate_labels.json" ] || fail "no dataset/validate_labels.json"
-grep -q "validate-labels" "$tmp/logs/merge.log" || fail "merge.log does not show validate-labels"
+grep -q "^validate-labels: .* samples lift" "$tmp/logs/merge.log" || fail "merge.log: no validate-labels summary"
 
 # 3. The same config made locally, in the same folder, timed per step.
 mv "$out" "$tmp/out.slurm"
@@ -223,7 +223,7 @@ files=$(find "$out" -type f | wc -l)
 
 # 4. Per array task: the gap between the end of the job it waited for (the objects job, or the task before
 # it: --max-parallel 1) and its start, both stamped by the job scripts themselves.
-stamps() { # label -> "start end" of its attempts, in order
+stamps() { # "S <start>" and "E <end>" of each attempt of job script LABEL in LOG
   sed -n "s/^submit-dataset: $1 start \([0-9.]*\) .*/S \1/p; s/^submit-dataset: $1 exit [0-9]* end \([0-9.]*\)/E \1/p" "$2"
 }
 gaps=$(
@@ -233,8 +233,7 @@ gaps=$(
     stamps merge "$tmp/logs/merge.log" | sed 's/$/ merge/'
   } | sort -k2,2n | awk '
     $1 == "E" { last_end = $2 }
-    $1 == "S" && NF == 3 { printf "%s %.3f\n", $3, $2 - last_end }
-    $1 == "S" && NF == 2 { }'
+    $1 == "S" && NF == 3 { printf "%s %.3f\n", $3, $2 - last_end }'
 )
 echo "slurm_test: gap before each array task (s): ${gaps//$'\n'/, }"
 mean_gap=$(echo "$gaps" | grep -v '^merge' | awk '{ s += $2; n++ } END { printf "%.3f", s / n }')
