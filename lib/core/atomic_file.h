@@ -1,6 +1,11 @@
 // Outputs appear complete or not at all: everything is written under a temporary name in the same
-// folder and renamed into place, so an interrupted or failed run never leaves a half-written file and
-// never destroys what an earlier run wrote.
+// folder and renamed into place, so an interrupted or failed run never leaves a half-written file
+// under the output's own name.
+//
+// The temporary names are `.<stem>.<tag>-<pid>-<n><ext>` (tag `tmp` for files, `partial` for staged
+// folders, `old` for a replaced folder being removed). A run killed with SIGKILL leaves them behind;
+// the next write into the same folder removes those whose writer is gone (SweepStaleStaging), so a
+// resumed run leaves none.
 #pragma once
 
 #include <filesystem>
@@ -18,9 +23,16 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view bytes);
 void WriteAtomic(const std::filesystem::path& path,
                  const std::function<void(const std::filesystem::path& tmp)>& write);
 
-/// A folder built under a temporary sibling name (`.<name>.partial-<pid>`) and moved into place by
+/// A folder built under a temporary sibling name (`.<name>.partial-<pid>-<n>`) and moved into place by
 /// Commit(). An existing folder at the target is replaced only at Commit(), so a failed run leaves the
 /// previous output intact. Without Commit() the partial folder is removed on destruction.
+/// Commit() removes the previous folder before moving the new one in: a run killed during Commit()
+/// leaves no target (a resumed `make` rebuilds it and sweeps the rest), never a fresh target beside
+/// a half-removed old one that nothing would rebuild.
+/// Adds files to a staged folder before its Commit() (a command's `<stage>.options.yaml`), so they
+/// appear together with the rest of the folder or not at all.
+using StagedFilesFn = std::function<void(const std::filesystem::path& staging_dir)>;
+
 class StagingDir {
  public:
   explicit StagingDir(std::filesystem::path target);
@@ -38,5 +50,12 @@ class StagingDir {
   std::filesystem::path staging_;
   bool committed_ = false;
 };
+
+/// Removes every temporary entry in `folder` (see above) whose writer is gone: no process with its pid,
+/// a process that is not graspforge (another program that got the pid), one that started after the
+/// entry was last modified (a later graspforge that got the pid), or this process when the entry is not
+/// one of its live temporaries. A live concurrent writer's entries are kept. WriteAtomic and StagingDir
+/// call it for their folder (once per folder and process). Returns how many entries it removed.
+size_t SweepStaleStaging(const std::filesystem::path& folder);
 
 }  // namespace gf

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -11,6 +15,7 @@
 #include "core/mesh.h"
 #include "core/options.h"
 #include "core/parallel.h"
+#include "core/stored_path.h"
 #include "core/random.h"
 #include "core/transform.h"
 #include "testing/temp_dir.h"
@@ -229,6 +234,112 @@ TEST(AtomicFile, StagingDirReplacesOnlyOnCommit) {
   }
   EXPECT_TRUE(fs::exists(dir / "out" / "new.txt"));
   EXPECT_FALSE(fs::exists(dir / "out" / "old.txt"));
+}
+
+// A killed run's temporaries (a process with that pid no longer exists).
+static pid_t DeadPid() {
+  const pid_t pid = ::fork();
+  if (pid == 0) ::_exit(0);
+  ::waitpid(pid, nullptr, 0);
+  return pid;
+}
+
+// A live child that is this same executable (as a concurrent graspforge writer would be), or another
+// program (/bin/sleep: a process that got a killed writer's pid).
+static pid_t LiveChild(bool same_executable) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (!same_executable) ::execl("/bin/sleep", "sleep", "60", static_cast<char*>(nullptr));
+    ::pause();
+    ::_exit(0);
+  }
+  // Until exec has happened /proc/<pid>/exe still names this test.
+  for (int i = 0; i < 200 && !same_executable; ++i) {
+    std::error_code ec;
+    if (fs::read_symlink("/proc/" + std::to_string(pid) + "/exe", ec).filename() == "sleep") break;
+    ::usleep(10000);
+  }
+  return pid;
+}
+
+static void EndChild(pid_t pid) {
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+}
+
+static fs::path MakeLeftover(const fs::path& dir, const std::string& name) {
+  if (name.find(".partial-") != std::string::npos || name.find(".old-") != std::string::npos) {
+    fs::create_directories(dir / name / "images");
+    std::ofstream(dir / name / "images" / "a.png") << "x";
+  } else {
+    std::ofstream(dir / name) << "half";
+  }
+  return dir / name;
+}
+
+TEST(AtomicFile, NextWriteSweepsAKilledRunsTemporaries) {
+  const fs::path dir = TempDir("sweep_next_write");
+  const std::string dead = std::to_string(DeadPid());
+  const fs::path partial = MakeLeftover(dir, ".labels.partial-" + dead + "-0");
+  const fs::path old = MakeLeftover(dir, ".labels.old-" + dead + "-4");
+  const fs::path tmp = MakeLeftover(dir, ".mesh.tmp-" + dead + "-2.ply");
+  const fs::path unrelated = MakeLeftover(dir, ".hidden.tmp.ply");  // not our pattern: kept
+  {
+    StagingDir s(dir / "labels");
+    WriteFileAtomic(s.path() / "manifest.jsonl", "{}\n");
+    s.Commit();
+  }
+  EXPECT_FALSE(fs::exists(partial));
+  EXPECT_FALSE(fs::exists(old));
+  EXPECT_FALSE(fs::exists(tmp));
+  EXPECT_TRUE(fs::exists(unrelated));
+  EXPECT_TRUE(fs::exists(dir / "labels" / "manifest.jsonl"));
+
+  const fs::path file_dir = TempDir("sweep_next_file");
+  const fs::path tmp2 = MakeLeftover(file_dir, ".grasps.tmp-" + dead + "-0.json");
+  WriteFileAtomic(file_dir / "grasps.json", "{}");
+  EXPECT_FALSE(fs::exists(tmp2));
+  EXPECT_EQ(std::distance(fs::directory_iterator(file_dir), fs::directory_iterator()), 1);
+}
+
+TEST(AtomicFile, SweepKeepsLiveWritersAndTakesReusedPids) {
+  const fs::path dir = TempDir("sweep_owners");
+  // This process's own live staging folder (made first: its constructor sweeps the folder too).
+  StagingDir mine(dir / "labels");
+  const pid_t writer = LiveChild(true), other = LiveChild(false);
+  const fs::path live = MakeLeftover(dir, ".capture.partial-" + std::to_string(writer) + "-0");
+  const fs::path reused = MakeLeftover(dir, ".capture.partial-" + std::to_string(other) + "-1");
+  // The same pid and program, but the process started after the entry was last written: not its writer.
+  const fs::path before = MakeLeftover(dir, ".cloud.tmp-" + std::to_string(writer) + "-7.ply");
+  fs::last_write_time(before, fs::file_time_type::clock::now() - std::chrono::hours(1));
+  // A leftover of an earlier process that had our pid.
+  const fs::path own_leftover = MakeLeftover(dir, ".labels.partial-" + std::to_string(::getpid()) + "-999999");
+
+  EXPECT_EQ(SweepStaleStaging(dir), 3u);
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(mine.path()));
+  EXPECT_FALSE(fs::exists(reused));
+  EXPECT_FALSE(fs::exists(before));
+  EXPECT_FALSE(fs::exists(own_leftover));
+
+  EndChild(writer);
+  EndChild(other);
+  EXPECT_EQ(SweepStaleStaging(dir), 1u);  // the writer is gone now
+  EXPECT_FALSE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(mine.path()));
+}
+
+TEST(StoredPath, RelativeToTheHoldingFileAndBack) {
+  EXPECT_EQ(PathRelativeToHolder("/data/out/cracker/capture", "/data/out/cracker/labels/labels.json"), "../capture");
+  EXPECT_EQ(PathRelativeToHolder("/data/out/dataset/manifest.jsonl", "/data/out/dataset/validate_labels.json"),
+            "manifest.jsonl");
+  EXPECT_EQ(PathRelativeToHolder("/data/out/x/", "/data/out/x/a.json"), ".");
+  EXPECT_EQ(PathRelativeToHolder("/data/out/cracker/capture/", "/data/out/cracker/labels/labels.json"), "../capture");
+  // A relative argument is taken from the working folder, as the command line gave it.
+  EXPECT_EQ(PathRelativeToHolder("mesh.ply", "sub/grasps.json"), "../mesh.ply");
+  EXPECT_EQ(ResolveStoredPath("../capture", "/data/out/cracker/labels/labels.json"), "/data/out/cracker/capture");
+  EXPECT_EQ(ResolveStoredPath("/old/absolute/capture", "/data/out/labels.json"), "/old/absolute/capture");
+  EXPECT_EQ(ResolveStoredPath("", "/data/out/labels.json"), "");
 }
 
 TEST(Options, YamlRoundTripAndStrictKeys) {
