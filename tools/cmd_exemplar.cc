@@ -3,6 +3,7 @@
 
 #include "cli.h"
 #include "core/error.h"
+#include "core/stored_path.h"
 #include "exemplar/exemplar.h"
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
@@ -18,6 +19,15 @@ struct ExemplarFlags {
   double scale = 1.0;
   std::string up = "z";
 };
+
+// A category named on the command line is a shipped config: recorded as its place in graspforge's
+// configs/, which does not depend on where either the source tree or the output lies.
+std::string CategoryFileEntry(const std::string& category, const fs::path& rule_file, const fs::path& out) {
+  if (rule_file.empty()) return "";
+  std::error_code ec;
+  if (fs::is_regular_file(category, ec)) return PathRelativeToHolder(rule_file, out);
+  return "configs/categories/" + rule_file.filename().string();
+}
 
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<ExemplarFlags>();
@@ -49,22 +59,23 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     }
     if (grasps.grasps.empty()) throw InputError(f->grasps, "holds no grasps");
     const ExemplarChoice choice = ChooseExemplar(grasps.grasps, rule, object);
+    const fs::path out(f->out);
     ExemplarFile e;
     e.rule = choice.rule;
     e.object = grasps.object;
     e.gripper = AgreeingGripperName(f->gripper, grasps.gripper, f->grasps);
     e.grasp = grasps.grasps[choice.index];
     e.extra["category"] = f->category;
-    e.extra["category_file"] = rule_file.string();
+    e.extra["category_file"] = CategoryFileEntry(f->category, rule_file, out);
     e.extra["requested_rule"] = rule.rule;
     e.extra["fallback"] = choice.fallback;
     e.extra["index"] = choice.index;
     e.extra["figures"] = choice.details;
-    e.extra["grasps_file"] = f->grasps;
-    const fs::path out(f->out);
-    WriteExemplarFile(out, e);
+    e.extra["grasps_file"] = PathRelativeToHolder(f->grasps, out);
+    // The options first: exemplar.json is the recipe's file target, so it appears last.
     WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "exemplar",
                          OptionsToYaml(rule), *common);
+    WriteExemplarFile(out, e);
     const auto& t = e.grasp.T_obj_grasp.translation();
     std::printf("exemplar: rule %s%s chose grasp %zu of %zu at [%.4f %.4f %.4f] width %.1f mm -> %s\n",
                 choice.rule.c_str(), choice.fallback ? " (fallback)" : "", choice.index, grasps.grasps.size(),

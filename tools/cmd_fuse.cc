@@ -25,10 +25,11 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
     const Capture c = ReadCapture(*capture);
     const FuseResult r = FuseCapture(c, opts, common->threads, MakeProgressBar(common->quiet));
-    WriteCloud(*out, r.cloud);
     std::filesystem::path dir = std::filesystem::path(*out).parent_path();
     if (dir.empty()) dir = ".";
+    // The options first: the cloud is the recipe's file target, so it appears last.
     WriteResolvedOptions(dir, "fuse", OptionsToYaml(opts), *common);
+    WriteCloud(*out, r.cloud);
     std::printf("fuse: %zu views (%zu empty), %zu depth readings -> %lld points (%zu outliers removed), grid %dx%dx%d",
                 r.views_used, r.views_empty, r.depth_points, static_cast<long long>(r.cloud.size()),
                 r.outliers_removed, r.grid.x(), r.grid.y(), r.grid.z());

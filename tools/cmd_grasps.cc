@@ -3,6 +3,8 @@
 
 #include "cli.h"
 #include "core/error.h"
+#include "core/json_io.h"
+#include "core/stored_path.h"
 #include "grasps/grasps.h"
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
@@ -16,6 +18,19 @@ namespace fs = std::filesystem;
 namespace gf::cli {
 namespace {
 
+// The mesh stage records the capture's object in mesh.json beside mesh.ply; other meshes are named
+// after their file.
+std::string ObjectOfMesh(const fs::path& mesh) {
+  const fs::path props = fs::path(mesh).replace_extension(".json");
+  std::error_code ec;
+  if (fs::is_regular_file(props, ec)) {
+    const nlohmann::json j = ReadJsonFile(props);
+    if (j.is_object() && j.contains("object") && j["object"].is_string() && !j["object"].get<std::string>().empty())
+      return j["object"].get<std::string>();
+  }
+  return mesh.stem().string();
+}
+
 struct GraspsFlags {
   std::string mesh, out, gripper = "robotiq_2f85", object;
   double scale = 1.0;
@@ -27,7 +42,9 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<GraspsFlags>();
   app->add_option("--mesh", f->mesh, "object mesh (any format assimp reads; object frame, z up)")->required();
   app->add_option("--out", f->out, "output grasps.json")->required();
-  app->add_option("--object", f->object, "object name recorded in grasps.json (default: the mesh file's stem)");
+  app->add_option("--object", f->object,
+                  "object name recorded in grasps.json (default: the `object` of the mesh stage's mesh.json "
+                  "beside the mesh, else the mesh file's stem)");
   app->add_option("--gripper", f->gripper, "gripper name (configs/grippers/<name>.yaml) or YAML file")
       ->capture_default_str();
   app->add_option("--scale", f->scale, "multiplies the mesh's coordinates (0.01 for centimetres)")
@@ -54,9 +71,9 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     const TriMesh mesh = LoadMesh(f->mesh, load);
     const GraspPlanResult plan = PlanGrasps(mesh, gripper, opts, common->seed, common->threads,
                                             MakeProgressBar(common->quiet));
-    GraspFile file = ToGraspFile(plan, gripper.name,
-                                 f->object.empty() ? fs::path(f->mesh).stem().string() : f->object);
-    file.extra["mesh"] = f->mesh;
+    GraspFile file = ToGraspFile(plan, gripper.name, !f->object.empty() ? f->object : ObjectOfMesh(f->mesh));
+    const fs::path out(f->out);
+    file.extra["mesh"] = PathRelativeToHolder(f->mesh, out);
     file.extra["seed"] = common->seed;
     std::string verified;
 #ifdef GF_HAVE_SIM
@@ -80,10 +97,10 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       verified = ", " + std::to_string(ok) + "/" + std::to_string(trials.size()) + " lift in simulation";
     }
 #endif
-    const fs::path out(f->out);
-    WriteGraspFile(out, file);
+    // The options first: grasps.json is the recipe's file target, so it appears last.
     WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "grasps",
                          OptionsToYaml(opts), *common);
+    WriteGraspFile(out, file);
     const auto& best = plan.grasps.front();
     std::printf("grasps: %zu grasps (%zu candidates in %.1f s), best epsilon %.3f robust %.3f, width %.1f mm%s -> %s\n",
                 plan.grasps.size(), plan.candidates, plan.seconds, best.quality.epsilon,

@@ -90,9 +90,11 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
         throw InputError(f->exemplar, "gripper: names none (labels would use " + GripperModel{}.name +
                                           "); run exemplar with --gripper " + name);
     }
-    const LabelsResult r = MakeLabels(f->capture, f->exemplar, f->mesh, f->out, opts, common->seed,
-                                      common->threads, MakeProgressBar(common->quiet));
-    WriteResolvedOptions(f->out, "labels", OptionsToYaml(opts), *common);
+    const LabelsResult r =
+        MakeLabels(f->capture, f->exemplar, f->mesh, f->out, opts, common->seed, common->threads,
+                   MakeProgressBar(common->quiet), [&](const std::filesystem::path& dir) {
+                     WriteResolvedOptions(dir, "labels", OptionsToYaml(opts), *common);
+                   });
     std::printf("labels: %s: %zu views, %zu samples (train %zu, val %zu, test %zu), %zu augmentation redraws, "
                 "%.1f samples/s -> %s\n",
                 r.object.c_str(), r.views, r.samples, r.train, r.val, r.test, r.redraws,

@@ -34,8 +34,8 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     MeshLoadReport report;
     const TriMesh mesh_obj = LoadMesh(*mesh, opts.mesh, &report);
     const RenderResult r =
-        RenderCapture(mesh_obj, rig, opts, *out, common->seed, common->threads, MakeProgressBar(common->quiet));
-    WriteResolvedOptions(*out, "render", OptionsToYaml(opts), *common);
+        RenderCapture(mesh_obj, rig, opts, *out, common->seed, common->threads, MakeProgressBar(common->quiet),
+                      [&](const fs::path& dir) { WriteResolvedOptions(dir, "render", OptionsToYaml(opts), *common); });
     std::printf("render: %zu frames of %zu triangles in %.2f s (%.1f frames/s), %.1f%% pixels with depth, "
                 "%.1f%% object -> %s\n",
                 r.frames, r.triangles, r.seconds, r.frames / r.seconds, 100 * r.valid_depth_fraction,

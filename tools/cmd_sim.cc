@@ -4,6 +4,7 @@
 
 #include "cli.h"
 #include "core/error.h"
+#include "core/stored_path.h"
 #include "core/json_io.h"
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
@@ -67,13 +68,14 @@ int Run(const SimFlags& f, const CommonFlags& common) {
   const auto results = SimulateGrasps(object, grasps.grasps, gripper, opts, common.seed, common.threads,
                                       MakeProgressBar(common.quiet));
   nlohmann::json j = SimResultsToJson(results, object, gripper, opts, common.seed);
-  j["settings"]["mesh"] = f.mesh;
-  j["settings"]["grasps"] = f.grasps;
-  j["object"] = grasps.object;
   const fs::path out(f.out);
-  WriteJsonFile(out, j);
+  j["settings"]["mesh"] = PathRelativeToHolder(f.mesh, out);
+  j["settings"]["grasps"] = PathRelativeToHolder(f.grasps, out);
+  j["object"] = grasps.object;
+  // The options first: the output is the recipe's file target, so it appears last.
   WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "sim", OptionsToYaml(opts),
                        common);
+  WriteJsonFile(out, j);
   size_t ok = 0;
   for (const auto& r : results) ok += r.success;
   std::printf("sim: %zu/%zu grasps lift %s (%s, %zu parts, %.3f kg) -> %s\n", ok, results.size(),

@@ -5,6 +5,7 @@
 
 #include "cli.h"
 #include "core/error.h"
+#include "core/stored_path.h"
 #include "core/json_io.h"
 #include "core/transform.h"
 #include "gripper/gripper.h"
@@ -105,7 +106,8 @@ void PrintReport(const ValidateLabelsResult& r) {
 }
 
 /// validate_labels.json: every object's summary and every sample's check.
-nlohmann::json ReportJson(const ValidateLabelsResult& r, const fs::path& manifest, uint64_t seed) {
+nlohmann::json ReportJson(const ValidateLabelsResult& r, const fs::path& manifest, const fs::path& out,
+                          uint64_t seed) {
   nlohmann::json j;
   j["consistent"] = r.consistent;
   j["objects"] = nlohmann::json::array();
@@ -119,7 +121,7 @@ nlohmann::json ReportJson(const ValidateLabelsResult& r, const fs::path& manifes
     j["samples"].push_back({{"id", c.id}, {"object", c.object}, {"success", c.success}, {"reason", c.reason},
                             {"pose_error_m", c.pose_error_m}, {"pose_error_deg", c.pose_error_deg},
                             {"pose_outlier", c.pose_outlier}});
-  j["manifest"] = manifest.string();
+  j["manifest"] = PathRelativeToHolder(manifest, out);
   j["seed"] = seed;
   return j;
 }
@@ -145,9 +147,10 @@ int Run(const Flags& f, const CommonFlags& common) {
   PrintReport(r);
   if (!f.out.empty()) {
     const fs::path out(f.out);
-    WriteJsonFile(out, ReportJson(r, manifest, common.seed));
+    // The options first: the report is the recipe's file target, so it appears last.
     WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "validate-labels",
                          OptionsToYaml(opts), common);
+    WriteJsonFile(out, ReportJson(r, manifest, out, common.seed));
   }
   size_t ok = 0;
   for (const auto& c : r.samples) ok += c.success;

@@ -18,6 +18,7 @@
 #include "core/json_io.h"
 #include "core/parallel.h"
 #include "core/random.h"
+#include "core/stored_path.h"
 #include "core/surface_sampling.h"
 #include "core/transform.h"
 #include "gripper/gripper.h"
@@ -673,17 +674,19 @@ size_t LabelFrame(const LabelsJob& job, size_t i, const FramePaths& paths, const
   return redraws;
 }
 
-void WriteLabelsSummary(const fs::path& file, const LabelsResult& result, const ExemplarFile& exemplar,
-                        const fs::path& capture_dir, const fs::path& exemplar_file, const fs::path& mesh_file,
-                        const LabelsOptions& o, uint64_t seed, bool contact_sheet) {
-  auto abs = [](const fs::path& p) { return fs::absolute(p).lexically_normal().string(); };
+// `file` is where it is written (in the staging folder), `final_file` where it will lie: the paths it
+// records are relative to the latter.
+void WriteLabelsSummary(const fs::path& file, const fs::path& final_file, const LabelsResult& result,
+                        const ExemplarFile& exemplar, const fs::path& capture_dir, const fs::path& exemplar_file,
+                        const fs::path& mesh_file, const LabelsOptions& o, uint64_t seed, bool contact_sheet) {
+  auto rel = [&](const fs::path& p) { return PathRelativeToHolder(p, final_file); };
   const nlohmann::json summary = {
       {"object", result.object},
       {"rule", exemplar.rule},
       {"gripper", exemplar.gripper},
-      {"capture", abs(capture_dir)},
-      {"exemplar", abs(exemplar_file)},
-      {"mesh_source", abs(mesh_file)},
+      {"capture", rel(capture_dir)},
+      {"exemplar", rel(exemplar_file)},
+      {"mesh_source", rel(mesh_file)},
       {"views", result.views},
       {"samples", result.samples},
       {"augment", o.augment},
@@ -699,11 +702,29 @@ void WriteLabelsSummary(const fs::path& file, const LabelsResult& result, const 
   WriteJsonFile(file, summary);
 }
 
+// labels.json records its capture, exemplar and mesh relative to itself: a copy in a merged dataset
+// lies elsewhere, so its paths are re-based there (written anew: the copy is a hard link to the original).
+void RelocateLabelsSummaries(const fs::path& source_dir, const fs::path& staged_dir, const fs::path& final_dir) {
+  std::vector<fs::path> summaries;  // listed first: rewriting adds and renames entries
+  for (const auto& entry : fs::recursive_directory_iterator(staged_dir))
+    if (entry.path().filename() == "labels.json" && entry.is_regular_file()) summaries.push_back(entry.path());
+  for (const fs::path& staged_file : summaries) {
+    const fs::path rel = staged_file.lexically_relative(staged_dir);
+    const fs::path source_file = source_dir / rel, final_file = final_dir / rel;
+    nlohmann::json j = ReadJsonFile(source_file);
+    if (!j.is_object()) throw InputError(source_file, "not a JSON object");
+    for (const char* key : {"capture", "exemplar", "mesh_source"})
+      if (j.contains(key) && j[key].is_string() && !j[key].get<std::string>().empty())
+        j[key] = PathRelativeToHolder(ResolveStoredPath(j[key].get<std::string>(), source_file), final_file);
+    WriteJsonFile(staged_file, j);
+  }
+}
+
 }  // namespace
 
 LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_file, const fs::path& mesh_arg,
                         const fs::path& out_dir, const LabelsOptions& o, uint64_t seed, int threads,
-                        const ProgressFn& progress) {
+                        const ProgressFn& progress, const StagedFilesFn& add_files) {
   const auto t0 = std::chrono::steady_clock::now();
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
   const Capture capture = ReadCapture(capture_dir);
@@ -747,8 +768,9 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   WriteManifest(root / "manifest.jsonl", manifest);
   if (!sheet.tiles.empty()) WriteContactSheet(root / "contact_sheet.png", sheet, o.contact_sheet_columns);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  WriteLabelsSummary(root / "labels.json", result, exemplar, capture.dir, exemplar_file, mesh_file, o, seed,
-                     !sheet.tiles.empty());
+  WriteLabelsSummary(root / "labels.json", out_dir / "labels.json", result, exemplar, capture.dir, exemplar_file,
+                     mesh_file, o, seed, !sheet.tiles.empty());
+  if (add_files) add_files(root);
   staging.Commit();
   result.manifest = out_dir / "manifest.jsonl";
   return result;
@@ -784,6 +806,7 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
       fs::remove_all(dest);
       fs::copy(dir, dest, fs::copy_options::recursive);
     }
+    RelocateLabelsSummaries(dir, dest, staging.target() / "objects" / name);
     const std::string prefix = "objects/" + name + "/";
     for (auto s : samples) {
       if (!ids.insert(s.id).second) throw InputError(dir / "manifest.jsonl", "sample id '" + s.id + "' appears twice");

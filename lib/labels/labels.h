@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/camera.h"
 #include "core/options.h"
 #include "core/progress.h"
@@ -100,7 +101,7 @@ struct LabelsResult {
 LabelsResult MakeLabels(const std::filesystem::path& capture_dir, const std::filesystem::path& exemplar_file,
                         const std::filesystem::path& mesh_file, const std::filesystem::path& out_dir,
                         const LabelsOptions& options, uint64_t seed, int threads,
-                        const ProgressFn& progress = {});
+                        const ProgressFn& progress = {}, const StagedFilesFn& add_files = {});
 
 struct MergeResult {
   std::vector<std::string> objects;

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/json_io.h"
+#include "core/stored_path.h"
 #include "core/transform.h"
 #include "io/capture.h"
 #include "io/grasp_file.h"
@@ -248,6 +249,15 @@ TEST(Labels, MergeJoinsObjects) {
     for (const char* key : {"gray", "depth", "mask", "srnet_target", "mesh"})
       EXPECT_TRUE(fs::is_regular_file(Out("merged") / s[key].get<std::string>())) << s[key];
   EXPECT_TRUE(fs::is_regular_file(Out("merged") / "objects/tall/contact_sheet.png"));
+  // labels.json's inputs are relative to it, and re-based in the merged copy: both lead to the same files.
+  const fs::path summary = Out("m_tall") / "labels.json", copy = Out("merged") / "objects/tall/labels.json";
+  const nlohmann::json js = ReadJsonFile(summary), jc = ReadJsonFile(copy);
+  EXPECT_EQ(js["capture"], "../../tall/capture");
+  for (const char* key : {"capture", "exemplar", "mesh_source"}) {
+    EXPECT_FALSE(fs::path(jc[key].get<std::string>()).is_absolute()) << jc[key];
+    EXPECT_EQ(ResolveStoredPath(jc[key], copy), ResolveStoredPath(js[key], summary)) << key;
+  }
+  EXPECT_EQ(ResolveStoredPath(js["capture"], summary), (dir / "capture").lexically_normal());
   const LabelsCheck c = CheckLabels(Out("merged") / "manifest.jsonl", {}, 4, 2);
   EXPECT_LE(c.median_surface_error_m, 0.0015);
   EXPECT_THROW(MergeLabels({Out("m_box"), Out("m_box")}, Out("merged2")), InputError);

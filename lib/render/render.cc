@@ -532,7 +532,8 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
 // ---------------------------------------------------------------- capture
 
 RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const RenderOptions& options,
-                           const fs::path& out_dir, uint64_t seed, int threads, const ProgressFn& progress) {
+                           const fs::path& out_dir, uint64_t seed, int threads, const ProgressFn& progress,
+                           const StagedFilesFn& add_files) {
   const auto t0 = std::chrono::steady_clock::now();
   if (auto why = options.Check(); !why.empty()) throw UsageError(why);
   Rig rig = rig_in;
@@ -601,6 +602,7 @@ RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const Ren
   capture.extra["synthetic"] = {{"seed", seed}, {"noise", options.noise}, {"shadows", options.shadows}};
   capture.extra["truth"] = {{"mesh", "truth/mesh.ply"}, {"masks", truth_masks}};
   WriteCapture(capture);
+  if (add_files) add_files(dir);
   staging.Commit();
 
   result.capture_dir = out_dir;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/camera.h"
 #include "core/mesh.h"
 #include "core/options.h"
@@ -141,6 +142,6 @@ Eigen::Isometry3d PlaceOnTable(const TriMesh& mesh_obj, MeshPlacement place);
 /// under "truth". @throws WorkError / Error on failure; the previous `out_dir` survives.
 RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig, const RenderOptions& options,
                            const std::filesystem::path& out_dir, uint64_t seed, int threads,
-                           const ProgressFn& progress = {});
+                           const ProgressFn& progress = {}, const StagedFilesFn& add_files = {});
 
 }  // namespace gf
