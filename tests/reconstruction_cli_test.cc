@@ -2,6 +2,7 @@
 // writes nothing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -64,6 +65,25 @@ TEST(ReconstructionCli, UnreadableDepthImage) {
   const fs::path dir = Capture2("garbage");
   WriteFileAtomic(dir / "depth/cam0_000.png", "definitely not a PNG");
   ExpectSegmentFails(dir, "cam0_000.png: unreadable");
+}
+
+// A cut-off or damaged PNG: our one line on stderr, not libpng's own "libpng error: ..." before it.
+TEST(ReconstructionCli, TruncatedOrCorruptPngGivesOnlyOurMessage) {
+  for (const std::string how : {"truncated", "corrupt"}) {
+    const fs::path dir = Capture2("png_" + how);
+    std::string png = Slurp(dir / "depth/cam0_000.png");
+    ASSERT_GT(png.size(), 200u);
+    if (how == "truncated")
+      png.resize(png.size() / 2);
+    else
+      png[png.size() / 2] ^= 0x55;
+    WriteFileAtomic(dir / "depth/cam0_000.png", png);
+    const std::string needle = "cam0_000.png: unreadable 16-bit depth image: " + how + " PNG";
+    ExpectSegmentFails(dir, needle);
+    const CliResult r = Graspforge("segment --capture " + dir.string());
+    EXPECT_EQ(r.err.find("libpng"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 TEST(ReconstructionCli, RgbAndDepthOfDifferentSizes) {

@@ -1,7 +1,11 @@
 #include "io/capture.h"
 
+#include <zlib.h>
+
 #include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -103,11 +107,57 @@ void WriteCapture(const Capture& capture) {
 }
 
 namespace {
+
+const unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+
+uint32_t BigEndian32(const unsigned char* p) {
+  return (uint32_t(p[0]) << 24) | (uint32_t(p[1]) << 16) | (uint32_t(p[2]) << 8) | uint32_t(p[3]);
+}
+
+// Why `bytes` (a whole PNG) would make libpng fail, or "" when its chunk structure is sound. libpng
+// reports such failures on stderr itself before OpenCV returns an empty image; checked here first, the
+// reason is ours. CRCs cover a corrupt byte anywhere; ~0.1 ms for a 300 KB depth image.
+std::string PngDefect(const std::vector<unsigned char>& bytes) {
+  size_t at = 8;
+  bool first = true;
+  while (true) {
+    if (at + 8 > bytes.size())
+      return first ? "truncated PNG (no IHDR chunk)" : "truncated PNG (ends at byte " + std::to_string(bytes.size()) +
+                                                            " before its IEND chunk)";
+    const uint32_t length = BigEndian32(&bytes[at]);
+    const std::string type(reinterpret_cast<const char*>(&bytes[at + 4]), 4);
+    if (first && type != "IHDR") return "corrupt PNG (the first chunk is not IHDR)";
+    if (length > bytes.size() || at + 12 + size_t(length) > bytes.size())
+      return "truncated PNG (its " + type + " chunk at byte " + std::to_string(at) + " runs past the end, byte " +
+             std::to_string(bytes.size()) + ")";
+    const uLong crc = crc32(crc32(0L, Z_NULL, 0), &bytes[at + 4], 4 + length);
+    if (crc != BigEndian32(&bytes[at + 8 + length]))
+      return "corrupt PNG (CRC mismatch in its " + type + " chunk at byte " + std::to_string(at) + ")";
+    if (type == "IEND") return "";
+    at += 12 + size_t(length);
+    first = false;
+  }
+}
+
+}  // namespace
+
+cv::Mat ReadImageFile(const fs::path& file, int imread_flags, const std::string& what) {
+  const std::string unreadable = what.empty() ? "unreadable image" : "unreadable " + what + " image";
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, unreadable + ": cannot open");
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin()))
+    if (const std::string defect = PngDefect(bytes); !defect.empty()) throw InputError(file, unreadable + ": " + defect);
+  cv::Mat m = cv::imdecode(bytes, imread_flags);
+  if (m.empty()) throw InputError(file, unreadable);
+  return m;
+}
+
+namespace {
 cv::Mat ReadImage(const fs::path& file, int flags, int type, const char* what, const PinholeCamera& cam) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw InputError(file, std::string("missing ") + what + " image");
-  cv::Mat m = cv::imread(file.string(), flags);
-  if (m.empty()) throw InputError(file, std::string("unreadable ") + what + " image");
+  cv::Mat m = ReadImageFile(file, flags, what);
   if (m.type() != type) throw InputError(file, std::string(what) + " image has the wrong pixel type");
   if (m.cols != cam.width || m.rows != cam.height)
     throw InputError(file, std::string(what) + " image is " + std::to_string(m.cols) + "x" +
@@ -162,9 +212,7 @@ cv::Size ReadImageSize(const fs::path& file) {
     if (w <= 0 || h <= 0) throw InputError(file, "unreadable image: corrupt PNG header");
     return {w, h};
   }
-  const cv::Mat m = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  if (m.empty()) throw InputError(file, "unreadable image");
-  return m.size();
+  return ReadImageFile(file, cv::IMREAD_UNCHANGED, "").size();
 }
 
 }  // namespace gf

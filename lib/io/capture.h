@@ -59,6 +59,12 @@ cv::Mat ReadMaskImage(const std::filesystem::path& file, const PinholeCamera& ca
 /// Reads an 8-bit colour image (CV_8UC3, BGR) of the camera's size. @throws InputError.
 cv::Mat ReadColorImage(const std::filesystem::path& file, const PinholeCamera& camera);
 
+/// Reads an image file with OpenCV's `imread_flags`. A PNG is first checked whole (every chunk inside
+/// the file, every CRC right, IEND present), so that a truncated or corrupt one is an InputError naming
+/// the file ("unreadable <what> image: truncated PNG ...") instead of libpng's own "libpng error"
+/// line on stderr. An empty result is an InputError too. @throws InputError.
+cv::Mat ReadImageFile(const std::filesystem::path& file, int imread_flags, const std::string& what);
+
 /// Writes a PNG atomically. @throws Error when OpenCV cannot encode it.
 void WritePng(const std::filesystem::path& file, const cv::Mat& image);
 

@@ -17,8 +17,7 @@ RgbdImage LoadRgbdImage(const fs::path& gray, const fs::path& depth, const fs::p
   im.depth_scale = depth_scale;
   im.source = gray.string();
   if (!fs::is_regular_file(gray)) throw InputError(gray, "no such image");
-  im.gray = cv::imread(gray.string(), cv::IMREAD_GRAYSCALE);
-  if (im.gray.empty()) throw InputError(gray, "not a readable image");
+  im.gray = ReadImageFile(gray, cv::IMREAD_GRAYSCALE, "gray");
   if (im.gray.cols != camera.width || im.gray.rows != camera.height)
     throw InputError(gray, "image is " + std::to_string(im.gray.cols) + "x" + std::to_string(im.gray.rows) +
                                ", the intrinsics say " + std::to_string(camera.width) + "x" +
