@@ -122,3 +122,17 @@ if(TARGET gf_interop AND TARGET gf_render AND TARGET gf_segment AND TARGET gf_fu
   target_compile_definitions(bigbird_test PRIVATE GF_SYSTEM_PYTHON3="${GF_BIGBIRD_PYTHON3}")
   add_dependencies(bigbird_test graspforge)
 endif()
+
+# Resumable and relocatable recipes (issue 15), on a small configuration of the demo recipe (two
+# objects, 24 views each): the same recipe in two folders gives the same bytes, and SIGKILL of the
+# whole recipe at eight moments, each followed by `make`, leaves no staging temporaries and the
+# outputs of a clean run (tests/recipe_small_test.sh).
+if(have_demo_stages AND TARGET gf_exemplar)
+  foreach(mode folders kill)
+    add_test(NAME recipe_${mode}
+             COMMAND bash ${PROJECT_SOURCE_DIR}/tests/recipe_small_test.sh ${mode} ${PROJECT_SOURCE_DIR}
+                     ${PROJECT_BINARY_DIR}/bin/graspforge ${PROJECT_BINARY_DIR}/recipe_${mode})
+  endforeach()
+  set_tests_properties(recipe_folders PROPERTIES TIMEOUT 300)
+  set_tests_properties(recipe_kill PROPERTIES TIMEOUT 600)
+endif()

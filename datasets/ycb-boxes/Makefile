@@ -19,10 +19,17 @@ OBJECTS ?= cracker sugar pudding gelatin potted_meat
 TEST_OBJECTS ?= sugar
 CATEGORY ?= box
 GRASP_COUNT ?= 50
+# Further grasps options for quick runs (tests), e.g. --set antipodal_samples=300 (empty: the defaults).
+GRASP_FLAGS ?=
 AUGMENT ?= 4
 # The capture rig (configs/rigs/): turntable_3x_d435 (216 views an object), or bigbird_5x_carmine, the
 # paper's protocol (BigBIRD's five cameras on a quarter arc, 3 deg steps: 600 views an object).
 RIG ?= turntable_3x_d435
+# Fewer views than the rig's for quick runs (tests): STEPS turntable steps of STEP_DEG degrees each
+# (empty: the rig's own, 72 of 5 deg).
+STEPS ?=
+STEP_DEG ?=
+RENDER_FLAGS = $(if $(STEPS),--steps $(STEPS)) $(if $(STEP_DEG),--set turntable_step_deg=$(STEP_DEG))
 FLAGS = --seed $(SEED) --threads $(THREADS) --quiet
 GF = $(GRASPFORGE)
 # The object's published mass, from the objects stage's <name>.json.
@@ -42,7 +49,7 @@ $(OUT)/objects/%.ply: $(OUT)/objects/.done ;
 
 captures: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/capture.json)
 $(OUT)/%/capture/capture.json: $(OUT)/objects/%.ply $(GRASPFORGE)
-	$(GF) render --mesh $< --out $(OUT)/$*/capture --rig $(RIG) $(FLAGS)
+	$(GF) render --mesh $< --out $(OUT)/$*/capture --rig $(RIG) $(RENDER_FLAGS) $(FLAGS)
 
 # segment rewrites capture.json in place (adding masks) and leaves segment.options.yaml beside it.
 segment: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/segment.options.yaml)
@@ -59,7 +66,7 @@ $(OUT)/%/mesh.ply: $(OUT)/%/cloud.ply $(OUT)/objects/%.ply $(GRASPFORGE)
 
 grasps: $(foreach o,$(OBJECTS),$(OUT)/$(o)/grasps.json)
 $(OUT)/%/grasps.json: $(OUT)/%/mesh.ply $(GRASPFORGE)
-	$(GF) grasps --mesh $< --object $* --out $@ --count $(GRASP_COUNT) $(FLAGS)
+	$(GF) grasps --mesh $< --object $* --out $@ --count $(GRASP_COUNT) $(GRASP_FLAGS) $(FLAGS)
 
 sims: $(foreach o,$(OBJECTS),$(OUT)/$(o)/sim.json)
 $(OUT)/%/sim.json: $(OUT)/%/grasps.json $(OUT)/%/mesh.ply $(GRASPFORGE)
