@@ -136,3 +136,11 @@ if(have_demo_stages AND TARGET gf_exemplar)
   set_tests_properties(recipe_folders PROPERTIES TIMEOUT 300)
   set_tests_properties(recipe_kill PROPERTIES TIMEOUT 600)
 endif()
+
+# The README's pipeline table, command by command as written, on one object (readme_pipeline_test.py).
+if(have_demo_stages AND TARGET gf_exemplar AND GF_SYSTEM_PYTHON3)
+  add_test(NAME readme_pipeline
+           COMMAND ${GF_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/readme_pipeline_test.py ${PROJECT_SOURCE_DIR}/README.md
+                   ${PROJECT_BINARY_DIR}/bin/graspforge ${PROJECT_BINARY_DIR}/readme_pipeline)
+  set_tests_properties(readme_pipeline PROPERTIES TIMEOUT 300)
+endif()
