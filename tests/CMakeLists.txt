@@ -155,3 +155,25 @@ if(have_demo_stages AND TARGET gf_exemplar)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/bin/graspforge)
   set_tests_properties(slurm_dataset PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()
+
+# Resumable and relocatable recipes (issue 15), on a small configuration of the demo recipe (two
+# objects, 24 views each): the same recipe in two folders gives the same bytes, and SIGKILL of the
+# whole recipe at eight moments, each followed by `make`, leaves no staging temporaries and the
+# outputs of a clean run (tests/recipe_small_test.sh).
+if(have_demo_stages AND TARGET gf_exemplar)
+  foreach(mode folders kill)
+    add_test(NAME recipe_${mode}
+             COMMAND bash ${PROJECT_SOURCE_DIR}/tests/recipe_small_test.sh ${mode} ${PROJECT_SOURCE_DIR}
+                     ${PROJECT_BINARY_DIR}/bin/graspforge ${PROJECT_BINARY_DIR}/recipe_${mode})
+  endforeach()
+  set_tests_properties(recipe_folders PROPERTIES TIMEOUT 300)
+  set_tests_properties(recipe_kill PROPERTIES TIMEOUT 600)
+endif()
+
+# The README's pipeline table, command by command as written, on one object (readme_pipeline_test.py).
+if(have_demo_stages AND TARGET gf_exemplar AND GF_SYSTEM_PYTHON3)
+  add_test(NAME readme_pipeline
+           COMMAND ${GF_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/readme_pipeline_test.py ${PROJECT_SOURCE_DIR}/README.md
+                   ${PROJECT_BINARY_DIR}/bin/graspforge ${PROJECT_BINARY_DIR}/readme_pipeline)
+  set_tests_properties(readme_pipeline PROPERTIES TIMEOUT 300)
+endif()
