@@ -52,37 +52,34 @@ testing::CliResult Ok(const std::string& args) {
 TEST(OptionsRegenerate, GraspsSimAndExemplarFromTheirOptionsFilesAlone) {
   const fs::path dir = testing::TempDir("options_regenerate");
   const std::string mesh = WriteCentimetreYUpBox(dir).string();
-  const fs::path a = dir / "a", b = dir / "b";
-  fs::create_directories(a);
-  fs::create_directories(b);
+  // Both runs write to the same folder (paths inside outputs are relative to it); the first is then
+  // moved aside, and the second reads only its options files.
+  const fs::path run = dir / "run", first = dir / "first";
+  fs::create_directories(run);
   const std::string read_as = " --mesh " + mesh + " --scale 0.01 --up y";
-
-  Ok("grasps" + read_as + kFastPlan + " --object box --out " + (a / "grasps.json").string());
-  Ok("grasps --mesh " + mesh + " --config " + (a / "grasps.options.yaml").string() +
-      " --object box --out " + (b / "grasps.json").string());
-  EXPECT_EQ(Slurp(a / "grasps.json"), Slurp(b / "grasps.json"));
-  EXPECT_EQ(Slurp(a / "grasps.options.yaml"), Slurp(b / "grasps.options.yaml"));
-
-  const std::string grasps = " --grasps " + (a / "grasps.json").string();
-  Ok("sim" + read_as + grasps + " --out " + (a / "sim.json").string());
-  Ok("sim --mesh " + mesh + grasps + " --config " + (a / "sim.options.yaml").string() + " --out " +
-      (b / "sim.json").string());
-  EXPECT_EQ(Slurp(a / "sim.json"), Slurp(b / "sim.json"));
-
-  Ok("exemplar" + read_as + grasps + " --category box --out " + (a / "exemplar.json").string());
-  Ok("exemplar --mesh " + mesh + grasps + " --category box --config " + (a / "exemplar.options.yaml").string() +
-      " --out " + (b / "exemplar.json").string());
-  EXPECT_EQ(Slurp(a / "exemplar.json"), Slurp(b / "exemplar.json"));
+  const std::string grasps = " --grasps " + (run / "grasps.json").string();
+  Ok("grasps" + read_as + kFastPlan + " --object box --out " + (run / "grasps.json").string());
+  Ok("sim" + read_as + grasps + " --out " + (run / "sim.json").string());
+  Ok("exemplar" + read_as + grasps + " --category box --out " + (run / "exemplar.json").string());
+  fs::rename(run, first);
+  fs::create_directories(run);
+  auto config = [&](const char* stage) { return " --config " + (first / (std::string(stage) + ".options.yaml")).string(); };
+  Ok("grasps --mesh " + mesh + config("grasps") + " --object box --out " + (run / "grasps.json").string());
+  Ok("sim --mesh " + mesh + grasps + config("sim") + " --out " + (run / "sim.json").string());
+  Ok("exemplar --mesh " + mesh + grasps + " --category box" + config("exemplar") + " --out " +
+     (run / "exemplar.json").string());
+  for (const char* file : {"grasps.json", "grasps.options.yaml", "sim.json", "exemplar.json"})
+    EXPECT_EQ(Slurp(first / file), Slurp(run / file)) << file;
 
   // The files must say how the mesh was read: without that, the same commands read another object.
   for (const char* stage : {"grasps", "sim", "exemplar"}) {
-    const std::string yaml = Slurp(a / (std::string(stage) + ".options.yaml"));
+    const std::string yaml = Slurp(first / (std::string(stage) + ".options.yaml"));
     EXPECT_NE(yaml.find("scale: 0.01"), std::string::npos) << stage << ":\n" << yaml;
     EXPECT_NE(yaml.find("up: y"), std::string::npos) << stage << ":\n" << yaml;
   }
   const testing::CliResult as_metres = testing::RunGraspforge("sim --mesh " + mesh + grasps + " --quiet --out " +
-                                                              (dir / "as_metres.json").string());
-  EXPECT_NE(Slurp(a / "sim.json"), Slurp(dir / "as_metres.json")) << as_metres.err;
+                                                              (run / "as_metres.json").string());
+  EXPECT_NE(Slurp(first / "sim.json"), Slurp(run / "as_metres.json")) << as_metres.err;
 }
 
 }  // namespace
