@@ -2,7 +2,7 @@ find_package(assimp REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 # PCL reads and writes cloud.ply (cloud_io.cc); it stays PRIVATE: cloud_io.h is plain Eigen.
 find_package(PCL 1.10 REQUIRED COMPONENTS common io)
-graspforge_library(gf_io capture.cc cloud_io.cc grasp_file.cc manifest.cc mesh_io.cc rgbd_image.cc)
+graspforge_library(gf_io capture.cc cloud_io.cc grasp_file.cc manifest.cc mesh_io.cc ply_header.cc rgbd_image.cc)
 target_link_libraries(gf_io PUBLIC gf_core opencv_core PRIVATE assimp::assimp opencv_imgcodecs ${PCL_LIBRARIES})
 target_include_directories(gf_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_include_directories(gf_io SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

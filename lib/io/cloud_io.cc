@@ -1,4 +1,5 @@
 #include "io/cloud_io.h"
+#include "io/ply_header.h"
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/conversions.h>
@@ -28,6 +29,7 @@ const char* const kPlyNames[3] = {"nx", "ny", "nz"};
 OrientedCloud ReadCloud(const fs::path& file) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw InputError(file, "missing point cloud");
+  CheckPlyHeader(file);
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);  // the library never prints
   pcl::PCLPointCloud2 blob;
   pcl::PLYReader reader;

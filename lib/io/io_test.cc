@@ -2,12 +2,15 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
 #include "core/transform.h"
 #include "core/json_io.h"
 #include "io/capture.h"
+#include "io/cloud_io.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "testing/temp_dir.h"
@@ -86,6 +89,63 @@ TEST(MeshIo, BadMeshesAreInputErrorsNamingTheFile) {
     } catch (const InputError& e) {
       EXPECT_EQ(e.exit_code(), 3);
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Issue 16: the first 300 bytes of a valid ASCII PLY aborted the process inside assimp's
+// triangulation (its reader declares polygons for faces it never read). Every prefix of a valid mesh
+// file, in each format, must load or be an InputError naming the file.
+TEST(MeshIo, EveryPrefixOfAValidMeshLoadsOrIsAnInputError) {
+  const fs::path dir = TempDir("prefix");
+  std::ostringstream ply;
+  ply << "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+         "element face 6\nproperty list uchar int vertex_indices\nend_header\n";
+  for (int i = 0; i < 8; ++i) ply << (i & 4 ? 0.05 : 0.0) << " " << (i & 2 ? 0.05 : 0.0) << " " << (i & 1 ? 0.05 : 0.0) << "\n";
+  for (const char* q : {"0 2 3 1", "4 5 7 6", "0 1 5 4", "2 6 7 3", "0 4 6 2", "1 3 7 5"}) ply << "4 " << q << "\n";
+  WriteText(dir / "box_ascii.ply", ply.str());
+  EXPECT_EQ(LoadMesh(dir / "box_ascii.ply").num_faces(), 12);
+  WriteText(dir / "box.obj", CubeSoupObjCmYUp());
+  MeshLoadOptions cm;
+  cm.scale = 0.01;
+  SaveMesh(dir / "box_binary.ply", LoadMesh(dir / "box.obj", cm));
+  SaveMesh(dir / "box_binary.stl", LoadMesh(dir / "box.obj", cm));
+  for (const char* name : {"box_ascii.ply", "box.obj", "box_binary.ply", "box_binary.stl"}) {
+    std::ifstream in(dir / name, std::ios::binary);
+    const std::string whole((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_GT(whole.size(), 100u) << name;
+    for (size_t n = 1; n < whole.size(); ++n) {
+      const fs::path cut = dir / ("cut_" + std::to_string(n) + "_" + name);
+      WriteText(cut, whole.substr(0, n));
+      try {
+        LoadMesh(cut);
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(cut.filename().string()), std::string::npos) << e.what();
+      }
+      fs::remove(cut);
+    }
+  }
+}
+
+// Found by fuzz/ (cloud, mesh_ply): a PLY header declaring 4e9 points made PCL allocate 96 GB (out of
+// memory), one cut before end_header made assimp's reader loop forever (the prefixes above).
+TEST(PlyHeader, DeclaredCountsBeyondTheFileAreInputErrors) {
+  const fs::path dir = TempDir("plyheader");
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
+                           "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nend_header\n";
+  WriteText(dir / "cloud.ply", head + "0 0 0 0 0 1\n");
+  WriteText(dir / "mesh.ply", head + "element face 1\nproperty list uchar int vertex_indices\n0 0 0 0 0 1\n3 0 0 0\n");
+  WriteText(dir / "header_cut.ply", head.substr(0, head.size() - 5));
+  for (const char* name : {"cloud.ply", "mesh.ply", "header_cut.ply"}) {
+    for (int reader = 0; reader < 2; ++reader) {
+      try {
+        if (reader == 0) ReadCloud(dir / name);
+        else LoadMesh(dir / name);
+        ADD_FAILURE() << name << " loaded";
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("PLY header"), std::string::npos) << e.what();
+      }
     }
   }
 }

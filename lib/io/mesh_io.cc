@@ -6,12 +6,15 @@
 #include <assimp/scene.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <memory>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_io.h"
+#include "io/ply_header.h"
 
 namespace fs = std::filesystem;
 
@@ -25,7 +28,7 @@ double PipelineMass(const fs::path& mesh) {
     if (!fs::is_regular_file(j, ec)) continue;
     const nlohmann::json m = ReadJsonFile(j);  // a corrupt file is an InputError naming it
     if (!m.contains("mass_kg")) continue;
-    if (!m["mass_kg"].is_number() || !(m["mass_kg"].get<double>() > 0))
+    if (!m["mass_kg"].is_number() || !(m["mass_kg"].get<double>() > 0) || !std::isfinite(m["mass_kg"].get<double>()))
       throw InputError(j, "mass_kg must be a positive number");
     return m["mass_kg"];
   }
@@ -76,6 +79,73 @@ void CollectNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& pa
   for (unsigned c = 0; c < node->mNumChildren; ++c) CollectNode(scene, node->mChildren[c], transform, out);
 }
 
+// What assimp's post-processing assumes of a scene and its importers do not guarantee: every face
+// has indices, every index names a vertex, every node names a mesh, and each mesh's primitive types
+// are those of its faces (the PLY reader declares polygons for faces it never read). Primitive types
+// are recomputed in place.
+void CheckImportedScene(const fs::path& file, aiScene* scene) {
+  if (scene->mNumMeshes > 0 && !scene->mMeshes) throw InputError(file, "malformed mesh (no mesh data)");
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    aiMesh* mesh = scene->mMeshes[m];
+    if (!mesh) throw InputError(file, "malformed mesh (mesh " + std::to_string(m) + " missing)");
+    if (mesh->mNumVertices > 0 && !mesh->mVertices)
+      throw InputError(file, "malformed mesh (mesh " + std::to_string(m) + " has no vertex positions)");
+    if (mesh->mNumFaces > 0 && !mesh->mFaces)
+      throw InputError(file, "malformed mesh (mesh " + std::to_string(m) + " has no face list)");
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices == 0 || !face.mIndices)
+        throw InputError(file, "face " + std::to_string(f) + " has no vertex indices (truncated file?)");
+      for (unsigned k = 0; k < face.mNumIndices; ++k)
+        if (face.mIndices[k] >= mesh->mNumVertices)
+          throw InputError(file, "face " + std::to_string(f) + " refers to vertex " +
+                                     std::to_string(face.mIndices[k]) + " of " +
+                                     std::to_string(mesh->mNumVertices));
+      types |= face.mNumIndices == 1   ? aiPrimitiveType_POINT
+               : face.mNumIndices == 2 ? aiPrimitiveType_LINE
+               : face.mNumIndices == 3 ? aiPrimitiveType_TRIANGLE
+                                       : aiPrimitiveType_POLYGON;
+    }
+    if (mesh->mNumFaces > 0) mesh->mPrimitiveTypes = types;
+  }
+  std::vector<const aiNode*> nodes{scene->mRootNode};
+  while (!nodes.empty()) {
+    const aiNode* node = nodes.back();
+    nodes.pop_back();
+    if (node->mNumMeshes > 0 && !node->mMeshes) throw InputError(file, "malformed mesh (node without meshes)");
+    for (unsigned k = 0; k < node->mNumMeshes; ++k)
+      if (node->mMeshes[k] >= scene->mNumMeshes)
+        throw InputError(file, "malformed mesh (node refers to mesh " + std::to_string(node->mMeshes[k]) + ")");
+    if (node->mNumChildren > 0 && !node->mChildren) throw InputError(file, "malformed mesh (node children)");
+    for (unsigned c = 0; c < node->mNumChildren; ++c) {
+      if (!node->mChildren[c]) throw InputError(file, "malformed mesh (missing node)");
+      nodes.push_back(node->mChildren[c]);
+    }
+  }
+}
+
+// Graspable objects fit in a few metres; a mesh this large is in other units (millimetres: --scale 0.001).
+constexpr double kMaxMeshExtentM = 10.0;
+
+// A mesh flat along an axis (a sheet, a single polygon) has no volume to render, grasp or simulate;
+// one larger than kMaxMeshExtentM was read in the wrong units. Both are input errors, not work failures
+// downstream ("no grasp found", a capture of nothing but object).
+void CheckMeshSize(const fs::path& file, const TriMesh& mesh) {
+  const Eigen::Vector3d size = mesh.Bounds().sizes();
+  const auto mm = [](double m) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4g", m * 1000);
+    return std::string(buf);
+  };
+  const std::string box = mm(size.x()) + " x " + mm(size.y()) + " x " + mm(size.z()) + " mm";
+  if (!size.allFinite() || size.maxCoeff() > kMaxMeshExtentM)
+    throw InputError(file, "mesh is " + box + " after scaling, larger than " + std::to_string(int(kMaxMeshExtentM)) +
+                               " m: wrong units? (--scale 0.001 for millimetres)");
+  if (!(size.minCoeff() > 1e-6 * size.maxCoeff()))
+    throw InputError(file, "mesh is flat (" + box + "): it encloses no volume");
+}
+
 }  // namespace
 
 TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadReport* report) {
@@ -83,16 +153,25 @@ TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadR
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such mesh file");
   if (fs::file_size(file, ec) == 0) throw InputError(file, "mesh file is empty");
+  CheckPlyHeader(file);
 
   Assimp::Importer importer;
   // Points and lines are dropped at import; only triangles (after triangulation) remain.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(
-      file.string(), aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                         aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  // Post-processing runs only after CheckImportedScene: assimp's steps assert (abort the process) on
+  // what its importers let through from damaged files, e.g. a PLY cut off in its vertex list.
+  const aiScene* scene = importer.ReadFile(file.string(), 0u);
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
     if (why.empty()) why = "unknown format";
+    throw InputError(file, "not a readable mesh (" + why + ")");
+  }
+  CheckImportedScene(file, const_cast<aiScene*>(scene));
+  scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                                       aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  if (!scene || !scene->mRootNode) {
+    std::string why = importer.GetErrorString();
+    if (why.empty()) why = "invalid data";
     throw InputError(file, "not a readable mesh (" + why + ")");
   }
   Collected c;
@@ -130,6 +209,7 @@ TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadR
     T.translation() = Eigen::Vector3d(-box.center().x(), -box.center().y(), -box.min().z());
     mesh.Transform(T);
   }
+  CheckMeshSize(file, mesh);
   if (report) {
     report->faces_read = c.faces_read;
     report->degenerate_faces_removed = c.degenerate;

@@ -34,7 +34,9 @@ struct MeshLoadReport {
 
 /// Loads every triangle of every mesh in the file (node transforms applied, identical vertices
 /// merged), converts units and axes. @throws InputError naming the file when it cannot be read or
-/// holds no usable triangles (empty, truncated, NaN or infinite vertices, only degenerate faces).
+/// holds no usable triangles (empty, truncated, malformed faces, NaN or infinite vertices, only
+/// degenerate faces), or when the mesh after scaling is flat along an axis or larger than 10 m (wrong
+/// units).
 TriMesh LoadMesh(const std::filesystem::path& file, const MeshLoadOptions& options = {},
                  MeshLoadReport* report = nullptr);
 

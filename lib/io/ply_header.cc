@@ -1,0 +1,70 @@
+#include "io/ply_header.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace gf {
+
+namespace {
+
+// Bytes of one binary value of a PLY scalar type; 0 for an unknown type.
+int BinarySize(const std::string& type) {
+  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+  if (type == "int" || type == "uint" || type == "float" || type == "int32" || type == "uint32" || type == "float32")
+    return 4;
+  if (type == "double" || type == "float64") return 8;
+  return 0;
+}
+
+}  // namespace
+
+void CheckPlyHeader(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return;
+  bool binary = false, ended = false;
+  double least_bytes = 0;  // what the declared elements need at the least
+  double count = 0;        // of the current element
+  // Header lines are short; a "header" longer than this is not one (and assimp would read it all).
+  for (int lines = 0; lines < 100000 && std::getline(in, line); ++lines) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string word;
+    words >> word;
+    if (word == "end_header") {
+      ended = true;
+      break;
+    }
+    if (word == "format") {
+      words >> word;
+      binary = word != "ascii";
+    } else if (word == "element") {
+      std::string name;
+      words >> name >> count;
+      if (!words || count < 0) throw InputError(file, "PLY header: bad element line '" + line + "'");
+    } else if (word == "property") {
+      words >> word;
+      // A list needs at least its count, a scalar its value; ASCII at least a digit and a separator.
+      if (word == "list") words >> word;
+      least_bytes += count * (binary ? std::max(1, BinarySize(word)) : 2);
+    }
+  }
+  if (!ended) throw InputError(file, "PLY header has no end_header (truncated file?)");
+  const auto header_end = in.tellg();
+  in.seekg(0, std::ios::end);
+  const double body = static_cast<double>(in.tellg() - header_end);
+  if (least_bytes > body)
+    throw InputError(file, "PLY header declares elements of at least " + std::to_string(static_cast<uint64_t>(least_bytes)) +
+                               " bytes, but " + std::to_string(static_cast<uint64_t>(body)) +
+                               " bytes follow it (truncated file?)");
+}
+
+}  // namespace gf

@@ -1,0 +1,14 @@
+// A PLY file's header, checked before assimp or PCL reads the file: both trust it (issue 16, found by
+// fuzz/: a header cut before end_header makes assimp's reader loop forever; a declared count of 4e9
+// points makes PCL allocate 96 GB).
+#pragma once
+
+#include <filesystem>
+
+namespace gf {
+
+/// Nothing for a file that does not start with "ply". @throws InputError naming the file when the
+/// header has no end_header, or declares more elements than the bytes after it can hold.
+void CheckPlyHeader(const std::filesystem::path& file);
+
+}  // namespace gf
