@@ -14,6 +14,16 @@ if(TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_mesh)
   endif()
 endif()
 
+# Numeric hostility through the real binary (docs/formats.md's error table): each class exits with its
+# code, names its source and writes nothing.
+if(TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_grasps AND TARGET gf_sim AND TARGET gf_render AND TARGET gf_runtime
+   AND TARGET gf_evaluate AND TARGET gf_interop)
+  find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+  graspforge_test(hostility_cli_test hostility_cli_test.cc)
+  target_link_libraries(hostility_cli_test PRIVATE gf_io opencv_imgcodecs)
+  add_dependencies(hostility_cli_test graspforge)
+endif()
+
 # Every stage's options: defaults valid, YAML round trip, every stated range enforced (options_test).
 graspforge_test(options_test options_test.cc)
 target_link_libraries(options_test PRIVATE gf_evaluate gf_exemplar gf_fuse gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects

@@ -1,5 +1,6 @@
 #include "core/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -13,6 +14,13 @@ std::string PinholeCamera::Check() const {
   if (!(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy)))
     return "intrinsics are not finite";
   if (fx <= 0 || fy <= 0) return "focal lengths must be positive";
+  // Finite but absurd values (1e300) make every projection overflow; stages then loop over
+  // astronomically large pixel ranges instead of failing. The bounds are far beyond any real lens or
+  // crop (a 100 mm lens on a 640 px sensor is fx ~ 10 width).
+  const double size = std::max(width, height);
+  if (fx > 1e4 * size || fy > 1e4 * size) return "focal lengths are over 10000 times the image size";
+  if (std::abs(cx) > 1e3 * size || std::abs(cy) > 1e3 * size)
+    return "principal point is over 1000 image sizes away from the image";
   return {};
 }
 

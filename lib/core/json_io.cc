@@ -12,7 +12,8 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& file) {
   if (!in) throw InputError(file, "cannot open file");
   try {
     return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double (1e999, how JSON writers spell infinity).
     std::string what = e.what();
     if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
     throw InputError(file, "not valid JSON: " + what);

@@ -271,20 +271,27 @@ void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, 
   io.proposal = proposal;
   io.refine = refine;
   const std::string key = proposal + " + " + refine;
+  const auto fail_trial = [&](const std::string& failure, const char* error) {
+    ev->System(key);
+    ev->rows.push_back({{"id", s.id}, {"object", s.object}, {"proposal", proposal}, {"refine", refine},
+                        {"success", false}, {"failure", failure}, {"error", error}});
+    if (o.physics) {
+      PhysicsTrial tr{key, s.object, object, Eigen::Isometry3d::Identity(), ev->rows.size() - 1, {}};
+      tr.no_grasp = true;
+      tr.result.reason = failure;
+      ev->trials.push_back(tr);
+    }
+  };
   InferResult res;
   try {
     res = RunInfer(in, io);
   } catch (const WorkError& e) {
     // A system that finds no grasp on this view (GPD with no surviving hand) fails the trial.
-    ev->System(key);
-    ev->rows.push_back({{"id", s.id}, {"object", s.object}, {"proposal", proposal}, {"refine", refine},
-                        {"success", false}, {"failure", "no_grasp"}, {"error", e.what()}});
-    if (o.physics) {
-      PhysicsTrial tr{key, s.object, object, Eigen::Isometry3d::Identity(), ev->rows.size() - 1, {}};
-      tr.no_grasp = true;
-      tr.result.reason = "no_grasp";
-      ev->trials.push_back(tr);
-    }
+    fail_trial("no_grasp", e.what());
+    return;
+  } catch (const NetworkOutputError& e) {
+    // A network that outputs NaN or infinity on one view fails that trial; the others still count.
+    fail_trial("network_output", e.what());
     return;
   }
   const auto& L = *in.T_cam_grasp_label;

@@ -29,7 +29,9 @@ RgbdImage LoadRgbdImage(const fs::path& gray, const fs::path& depth, const fs::p
   try {
     CheckRgbdImage(im);
   } catch (const InputError& e) {
-    if (e.reason().rfind("empty mask", 0) == 0) throw InputError(mask, e.reason());
+    if (e.reason().rfind("empty mask", 0) == 0 || e.reason().rfind("mask too small", 0) == 0)
+      throw InputError(mask, e.reason());
+    if (e.reason().rfind("no depth reading", 0) == 0) throw InputError(depth, e.reason());
     throw;
   }
   return im;
@@ -48,10 +50,22 @@ void CheckRgbdImage(const RgbdImage& im) {
   check(im.gray, CV_8U, "gray");
   check(im.depth, CV_16U, "depth");
   check(im.mask, CV_8U, "mask");
+  int mask_pixels = 0, object_pixels = 0;
   for (int v = 0; v < im.mask.rows; ++v)
     for (int u = 0; u < im.mask.cols; ++u)
-      if (im.mask.at<uint8_t>(v, u) >= 128 && im.depth.at<uint16_t>(v, u) > 0) return;
-  throw InputError(im.source, "empty mask: no object pixel with a depth reading");
+      if (im.mask.at<uint8_t>(v, u) >= 128) {
+        ++mask_pixels;
+        if (im.depth.at<uint16_t>(v, u) > 0) ++object_pixels;
+      }
+  if (mask_pixels > 0 && object_pixels == 0)
+    throw InputError(im.source, "no depth reading: none of the mask's " + std::to_string(mask_pixels) +
+                                    " object pixels has one");
+  if (object_pixels == 0) throw InputError(im.source, "empty mask: no object pixel with a depth reading");
+  // Fewer points than the alignment needs is a property of this input, not a failure of the work.
+  if (object_pixels < kMinObjectPixels)
+    throw InputError(im.source, "mask too small: " + std::to_string(object_pixels) +
+                                    " object pixels with a depth reading, at least " +
+                                    std::to_string(kMinObjectPixels) + " needed");
 }
 
 }  // namespace gf

@@ -24,8 +24,11 @@ struct RgbdImage {
 RgbdImage LoadRgbdImage(const std::filesystem::path& gray, const std::filesystem::path& depth,
                         const std::filesystem::path& mask, double depth_scale, const PinholeCamera& camera);
 
+/// Object pixels with a depth reading an image must have: the fewest points the alignment works with.
+constexpr int kMinObjectPixels = 10;
+
 /// @throws InputError(source, ...) when the three images differ in size, disagree with the intrinsics,
-/// or the mask has no object pixel with a depth reading.
+/// or the mask has fewer than kMinObjectPixels object pixels with a depth reading.
 void CheckRgbdImage(const RgbdImage& image);
 
 }  // namespace gf

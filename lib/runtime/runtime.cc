@@ -38,11 +38,11 @@ Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed) {
 }
 
 Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& source) {
-  if (y.size() != 12 || !y.allFinite()) throw InputError(source, "the GPNet output is not a finite 12-vector");
+  if (y.size() != 12 || !y.allFinite()) throw NetworkOutputError(source, "the GPNet output is not a finite 12-vector");
   Eigen::Matrix3d R;
   R << y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11];
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(R);
-  if (!(svd.singularValues()(0) > 1e-6)) throw InputError(source, "the GPNet rotation block is degenerate");
+  if (!(svd.singularValues()(0) > 1e-6)) throw NetworkOutputError(source, "the GPNet rotation block is degenerate");
   return NearestRigid(R, Eigen::Vector3d(y[0], y[1], y[2]));
 }
 
@@ -128,7 +128,7 @@ class InferRun {
     const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(in.image); });
     const Eigen::MatrixX3d sphere = UnitSpherePoints(o.srnet_points, in.seed);
     const Eigen::MatrixX3d recon = time("srnet_mlp", [&] { return EvaluateHof(theta, c.mlp_layers, sphere, c.mlp_activation); });
-    if (!recon.allFinite()) throw InputError(in.image.source, "the SRNet reconstruction is not finite");
+    if (!recon.allFinite()) throw NetworkOutputError(in.image.source, "the SRNet reconstruction is not finite");
     if (c.output_frame == "cam") {
       srnet_cam_ = recon;
     } else {

@@ -325,7 +325,7 @@ Eigen::VectorXf OnnxNet::Run(const std::vector<std::vector<float>>& inputs, cons
     throw InputError(c.contract_file, "the model's output has " + std::to_string(output.total()) +
                                           " values, the contract says " + std::to_string(c.output_size));
   Eigen::VectorXf y = Eigen::Map<const Eigen::VectorXf>(output.ptr<float>(), c.output_size);
-  if (!y.allFinite()) throw InputError(source, "the " + c.model + " output is not finite");
+  if (!y.allFinite()) throw NetworkOutputError(source, "the " + c.model + " output is not finite");
   return y;
 }
 

@@ -15,9 +15,18 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/error.h"
 #include "io/rgbd_image.h"  // RgbdImage, the networks' input
 
 namespace gf {
+
+/// A network's output (or what is computed from it: the SRNet reconstruction, the GPNet pose) is NaN,
+/// infinite or degenerate on one input: exit 3 naming the input, like any InputError, but evaluate
+/// records that sample as failed ("network_output") and goes on with the others.
+class NetworkOutputError : public InputError {
+ public:
+  using InputError::InputError;
+};
 
 /// One network input: an image channel resized (nearest neighbour at pixel centres) to width x height,
 /// value = (v - offset) / divisor on masked pixels with a reading (v = gray / 255, or depth in metres),
