@@ -71,6 +71,12 @@ endforeach()
 # lib/testing is not a stage: test and benchmark fixtures, after the stages whose targets it uses.
 add_subdirectory(lib/testing)
 
+# libFuzzer harnesses: only in the sanitized clang build folder that `make fuzz` configures.
+option(GF_FUZZ "build the fuzz/ harnesses (needs clang; see make fuzz)" OFF)
+if(GF_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
 add_subdirectory(tools)
 add_subdirectory(bench)
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/CMakeLists.txt)

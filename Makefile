@@ -8,7 +8,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build demo test bench clean
+.PHONY: all deps build demo test bench clean fuzz fuzz-build
 
 all: build
 
@@ -26,6 +26,26 @@ demo: build
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# libFuzzer harnesses (fuzz/README.md): clang with ASan + UBSan on our libraries, in its own folder, only
+# the stages the harnesses need; then each harness FUZZ_S seconds, one at a time (FUZZ_ONLY=a,b picks).
+FUZZ_BUILD ?= build-fuzz
+FUZZ_S ?= 20
+# The default stages build 12 harnesses; add render;objects;runtime;interop for rig, object_spec,
+# weights and sim_json (heavier builds: embree, CGAL, PCL registration, HDF5; not yet run).
+FUZZ_STAGES ?= core;io;gripper;exemplar
+FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
+
+$(FUZZ_BUILD)/build.ninja:
+	cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DGF_FUZZ=ON "-DGF_STAGES=$(FUZZ_STAGES)" \
+	  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+	  "-DCMAKE_C_FLAGS=$(FUZZ_FLAGS)" "-DCMAKE_CXX_FLAGS=$(FUZZ_FLAGS)"
+
+fuzz-build: $(FUZZ_BUILD)/build.ninja
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_all
+
+fuzz: fuzz-build
+	nice -n 10 bash fuzz/run.sh $(FUZZ_BUILD)/bin $(FUZZ_S)
 
 bench: build
 	$(BUILD)/bin/graspforge bench

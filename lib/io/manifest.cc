@@ -71,10 +71,12 @@ LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::
     s.gripper = OptionalString(j, "gripper");
     s.mesh = OptionalString(j, "mesh");
     s.srnet_target = OptionalString(j, "srnet_target");
-    for (const auto& [key, value] : j.items())
+    for (const auto& item : j.items()) {
+      const std::string& key = item.key();  // a structured binding cannot be captured before C++20 (clang)
       if (std::find_if(std::begin(kTypedKeys), std::end(kTypedKeys), [&](const char* k) { return key == k; }) ==
           std::end(kTypedKeys))
-        s.extra[key] = value;
+        s.extra[key] = item.value();
+    }
     return s;
   } catch (const nlohmann::json::exception& e) {
     throw ValueError(e.what());

@@ -1,0 +1,5 @@
+# Robotiq 2F-85 parallel-jaw gripper (datasheet: 0-85 mm stroke, 20-235 N grip force; the chassis is
+# about 149 mm wide and 163 mm tall from the palm's back to the fingertips). Tool frame as in
+# docs/formats.md: origin midway between the pads, +z approach, +y closing.
+name: robotiq_2f85
+stroke_min
