@@ -204,7 +204,7 @@ std::vector<Row> Rows() {
          for (int i = 0; i < 8; ++i) ply << (i & 4 ? 0.05 : 0.0) << " " << (i & 2 ? 0.05 : 0.0) << " " << (i & 1 ? 0.05 : 0.0) << "\n";
          WriteFileAtomic(d / "cut.ply", ply.str().substr(0, 200));
          return "grasps --mesh " + Q(d / "cut.ply") + " --out " + Q(d / "out.json");
-       }, 3, "cut.ply: face 0 has no vertex indices"},
+       }, 3, "cut.ply: PLY header declares elements of at least 60 bytes, but 46 bytes follow it (truncated file?)"},
       {"one-pixel mask (fuse)", [=](const fs::path& d) {
          const fs::path c = CaptureCopy(d);
          cv::Mat mask(240, 320, CV_8U, cv::Scalar(0));
