@@ -173,7 +173,9 @@ TEST(Weights, EmptyMaskAndSizeMismatchAreInputErrors) {
   im.source = "empty";
   EXPECT_THROW(CheckRgbdImage(im), InputError);
   im.mask.at<uint8_t>(2, 3) = 255;
-  EXPECT_NO_THROW(CheckRgbdImage(im));
+  EXPECT_THROW(CheckRgbdImage(im), InputError);  // one pixel: fewer than the alignment needs (issue 16)
+  im.mask(cv::Rect(1, 1, 5, 2)).setTo(255);
+  EXPECT_NO_THROW(CheckRgbdImage(im));  // kMinObjectPixels
   im.camera.width = 9;
   EXPECT_THROW(CheckRgbdImage(im), InputError);
 }
