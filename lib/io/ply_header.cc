@@ -50,6 +50,7 @@ void CheckPlyHeader(const fs::path& file) {
       std::string name;
       words >> name >> count;
       if (!words || count < 0) throw InputError(file, "PLY header: bad element line '" + line + "'");
+      least_bytes += count;  // a byte each at the least, whatever its properties (assimp loops over them all)
     } else if (word == "property") {
       words >> word;
       // A list needs at least its count, a scalar its value; ASCII at least a digit and a separator.
