@@ -150,6 +150,23 @@ TEST(PlyHeader, DeclaredCountsBeyondTheFileAreInputErrors) {
   }
 }
 
+// The check must not refuse what it guards: a binary cloud exactly as long as its header declares (as
+// PCL writes cloud.ply: 7 floats a point) reads back, and one byte less is refused. (The first version
+// counted a byte per point on top of its properties and refused every cloud.ply fuse wrote.)
+TEST(PlyHeader, ABinaryCloudOfExactlyTheDeclaredSizeLoads) {
+  const fs::path dir = TempDir("plyheader_exact");
+  OrientedCloud cloud;
+  cloud.points = Eigen::MatrixX3d::Random(500, 3);
+  cloud.normals = Eigen::MatrixX3d::Zero(500, 3);
+  cloud.normals.col(2).setOnes();
+  WriteCloud(dir / "cloud.ply", cloud);
+  EXPECT_EQ(ReadCloud(dir / "cloud.ply").size(), 500);
+  const auto size = fs::file_size(dir / "cloud.ply");
+  fs::copy_file(dir / "cloud.ply", dir / "short.ply");
+  fs::resize_file(dir / "short.ply", size - 1);
+  EXPECT_THROW(ReadCloud(dir / "short.ply"), InputError);
+}
+
 TEST(Capture, RoundTripAndPoseComposition) {
   const fs::path dir = TempDir("capture");
   Capture c;

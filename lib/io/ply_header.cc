@@ -33,6 +33,9 @@ void CheckPlyHeader(const fs::path& file) {
   bool binary = false, ended = false;
   double least_bytes = 0;  // what the declared elements need at the least
   double count = 0;        // of the current element
+  double entry_bytes = 0;  // the least one entry of the current element takes
+  // Each entry takes at least a byte, whatever its properties (assimp loops over them all).
+  const auto close_element = [&] { least_bytes += count * std::max(1.0, entry_bytes); };
   // Header lines are short; a "header" longer than this is not one (and assimp would read it all).
   for (int lines = 0; lines < 100000 && std::getline(in, line); ++lines) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -47,17 +50,19 @@ void CheckPlyHeader(const fs::path& file) {
       words >> word;
       binary = word != "ascii";
     } else if (word == "element") {
+      close_element();
       std::string name;
       words >> name >> count;
+      entry_bytes = 0;
       if (!words || count < 0) throw InputError(file, "PLY header: bad element line '" + line + "'");
-      least_bytes += count;  // a byte each at the least, whatever its properties (assimp loops over them all)
     } else if (word == "property") {
       words >> word;
       // A list needs at least its count, a scalar its value; ASCII at least a digit and a separator.
       if (word == "list") words >> word;
-      least_bytes += count * (binary ? std::max(1, BinarySize(word)) : 2);
+      entry_bytes += binary ? std::max(1, BinarySize(word)) : 2;
     }
   }
+  close_element();
   if (!ended) throw InputError(file, "PLY header has no end_header (truncated file?)");
   const auto header_end = in.tellg();
   in.seekg(0, std::ios::end);
