@@ -88,10 +88,13 @@ TEST(Options, RangesAreStatedOnceAndChecked) {
   r.depths_m = {0.0, std::numeric_limits<double>::infinity()};
   EXPECT_EQ(CheckOptionRanges(r).rfind("depths_m must be finite", 0), 0u);
   r = {};
-  r.free = std::numeric_limits<double>::quiet_NaN();  // NaN is outside every range
-  EXPECT_EQ(CheckOptionRanges(r).rfind("free must be a number", 0), 0u);
+  r.free = std::numeric_limits<double>::quiet_NaN();  // NaN and the infinities are outside every range
+  EXPECT_EQ(CheckOptionRanges(r).rfind("free must be a finite number", 0), 0u);
   r.free = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(CheckOptionRanges(r), "");
+  EXPECT_EQ(CheckOptionRanges(r), "free must be a finite number (got inf)");
+  r = {};
+  r.voxel_m = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(CheckOptionRanges(r), "voxel_m must be > 0 (got inf)");
 
   // The range is printed from the same statement, in --help and in options.yaml.
   const auto infos = DescribeOptions(Ranged{});

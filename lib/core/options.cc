@@ -13,7 +13,7 @@
 namespace gf {
 
 bool Range::Contains(double x) const {
-  if (std::isnan(x)) return false;
+  if (!std::isfinite(x)) return false;
   if (lo_open ? !(x > lo) : !(x >= lo)) return false;
   if (hi_open ? !(x < hi) : !(x <= hi)) return false;
   return true;
@@ -233,7 +233,7 @@ class RangeChecker : public PathVisitor<RangeChecker> {
       for (double x : Numbers(v)) {
         if (s.range.Contains(x)) continue;
         const std::string rule = s.range.Text();
-        error = path + " must be " + (rule.empty() ? std::string("a number") : rule) + " (got " +
+        error = path + " must be " + (rule.empty() ? std::string("a finite number") : rule) + " (got " +
                 ShortestText(x) + ")";
         return;
       }

@@ -32,8 +32,9 @@ namespace gf {
 
 /// The values a numeric field accepts, stated once in Serialize: Check, `--help` and the resolved
 /// `<stage>.options.yaml` all take it from there. For a list or a vector it applies to every element.
-/// NaN is outside every range (a field without one still rejects NaN); infinities are inside
-/// unbounded ranges unless the range is Finite().
+/// NaN and the infinities are outside every range (a field without one still rejects them): no
+/// option means anything at infinity, and an infinite friction, mass or time makes the simulator and
+/// the planner run away instead of failing where the value was given.
 struct Range {
   double lo = -std::numeric_limits<double>::infinity();
   double hi = std::numeric_limits<double>::infinity();
