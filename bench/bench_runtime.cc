@@ -63,8 +63,8 @@ bool Run(const BenchContext& c) {
   const TriMesh mesh = LObjectMesh();
   const Eigen::MatrixX3d dense = SampleMeshSurface(mesh, c.quick ? 40000 : 150000, 1);
   InferOptions opts;
-  opts.proposal = "gpnet";
-  opts.refine = "srnet";
+  opts.proposal = Proposal::kGpnet;
+  opts.refine = Refine::kSrnet;
   std::map<std::string, std::vector<double>> ms;
   const int views = c.quick ? 2 : 8;
   for (int k = 0; k < views; ++k) {

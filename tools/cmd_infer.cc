@@ -131,7 +131,7 @@ void PrintSummary(const InferOptions& opts, const InferResult& r, const fs::path
   for (const auto& [name, ms] : r.stage_ms)
     if (name == "total") total = ms;
   std::printf("infer: %s + %s, grasp at (%.3f, %.3f, %.3f) m in the camera, moved %.1f mm, %.0f ms -> %s\n",
-              opts.proposal.c_str(), opts.refine.c_str(), r.T_cam_grasp.translation().x(),
+              NameOf(kProposalNames, opts.proposal), NameOf(kRefineNames, opts.refine), r.T_cam_grasp.translation().x(),
               r.T_cam_grasp.translation().y(), r.T_cam_grasp.translation().z(),
               r.snap ? r.snap->moved_m * 1000 : 0.0, total, out.string().c_str());
 }

@@ -43,12 +43,11 @@ std::string EvaluateOptions::Check() const {
   if (physics)
     if (auto why = sim.Check(); !why.empty()) return why;
   for (const auto& p : proposals)
-    for (const auto& r : refines) {
-      InferOptions o = infer;
-      o.proposal = p;
-      o.refine = r;
-      if (auto why = o.Check(); !why.empty()) return "infer." + why;
-    }
+    if (!ParseEnum(kProposalNames, p)) return "proposals: unknown proposal '" + p + "' (gpnet, naive, library, file, gpd)";
+  for (const auto& r : refines)
+    if (!ParseEnum(kRefineNames, r))
+      return "refines: unknown refinement '" + r + "' (none, visible, srnet, library, srnet+orient)";
+  if (auto why = infer.Check(); !why.empty()) return "infer." + why;
   return "";
 }
 
@@ -123,7 +122,7 @@ std::string SystemName(const std::string& key, const EvaluateOptions& o) {
   const std::string p = key.substr(0, plus), r = key.substr(plus + 3);
   auto name = [&](const std::string& k) { return names.count(k) ? names.at(k) : k; };
   std::string proposal = name(p), refine = name(r);
-  const bool oracle = o.infer.library_pose == "truth";
+  const bool oracle = o.infer.library_pose == LibraryPose::kTruth;
   if (p == "library" && oracle) proposal += " (true pose, oracle)";
   if (r == "library" && oracle) refine += " (true pose, oracle)";
   return proposal + " + " + refine;
@@ -268,8 +267,8 @@ struct Evaluation {
 void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, const std::string& proposal,
                     const std::string& refine, const EvaluateOptions& o, Evaluation* ev) {
   InferOptions io = o.infer;
-  io.proposal = proposal;
-  io.refine = refine;
+  io.proposal = *ParseEnum(kProposalNames, proposal);  // names checked by EvaluateOptions::Check
+  io.refine = *ParseEnum(kRefineNames, refine);
   const std::string key = proposal + " + " + refine;
   const auto fail_trial = [&](const std::string& failure, const char* error) {
     ev->System(key);

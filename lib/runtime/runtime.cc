@@ -14,16 +14,17 @@
 namespace gf {
 
 void InferOptions::Serialize(OptionsVisitor* v) {
-  v->Visit("proposal", &proposal, "grasp proposal: gpnet, naive, library, file or gpd (GPD candidates, geometric ranking)",
-           kProposals);
-  v->Visit("refine", &refine, "refinement: none, visible, srnet, library or srnet+orient", kRefines);
+  v->VisitEnum("proposal", &proposal, "grasp proposal: gpnet, naive, library, file or gpd (GPD candidates, geometric ranking)",
+               kProposalNames);
+  v->VisitEnum("refine", &refine, "refinement: none, visible, srnet, library or srnet+orient", kRefineNames);
   v->Visit("srnet_points", &srnet_points, "unit-sphere points through SRNet's mapping MLP", AtLeast(10));
   v->Visit("pregrasp_m", &pregrasp_m, "pre-grasp distance back along the approach axis (m)", AtLeast(0));
   v->Visit("naive_height_m", &naive_height_m, "Naive proposal: height above the table (m)", Finite());
   v->Visit("naive_offset_m", &naive_offset_m, "Naive proposal: uniform offset in the table plane (m)", AtLeast(0));
   v->Visit("library_points", &library_points, "points sampled on the library mesh", AtLeast(10));
-  v->Visit("library_pose", &library_pose, "library mesh placed by the true pose when known (truth) or always registered (registered)",
-           {"truth", "registered"});
+  v->VisitEnum("library_pose", &library_pose,
+               "library mesh placed by the true pose when known (truth) or always registered (registered)",
+               kLibraryPoseNames);
   v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud", AtLeast(1));
   v->Visit("srnet_with_visible", &srnet_with_visible, "srnet refinements snap onto the aligned reconstruction together with the visible cloud");
   v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
@@ -112,7 +113,7 @@ class InferRun {
     if (T_cam_obj_library) return;
     if (!in.library_mesh) throw UsageError("proposal/refine 'library' needs the object's mesh (--mesh)");
     library_obj = time("library_sample", [&] { return SampleMeshSurface(*in.library_mesh, o.library_points, in.seed); });
-    if (in.T_cam_obj_true && o.library_pose == "truth") {
+    if (in.T_cam_obj_true && o.library_pose == LibraryPose::kTruth) {
       T_cam_obj_library = *in.T_cam_obj_true;
     } else {
       r_->library_alignment = time("library_align", [&] { return AlignToVisible(library_obj, visible, o.align, table, &in.image); });
@@ -123,7 +124,7 @@ class InferRun {
   // SRNet's reconstruction placed in the camera (registered to the visible cloud when in the object frame).
   const Eigen::MatrixX3d& SrnetCloudCam() {
     if (srnet_cam_) return *srnet_cam_;
-    if (!in.srnet) throw UsageError("refine " + o.refine + " needs SRNet weights (--srnet)");
+    if (!in.srnet) throw UsageError(std::string("refine ") + NameOf(kRefineNames, o.refine) + " needs SRNet weights (--srnet)");
     const auto& c = in.srnet->contract();
     const Eigen::VectorXf theta = time("srnet_encoder", [&] { return in.srnet->Run(NetworkImage()); });
     const Eigen::MatrixX3d sphere = UnitSpherePoints(o.srnet_points, in.seed);
@@ -147,7 +148,7 @@ class InferRun {
     return T_cam_crop;
   }
 
-  bool RefinesBySrnet() const { return o.refine == "srnet" || o.refine == "srnet+orient"; }
+  bool RefinesBySrnet() const { return o.refine == Refine::kSrnet || o.refine == Refine::kSrnetOrient; }
 
   const InferInputs& in;
   const InferOptions& o;
@@ -192,11 +193,11 @@ Eigen::Isometry3d ProposeGpd(InferRun& run) {
 
 // The proposal, a grasp in the camera frame.
 Eigen::Isometry3d Propose(InferRun& run) {
-  const std::string& kind = run.o.proposal;
-  if (kind == "gpnet") return ProposeGpnet(run);
-  if (kind == "naive") return ProposeNaive(run);
-  if (kind == "gpd") return ProposeGpd(run);
-  if (kind == "library") {
+  const Proposal kind = run.o.proposal;
+  if (kind == Proposal::kGpnet) return ProposeGpnet(run);
+  if (kind == Proposal::kNaive) return ProposeNaive(run);
+  if (kind == Proposal::kGpd) return ProposeGpd(run);
+  if (kind == Proposal::kLibrary) {
     if (!run.in.T_obj_exemplar) throw UsageError("proposal library needs the object's exemplar (--exemplar)");
     run.NeedLibrary();
     return *run.T_cam_obj_library * *run.in.T_obj_exemplar;
@@ -207,8 +208,8 @@ Eigen::Isometry3d Propose(InferRun& run) {
 
 // The cloud the refinement snaps onto, camera frame.
 Eigen::MatrixX3d SnapCloud(InferRun& run) {
-  if (run.o.refine == "visible") return run.visible;
-  if (run.o.refine == "library") {
+  if (run.o.refine == Refine::kVisible) return run.visible;
+  if (run.o.refine == Refine::kLibrary) {
     run.NeedLibrary();
     return Transformed(*run.T_cam_obj_library, run.library_obj);
   }
@@ -224,7 +225,7 @@ Eigen::MatrixX3d SnapCloud(InferRun& run) {
 
 SnapResult Snap(InferRun& run, const Eigen::Isometry3d& T_cam_proposal, const Eigen::MatrixX3d& cloud_cam) {
   const InferOptions& o = run.o;
-  if (o.refine == "srnet+orient") {
+  if (o.refine == Refine::kSrnetOrient) {
     const Eigen::MatrixX3d normals_cam = run.time("normals", [&] { return EstimateNormals(cloud_cam); });
     return run.time("snap", [&] {
       return SnapGraspOriented(T_cam_proposal, cloud_cam, normals_cam, run.visible, run.in.gripper, o.snap);
@@ -232,8 +233,8 @@ SnapResult Snap(InferRun& run, const Eigen::Isometry3d& T_cam_proposal, const Ei
   }
   // The visible cloud was seen from the camera's origin: its normals face it.
   const std::optional<Eigen::Vector3d> viewpoint_cam =
-      o.refine == "visible" ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::Zero()) : std::nullopt;
-  const bool measured = o.refine == "visible" || run.RefinesBySrnet();  // the cloud holds the image's points
+      o.refine == Refine::kVisible ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::Zero()) : std::nullopt;
+  const bool measured = o.refine == Refine::kVisible || run.RefinesBySrnet();  // the cloud holds the image's points
   return run.time("snap", [&] {
     return SnapGrasp(T_cam_proposal, cloud_cam, run.in.gripper, o.snap, viewpoint_cam, measured ? &run.in.image : nullptr);
   });
@@ -259,7 +260,7 @@ InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
   InferRun run(in, o, &r);
   r.T_cam_proposal = Propose(run);
   r.T_cam_grasp = r.T_cam_proposal;
-  if (o.refine != "none") {
+  if (o.refine != Refine::kNone) {
     r.reconstruction_cam = SnapCloud(run);
     r.snap = Snap(run, r.T_cam_proposal, r.reconstruction_cam);
     r.T_cam_grasp = r.snap->T_cam_grasp;
@@ -290,10 +291,10 @@ nlohmann::json InferResult::ToJson(const InferOptions& o, const InferInputs& in)
     j["T_robot_grasp"] = TransformToJson(*in.T_robot_cam * T_cam_grasp);
     j["pregrasp"]["T_robot_pregrasp"] = TransformToJson(*in.T_robot_cam * T_cam_pregrasp);
   }
-  j["stages"] = {{"proposal", o.proposal}, {"refine", o.refine}, {"align_init", NameOf(kAlignInitNames, o.align.init)}};
-  j["proposal"] = {{"kind", o.proposal}, {"T_cam_grasp", TransformToJson(T_cam_proposal)}};
+  j["stages"] = {{"proposal", NameOf(kProposalNames, o.proposal)}, {"refine", NameOf(kRefineNames, o.refine)}, {"align_init", NameOf(kAlignInitNames, o.align.init)}};
+  j["proposal"] = {{"kind", NameOf(kProposalNames, o.proposal)}, {"T_cam_grasp", TransformToJson(T_cam_proposal)}};
   if (snap) {
-    j["refinement"] = {{"kind", o.refine}, {"how", snap->how}, {"moved_m", snap->moved_m},
+    j["refinement"] = {{"kind", NameOf(kRefineNames, o.refine)}, {"how", snap->how}, {"moved_m", snap->moved_m},
                        {"rotated_deg", snap->rotated_rad * 180 / M_PI}, {"width_m", snap->width_m},
                        {"antipodal", snap->antipodal}, {"cloud_points", reconstruction_cam.rows()}};
   } else {

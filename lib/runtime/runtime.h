@@ -20,14 +20,28 @@
 namespace gf {
 
 /// The proposals and refinements a system combines; their names are also the rows of evaluate's table.
-inline const std::vector<std::string> kProposals{"gpnet", "naive", "library", "file", "gpd"};
-inline const std::vector<std::string> kRefines{"none", "visible", "srnet", "library", "srnet+orient"};
+enum class Proposal { kGpnet, kNaive, kLibrary, kFile, kGpd };
+inline constexpr EnumNames<Proposal, 5> kProposalNames{{{Proposal::kGpnet, "gpnet"},
+                                                       {Proposal::kNaive, "naive"},
+                                                       {Proposal::kLibrary, "library"},
+                                                       {Proposal::kFile, "file"},
+                                                       {Proposal::kGpd, "gpd"}}};
+enum class Refine { kNone, kVisible, kSrnet, kLibrary, kSrnetOrient };
+inline constexpr EnumNames<Refine, 5> kRefineNames{{{Refine::kNone, "none"},
+                                                   {Refine::kVisible, "visible"},
+                                                   {Refine::kSrnet, "srnet"},
+                                                   {Refine::kLibrary, "library"},
+                                                   {Refine::kSrnetOrient, "srnet+orient"}}};
+/// How the library mesh is placed (InferOptions::library_pose).
+enum class LibraryPose { kRegistered, kTruth };
+inline constexpr EnumNames<LibraryPose, 2> kLibraryPoseNames{
+    {{LibraryPose::kRegistered, "registered"}, {LibraryPose::kTruth, "truth"}}};
 
 struct InferOptions {
   /// gpnet | naive | library | file | gpd (GPD's geometric candidate stage on the visible cloud, the
   /// best-ranked hand: "GPD candidates, geometric ranking"; its learned classifier is not available)
-  std::string proposal = "gpnet";  ///< one of kProposals
-  std::string refine = "srnet";    ///< one of kRefines
+  Proposal proposal = Proposal::kGpnet;
+  Refine refine = Refine::kSrnet;
   int srnet_points = 2048;         ///< unit-sphere points fed to the HOF mapping MLP, >= 10
   double pregrasp_m = 0.20;        ///< pre-grasp distance back along the approach axis (m), >= 0
   double naive_height_m = 0.20;    ///< Naive proposal height above the table (m)
@@ -36,7 +50,7 @@ struct InferOptions {
   /// How the library mesh is placed: "registered" (registered to the visible cloud, as on a robot, and
   /// as the paper estimates the pose "based on the available point cloud") or "truth" (the true pose
   /// when the input has it, else registered: an oracle, labelled so in evaluate's reports).
-  std::string library_pose = "registered";
+  LibraryPose library_pose = LibraryPose::kRegistered;
   int visible_stride = 1;          ///< pixel stride of the visible cloud, >= 1
   /// srnet and srnet+orient snap onto the aligned reconstruction together with the visible cloud: the
   /// measured surface where the camera saw the object, the reconstruction only where it did not (the

@@ -422,8 +422,8 @@ TEST(Infer, GpnetViewFrameOutputIsMappedBackToTheCamera) {
   ASSERT_GT(Eigen::AngleAxisd(R_view_cam).angle(), 0.2);
   in.gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
   InferOptions o;
-  o.proposal = "gpnet";
-  o.refine = "none";
+  o.proposal = Proposal::kGpnet;
+  o.refine = Refine::kNone;
   in.gpnet = &view_net;
   const InferResult as_view = RunInfer(in, o);
   in.gpnet = &cam_net;
