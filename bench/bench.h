@@ -23,6 +23,9 @@ std::filesystem::path GraspforgeBinary();
 /// demo_dataset (`make test` builds it).
 std::filesystem::path DemoDataset();
 
+/// Process CPU time (s): with other work on the machine, wall-clock rates understate what is measured.
+double CpuSeconds();
+
 struct BenchContext {
   std::string work_dir;  ///< scratch folder for inputs and outputs (removed afterwards unless --keep)
   int threads = 0;

@@ -23,11 +23,6 @@ namespace fs = std::filesystem;
 namespace gf::bench {
 namespace {
 
-double CpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 fs::path WeightsDir() {
   if (const char* env = std::getenv("GF_RUNTIME_WEIGHTS")) return env;

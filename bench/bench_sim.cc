@@ -22,12 +22,6 @@
 namespace gf::bench {
 namespace {
 
-/// Process CPU time (s): with other work on the machine, wall-clock rates understate the simulator.
-double CpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 
+#include "core/camera.h"
 #include "core/error.h"
 
 namespace gf::fuzz {
@@ -31,6 +32,17 @@ inline std::filesystem::path WriteInput(const uint8_t* data, size_t size, const 
   std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
                                                               static_cast<std::streamsize>(size));
   return file;
+}
+
+/// The camera the image harnesses' seeds are made for (32 x 24), so decoding gets past the size check.
+inline PinholeCamera SeedCamera() {
+  PinholeCamera camera;
+  camera.width = 32;
+  camera.height = 24;
+  camera.fx = camera.fy = 30;
+  camera.cx = 15.5;
+  camera.cy = 11.5;
+  return camera;
 }
 
 /// Runs `load` on the input written as `name`; our typed errors are the expected outcome of bad input.

@@ -4,8 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <fstream>
-#include <sstream>
 
 #include "core/mesh.h"
 #include "io/mesh_io.h"
@@ -17,13 +15,6 @@ namespace fs = std::filesystem;
 
 namespace gf {
 namespace {
-
-std::string Slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // A 5 x 9 x 12 cm box (z up, metres) written as a centimetre, y-up file: LoadMesh with scale 0.01 and
 // up y gives the box back.
@@ -69,17 +60,17 @@ TEST(OptionsRegenerate, GraspsSimAndExemplarFromTheirOptionsFilesAlone) {
   Ok("exemplar --mesh " + mesh + grasps + " --category box" + config("exemplar") + " --out " +
      (run / "exemplar.json").string());
   for (const char* file : {"grasps.json", "grasps.options.yaml", "sim.json", "exemplar.json"})
-    EXPECT_EQ(Slurp(first / file), Slurp(run / file)) << file;
+    EXPECT_EQ(testing::FileBytes(first / file), testing::FileBytes(run / file)) << file;
 
   // The files must say how the mesh was read: without that, the same commands read another object.
   for (const char* stage : {"grasps", "sim", "exemplar"}) {
-    const std::string yaml = Slurp(first / (std::string(stage) + ".options.yaml"));
+    const std::string yaml = testing::FileBytes(first / (std::string(stage) + ".options.yaml"));
     EXPECT_NE(yaml.find("scale: 0.01"), std::string::npos) << stage << ":\n" << yaml;
     EXPECT_NE(yaml.find("up: y"), std::string::npos) << stage << ":\n" << yaml;
   }
   const testing::CliResult as_metres = testing::RunGraspforge("sim --mesh " + mesh + grasps + " --quiet --out " +
                                                               (run / "as_metres.json").string());
-  EXPECT_NE(Slurp(first / "sim.json"), Slurp(run / "as_metres.json")) << as_metres.err;
+  EXPECT_NE(testing::FileBytes(first / "sim.json"), testing::FileBytes(run / "as_metres.json")) << as_metres.err;
 }
 
 }  // namespace

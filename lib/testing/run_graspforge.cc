@@ -14,17 +14,6 @@
 namespace fs = std::filesystem;
 
 namespace gf::testing {
-namespace {
-
-std::string Slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-}  // namespace
-
 fs::path GraspforgeBinary() { return GF_GRASPFORGE; }
 
 CliResult RunGraspforge(const std::string& args) {
@@ -37,8 +26,8 @@ CliResult RunGraspforge(const std::string& args) {
   const int status = std::system(cmd.c_str());
   CliResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
+  r.out = FileBytes(out);
+  r.err = FileBytes(err);
   fs::remove(out);
   fs::remove(err);
   return r;

@@ -12,4 +12,7 @@ std::filesystem::path TempRoot();
 /// An empty folder TempRoot()/<name>, created afresh (whatever it held before is removed).
 std::filesystem::path TempDir(const std::string& name);
 
+/// The bytes of `file`, for comparing outputs ("" when it cannot be read).
+std::string FileBytes(const std::filesystem::path& file);
+
 }  // namespace gf::testing
