@@ -180,6 +180,16 @@ if(have_demo_stages AND TARGET gf_exemplar)
   set_tests_properties(recipe_kill PROPERTIES TIMEOUT 600)
 endif()
 
+# Every subcommand gives the same bytes at 1 and at 2 threads (issue 16): the recipe on two boxes, then
+# infer, evaluate (every proposal, refinement and network), export acronym and import bigbird on its
+# outputs (tests/determinism_every_stage.sh; measured times are taken out before comparing).
+if(have_demo_stages AND TARGET gf_exemplar AND TARGET gf_interop AND TARGET gf_evaluate AND GF_SYSTEM_PYTHON3)
+  add_test(NAME determinism_every_stage
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/determinism_every_stage.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+                   ${GF_SYSTEM_PYTHON3})
+  set_tests_properties(determinism_every_stage PROPERTIES TIMEOUT 900)
+endif()
+
 # The README's pipeline table, command by command as written, on one object (readme_pipeline_test.py).
 if(have_demo_stages AND TARGET gf_exemplar AND GF_SYSTEM_PYTHON3)
   add_test(NAME readme_pipeline
