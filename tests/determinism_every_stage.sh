@@ -6,7 +6,8 @@
 # is then moved aside; the two are compared file by file.
 #
 # What may differ, and is taken out before comparing: the thread count in each <stage>.options.yaml's
-# header line, and the measured times (infer's stage_ms, evaluate's per-system ms and timing rows),
+# header line, and the measured times (infer's time_ms, evaluate's per-system times and the time
+# column of report.md's errors table),
 # which are wall-clock measurements, not results.
 #   tests/determinism_every_stage.sh SOURCE_DIR BUILD_DIR PYTHON
 set -eu
@@ -66,7 +67,7 @@ import json, os, re, sys
 root = sys.argv[1]
 def drop_times(x):
     if isinstance(x, dict):
-        return {k: drop_times(v) for k, v in x.items() if k not in ("stage_ms", "ms", "times_ms", "median_ms", "p95_ms", "seconds")}
+        return {k: drop_times(v) for k, v in x.items() if k not in ("time_ms", "stage_ms", "ms", "times_ms", "median_ms", "p95_ms", "seconds")}
     if isinstance(x, list):
         return [drop_times(v) for v in x]
     return x
@@ -80,8 +81,15 @@ for dirpath, _, files in os.walk(root):
             j = json.load(open(path))
             json.dump(drop_times(j), open(path, "w"), indent=1, sort_keys=True)
         elif name == "report.md":
-            lines = [l for l in open(path) if "ms" not in l]
-            open(path, "w").writelines(lines)
+            # The errors-and-times table: its last column is the median time a view.
+            out, in_times = [], False
+            for l in open(path):
+                if l.startswith("## "):
+                    in_times = "times" in l
+                if in_times and l.startswith("|"):
+                    l = "|".join(l.rstrip("\n").split("|")[:-2]) + "|\n"
+                out.append(l)
+            open(path, "w").writelines(out)
 EOF
 }
 

@@ -82,18 +82,33 @@ SimFile ReadSimFile(const fs::path& file, size_t grasps) {
 }
 
 // HDF5 writing, as ACRONYM's files store it (h5py defaults): float64 and int64 arrays row-major,
-// scalars as scalar dataspaces, strings variable-length.
+// scalars as scalar dataspaces, strings variable-length. HDF5 stamps every object header with its
+// creation time by default; without the stamps the same export gives the same bytes.
+H5::DSetCreatPropList Untimed() {
+  H5::DSetCreatPropList p;
+  H5Pset_obj_track_times(p.getId(), false);
+  return p;
+}
+void CreateGroup(H5::H5File& f, const char* name) {
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, false);
+  const hid_t g = H5Gcreate2(f.getId(), name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (g < 0) throw H5::GroupIException("CreateGroup", std::string("cannot create group ") + name);
+  H5Gclose(g);
+}
 void WriteDoubles(H5::H5File& f, const std::string& key, const std::vector<hsize_t>& dims, const double* data) {
   const H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  f.createDataSet(key, H5::PredType::IEEE_F64LE, space).write(data, H5::PredType::NATIVE_DOUBLE);
+  f.createDataSet(key, H5::PredType::IEEE_F64LE, space, Untimed()).write(data, H5::PredType::NATIVE_DOUBLE);
 }
 void WriteScalar(H5::H5File& f, const std::string& key, double x) {
-  f.createDataSet(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR)).write(&x, H5::PredType::NATIVE_DOUBLE);
+  f.createDataSet(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR), Untimed())
+      .write(&x, H5::PredType::NATIVE_DOUBLE);
 }
 void WriteString(H5::H5File& f, const std::string& key, const std::string& s) {
   H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
   type.setCset(H5T_CSET_UTF8);
-  f.createDataSet(key, type, H5::DataSpace(H5S_SCALAR)).write(s, type);
+  f.createDataSet(key, type, H5::DataSpace(H5S_SCALAR), Untimed()).write(s, type);
 }
 
 void WriteAcronymHdf5(const fs::path& file, const AcronymFile& a) {
@@ -101,7 +116,7 @@ void WriteAcronymHdf5(const fs::path& file, const AcronymFile& a) {
   try {
     H5::H5File f(file.string(), H5F_ACC_TRUNC);
     for (const char* g : {"grasps", "grasps/qualities", "grasps/qualities/flex", "object", "gripper"})
-      f.createGroup(g);
+      CreateGroup(f, g);
     const hsize_t n = a.T_mesh_acronym.size();
     std::vector<double> T(16 * n);
     for (hsize_t i = 0; i < n; ++i)
@@ -109,7 +124,8 @@ void WriteAcronymHdf5(const fs::path& file, const AcronymFile& a) {
         for (int c = 0; c < 4; ++c) T[16 * i + 4 * r + c] = a.T_mesh_acronym[i](r, c);
     WriteDoubles(f, "grasps/transforms", {n, 4, 4}, T.data());
     const hsize_t dims[1] = {n};
-    f.createDataSet("grasps/qualities/flex/object_in_gripper", H5::PredType::STD_I64LE, H5::DataSpace(1, dims))
+    f.createDataSet("grasps/qualities/flex/object_in_gripper", H5::PredType::STD_I64LE, H5::DataSpace(1, dims),
+                    Untimed())
         .write(a.object_in_gripper.data(), H5::PredType::NATIVE_INT64);
     WriteString(f, "object/file", a.object_file);
     WriteScalar(f, "object/scale", a.scale);
