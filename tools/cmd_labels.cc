@@ -19,6 +19,27 @@ struct LabelsFlags {
   int check_stride = 2;
 };
 
+// `labels check`: the figures, and exit 1 when one is outside what exact labels give.
+int RunCheck(const LabelsFlags& f, int threads) {
+  std::filesystem::path m = f.check_manifest;
+  if (std::filesystem::is_directory(m)) m /= "manifest.jsonl";
+  if (f.check_stride < 1) throw UsageError("--stride must be >= 1");
+  const LabelsCheck r = CheckLabels(m, f.check_mesh, f.check_stride, threads);
+  std::printf(
+      "labels check: %zu samples (%zu augmented): label error %.3g, surface error median %.3f mm "
+      "(p95 %.3f mm, %zu points), tool point %.3g px (%zu samples), mesh vs mask IoU min %.4f, "
+      "mesh vs depth median error max %.3f mm, %zu samples over 1.5 mm\n",
+      r.samples, r.augmented, r.max_label_error, 1e3 * r.median_surface_error_m, 1e3 * r.p95_surface_error_m,
+      r.surface_points, r.max_tool_point_px, r.tool_point_samples, r.min_mask_iou,
+      1e3 * r.max_median_depth_error_m, r.failed_samples);
+  // The mask IoU is printed, not judged: with segmented masks it measures segmentation (demo dataset:
+  // 0.75 .. 0.84 at worst, on edge-on views). Depth against the projected mesh: demo at most 0.82 mm.
+  const bool ok = r.max_label_error <= 1e-9 && r.median_surface_error_m <= 0.0015 && r.max_tool_point_px <= 1.0 &&
+                  (r.augmented == r.samples || r.tool_point_samples == r.augmented) &&
+                  r.max_median_depth_error_m <= 0.0015;
+  return ok ? 0 : 1;
+}
+
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<LabelsFlags>();
   // Not ->required(): `labels merge` and `labels check` take none of them (checked below).
@@ -58,25 +79,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
                   r.objects.size(), r.samples, r.train, r.val, r.test, f->merge_out.c_str());
       return 0;
     }
-    if (check->parsed()) {
-      std::filesystem::path m = f->check_manifest;
-      if (std::filesystem::is_directory(m)) m /= "manifest.jsonl";
-      if (f->check_stride < 1) throw UsageError("--stride must be >= 1");
-      const LabelsCheck r = CheckLabels(m, f->check_mesh, f->check_stride, common->threads);
-      std::printf(
-          "labels check: %zu samples (%zu augmented): label error %.3g, surface error median %.3f mm "
-          "(p95 %.3f mm, %zu points), tool point %.3g px (%zu samples), mesh vs mask IoU min %.4f, "
-          "mesh vs depth median error max %.3f mm, %zu samples over 1.5 mm\n",
-          r.samples, r.augmented, r.max_label_error, 1e3 * r.median_surface_error_m, 1e3 * r.p95_surface_error_m,
-          r.surface_points, r.max_tool_point_px, r.tool_point_samples, r.min_mask_iou,
-          1e3 * r.max_median_depth_error_m, r.failed_samples);
-      // The mask IoU is printed, not judged: with segmented masks it measures segmentation (demo dataset:
-      // 0.75 .. 0.84 at worst, on edge-on views). Depth against the projected mesh: demo at most 0.82 mm.
-      const bool ok = r.max_label_error <= 1e-9 && r.median_surface_error_m <= 0.0015 && r.max_tool_point_px <= 1.0 &&
-                      (r.augmented == r.samples || r.tool_point_samples == r.augmented) &&
-                      r.max_median_depth_error_m <= 0.0015;
-      return ok ? 0 : 1;
-    }
+    if (check->parsed()) return RunCheck(*f, common->threads);
     if (f->capture.empty() || f->exemplar.empty() || f->out.empty())
       throw CLI::ValidationError("labels", "--capture, --exemplar and --out are required");
     LabelsOptions opts;

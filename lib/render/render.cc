@@ -531,6 +531,24 @@ void Renderer::RenderFrame(int camera, double turntable_deg, uint64_t seed, uint
 
 // ---------------------------------------------------------------- capture
 
+namespace {
+
+// The rig as capture.json records it (what a reader needs to know of the sensor model).
+nlohmann::json RigJson(const Rig& rig) {
+  nlohmann::json j = nlohmann::json::object();
+  j["name"] = rig.name;
+  j["steps"] = rig.steps;
+  j["turntable_step_deg"] = rig.turntable_step_deg;
+  j["baseline_m"] = rig.baseline_m;
+  j["subpixel"] = rig.subpixel;
+  j["min_range_m"] = rig.min_range_m;
+  j["max_range_m"] = rig.max_range_m;
+  j["grazing_deg"] = rig.grazing_deg;
+  return j;
+}
+
+}  // namespace
+
 RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const RenderOptions& options,
                            const fs::path& out_dir, uint64_t seed, int threads, const ProgressFn& progress,
                            const StagedFilesFn& add_files) {
@@ -588,16 +606,7 @@ RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const Ren
     Report(progress, ++done, jobs.size(), "render");
   });
   SaveMesh(dir / "truth" / "mesh.ply", mesh_obj);
-  nlohmann::json rig_json = nlohmann::json::object();
-  rig_json["name"] = rig.name;
-  rig_json["steps"] = rig.steps;
-  rig_json["turntable_step_deg"] = rig.turntable_step_deg;
-  rig_json["baseline_m"] = rig.baseline_m;
-  rig_json["subpixel"] = rig.subpixel;
-  rig_json["min_range_m"] = rig.min_range_m;
-  rig_json["max_range_m"] = rig.max_range_m;
-  rig_json["grazing_deg"] = rig.grazing_deg;
-  capture.extra["rig"] = rig_json;
+  capture.extra["rig"] = RigJson(rig);
   if (!options.object.empty()) capture.extra["object"] = options.object;
   capture.extra["synthetic"] = {{"seed", seed}, {"noise", options.noise}, {"shadows", options.shadows}};
   capture.extra["truth"] = {{"mesh", "truth/mesh.ply"}, {"masks", truth_masks}};
