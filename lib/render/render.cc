@@ -18,7 +18,7 @@
 #include "core/parallel.h"
 #include "core/random.h"
 #include "core/transform.h"
-#include "render/png_writer.h"
+#include "io/png_writer.h"
 
 namespace fs = std::filesystem;
 
@@ -600,9 +600,9 @@ RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const Ren
     const double n = static_cast<double>(img.depth.total());
     valid[i] = cv::countNonZero(img.depth) / n;
     object[i] = cv::countNonZero(img.mask_true) / n;
-    internal::WritePngFast(dir / f.depth, img.depth);
-    if (options.write_rgb) internal::WritePngFast(dir / f.rgb, img.rgb);
-    internal::WritePngFast(dir / truth_masks[i].get<std::string>(), img.mask_true);
+    WritePngFast(dir / f.depth, img.depth);
+    if (options.write_rgb) WritePngFast(dir / f.rgb, img.rgb);
+    WritePngFast(dir / truth_masks[i].get<std::string>(), img.mask_true);
     Report(progress, ++done, jobs.size(), "render");
   });
   SaveMesh(dir / "truth" / "mesh.ply", mesh_obj);

@@ -1,4 +1,4 @@
-#include "render/png_writer.h"
+#include "io/png_writer.h"
 
 #include <png.h>
 #include <zlib.h>
@@ -6,7 +6,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 
-namespace gf::internal {
+namespace gf {
 
 std::string EncodePngFast(const cv::Mat& image) {
   const int type = image.type();
@@ -44,4 +44,4 @@ void WritePngFast(const std::filesystem::path& file, const cv::Mat& image) {
   WriteFileAtomic(file, EncodePngFast(image));
 }
 
-}  // namespace gf::internal
+}  // namespace gf

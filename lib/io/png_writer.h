@@ -1,0 +1,19 @@
+// Fast lossless PNG encoding for the frames of a capture (render, import bigbird). A capture is
+// hundreds of frames; OpenCV's encoder tries every PNG filter on every row, which costs twice the whole
+// render. One filter (Sub) with zlib level 1 and run-length matching is as small within ~10% at half
+// the time.
+#pragma once
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace gf {
+
+/// CV_8UC1, CV_8UC3 (BGR) or CV_16UC1 as PNG bytes. @throws Error for other types.
+std::string EncodePngFast(const cv::Mat& image);
+
+/// EncodePngFast, written atomically.
+void WritePngFast(const std::filesystem::path& file, const cv::Mat& image);
+
+}  // namespace gf
