@@ -69,6 +69,56 @@ TEST(MeshIo, TriangleSoupInCentimetresYUp) {
   EXPECT_NEAR(back.SignedVolume(), m.SignedVolume(), 1e-7);
 }
 
+// YCB's scanned meshes as they are downloaded: google_16k/textured.obj (metres, z up, with
+// `mtllib textured.mtl`, vt/vn and v/vt/vn faces, its texture_map.png possibly absent) and
+// berkeley_processed's poisson/textured.ply (metres, per-face texcoord lists, vertex colours). Both
+// load with the defaults: no unit or axis flags, the geometry exactly as written.
+TEST(MeshIo, YcbGoogle16kObjAndPoissonPlyLoadInMetres) {
+  const fs::path dir = TempDir("ycb_meshes");
+  // A sugar-box-sized box (38 x 89 x 175 mm) off the origin, as YCB's meshes are (not in the turntable frame).
+  const Eigen::Vector3d size(0.038, 0.089, 0.175), centre(0.012, -0.007, 0.031);
+  std::vector<Eigen::Vector3d> c;
+  for (int i = 0; i < 8; ++i)
+    c.push_back(centre + Eigen::Vector3d((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(),
+                                         (i & 4 ? 0.5 : -0.5) * size.z()));
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  fs::create_directories(dir / "google_16k");
+  fs::create_directories(dir / "poisson");
+  std::ostringstream obj, ply_faces;
+  obj << "# YCB-style\nmtllib textured.mtl\n";
+  for (const auto& v : c) obj << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (int k = 0; k < 4; ++k) obj << "vt " << (k & 1) << " " << (k >> 1) << "\n";
+  for (int k = 0; k < 6; ++k) obj << "vn 0 0 1\n";
+  obj << "usemtl material_0\n";
+  for (int q = 0; q < 6; ++q)
+    for (int t = 0; t < 2; ++t) {
+      const int idx[3] = {quads[q][0], quads[q][1 + t], quads[q][2 + t]};
+      obj << "f";
+      for (int j = 0; j < 3; ++j) obj << " " << idx[j] + 1 << "/" << j + 1 << "/" << q + 1;
+      obj << "\n";
+      ply_faces << "3 " << idx[0] << " " << idx[1] << " " << idx[2] << " 6 0 0 1 0 1 1\n";
+    }
+  WriteText(dir / "google_16k/textured.obj", obj.str());
+  WriteText(dir / "google_16k/textured.mtl", "newmtl material_0\nKd 1 1 1\nmap_Kd texture_map.png\n");
+  std::ostringstream ply;
+  ply << "ply\nformat ascii 1.0\ncomment PCL generated\nelement vertex 8\nproperty float x\nproperty float y\n"
+         "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 12\n"
+         "property list uchar int vertex_indices\nproperty list uchar float texcoord\nend_header\n";
+  for (const auto& v : c) ply << v.x() << " " << v.y() << " " << v.z() << " 200 180 40\n";
+  ply << ply_faces.str();
+  WriteText(dir / "poisson/textured.ply", ply.str());
+
+  for (const fs::path& file : {dir / "google_16k/textured.obj", dir / "poisson/textured.ply"}) {
+    const TriMesh m = LoadMesh(file);
+    EXPECT_EQ(m.num_faces(), 12) << file;
+    EXPECT_EQ(m.num_vertices(), 8) << file;  // the OBJ's per-corner vt/vn do not split its vertices
+    const Eigen::AlignedBox3d b = m.Bounds();
+    EXPECT_LT((b.sizes() - size).norm(), 1e-6) << file << ": " << b.sizes().transpose();
+    EXPECT_LT((b.center() - centre).norm(), 1e-6) << file << ": " << b.center().transpose();
+    EXPECT_NEAR(std::abs(m.SignedVolume()), size.prod(), 1e-9) << file;
+  }
+}
+
 TEST(MeshIo, BadMeshesAreInputErrorsNamingTheFile) {
   const fs::path dir = TempDir("bad");
   WriteText(dir / "empty.obj", "");

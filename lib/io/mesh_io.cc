@@ -5,10 +5,13 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include "core/atomic_file.h"
@@ -131,6 +134,19 @@ void CheckImportedScene(const fs::path& file, aiScene* scene) {
   }
 }
 
+// Exact positions as hash keys (the bits of the three coordinates).
+struct PositionHash {
+  size_t operator()(const std::array<double, 3>& p) const {
+    uint64_t h = 1469598103934665603ull;
+    for (double x : p) {
+      uint64_t bits;
+      std::memcpy(&bits, &x, sizeof bits);
+      h = (h ^ bits) * 1099511628211ull;
+    }
+    return static_cast<size_t>(h ^ (h >> 29));
+  }
+};
+
 // Graspable objects fit in a few metres; a mesh this large is in other units (millimetres: --scale 0.001).
 constexpr double kMaxMeshExtentM = 10.0;
 
@@ -190,17 +206,29 @@ TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadR
   if (c.non_finite > 0)
     throw InputError(file, std::to_string(c.non_finite) + " triangles have NaN or infinite vertices");
 
-  // Keep only referenced vertices, renumbered.
+  // Keep only referenced vertices, one per position, renumbered in order of first use. Assimp joins
+  // only vertices equal in every attribute, so a textured mesh (YCB's google_16k: a vertex on a UV
+  // seam has a texture coordinate per side) or one split by material would stay cut along its seams,
+  // open where the surface is closed; welding exact positions closes it again.
   std::vector<int> remap(c.vertices.size(), -1);
-  TriMesh mesh;
-  int used = 0;
+  std::unordered_map<std::array<double, 3>, int, PositionHash> index_of_position;
+  index_of_position.reserve(c.vertices.size());
+  std::vector<int> first_vertex;
   for (const auto& f : c.faces)
-    for (int k = 0; k < 3; ++k)
-      if (remap[f[k]] < 0) remap[f[k]] = used++;
-  mesh.V.resize(used, 3);
+    for (int k = 0; k < 3; ++k) {
+      if (remap[f[k]] >= 0) continue;
+      const Eigen::Vector3d& p = c.vertices[f[k]];
+      // + 0.0 makes -0.0 into 0.0: equal positions, equal keys.
+      const std::array<double, 3> key{p.x() + 0.0, p.y() + 0.0, p.z() + 0.0};
+      const auto [it, added] = index_of_position.try_emplace(key, static_cast<int>(first_vertex.size()));
+      if (added) first_vertex.push_back(f[k]);
+      remap[f[k]] = it->second;
+    }
+  TriMesh mesh;
+  mesh.V.resize(static_cast<Eigen::Index>(first_vertex.size()), 3);
+  for (size_t i = 0; i < first_vertex.size(); ++i)
+    mesh.V.row(static_cast<Eigen::Index>(i)) = c.vertices[first_vertex[i]].transpose() * options.scale;
   mesh.F.resize(static_cast<Eigen::Index>(c.faces.size()), 3);
-  for (size_t i = 0; i < c.vertices.size(); ++i)
-    if (remap[i] >= 0) mesh.V.row(remap[i]) = c.vertices[i].transpose() * options.scale;
   for (size_t f = 0; f < c.faces.size(); ++f)
     for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = remap[c.faces[f][k]];
 
