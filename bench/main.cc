@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include "bench.h"
+#include "core/allocator.h"
 #include "core/error.h"
 
 namespace fs = std::filesystem;
@@ -77,6 +78,7 @@ int Run(const BenchFlags& flags) {
 }  // namespace gf::bench
 
 int main(int argc, char** argv) {
+  gf::KeepFreedFrameMemory();
   CLI::App app{"run the benchmarks and print their figures against the targets", "graspforge bench"};
   gf::bench::BenchFlags flags;
   app.add_option("names", flags.names, "benchmarks to run (default: all); see --list");

@@ -3,9 +3,11 @@
 #include <exception>
 
 #include "cli.h"
+#include "core/allocator.h"
 #include "core/error.h"
 
 int main(int argc, char** argv) {
+  gf::KeepFreedFrameMemory();
   CLI::App app{"graspforge: RGB-D turntable captures to grasp-training datasets, and end-to-end "
                "validation of grasp networks"};
   app.require_subcommand(1);

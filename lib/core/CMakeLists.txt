@@ -1,6 +1,6 @@
 find_package(TBB REQUIRED)
 graspforge_library(gf_core
-  atomic_file.cc camera.cc config_files.cc grasp_frame.cc json_io.cc mesh.cc mesh_topology.cc options.cc parallel.cc
+  allocator.cc atomic_file.cc camera.cc config_files.cc grasp_frame.cc json_io.cc mesh.cc mesh_topology.cc options.cc parallel.cc
   statistics.cc surface_sampling.cc transform.cc)
 target_link_libraries(gf_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                       PRIVATE yaml-cpp TBB::tbb Threads::Threads)
