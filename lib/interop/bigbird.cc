@@ -17,6 +17,7 @@
 #include "core/parallel.h"
 #include "core/transform.h"
 #include "io/capture.h"
+#include "io/png_writer.h"
 
 namespace fs = std::filesystem;
 
@@ -197,21 +198,22 @@ Turntable FitTurntable(const std::map<int, Eigen::Isometry3d>& T_ref_obj, const 
 // differs by more than `thresh`; the border the window does not fit is kept, as there.
 void FilterDiscontinuities(cv::Mat* depth, int window, int thresh) {
   const int r = window / 2;
-  const cv::Mat in = depth->clone();
-  for (int v = r; v < in.rows - r; ++v)
-    for (int u = r; u < in.cols - r; ++u) {
-      const int mid = in.at<uint16_t>(v, u);
-      if (mid == 0) continue;
-      int lo = mid, hi = mid;
-      for (int dv = -r; dv <= r; ++dv) {
-        const uint16_t* row = in.ptr<uint16_t>(v + dv);
-        for (int du = -r; du <= r; ++du) {
-          lo = std::min<int>(lo, row[u + du]);
-          hi = std::max<int>(hi, row[u + du]);
-        }
-      }
-      if (std::max(mid - lo, hi - mid) > thresh) depth->at<uint16_t>(v, u) = 0;
+  if (depth->rows < window || depth->cols < window) return;
+  // The window's minimum and maximum (OpenCV's min/max filters, vectorised) instead of the script's
+  // loop over the window: the same readings dropped, at a few per cent of the time.
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(window, window));
+  cv::Mat lo, hi;
+  cv::erode(*depth, lo, kernel);
+  cv::dilate(*depth, hi, kernel);
+  for (int v = r; v < depth->rows - r; ++v) {
+    uint16_t* row = depth->ptr<uint16_t>(v);
+    const uint16_t* lo_row = lo.ptr<uint16_t>(v);
+    const uint16_t* hi_row = hi.ptr<uint16_t>(v);
+    for (int u = r; u < depth->cols - r; ++u) {
+      const int mid = row[u];
+      if (mid != 0 && std::max(mid - lo_row[u], hi_row[u] - mid) > thresh) row[u] = 0;
     }
+  }
 }
 
 std::string FrameName(const std::string& sensor, int angle) { return sensor + "_" + std::to_string(angle); }
@@ -386,7 +388,8 @@ class RgbLookup {
     const Eigen::Vector3d p_rgb = T_rgb_ir_ * s_.depth_K.Backproject(u, v, z);
     if (p_rgb.z() <= 0) return false;
     const Eigen::Vector2d px = s_.rgb_K.Project(p_rgb);
-    const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+    // Nearest pixel; floor(x + 0.5) is lround for every x that lands in the image, and far cheaper.
+    const int x = static_cast<int>(std::floor(px.x() + 0.5)), y = static_cast<int>(std::floor(px.y() + 0.5));
     if (x < 0 || y < 0 || x >= rgb_.cols || y >= rgb_.rows) return false;
     if (colour) *colour = rgb_.at<cv::Vec3b>(y, x);
     return mask_.at<uint8_t>(y, x) < 128;
@@ -453,9 +456,9 @@ void ImportFrame(const fs::path& dir, const fs::path& staging, const Job& job, c
   FrameInput in = ReadFrame(dir, s, name);
   if (o.discontinuity_raw > 0) FilterDiscontinuities(&in.raw, o.discontinuity_window, o.discontinuity_raw);
   const FrameOutput out = ConvertFrame(in, s, o);
-  WritePng(staging / "depth" / (name + ".png"), out.depth);
-  WritePng(staging / "mask" / (name + ".png"), out.mask);
-  WritePng(staging / "rgb" / (name + ".png"), out.rgb);
+  WritePngFast(staging / "depth" / (name + ".png"), out.depth);
+  WritePngFast(staging / "mask" / (name + ".png"), out.mask);
+  WritePngFast(staging / "rgb" / (name + ".png"), out.rgb);
 }
 
 // Every frame, in parallel; the first error (in time) is rethrown once all have ended.
@@ -496,6 +499,9 @@ std::string BigbirdImportOptions::Check() const {
     if (!std::regex_match(c, std::regex("NP[1-5]"))) return "cameras must be NP1..NP5, not '" + c + "'";
   for (int a : angles)
     if (a < 0 || a >= 360) return "angles must be in [0, 360)";
+  // A repeated sensor or angle would write one frame twice under one file name.
+  if (std::set<std::string>(cameras.begin(), cameras.end()).size() != cameras.size()) return "cameras repeat";
+  if (std::set<int>(angles.begin(), angles.end()).size() != angles.size()) return "angles repeat";
   if (!(depth_scale_factor > 0) || !std::isfinite(depth_scale_factor)) return "depth_scale_factor must be > 0";
   if (discontinuity_raw < 0) return "discontinuity_raw must be >= 0 (0 = off)";
   if (discontinuity_window < 3 || discontinuity_window % 2 == 0) return "discontinuity_window must be odd and >= 3";

@@ -2,8 +2,10 @@
 // twice (depth cameras 640x480; RGB cameras 1280x1024 2 deg further round the axis, so a different
 // camera), write them in BigBIRD's layout (scripts/write_bigbird_layout.py: h5py, PIL), import, and
 // compare with the render: poses, depth, masks, and the fused cloud against the true mesh.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -14,6 +16,7 @@
 #include "io/capture.h"
 #include "io/cloud_io.h"
 #include "render/render.h"
+#include "testing/eigen_matchers.h"
 #include "testing/meshes.h"
 #include "testing/reconstruction_accuracy.h"
 #include "testing/run_graspforge.h"
@@ -163,6 +166,48 @@ TEST(ImportBigbird, FusedCloudAsGoodAsTheRendersOwn) {
               1e3 * so.median_m, 1e3 * so.p95_m, so.coverage, 1e3 * si.median_m, 1e3 * si.p95_m, si.coverage);
   EXPECT_LE(si.median_m, so.median_m + 0.0002);
   EXPECT_GE(si.coverage, 0.9 * so.coverage);
+}
+
+// --cameras and --angles import exactly the frames asked for, with the poses of the full import (the axis
+// is fitted to every pose file either way); a sensor or angle the folder lacks is an error naming its file.
+TEST(ImportBigbird, CamerasAndAnglesSelectSubsets) {
+  const Fixture& f = F();
+  const fs::path all = f.dir / "subset_all", sub = f.dir / "subset";
+  Shell r = Graspforge("import bigbird --quiet --in " + f.bigbird.string() + " --out " + all.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = Graspforge("import bigbird --quiet --in " + f.bigbird.string() + " --out " + sub.string() +
+                 " --cameras NP5 --angles 300,0,90");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("3 frames (NP5 x 3 angles)"), std::string::npos) << r.out;
+  const Capture c_all = ReadCapture(all), c_sub = ReadCapture(sub);
+  ASSERT_EQ(c_sub.cameras.size(), 1u);
+  EXPECT_EQ(c_sub.cameras[0].id, "NP5");
+  std::vector<std::string> depths;
+  for (const CaptureFrame& fr : c_sub.frames) {
+    depths.push_back(fr.depth);
+    const CaptureFrame* same = nullptr;
+    for (const CaptureFrame& g : c_all.frames)
+      if (g.depth == fr.depth) same = &g;
+    ASSERT_NE(same, nullptr) << fr.depth;
+    EXPECT_THAT(c_sub.T_cam_obj(fr), testing::IsNearTransform(c_all.T_cam_obj(*same), 1e-12, 1e-10)) << fr.depth;
+    EXPECT_EQ(testing::FileBytes(c_sub.path_of(fr.depth)), testing::FileBytes(c_all.path_of(same->depth)));
+    EXPECT_EQ(testing::FileBytes(c_sub.path_of(fr.mask)), testing::FileBytes(c_all.path_of(same->mask)));
+  }
+  std::sort(depths.begin(), depths.end());
+  EXPECT_EQ(depths, (std::vector<std::string>{"depth/NP5_0.png", "depth/NP5_300.png", "depth/NP5_90.png"}));
+
+  struct Bad {
+    std::string flags, named;
+    int code;
+  };
+  for (const Bad& b : {Bad{"--cameras NP3", "NP3_0.h5", 3}, Bad{"--angles 45", "NP5_45_pose.h5", 3},
+                       Bad{"--cameras NP7", "NP1..NP5", 2}, Bad{"--angles 0,0", "repeat", 2}}) {
+    const fs::path out = f.dir / "subset_bad";
+    r = Graspforge("import bigbird --quiet --in " + f.bigbird.string() + " --out " + out.string() + " " + b.flags);
+    EXPECT_EQ(r.code, b.code) << b.flags << ": " << r.out;
+    EXPECT_NE(r.out.find(b.named), std::string::npos) << b.flags << ": " << r.out;
+    EXPECT_FALSE(fs::exists(out)) << b.flags;
+  }
 }
 
 TEST(ImportBigbird, BadInputExitsThreeNamingFileAndKeyAndWritesNothing) {
