@@ -197,3 +197,12 @@ if(have_demo_stages AND TARGET gf_exemplar AND GF_SYSTEM_PYTHON3)
                    ${PROJECT_BINARY_DIR}/bin/graspforge ${PROJECT_BINARY_DIR}/readme_pipeline)
   set_tests_properties(readme_pipeline PROPERTIES TIMEOUT 300)
 endif()
+
+# datasets/ycb-real on a YCB object folder the test writes itself from renders (BigBIRD's layout): import
+# bigbird through validate-labels, with the published mass (tests/ycb_real_recipe_test.sh).
+if(have_demo_stages AND TARGET gf_exemplar AND TARGET gf_interop AND GF_SYSTEM_PYTHON3)
+  add_test(NAME ycb_real_recipe
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/ycb_real_recipe_test.sh ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_BINARY_DIR}/bin/graspforge ${GF_SYSTEM_PYTHON3} ${PROJECT_BINARY_DIR}/ycb_real_recipe)
+  set_tests_properties(ycb_real_recipe PROPERTIES TIMEOUT 400)
+endif()

@@ -1,6 +1,7 @@
 #include "objects/objects.h"
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <chrono>
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <fstream>
 #include <map>
 
+#include "core/config_files.h"
 #include "core/error.h"
 #include "io/mesh_io.h"
 #include "testing/run_graspforge.h"
@@ -87,6 +89,25 @@ TEST(Objects, YcbBoxesAreWatertightWithPublishedSizes) {
     EXPECT_NEAR(mesh.SignedVolume(), expected, 0.003 * expected) << name;
   }
   EXPECT_THROW(MakeYcbBox("banana"), ValueError);
+}
+
+// configs/objects/ycb_masses.yaml (datasets/ycb-real's masses, by YCB's folder names) agrees with the
+// procedural boxes' published masses: one dataset, one mass, whichever route made the object.
+TEST(Objects, YcbMassesConfigAgreesWithTheBoxes) {
+  const YAML::Node masses = YAML::LoadFile(ConfigFilePath("objects", "ycb_masses").string());
+  const std::map<std::string, std::string> folder = {{"cracker", "003_cracker_box"},
+                                                     {"sugar", "004_sugar_box"},
+                                                     {"pudding", "008_pudding_box"},
+                                                     {"gelatin", "009_gelatin_box"},
+                                                     {"potted_meat", "010_potted_meat_can"}};
+  for (const auto& name : YcbBoxNames()) {
+    ASSERT_TRUE(masses[folder.at(name)]) << folder.at(name);
+    EXPECT_NEAR(masses[folder.at(name)].as<double>(), YcbBoxMassKg(name), 1e-12) << name;
+  }
+  for (const auto& kv : masses) {
+    const double kg = kv.second.as<double>();
+    EXPECT_TRUE(kg > 0.001 && kg < 5) << kv.first.as<std::string>() << ": " << kg << " kg";
+  }
 }
 
 TEST(Objects, CylinderIsWatertight) {
