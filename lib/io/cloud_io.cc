@@ -2,6 +2,7 @@
 #include "io/ply_header.h"
 
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/PolygonMesh.h>
 #include <pcl/conversions.h>
 #include <pcl/console/print.h>
 #include <pcl/io/ply_io.h>
@@ -60,6 +61,24 @@ OrientedCloud ReadCloud(const fs::path& file) {
     out.normals.row(static_cast<Eigen::Index>(i)) = (n / len).transpose();
   }
   return out;
+}
+
+void ReadPlyPolygonsWithPcl(const fs::path& file, Eigen::MatrixX3d* vertices, std::vector<std::vector<int>>* polygons) {
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  pcl::PolygonMesh mesh;
+  pcl::PLYReader reader;
+  if (reader.read(file.string(), mesh) < 0) throw InputError(file, "unreadable PLY mesh");
+  bool has_x = false;
+  for (const auto& f : mesh.cloud.fields) has_x = has_x || f.name == "x";
+  if (!has_x) throw InputError(file, "PLY has no x, y, z vertex properties");
+  pcl::PointCloud<pcl::PointXYZ> points;
+  pcl::fromPCLPointCloud2(mesh.cloud, points);
+  vertices->resize(static_cast<Eigen::Index>(points.size()), 3);
+  for (size_t i = 0; i < points.size(); ++i)
+    vertices->row(static_cast<Eigen::Index>(i)) << points[i].x, points[i].y, points[i].z;
+  polygons->clear();
+  polygons->reserve(mesh.polygons.size());
+  for (const auto& poly : mesh.polygons) polygons->emplace_back(poly.vertices.begin(), poly.vertices.end());
 }
 
 void WriteCloud(const fs::path& file, const OrientedCloud& cloud) {

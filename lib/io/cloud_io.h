@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <vector>
 
 namespace gf {
 
@@ -19,6 +20,12 @@ struct OrientedCloud {
 /// @throws InputError naming the file when it is missing, unreadable, holds no points, lacks normals,
 /// or has non-finite values.
 OrientedCloud ReadCloud(const std::filesystem::path& file);
+
+/// A PLY mesh's vertex positions and polygons as PCL's PLY reader reads them, for LoadMesh's binary PLYs
+/// that Debian's assimp misreads (mesh_io.cc). @throws InputError naming the file when unreadable or
+/// without x, y, z.
+void ReadPlyPolygonsWithPcl(const std::filesystem::path& file, Eigen::MatrixX3d* vertices,
+                            std::vector<std::vector<int>>* polygons);
 
 /// Writes a binary PLY (x y z nx ny nz as float), atomically. @throws Error on I/O failure.
 void WriteCloud(const std::filesystem::path& file, const OrientedCloud& cloud);

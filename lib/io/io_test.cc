@@ -119,6 +119,51 @@ TEST(MeshIo, YcbGoogle16kObjAndPoissonPlyLoadInMetres) {
   }
 }
 
+// A binary PLY whose data starts with a line-end byte (the first vertex's x = 0.01f is 0x3c23d70a,
+// little-endian 0a d7 23 3c): Debian's assimp skipped that byte and read every face shifted ("face 0
+// refers to vertex 16777216"), found on a mesh the mesh stage had written. SaveMesh writes another
+// vertex first, and the mesh reads back as the same surface; such a file from another tool is read
+// by PCL's PLY reader instead.
+TEST(MeshIo, BinaryPlyWhoseDataStartsWithALineEndByteLoads) {
+  const fs::path dir = TempDir("ply_line_end");
+  for (const double x0 : {0.01, 0.0100000007, 0.25}) {
+    TriMesh tet;
+    tet.V.resize(4, 3);
+    tet.V << x0, 0, 0, x0 + 0.1, 0, 0, x0, 0.1, 0, x0, 0, 0.1;
+    tet.F.resize(4, 3);
+    tet.F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+    SaveMesh(dir / "tet.ply", tet);
+    const TriMesh back = LoadMesh(dir / "tet.ply");
+    ASSERT_EQ(back.num_faces(), 4) << x0;
+    ASSERT_EQ(back.num_vertices(), 4) << x0;
+    // The same surface (vertex order may differ): the same corners, the same oriented volume.
+    EXPECT_TRUE(back.Bounds().min().isApprox(tet.Bounds().min(), 1e-6)) << x0;
+    EXPECT_TRUE(back.Bounds().max().isApprox(tet.Bounds().max(), 1e-6)) << x0;
+    EXPECT_NEAR(back.SignedVolume(), tet.SignedVolume(), 1e-9) << x0;
+    EXPECT_GT(back.SignedVolume(), 0) << x0;
+  }
+  // Another tool's file of that kind (vertex 0 first, a colour per vertex, a quad): read all the same.
+  const float V[5][3] = {{0.01f, 0, 0}, {0.11f, 0, 0}, {0.01f, 0.1f, 0}, {0.11f, 0.1f, 0}, {0.06f, 0.05f, 0.1f}};
+  std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+                    "property float z\nproperty uchar red\nelement face 5\nproperty list uchar int vertex_indices\n"
+                    "end_header\n";
+  for (const auto& v : V) {
+    ply.append(reinterpret_cast<const char*>(v), sizeof v);
+    ply.push_back(static_cast<char>(200));
+  }
+  const std::vector<std::vector<int>> faces = {{0, 2, 3, 1}, {0, 1, 4}, {1, 3, 4}, {3, 2, 4}, {2, 0, 4}};
+  for (const auto& f : faces) {
+    ply.push_back(static_cast<char>(f.size()));
+    for (int k : f) ply.append(reinterpret_cast<const char*>(&k), sizeof k);
+  }
+  ASSERT_EQ(ply[ply.find("end_header\n") + 11], '\n');
+  WriteText(dir / "pyramid.ply", ply);
+  const TriMesh pyramid = LoadMesh(dir / "pyramid.ply");
+  EXPECT_EQ(pyramid.num_faces(), 6);
+  EXPECT_EQ(pyramid.num_vertices(), 5);
+  EXPECT_NEAR(pyramid.SignedVolume(), 0.1 * 0.1 * 0.1 / 3, 1e-9);
+}
+
 TEST(MeshIo, BadMeshesAreInputErrorsNamingTheFile) {
   const fs::path dir = TempDir("bad");
   WriteText(dir / "empty.obj", "");

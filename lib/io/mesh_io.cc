@@ -10,6 +10,7 @@
 #include <cstring>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <unordered_map>
 #include <vector>
@@ -17,6 +18,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_io.h"
+#include "io/cloud_io.h"
 #include "io/ply_header.h"
 
 namespace fs = std::filesystem;
@@ -54,6 +56,25 @@ struct Collected {
   size_t non_finite = 0;
 };
 
+// A triangle of collected vertices, unless it has non-finite corners or no area (both counted).
+void AddTriangle(const Eigen::Vector3i& tri, Collected* out) {
+  ++out->faces_read;
+  bool finite = true;
+  for (int k = 0; k < 3; ++k) finite = finite && out->vertices[tri[k]].allFinite();
+  if (!finite) {
+    ++out->non_finite;
+    return;
+  }
+  const Eigen::Vector3d e1 = out->vertices[tri[1]] - out->vertices[tri[0]];
+  const Eigen::Vector3d e2 = out->vertices[tri[2]] - out->vertices[tri[0]];
+  const double scale2 = std::max({e1.squaredNorm(), e2.squaredNorm(), 1e-300});
+  if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || e1.cross(e2).squaredNorm() <= 1e-24 * scale2 * scale2) {
+    ++out->degenerate;
+    return;
+  }
+  out->faces.push_back(tri);
+}
+
 void CollectNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, Collected* out) {
   const aiMatrix4x4 transform = parent * node->mTransformation;
   for (unsigned m = 0; m < node->mNumMeshes; ++m) {
@@ -66,26 +87,43 @@ void CollectNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& pa
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines carry no surface
-      ++out->faces_read;
-      const Eigen::Vector3i tri(base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]);
-      bool finite = true;
-      for (int k = 0; k < 3; ++k) finite = finite && out->vertices[tri[k]].allFinite();
-      if (!finite) {
-        ++out->non_finite;
-        continue;
-      }
-      const Eigen::Vector3d e1 = out->vertices[tri[1]] - out->vertices[tri[0]];
-      const Eigen::Vector3d e2 = out->vertices[tri[2]] - out->vertices[tri[0]];
-      const double scale2 = std::max({e1.squaredNorm(), e2.squaredNorm(), 1e-300});
-      if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] ||
-          e1.cross(e2).squaredNorm() <= 1e-24 * scale2 * scale2) {
-        ++out->degenerate;
-        continue;
-      }
-      out->faces.push_back(tri);
+      AddTriangle({base + int(face.mIndices[0]), base + int(face.mIndices[1]), base + int(face.mIndices[2])}, out);
     }
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c) CollectNode(scene, node->mChildren[c], transform, out);
+}
+
+// Debian 12's assimp (5.2) skips a '\n' byte that follows a binary PLY's end_header even when it is
+// data (assimp issue #5341, fixed upstream only in 2025) and reads every face shifted: such files
+// (1 in 256 binary PLYs) are read by PCL's PLY reader instead.
+bool AssimpMisreadsPly(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return false;
+  bool binary = false;
+  for (int lines = 0; lines < 100000 && std::getline(in, line); ++lines) {
+    if (line.rfind("format", 0) == 0) binary = line.find("ascii") == std::string::npos;
+    if (line.rfind("end_header", 0) == 0) return binary && line.back() != '\r' && in.peek() == '\n';
+  }
+  return false;
+}
+
+Collected CollectPlyWithPcl(const fs::path& file) {
+  Eigen::MatrixX3d V;
+  std::vector<std::vector<int>> polygons;
+  ReadPlyPolygonsWithPcl(file, &V, &polygons);
+  Collected c;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) c.vertices.emplace_back(V.row(i).transpose());
+  for (size_t f = 0; f < polygons.size(); ++f) {
+    const std::vector<int>& p = polygons[f];
+    for (int k : p)
+      if (k < 0 || k >= V.rows())
+        throw InputError(file, "face " + std::to_string(f) + " refers to vertex " + std::to_string(k) + " of " +
+                                   std::to_string(V.rows()));
+    // Polygons as fans, as assimp's triangulation does for convex ones.
+    for (size_t k = 2; k < p.size(); ++k) AddTriangle({p[0], p[k - 1], p[k]}, &c);
+  }
+  return c;
 }
 
 // What assimp's post-processing assumes of a scene and its importers do not guarantee: every face
@@ -168,15 +206,8 @@ void CheckMeshSize(const fs::path& file, const TriMesh& mesh) {
     throw InputError(file, "mesh is flat (" + box + "): it encloses no volume");
 }
 
-}  // namespace
-
-TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadReport* report) {
-  if (auto why = options.Check(); !why.empty()) throw UsageError("mesh options: " + why);
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such mesh file");
-  if (fs::file_size(file, ec) == 0) throw InputError(file, "mesh file is empty");
-  CheckPlyHeader(file);
-
+// Every triangle of the file as assimp reads it.
+Collected CollectWithAssimp(const fs::path& file) {
   Assimp::Importer importer;
   // Points and lines are dropped at import; only triangles (after triangulation) remain.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
@@ -198,6 +229,19 @@ TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadR
   }
   Collected c;
   CollectNode(scene, scene->mRootNode, aiMatrix4x4(), &c);
+  return c;
+}
+
+}  // namespace
+
+TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadReport* report) {
+  if (auto why = options.Check(); !why.empty()) throw UsageError("mesh options: " + why);
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such mesh file");
+  if (fs::file_size(file, ec) == 0) throw InputError(file, "mesh file is empty");
+  CheckPlyHeader(file);
+
+  const Collected c = AssimpMisreadsPly(file) ? CollectPlyWithPcl(file) : CollectWithAssimp(file);
   if (c.faces_read == 0) throw InputError(file, "holds no triangles");
   if (c.faces.empty()) {
     if (c.non_finite > 0) throw InputError(file, "every triangle has NaN or infinite vertices");
@@ -247,7 +291,37 @@ TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadR
   return mesh;
 }
 
-void SaveMesh(const fs::path& file, const TriMesh& mesh) {
+namespace {
+
+// Debian 12's assimp (5.2) skips a '\n' byte that follows a binary PLY's end_header even when it is
+// data (assimp issue #5341; fixed upstream only in 2025), and reads every face shifted by it: a mesh
+// whose first vertex's x (a little-endian float) starts with byte 0x0a could not be read back, 1 in 256
+// of the meshes written (found on a mesh the mesh stage had written; no other byte value does it). Such
+// a mesh is written with another vertex first, the faces renumbered: the same surface.
+TriMesh WithPlyReadableFirstVertex(const TriMesh& mesh) {
+  const auto starts_with_line_end = [&](Eigen::Index v) {
+    const float x = static_cast<float>(mesh.V(v, 0));
+    unsigned char bytes[sizeof x];
+    std::memcpy(bytes, &x, sizeof x);
+    return bytes[0] == '\n';  // the file is little-endian, as this machine
+  };
+  if (mesh.V.rows() == 0 || !starts_with_line_end(0)) return mesh;
+  Eigen::Index other = 1;
+  while (other < mesh.V.rows() && starts_with_line_end(other)) ++other;
+  if (other == mesh.V.rows()) return mesh;
+  TriMesh swapped = mesh;
+  swapped.V.row(0).swap(swapped.V.row(other));
+  for (Eigen::Index f = 0; f < swapped.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      int& i = swapped.F(f, k);
+      i = i == 0 ? static_cast<int>(other) : i == other ? 0 : i;
+    }
+  return swapped;
+}
+
+}  // namespace
+
+void SaveMesh(const fs::path& file, const TriMesh& mesh_in) {
   std::string ext = file.extension().string();
   for (auto& ch : ext) ch = static_cast<char>(std::tolower(ch));
   std::string format;
@@ -255,6 +329,7 @@ void SaveMesh(const fs::path& file, const TriMesh& mesh) {
   else if (ext == ".stl") format = "stlb";
   else if (ext == ".obj") format = "objnomtl";
   else throw UsageError(file.string() + ": unsupported mesh output format (use .ply, .stl or .obj)");
+  const TriMesh mesh = format == "plyb" ? WithPlyReadableFirstVertex(mesh_in) : mesh_in;
 
   aiScene scene;
   scene.mRootNode = new aiNode();
