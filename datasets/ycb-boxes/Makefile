@@ -34,6 +34,19 @@ STEP_DEG ?=
 RENDER_FLAGS = $(if $(STEPS),--steps $(STEPS)) $(if $(STEP_DEG),--set turntable_step_deg=$(STEP_DEG))
 FLAGS = --seed $(SEED) --threads $(THREADS) --quiet
 GF = $(GRASPFORGE)
+# Progress of the recipe as a whole, on stderr after each object's labels: objects labelled / total,
+# and an ETA from this run's rate (objects labelled since this make started). PROGRESS=0: none.
+PROGRESS ?= 1
+RECIPE_START := $(shell date +%s)
+define progress
+if [ "$(PROGRESS)" != 0 ]; then \
+  done=0; for o in $(OBJECTS); do [ -f $(OUT)/$$o/labels/manifest.jsonl ] && done=$$((done + 1)); done; \
+  new=$$(find $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl) -newermt @$(RECIPE_START) 2>/dev/null | wc -l); \
+  elapsed=$$(( $$(date +%s) - $(RECIPE_START) )); left=$$(( $(words $(OBJECTS)) - done )); \
+  eta=; [ $$new -gt 0 ] && [ $$left -gt 0 ] && eta=", ETA $$(( elapsed * left / new )) s"; \
+  echo "recipe: $$done/$(words $(OBJECTS)) objects labelled ($$elapsed s this run$$eta)" >&2; \
+fi
+endef
 # The object's published mass, from the objects stage's <name>.json.
 mass = $$(python3 -c "import json;print(json.load(open('$(OUT)/objects/$(1).json'))['mass_kg'])")
 
@@ -84,6 +97,7 @@ $(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply $(GRASP
 	$(GF) labels --capture $(OUT)/$*/capture --exemplar $< --mesh $(OUT)/$*/mesh.ply \
 	  --out $(OUT)/$*/labels --augment $(AUGMENT) \
 	  --split $(if $(filter $*,$(TEST_OBJECTS)),test,auto) $(FLAGS)
+	@$(progress)
 
 # One object's chain, for batch drivers (one cluster task per object).
 $(addprefix object-,$(OBJECTS)): object-%: $(OUT)/%/labels/manifest.jsonl

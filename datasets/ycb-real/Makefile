@@ -31,6 +31,19 @@ GRASP_FLAGS ?=
 AUGMENT ?= 4
 FLAGS = --seed $(SEED) --threads $(THREADS) --quiet
 GF = $(GRASPFORGE)
+# Progress of the recipe as a whole, on stderr after each object's labels: objects labelled / total,
+# and an ETA from this run's rate (objects labelled since this make started). PROGRESS=0: none.
+PROGRESS ?= 1
+RECIPE_START := $(shell date +%s)
+define progress
+if [ "$(PROGRESS)" != 0 ]; then \
+  done=0; for o in $(OBJECTS); do [ -f $(OUT)/$$o/labels/manifest.jsonl ] && done=$$((done + 1)); done; \
+  new=$$(find $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl) -newermt @$(RECIPE_START) 2>/dev/null | wc -l); \
+  elapsed=$$(( $$(date +%s) - $(RECIPE_START) )); left=$$(( $(words $(OBJECTS)) - done )); \
+  eta=; [ $$new -gt 0 ] && [ $$left -gt 0 ] && eta=", ETA $$(( elapsed * left / new )) s"; \
+  echo "recipe: $$done/$(words $(OBJECTS)) objects labelled ($$elapsed s this run$$eta)" >&2; \
+fi
+endef
 # The object's published mass (kg) from $(MASSES), or a message and exit 3 when it has none.
 mass = $$(m=$$(sed -n 's/^$(1): *\([0-9.eE+-]*\).*/\1/p' $(MASSES)); \
   if [ -z "$$m" ]; then echo "$(MASSES): no mass for $(1) (add '$(1): <kg>')" >&2; exit 3; fi; echo $$m)
@@ -82,6 +95,7 @@ $(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply $(GRASP
 	$(GF) labels --capture $(OUT)/$*/capture --exemplar $< --mesh $(OUT)/$*/mesh.ply \
 	  --out $(OUT)/$*/labels --augment $(AUGMENT) \
 	  --split $(if $(filter $*,$(TEST_OBJECTS)),test,auto) $(FLAGS)
+	@$(progress)
 
 $(addprefix object-,$(OBJECTS)): object-%: $(OUT)/%/labels/manifest.jsonl
 
