@@ -54,7 +54,8 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       shared.library_mesh = &m;
     }
     if (!exemplar->empty()) shared.T_obj_exemplar = ReadExemplarFile(*exemplar).grasp.T_obj_grasp;
-    const EvaluateResult r = EvaluateManifest(manifest, shared, opts, MakeProgressBar(common->quiet), common->threads);
+    const EvaluateResult r = EvaluateManifest(manifest, shared, opts, MakeProgressBar(common->quiet), common->threads,
+                                              fs::path(*out) / "report.json");
     StagingDir staging(*out);
     WriteJsonFile(staging.path() / "report.json", r.report);
     WriteFileAtomic(staging.path() / "report.md", r.markdown);

@@ -12,6 +12,7 @@
 #include "core/json_io.h"
 #include "core/parallel.h"
 #include "core/statistics.h"
+#include "core/stored_path.h"
 #include "core/transform.h"
 #include "io/manifest.h"
 #include "io/mesh_io.h"
@@ -439,16 +440,16 @@ std::string ErrorsTable(const std::vector<std::string>& order, const Evaluation&
 }
 
 // report.json and report.md from both passes.
-EvaluateResult MakeReport(const fs::path& manifest, const std::vector<LabelSample>& samples, const Evaluation& ev,
+EvaluateResult MakeReport(const std::string& manifest, const std::vector<LabelSample>& samples, const Evaluation& ev,
                           const PhysicsTally& tally, const InferInputs& shared, const EvaluateOptions& o) {
   EvaluateResult out;
   out.samples = int(samples.size());
   const std::vector<std::string> order = TableOrder(ev.keys);
-  std::string md = fmt::format("# graspforge evaluate: {}\n\n{} samples (split {})\n\n", manifest.string(),
+  std::string md = fmt::format("# graspforge evaluate: {}\n\n{} samples (split {})\n\n", manifest,
                                samples.size(), o.split.empty() ? "all" : o.split);
   if (o.physics) AddTableIII(order, ObjectOrder(samples, o.split), tally, o, &md, &out);
   md += ErrorsTable(order, ev, o);
-  out.report["manifest"] = manifest.string();
+  out.report["manifest"] = manifest;
   out.report["samples"] = samples.size();
   out.report["summary"] = SummaryJson(order, ev, tally);
   out.report["results"] = ev.rows;
@@ -461,13 +462,14 @@ EvaluateResult MakeReport(const fs::path& manifest, const std::vector<LabelSampl
 }  // namespace
 
 EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, const EvaluateOptions& o,
-                                const ProgressFn& progress, int threads) {
+                                const ProgressFn& progress, int threads, const fs::path& report_file) {
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
   const std::vector<LabelSample> samples = SelectSamples(manifest, o);
   Evaluation ev = InferAll(samples, manifest, shared, o, progress);
   RunTrials(shared, o.sim, progress, threads, &ev);
   const PhysicsTally tally = TallyTrials(ev.trials, &ev.rows);
-  return MakeReport(manifest, samples, ev, tally, shared, o);
+  const std::string recorded = report_file.empty() ? manifest.string() : PathRelativeToHolder(manifest, report_file);
+  return MakeReport(recorded, samples, ev, tally, shared, o);
 }
 
 }  // namespace gf

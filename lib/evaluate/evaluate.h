@@ -52,7 +52,10 @@ struct Rate {
 Rate WilsonRate(int successes, int trials, double z = 1.96);
 
 /// @param threads physics trials in parallel (0 = all cores); results are the same for any number.
+/// @param report_file where report.json will lie: the report records the manifest relative to its
+/// folder (docs/formats.md), so that a moved or copied evaluation gives the same bytes; empty = as given.
 EvaluateResult EvaluateManifest(const std::filesystem::path& manifest, InferInputs shared,
-                                const EvaluateOptions& options, const ProgressFn& progress, int threads = 0);
+                                const EvaluateOptions& options, const ProgressFn& progress, int threads = 0,
+                                const std::filesystem::path& report_file = {});
 
 }  // namespace gf

@@ -83,7 +83,11 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   o.proposals = {"library", "naive"};
   o.refines = {"none", "visible"};
   const EvaluateResult r1 = EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 1);
-  const EvaluateResult r2 = EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 2);
+  const EvaluateResult r2 = EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 2, dir / "eval/report.json");
+  // Recorded relative to the report (a moved evaluation gives the same bytes), else as given.
+  EXPECT_EQ(r2.report["manifest"], "../manifest.jsonl");
+  EXPECT_EQ(r2.markdown.rfind("# graspforge evaluate: ../manifest.jsonl\n", 0), 0u) << r2.markdown.substr(0, 80);
+  EXPECT_EQ(r1.report["manifest"], (dir / "manifest.jsonl").string());
   const auto& sum = r1.report["summary"];
   auto rate = [&](const std::string& k) { return sum.at(k).at("physics").at("success_rate").get<double>(); };
   EXPECT_EQ(rate("library + none"), 1.0);
