@@ -330,6 +330,10 @@ void KeepInliers(const pcl::PointCloud<pcl::PointNormal>::Ptr& pc, const FuseOpt
 FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, const ProgressFn& progress) {
   if (auto why = o.Check(); !why.empty()) throw UsageError("fuse options: " + why);
   Capture capture = input;
+  // The ICP corrects each camera's turntable calibration, which a frame with its own pose ignores.
+  if (o.refine_poses && capture.has_frame_poses())
+    throw InputError(capture.dir / "capture.json",
+                     "refine_poses corrects each camera's T_table_cam, but its frames carry their own T_cam_obj");
   FuseResult r;
   std::vector<Eigen::Vector3f> samples_obj;
   std::vector<View> views = ReadViews(capture, o, threads, progress, &samples_obj, &r);

@@ -32,12 +32,13 @@ std::vector<CameraPoints> CollectCameraPoints(const Capture& capture, const std:
     const CaptureCamera& cam = capture.cameras[static_cast<size_t>(v.camera)];
     const auto& K = cam.intrinsics;
     const double theta = capture.frames[f].turntable_deg * M_PI / 180.0;
+    const Eigen::Isometry3d T_table_cam = capture.T_table_cam(capture.frames[f]);
     for (int y = 0; y < v.roi.height; y += 4)
       for (int x = 0; x < v.roi.width; x += 4) {
         const float z = v.depth.at<float>(y, x);
         if (z <= 0) continue;
         const Eigen::Vector3d p_cam = K.Backproject(x + v.roi.x, y + v.roi.y, z);
-        cams[static_cast<size_t>(v.camera)].p_table.push_back(cam.T_table_cam * p_cam);
+        cams[static_cast<size_t>(v.camera)].p_table.push_back(T_table_cam * p_cam);
         cams[static_cast<size_t>(v.camera)].theta.push_back(theta);
       }
   }

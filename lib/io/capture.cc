@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <opencv2/imgcodecs.hpp>
@@ -23,8 +24,18 @@ const CaptureCamera& Capture::camera(const std::string& id) const {
 }
 
 Eigen::Isometry3d Capture::T_cam_obj(const CaptureFrame& frame) const {
+  if (frame.T_cam_obj) return *frame.T_cam_obj;
   return camera(frame.camera).T_table_cam.inverse() * RotZ(frame.turntable_deg * M_PI / 180.0) *
          T_table_obj;
+}
+
+Eigen::Isometry3d Capture::T_table_cam(const CaptureFrame& frame) const {
+  if (!frame.T_cam_obj) return camera(frame.camera).T_table_cam;
+  return RotZ(frame.turntable_deg * M_PI / 180.0) * T_table_obj * frame.T_cam_obj->inverse();
+}
+
+bool Capture::has_frame_poses() const {
+  return std::any_of(frames.begin(), frames.end(), [](const CaptureFrame& f) { return f.T_cam_obj.has_value(); });
 }
 
 Capture ReadCapture(const fs::path& dir_or_file) {
@@ -60,9 +71,17 @@ Capture ReadCapture(const fs::path& dir_or_file) {
     if (c.cameras.empty()) throw ValueError("no cameras");
     for (const auto& jf : j.at("frames")) {
       CaptureFrame f;
+      const std::string which = "frame " + std::to_string(c.frames.size());
       f.camera = jf.at("camera").get<std::string>();
       f.turntable_deg = jf.at("turntable_deg").get<double>();
       if (!std::isfinite(f.turntable_deg)) throw ValueError("non-finite turntable_deg");
+      if (jf.contains("T_cam_obj")) {
+        try {
+          f.T_cam_obj = TransformFromJson(jf["T_cam_obj"]);
+        } catch (const ValueError& e) {
+          throw ValueError(which + " (" + jf.value("depth", std::string()) + "): T_cam_obj: " + e.what());
+        }
+      }
       f.rgb = jf.value("rgb", "");
       f.depth = jf.at("depth").get<std::string>();
       f.mask = jf.value("mask", "");
@@ -97,6 +116,7 @@ nlohmann::json CaptureToJson(const Capture& c) {
     nlohmann::json jf = {{"camera", f.camera}, {"turntable_deg", f.turntable_deg}, {"depth", f.depth}};
     if (!f.rgb.empty()) jf["rgb"] = f.rgb;
     if (!f.mask.empty()) jf["mask"] = f.mask;
+    if (f.T_cam_obj) jf["T_cam_obj"] = TransformToJson(*f.T_cam_obj);
     j["frames"].push_back(jf);
   }
   return j;

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -24,6 +25,9 @@ struct CaptureFrame {
   std::string camera;  ///< CaptureCamera::id
   double turntable_deg = 0;
   std::string rgb, depth, mask;  ///< paths relative to capture.json; mask may be empty
+  /// The frame's own object pose (capture.json `T_cam_obj`), overriding the turntable formula: a
+  /// capture that is not a turntable (a BOP scene) gives every frame one.
+  std::optional<Eigen::Isometry3d> T_cam_obj;
 };
 
 struct Capture {
@@ -36,13 +40,20 @@ struct Capture {
   nlohmann::json extra = nlohmann::json::object();
 
   const CaptureCamera& camera(const std::string& id) const;
-  /// T_cam_obj = inverse(T_table_cam) * Rz(theta) * T_table_obj (DESIGN.md).
+  /// The frame's own T_cam_obj when it has one, else the turntable's
+  /// inverse(T_table_cam) * Rz(theta) * T_table_obj (DESIGN.md). Every stage takes a frame's pose here.
   Eigen::Isometry3d T_cam_obj(const CaptureFrame& frame) const;
+  /// Where the frame's camera sees the table from: its camera's T_table_cam, or for a frame with its
+  /// own T_cam_obj the table that pose implies, Rz(theta) * T_table_obj * inverse(T_cam_obj) (the
+  /// object resting on the table as T_table_obj places it). Segment's table plane and working volume.
+  Eigen::Isometry3d T_table_cam(const CaptureFrame& frame) const;
+  /// True when some frame carries its own T_cam_obj (not a turntable capture).
+  bool has_frame_poses() const;
   std::filesystem::path path_of(const std::string& relative) const { return dir / relative; }
 };
 
 /// Reads `<dir>/capture.json` (or the file itself when given one). @throws InputError when missing,
-/// malformed, with non-rigid or NaN camera poses, bad intrinsics, unknown cameras in frames, or an
+/// malformed, with non-rigid or NaN camera or frame poses, bad intrinsics, unknown cameras in frames, or an
 /// invalid depth_scale.
 Capture ReadCapture(const std::filesystem::path& dir_or_file);
 

@@ -207,6 +207,53 @@ TEST(Capture, RejectsNonRigidPoseAndUnknownCamera) {
   EXPECT_THROW(ReadCapture(dir), InputError);
 }
 
+// A frame's own T_cam_obj (a BOP scene) overrides the turntable formula, round-trips, and places the
+// table where that pose implies; a non-rigid or NaN one is an InputError naming the file and frame.
+TEST(Capture, FramePoseOverridesTheTurntable) {
+  const fs::path dir = TempDir("capture_frame_pose");
+  Capture c;
+  c.dir = dir;
+  CaptureCamera cam;
+  cam.id = "cam0";
+  cam.T_table_cam = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
+  c.cameras.push_back(cam);
+  c.T_table_obj.translation() = Eigen::Vector3d(0.01, 0.02, 0);
+  c.frames.push_back({"cam0", 30.0, "", "depth/a.png", ""});
+  c.frames.push_back({"cam0", 30.0, "", "depth/b.png", ""});
+  Eigen::Isometry3d T_own = LookAt({0.1, -0.4, 0.2}, {0, 0, 0.02}, Eigen::Vector3d::UnitZ()).inverse();
+  c.frames[1].T_cam_obj = T_own;
+  WriteCapture(c);
+  const Capture back = ReadCapture(dir);
+  ASSERT_EQ(back.frames.size(), 2u);
+  EXPECT_FALSE(back.frames[0].T_cam_obj.has_value());
+  ASSERT_TRUE(back.frames[1].T_cam_obj.has_value());
+  EXPECT_TRUE(back.has_frame_poses());
+  EXPECT_TRUE(back.T_cam_obj(back.frames[1]).isApprox(T_own, 1e-15));
+  // The formula for the frame without one, and the camera's own T_table_cam, bit for bit.
+  EXPECT_TRUE(back.T_cam_obj(back.frames[0]).isApprox(
+      cam.T_table_cam.inverse() * RotZ(M_PI / 6) * c.T_table_obj, 1e-15));
+  EXPECT_EQ(back.T_table_cam(back.frames[0]).matrix(), back.cameras[0].T_table_cam.matrix());
+  // The implied table: the formula run with it gives the frame's own pose back.
+  const Eigen::Isometry3d T_table_cam = back.T_table_cam(back.frames[1]);
+  EXPECT_TRUE((T_table_cam.inverse() * RotZ(M_PI / 6) * c.T_table_obj).isApprox(T_own, 1e-12));
+
+  nlohmann::json j = CaptureToJson(back);
+  j["frames"][1]["T_cam_obj"][0][1] = 0.3;  // shear
+  WriteText(dir / "capture.json", j.dump());
+  try {
+    ReadCapture(dir);
+    ADD_FAILURE() << "a sheared T_cam_obj was read";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("capture.json"), std::string::npos) << what;
+    EXPECT_NE(what.find("frame 1 (depth/b.png): T_cam_obj: not a rigid transform"), std::string::npos) << what;
+  }
+  j = CaptureToJson(back);
+  j["frames"][1]["T_cam_obj"][2][3] = "nan";
+  WriteText(dir / "capture.json", j.dump());
+  EXPECT_THROW(ReadCapture(dir), InputError);
+}
+
 TEST(Capture, ImageSizeMustMatchCamera) {
   const fs::path dir = TempDir("images");
   PinholeCamera cam;

@@ -227,6 +227,7 @@ fs::path ResolveTruthMask(const Capture& c, size_t index) {
 // A turntable capture has every camera at every step: a gap in a camera's angles, or cameras with
 // different counts, means frames are missing.
 void CheckFramesComplete(const Capture& c) {
+  if (c.has_frame_poses()) return;  // posed frames (a BOP scene): no turntable steps to miss
   const fs::path file = c.dir / "capture.json";
   std::map<std::string, std::vector<double>> angles;
   for (const auto& f : c.frames) {

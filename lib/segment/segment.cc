@@ -402,7 +402,9 @@ SegmentResult SegmentCapture(const fs::path& dir_or_file, const SegmentOptions& 
   std::atomic<size_t> done{0};
   ParallelFor(n, threads, [&](size_t i) {
     const CaptureFrame& f = capture.frames[i];
-    const CaptureCamera& cam = capture.camera(f.camera);
+    // A frame with its own pose sees the table that pose implies (Capture::T_table_cam).
+    CaptureCamera cam = capture.camera(f.camera);
+    cam.T_table_cam = capture.T_table_cam(f);
     const fs::path depth_file = capture.path_of(f.depth);
     const cv::Mat depth = ReadDepthImage(depth_file, cam.intrinsics);
     CheckRgbMatchesDepth(capture, f, depth);
