@@ -15,6 +15,7 @@
 #include "core/transform.h"
 #include "io/manifest.h"
 #include "io/mesh_io.h"
+#include "io/symmetries.h"
 #include "runtime/registration.h"
 #include "runtime/sample_inputs.h"
 
@@ -256,6 +257,9 @@ struct Evaluation {
   nlohmann::json rows = nlohmann::json::array();  // report.json "results", one per sample and system
   std::vector<PhysicsTrial> trials;
   SimScene scene;
+  /// The symmetries samples state (manifest `symmetries`, from a BOP models_info.json), expanded;
+  /// keyed by their JSON text.
+  std::map<std::string, std::vector<Eigen::Isometry3d>> stated_symmetries;
 
   SystemErrors& System(const std::string& key) {
     if (!errors.count(key)) keys.push_back(key);
@@ -265,7 +269,8 @@ struct Evaluation {
 
 // One system on one sample: its errors against the label and, with physics, its trial.
 void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, const std::string& proposal,
-                    const std::string& refine, const EvaluateOptions& o, Evaluation* ev) {
+                    const std::string& refine, const EvaluateOptions& o,
+                    const std::vector<Eigen::Isometry3d>* stated_symmetries, Evaluation* ev) {
   InferOptions io = o.infer;
   io.proposal = *ParseEnum(kProposalNames, proposal);  // names checked by EvaluateOptions::Check
   io.refine = *ParseEnum(kRefineNames, refine);
@@ -300,9 +305,10 @@ void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, 
   a.t.push_back(t);
   a.r.push_back(deg);
   a.ms.push_back(res.stage_ms.back().second);
-  // Up to the object's symmetries when its mesh is known (physics on).
+  // Up to the object's symmetries: those the sample states, else its mesh's when known (physics on).
   const std::vector<Eigen::Isometry3d> identity{Eigen::Isometry3d::Identity()};
-  const auto& symmetries = o.physics ? ev->scene.symmetries[object] : identity;
+  const auto& symmetries =
+      stated_symmetries ? *stated_symmetries : o.physics ? ev->scene.symmetries[object] : identity;
   for (const auto* al : {&res.srnet_alignment, &res.library_alignment})
     if (*al) {
       const PoseError e = SymmetricPoseError((*al)->T_cam_obj, *in.T_cam_obj_true, symmetries);
@@ -318,6 +324,22 @@ void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, 
         {key, s.object, object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, ev->rows.size() - 1, {}});
 }
 
+// The symmetries sample `s` states (its manifest `symmetries`), expanded once per distinct set; null
+// when it states none.
+const std::vector<Eigen::Isometry3d>* StatedSymmetries(const LabelSample& s, const fs::path& manifest, Evaluation* ev) {
+  if (!s.extra.contains("symmetries")) return nullptr;
+  const std::string key = s.extra["symmetries"].dump();
+  auto it = ev->stated_symmetries.find(key);
+  if (it == ev->stated_symmetries.end()) {
+    try {
+      it = ev->stated_symmetries.emplace(key, ExpandSymmetries(SymmetriesFromJson(s.extra["symmetries"]))).first;
+    } catch (const ValueError& e) {
+      throw InputError(manifest, "sample " + s.id + ": " + e.what());
+    }
+  }
+  return &it->second;
+}
+
 // The inference pass: every system on every sample, in manifest order.
 Evaluation InferAll(const std::vector<LabelSample>& samples, const fs::path& manifest, const InferInputs& shared,
                     const EvaluateOptions& o, const ProgressFn& progress) {
@@ -328,7 +350,7 @@ Evaluation InferAll(const std::vector<LabelSample>& samples, const fs::path& man
     const size_t object = o.physics ? SimObjectOf(s, manifest, o.sim.object, &ev.scene) : 0;
     AddSharedInputs(s, shared, o.physics ? &ev.scene.objects[object].mesh : nullptr, &in);
     for (const auto& p : o.proposals)
-      for (const auto& r : o.refines) EvaluateSystem(s, in, object, p, r, o, &ev);
+      for (const auto& r : o.refines) EvaluateSystem(s, in, object, p, r, o, StatedSymmetries(s, manifest, &ev), &ev);
     Report(progress, ++done, samples.size(), "evaluate");
   }
   return ev;

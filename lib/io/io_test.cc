@@ -13,6 +13,7 @@
 #include "io/cloud_io.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/symmetries.h"
 #include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
@@ -252,6 +253,40 @@ TEST(Capture, FramePoseOverridesTheTurntable) {
   j["frames"][1]["T_cam_obj"][2][3] = "nan";
   WriteText(dir / "capture.json", j.dump());
   EXPECT_THROW(ReadCapture(dir), InputError);
+}
+
+// Stated symmetries (BOP's models_info.json, in metres): JSON round trip, and their expansion (what
+// evaluate measures pose errors up to) holds every turn about a continuous axis through its offset.
+TEST(Symmetries, RoundTripAndExpansion) {
+  ObjectSymmetries s;
+  s.discrete.push_back(RotZ(M_PI));
+  s.discrete.back().translation() = Eigen::Vector3d(0.01, 0, 0);
+  s.continuous.push_back({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.02, -0.01, 0)});
+  const ObjectSymmetries back = SymmetriesFromJson(nlohmann::json::parse(SymmetriesToJson(s).dump()));
+  ASSERT_EQ(back.discrete.size(), 1u);
+  ASSERT_EQ(back.continuous.size(), 1u);
+  EXPECT_TRUE(back.discrete[0].isApprox(s.discrete[0], 1e-15));
+  EXPECT_TRUE(back.continuous[0].offset_m.isApprox(s.continuous[0].offset_m, 1e-15));
+  const std::vector<Eigen::Isometry3d> all = ExpandSymmetries(back, 0.5);
+  EXPECT_EQ(all.size(), 720u * 2);
+  EXPECT_TRUE(all[0].isApprox(Eigen::Isometry3d::Identity()));
+  // The turn by 37.25 deg about the axis is among them within a quarter step.
+  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+  turn.linear() = RotZ(37.25 * M_PI / 180).linear();
+  turn.translation() = s.continuous[0].offset_m - turn.linear() * s.continuous[0].offset_m;
+  // (a discrete symmetry composed with the opposite turn has the same rotation but moves the origin)
+  const double bound_m = 0.26 * M_PI / 180 * 0.0224;  // a quarter step at the offset's 22.4 mm from the origin
+  double best = 1e9;
+  for (const auto& T : all)
+    best = std::min(best, std::max(RotationAngle(T.linear(), turn.linear()) * 180 / M_PI / 0.26,
+                                   (T.translation() - turn.translation()).norm() / bound_m));
+  EXPECT_LT(best, 1.0);
+  nlohmann::json bad = SymmetriesToJson(s);
+  bad["continuous"][0]["axis"] = {0, 0, 0};
+  EXPECT_THROW(SymmetriesFromJson(bad), ValueError);
+  bad = SymmetriesToJson(s);
+  bad["discrete"][0][0][0] = 2.0;
+  EXPECT_THROW(SymmetriesFromJson(bad), ValueError);
 }
 
 TEST(Capture, ImageSizeMustMatchCamera) {

@@ -24,6 +24,7 @@
 #include "gripper/gripper.h"
 #include "io/capture.h"
 #include "io/grasp_file.h"
+#include "io/symmetries.h"
 #include "labels/labels_internal.h"
 
 namespace fs = std::filesystem;
@@ -358,6 +359,17 @@ fs::path ResolveMeshFile(const fs::path& mesh_arg, const Capture& capture) {
 // The pads size the fit check and the contact sheet draws the gripper: a named gripper that does not
 // load is an InputError naming its file, never the default gripper in its place. Only an exemplar
 // that names no gripper gets the default.
+// The capture's stated symmetries (capture.json `symmetries`, from `import bop`), which every sample
+// carries on for evaluate: checked here so that a bad one is the capture's error, not evaluate's.
+void CheckSymmetries(const Capture& c) {
+  if (!c.extra.contains("symmetries")) return;
+  try {
+    SymmetriesFromJson(c.extra["symmetries"]);
+  } catch (const ValueError& e) {
+    throw InputError(c.dir / "capture.json", e.what());
+  }
+}
+
 GripperModel LoadExemplarGripper(const ExemplarFile& exemplar) {
   if (exemplar.gripper.empty()) return GripperModel{};
   return LoadGripper(FindGripperFile(exemplar.gripper));
@@ -512,6 +524,7 @@ LabelSample MakeSampleLine(const LabelsJob& job, size_t i, const std::string& id
                 {"srnet_target_frame", "obj"},
                 {"source_frame", i},
                 {"augmentation", internal::DrawToJson(d, K_src, tries)}};
+  if (job.capture.extra.contains("symmetries")) line.extra["symmetries"] = job.capture.extra["symmetries"];
   return line;
 }
 
@@ -630,6 +643,7 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   const GripperModel gripper = LoadExemplarGripper(exemplar);
   internal::CheckExemplarFitsMesh(exemplar, exemplar_file, mesh, gripper, o.exemplar_tolerance_m);
   CheckFramesComplete(capture);
+  CheckSymmetries(capture);
   const std::vector<FramePaths> paths = ResolveFramePaths(capture, o);
   const size_t nframes = capture.frames.size();
   const std::vector<std::string> split = SplitViews(nframes, o, seed, object);
