@@ -156,6 +156,14 @@ if(TARGET gf_interop AND TARGET gf_render AND TARGET gf_segment AND TARGET gf_fu
   add_dependencies(bigbird_test graspforge)
 endif()
 
+# BOP import and export (issue 14), on the project's own renders written as a BOP scene by the test
+# itself; labels from posed frames; export bop -> import bop.
+if(TARGET gf_interop AND TARGET gf_render AND TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_labels)
+  graspforge_test(bop_test ${PROJECT_SOURCE_DIR}/lib/interop/bop_test.cc)
+  target_link_libraries(bop_test PRIVATE gf_interop gf_render opencv_imgcodecs)
+  add_dependencies(bop_test graspforge)
+endif()
+
 # scripts/slurm/submit-dataset.sh on a one-node Slurm cluster that the test starts and stops itself
 # (issue 15): a failed task, its resubmission alone, and the outputs byte for byte equal to a local make of
 # the same 3-object config; the Slurm overhead per array task at most 2 s. Skipped (77) only when

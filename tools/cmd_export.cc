@@ -1,5 +1,6 @@
 // `graspforge export acronym`: grasps.json + sim.json + the mesh into one ACRONYM grasp file (HDF5),
-// the layout ACRONYM's tools and Contact-GraspNet read (lib/interop/acronym.h, docs/formats.md).
+// the layout ACRONYM's tools and Contact-GraspNet read (lib/interop/acronym.h, docs/formats.md);
+// `export bop`: a labels folder as one BOP scene (lib/interop/bop.h).
 #include <chrono>
 #include <cstdio>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include "cli.h"
 #include "core/error.h"
 #include "interop/acronym.h"
+#include "interop/bop.h"
 
 namespace fs = std::filesystem;
 
@@ -14,8 +16,16 @@ namespace gf::cli {
 namespace {
 
 struct ExportFlags {
-  std::string grasps, sim, mesh, out;
+  std::string grasps, sim, mesh, out, labels;
+  BopExportOptions bop;
 };
+
+int RunBop(const ExportFlags& f, const CommonFlags& common) {
+  const BopExportSummary s = ExportBop(f.labels, f.out, f.bop, MakeProgressBar(common.quiet));
+  std::printf("export bop: %zu images (%zu cameras) of object %d as %s/%06d, %.3f s -> %s\n", s.images, s.cameras,
+              f.bop.object, f.bop.split.c_str(), f.bop.scene, s.seconds, f.out.c_str());
+  return 0;
+}
 
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<ExportFlags>();
@@ -33,7 +43,15 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   AddOptionFlag(acronym, common, "--base-offset-m", "base_offset_m", infos);
   AddOptionFlag(acronym, common, "--object-file", "object_file", infos);
   DescribeOptionsInHelp(acronym, infos);
+  CLI::App* bop = app->add_subcommand("bop", "a labels folder as one BOP scene (scene_camera/scene_gt, depth, masks)");
+  bop->add_option("--labels", f->labels, "labels folder (manifest.jsonl, images/, mesh.ply)")->required();
+  bop->add_option("--out", f->out, "BOP dataset folder to write (replaced only when complete)")->required();
+  bop->add_option("--split", f->bop.split, "split folder written")->capture_default_str();
+  bop->add_option("--scene", f->bop.scene, "scene id written")->capture_default_str();
+  bop->add_option("--object", f->bop.object, "obj_id the object gets")->capture_default_str();
+  AddCommonFlags(bop, common);
   return [=]() -> int {
+    if (bop->parsed()) return RunBop(*f, *common);
     AcronymExportOptions opts;
     ResolveOptions(*common, &opts);
     if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
@@ -50,5 +68,5 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
 }
 
 }  // namespace
-GF_REGISTER_COMMAND("export", "write graspforge results in other tools' formats (acronym)", Setup);
+GF_REGISTER_COMMAND("export", "write graspforge results in other tools' formats (acronym, bop)", Setup);
 }  // namespace gf::cli

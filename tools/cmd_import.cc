@@ -1,10 +1,12 @@
 // `graspforge import bigbird`: one BigBIRD / YCB berkeley_rgbd object folder into the capture layout
-// (lib/interop/bigbird.h, docs/formats.md).
+// (lib/interop/bigbird.h); `import bop`: one object of a BOP scene, a pose per frame
+// (lib/interop/bop.h). docs/formats.md.
 #include <cstdio>
 
 #include "cli.h"
 #include "core/error.h"
 #include "interop/bigbird.h"
+#include "interop/bop.h"
 
 namespace gf::cli {
 namespace {
@@ -12,8 +14,20 @@ namespace {
 struct ImportFlags {
   std::string in, out;
   BigbirdImportOptions bigbird;
+  BopImportOptions bop;
   bool no_filter = false;
 };
+
+int RunBop(const ImportFlags& f, const CommonFlags& common) {
+  const BopImportSummary s = ImportBop(f.in, f.out, f.bop, common.threads, MakeProgressBar(common.quiet));
+  std::printf("import bop: %zu of %zu images show object %d, %zu cameras, %zu symmetries, table %s (%.0f%% of "
+              "the background), %.0f frames/s -> %s\n",
+              s.frames, s.images, f.bop.object, s.cameras, s.symmetries, s.table_fitted ? "fitted" : "not found",
+              100 * s.table_inliers, s.seconds > 0 ? s.frames / s.seconds : 0.0, f.out.c_str());
+  if (s.depth_clipped)
+    std::printf("import bop: %zu depth readings beyond 16 bits at the finest depth_scale dropped\n", s.depth_clipped);
+  return 0;
+}
 
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<ImportFlags>();
@@ -43,7 +57,19 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
                  "on the RGB mask (0 = none)")
       ->capture_default_str();
   AddCommonFlags(bb, common);
+  CLI::App* bop = app->add_subcommand("bop", "one object of a BOP scene as a capture with a pose per frame");
+  bop->add_option("--in", f->in, "the dataset folder (models/models_info.json, <split>/<scene>/...)")->required();
+  bop->add_option("--split", f->bop.split, "split folder (test, val, train_pbr, ...)")->capture_default_str();
+  bop->add_option("--scene", f->bop.scene, "scene id (folder <split>/{scene:06d})")->required();
+  bop->add_option("--object", f->bop.object, "obj_id of the object (its first instance in each image)")->required();
+  bop->add_option("--out", f->out, "capture folder to write (replaced only when complete)")->required();
+  bop->add_flag("--no-table", [f](int64_t) { f->bop.fit_table = false; },
+                "do not fit the support plane (T_table_obj stays the identity; segment then needs none)");
+  bop->add_option("--table-inlier-m", f->bop.table_inlier_m, "RANSAC inlier distance of the support-plane fit (m)")
+      ->capture_default_str();
+  AddCommonFlags(bop, common);
   return [=]() -> int {
+    if (bop->parsed()) return RunBop(*f, *common);
     const BigbirdImportSummary s = ImportBigbird(f->in, f->out, f->bigbird, common->threads);
     std::string cams;
     for (const auto& c : s.cameras) cams += (cams.empty() ? "" : ",") + c;
@@ -55,5 +81,5 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
 }
 
 }  // namespace
-GF_REGISTER_COMMAND("import", "read other datasets' captures into the capture layout (bigbird)", Setup);
+GF_REGISTER_COMMAND("import", "read other datasets' captures into the capture layout (bigbird, bop)", Setup);
 }  // namespace gf::cli
