@@ -381,6 +381,62 @@ std::vector<FramePoints> ImportImages(const std::vector<BopImage>& images, const
   return out;
 }
 
+// One depth unit for the capture (mm): the finest of the scene's (usually all equal: copied exactly).
+double FinestDepthScaleMm(const std::vector<BopImage>& images) {
+  double scale_mm = images[0].depth_scale_mm;
+  for (const auto& im : images) scale_mm = std::min(scale_mm, im.depth_scale_mm);
+  return scale_mm;
+}
+
+// The capture's cameras and frames, each with its pose; its images named <camera>_<im>.png in `names`.
+Capture CaptureLayout(const std::vector<BopImage>& images, double scale_mm, std::vector<std::string>* names) {
+  Capture capture;
+  std::vector<size_t> camera_of;
+  capture.cameras = Cameras(images, &camera_of);
+  capture.depth_scale = scale_mm / 1000.0;
+  for (size_t k = 0; k < images.size(); ++k) {
+    const std::string name = capture.cameras[camera_of[k]].id + "_" + Id6(images[k].id) + ".png";
+    names->push_back(name);
+    CaptureFrame f;
+    f.camera = capture.cameras[camera_of[k]].id;
+    f.rgb = "rgb/" + name;
+    f.depth = "depth/" + name;
+    f.mask = "mask/" + name;
+    f.T_cam_obj = images[k].T_cam_obj;
+    capture.frames.push_back(f);
+  }
+  return capture;
+}
+
+// The support plane of every image's background points as the capture's T_table_obj, when found.
+void FitTable(const std::vector<FramePoints>& points, const Model& model, const BopImportOptions& o, Capture* capture,
+              BopImportSummary* sum) {
+  std::vector<Eigen::Vector3f> background;
+  for (const auto& p : points) {
+    background.insert(background.end(), p.background.begin(), p.background.end());
+    sum->depth_clipped += p.clipped;
+  }
+  const Plane plane = o.fit_table ? FitSupportPlane(background, model, o.table_inlier_m) : Plane{};
+  sum->table_fitted = plane.inliers >= 200;
+  sum->table_inliers = background.empty() ? 0 : double(plane.inliers) / double(background.size());
+  if (sum->table_fitted) capture->T_table_obj = TableFromPlane(plane, model);
+}
+
+// capture.json's record of where the capture came from.
+nlohmann::json ImportRecord(const fs::path& dataset, const BopImportOptions& o, const std::vector<BopImage>& images,
+                            double scale_mm, const BopImportSummary& sum) {
+  nlohmann::json ids = nlohmann::json::array(), gt = nlohmann::json::array();
+  for (const auto& im : images) {
+    ids.push_back(im.id);
+    gt.push_back(im.gt);
+  }
+  return {{"format", "bop"},      {"dir", dataset.string()},
+          {"split", o.split},     {"scene", o.scene},
+          {"obj_id", o.object},   {"images", ids},
+          {"gt_ids", gt},         {"depth_scale_mm", scale_mm},
+          {"table_fitted", sum.table_fitted}, {"table_inliers", sum.table_inliers}};
+}
+
 }  // namespace
 
 std::string BopImportOptions::Check() const {
@@ -399,59 +455,27 @@ BopImportSummary ImportBop(const fs::path& dataset, const fs::path& out_dir, con
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path scene_dir = dataset / o.split / Id6(o.scene);
   std::error_code ec;
-  if (!fs::is_directory(scene_dir, ec)) throw InputError(scene_dir, "no such folder (split " + o.split + ", scene " + std::to_string(o.scene) + ")");
+  if (!fs::is_directory(scene_dir, ec))
+    throw InputError(scene_dir, "no such folder (split " + o.split + ", scene " + std::to_string(o.scene) + ")");
 
   BopImportSummary sum;
   const std::vector<BopImage> images = ReadImages(scene_dir, o.object, &sum.images);
   if (images.empty())
     throw InputError(scene_dir / "scene_gt.json", "no image shows object " + std::to_string(o.object));
   const Model model = ReadModel(dataset, o.object);
-  Capture capture;
-  std::vector<size_t> camera_of;
-  capture.cameras = Cameras(images, &camera_of);
-  // One depth unit for the capture: the finest of the scene's (usually all equal: copied exactly).
-  double out_scale_mm = images[0].depth_scale_mm;
-  for (const auto& im : images) out_scale_mm = std::min(out_scale_mm, im.depth_scale_mm);
-  capture.depth_scale = out_scale_mm / 1000.0;
+  const double scale_mm = FinestDepthScaleMm(images);
   std::vector<std::string> names;
-  for (size_t k = 0; k < images.size(); ++k) {
-    const std::string name = capture.cameras[camera_of[k]].id + "_" + Id6(images[k].id) + ".png";
-    names.push_back(name);
-    CaptureFrame f;
-    f.camera = capture.cameras[camera_of[k]].id;
-    f.rgb = "rgb/" + name;
-    f.depth = "depth/" + name;
-    f.mask = "mask/" + name;
-    f.T_cam_obj = images[k].T_cam_obj;
-    capture.frames.push_back(f);
-  }
+  Capture capture = CaptureLayout(images, scale_mm, &names);
 
   StagingDir staging(out_dir);
   for (const char* sub : {"rgb", "depth", "mask"}) fs::create_directories(staging.path() / sub);
-  const std::vector<FramePoints> points = ImportImages(images, names, out_scale_mm, model, o, staging.path(), threads, progress);
-  std::vector<Eigen::Vector3f> background;
-  for (const auto& p : points) {
-    background.insert(background.end(), p.background.begin(), p.background.end());
-    sum.depth_clipped += p.clipped;
-  }
-  const Plane plane = o.fit_table ? FitSupportPlane(background, model, o.table_inlier_m) : Plane{};
-  sum.table_fitted = plane.inliers >= 200;
-  sum.table_inliers = background.empty() ? 0 : double(plane.inliers) / double(background.size());
-  if (sum.table_fitted) capture.T_table_obj = TableFromPlane(plane, model);
-
+  const std::vector<FramePoints> points =
+      ImportImages(images, names, scale_mm, model, o, staging.path(), threads, progress);
+  FitTable(points, model, o, &capture, &sum);
   capture.dir = staging.path();
   capture.extra["object"] = "obj_" + Id6(o.object);
   if (!model.symmetries.empty()) capture.extra["symmetries"] = SymmetriesToJson(model.symmetries);
-  nlohmann::json ids = nlohmann::json::array(), gt = nlohmann::json::array();
-  for (const auto& im : images) {
-    ids.push_back(im.id);
-    gt.push_back(im.gt);
-  }
-  capture.extra["imported_from"] = {{"format", "bop"},       {"dir", dataset.string()},
-                                    {"split", o.split},      {"scene", o.scene},
-                                    {"obj_id", o.object},    {"images", ids},
-                                    {"gt_ids", gt},          {"depth_scale_mm", out_scale_mm},
-                                    {"table_fitted", sum.table_fitted}, {"table_inliers", sum.table_inliers}};
+  capture.extra["imported_from"] = ImportRecord(dataset, o, images, scale_mm, sum);
   WriteCapture(capture);
   staging.Commit();
 
@@ -506,6 +530,49 @@ nlohmann::json ModelInfo(const TriMesh& mesh_mm, const ObjectSymmetries& sym) {
   return m;
 }
 
+// Sample `k` as image k of the scene: its scene_camera and scene_gt entries, its depth PNG as it is
+// (its unit is depth_scale), its mask as mask_visib and mask, its gray crop as BOP's 3-channel rgb.
+void ExportSample(const LabelSample& s, size_t k, const fs::path& manifest, const fs::path& scene,
+                  const BopExportOptions& o, nlohmann::json* cams, nlohmann::json* gts) {
+  try {
+    RequireImages(s);
+  } catch (const ValueError& e) {
+    throw InputError(manifest, "sample " + s.id + ": " + e.what());
+  }
+  const PinholeCamera& K = *s.intrinsics;
+  const std::string key = std::to_string(k), im = Id6(static_cast<long>(k));
+  (*cams)[key] = {{"cam_K", {K.fx, 0.0, K.cx, 0.0, K.fy, K.cy, 0.0, 0.0, 1.0}}, {"depth_scale", *s.depth_scale * 1000.0}};
+  const Eigen::Vector3d t_mm = 1000.0 * s.T_cam_obj.translation();
+  (*gts)[key] = nlohmann::json::array(
+      {{{"obj_id", o.object}, {"cam_R_m2c", Row9(s.T_cam_obj.linear())}, {"cam_t_m2c", {t_mm.x(), t_mm.y(), t_mm.z()}}}});
+  ReadDepthImage(s.path_of(s.depth), K);
+  fs::copy_file(s.path_of(s.depth), scene / "depth" / (im + ".png"));
+  const cv::Mat mask = ReadMaskImage(s.path_of(s.mask), K) > 127;
+  WritePng(scene / "mask_visib" / (im + "_000000.png"), mask);
+  WritePng(scene / "mask" / (im + "_000000.png"), mask);
+  cv::Mat rgb;
+  cv::cvtColor(ReadImageFile(s.path_of(s.gray), cv::IMREAD_GRAYSCALE, "gray"), rgb, cv::COLOR_GRAY2BGR);
+  WritePng(scene / "rgb" / (im + ".png"), rgb);
+}
+
+// models/obj_<id>.ply (the sample's mesh in mm) and models_info.json with the sample's symmetries.
+void WriteModel(const LabelSample& s, const fs::path& manifest, const fs::path& models, int object) {
+  ObjectSymmetries sym;
+  if (s.extra.contains("symmetries")) {
+    try {
+      sym = SymmetriesFromJson(s.extra["symmetries"]);
+    } catch (const ValueError& e) {
+      throw InputError(manifest, "sample " + s.id + ": " + e.what());
+    }
+  }
+  if (s.mesh.empty()) throw InputError(manifest, "sample " + s.id + " names no mesh (models_info.json needs one)");
+  TriMesh mesh = LoadMesh(s.path_of(s.mesh));
+  mesh.V *= 1000.0;  // BOP models are in mm
+  fs::create_directories(models);
+  SaveMesh(models / ("obj_" + Id6(object) + ".ply"), mesh);
+  WriteJsonFile(models / "models_info.json", {{std::to_string(object), ModelInfo(mesh, sym)}});
+}
+
 }  // namespace
 
 std::string BopExportOptions::Check() const {
@@ -527,27 +594,8 @@ BopExportSummary ExportBop(const fs::path& labels_dir, const fs::path& out_dir, 
   nlohmann::json cams = nlohmann::json::object(), gts = nlohmann::json::object();
   std::vector<PinholeCamera> distinct;
   for (size_t k = 0; k < samples.size(); ++k) {
-    const LabelSample& s = samples[k];
-    try {
-      RequireImages(s);
-    } catch (const ValueError& e) {
-      throw InputError(manifest, "sample " + s.id + ": " + e.what());
-    }
-    const PinholeCamera& K = *s.intrinsics;
-    const std::string key = std::to_string(k), im = Id6(static_cast<long>(k));
-    cams[key] = {{"cam_K", {K.fx, 0.0, K.cx, 0.0, K.fy, K.cy, 0.0, 0.0, 1.0}}, {"depth_scale", *s.depth_scale * 1000.0}};
-    const Eigen::Vector3d t_mm = 1000.0 * s.T_cam_obj.translation();
-    gts[key] = nlohmann::json::array(
-        {{{"obj_id", o.object}, {"cam_R_m2c", Row9(s.T_cam_obj.linear())}, {"cam_t_m2c", {t_mm.x(), t_mm.y(), t_mm.z()}}}});
-    // The depth PNG as it is (its unit is depth_scale); the gray crop as BOP's 3-channel rgb.
-    ReadDepthImage(s.path_of(s.depth), K);
-    fs::copy_file(s.path_of(s.depth), scene / "depth" / (im + ".png"));
-    const cv::Mat mask = ReadMaskImage(s.path_of(s.mask), K) > 127;
-    WritePng(scene / "mask_visib" / (im + "_000000.png"), mask);
-    WritePng(scene / "mask" / (im + "_000000.png"), mask);
-    cv::Mat gray = ReadImageFile(s.path_of(s.gray), cv::IMREAD_GRAYSCALE, "gray"), rgb;
-    cv::cvtColor(gray, rgb, cv::COLOR_GRAY2BGR);
-    WritePng(scene / "rgb" / (im + ".png"), rgb);
+    ExportSample(samples[k], k, manifest, scene, o, &cams, &gts);
+    const PinholeCamera& K = *samples[k].intrinsics;
     if (std::none_of(distinct.begin(), distinct.end(), [&](const PinholeCamera& c) {
           return c.fx == K.fx && c.fy == K.fy && c.cx == K.cx && c.cy == K.cy && c.width == K.width && c.height == K.height;
         }))
@@ -561,22 +609,7 @@ BopExportSummary ExportBop(const fs::path& labels_dir, const fs::path& out_dir, 
   WriteJsonFile(staging.path() / "camera.json", {{"fx", K0.fx}, {"fy", K0.fy}, {"cx", K0.cx}, {"cy", K0.cy},
                                                  {"width", K0.width}, {"height", K0.height},
                                                  {"depth_scale", *samples[0].depth_scale * 1000.0}});
-  ObjectSymmetries sym;
-  if (samples[0].extra.contains("symmetries")) {
-    try {
-      sym = SymmetriesFromJson(samples[0].extra["symmetries"]);
-    } catch (const ValueError& e) {
-      throw InputError(manifest, "sample " + samples[0].id + ": " + e.what());
-    }
-  }
-  fs::create_directories(staging.path() / "models");
-  nlohmann::json info = nlohmann::json::object();
-  if (samples[0].mesh.empty()) throw InputError(manifest, "sample " + samples[0].id + " names no mesh (models_info.json needs one)");
-  TriMesh mesh = LoadMesh(samples[0].path_of(samples[0].mesh));
-  mesh.V *= 1000.0;  // BOP models are in mm
-  SaveMesh(staging.path() / "models" / ("obj_" + Id6(o.object) + ".ply"), mesh);
-  info[std::to_string(o.object)] = ModelInfo(mesh, sym);
-  WriteJsonFile(staging.path() / "models" / "models_info.json", info);
+  WriteModel(samples[0], manifest, staging.path() / "models", o.object);
   staging.Commit();
 
   BopExportSummary sum;
