@@ -13,6 +13,7 @@
 #include "io/cloud_io.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/symmetries.h"
 #include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
@@ -300,6 +301,87 @@ TEST(Capture, RejectsNonRigidPoseAndUnknownCamera) {
   j["frames"][0]["camera"] = "nope";
   WriteText(dir / "capture.json", j.dump());
   EXPECT_THROW(ReadCapture(dir), InputError);
+}
+
+// A frame's own T_cam_obj (a BOP scene) overrides the turntable formula, round-trips, and places the
+// table where that pose implies; a non-rigid or NaN one is an InputError naming the file and frame.
+TEST(Capture, FramePoseOverridesTheTurntable) {
+  const fs::path dir = TempDir("capture_frame_pose");
+  Capture c;
+  c.dir = dir;
+  CaptureCamera cam;
+  cam.id = "cam0";
+  cam.T_table_cam = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
+  c.cameras.push_back(cam);
+  c.T_table_obj.translation() = Eigen::Vector3d(0.01, 0.02, 0);
+  c.frames.push_back({"cam0", 30.0, "", "depth/a.png", ""});
+  c.frames.push_back({"cam0", 30.0, "", "depth/b.png", ""});
+  Eigen::Isometry3d T_own = LookAt({0.1, -0.4, 0.2}, {0, 0, 0.02}, Eigen::Vector3d::UnitZ()).inverse();
+  c.frames[1].T_cam_obj = T_own;
+  WriteCapture(c);
+  const Capture back = ReadCapture(dir);
+  ASSERT_EQ(back.frames.size(), 2u);
+  EXPECT_FALSE(back.frames[0].T_cam_obj.has_value());
+  ASSERT_TRUE(back.frames[1].T_cam_obj.has_value());
+  EXPECT_TRUE(back.has_frame_poses());
+  EXPECT_TRUE(back.T_cam_obj(back.frames[1]).isApprox(T_own, 1e-15));
+  // The formula for the frame without one, and the camera's own T_table_cam, bit for bit.
+  EXPECT_TRUE(back.T_cam_obj(back.frames[0]).isApprox(
+      cam.T_table_cam.inverse() * RotZ(M_PI / 6) * c.T_table_obj, 1e-15));
+  EXPECT_EQ(back.T_table_cam(back.frames[0]).matrix(), back.cameras[0].T_table_cam.matrix());
+  // The implied table: the formula run with it gives the frame's own pose back.
+  const Eigen::Isometry3d T_table_cam = back.T_table_cam(back.frames[1]);
+  EXPECT_TRUE((T_table_cam.inverse() * RotZ(M_PI / 6) * c.T_table_obj).isApprox(T_own, 1e-12));
+
+  nlohmann::json j = CaptureToJson(back);
+  j["frames"][1]["T_cam_obj"][0][1] = 0.3;  // shear
+  WriteText(dir / "capture.json", j.dump());
+  try {
+    ReadCapture(dir);
+    ADD_FAILURE() << "a sheared T_cam_obj was read";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("capture.json"), std::string::npos) << what;
+    EXPECT_NE(what.find("frame 1 (depth/b.png): T_cam_obj: not a rigid transform"), std::string::npos) << what;
+  }
+  j = CaptureToJson(back);
+  j["frames"][1]["T_cam_obj"][2][3] = "nan";
+  WriteText(dir / "capture.json", j.dump());
+  EXPECT_THROW(ReadCapture(dir), InputError);
+}
+
+// Stated symmetries (BOP's models_info.json, in metres): JSON round trip, and their expansion (what
+// evaluate measures pose errors up to) holds every turn about a continuous axis through its offset.
+TEST(Symmetries, RoundTripAndExpansion) {
+  ObjectSymmetries s;
+  s.discrete.push_back(RotZ(M_PI));
+  s.discrete.back().translation() = Eigen::Vector3d(0.01, 0, 0);
+  s.continuous.push_back({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.02, -0.01, 0)});
+  const ObjectSymmetries back = SymmetriesFromJson(nlohmann::json::parse(SymmetriesToJson(s).dump()));
+  ASSERT_EQ(back.discrete.size(), 1u);
+  ASSERT_EQ(back.continuous.size(), 1u);
+  EXPECT_TRUE(back.discrete[0].isApprox(s.discrete[0], 1e-15));
+  EXPECT_TRUE(back.continuous[0].offset_m.isApprox(s.continuous[0].offset_m, 1e-15));
+  const std::vector<Eigen::Isometry3d> all = ExpandSymmetries(back, 0.5);
+  EXPECT_EQ(all.size(), 720u * 2);
+  EXPECT_TRUE(all[0].isApprox(Eigen::Isometry3d::Identity()));
+  // The turn by 37.25 deg about the axis is among them within a quarter step.
+  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+  turn.linear() = RotZ(37.25 * M_PI / 180).linear();
+  turn.translation() = s.continuous[0].offset_m - turn.linear() * s.continuous[0].offset_m;
+  // (a discrete symmetry composed with the opposite turn has the same rotation but moves the origin)
+  const double bound_m = 0.26 * M_PI / 180 * 0.0224;  // a quarter step at the offset's 22.4 mm from the origin
+  double best = 1e9;
+  for (const auto& T : all)
+    best = std::min(best, std::max(RotationAngle(T.linear(), turn.linear()) * 180 / M_PI / 0.26,
+                                   (T.translation() - turn.translation()).norm() / bound_m));
+  EXPECT_LT(best, 1.0);
+  nlohmann::json bad = SymmetriesToJson(s);
+  bad["continuous"][0]["axis"] = {0, 0, 0};
+  EXPECT_THROW(SymmetriesFromJson(bad), ValueError);
+  bad = SymmetriesToJson(s);
+  bad["discrete"][0][0][0] = 2.0;
+  EXPECT_THROW(SymmetriesFromJson(bad), ValueError);
 }
 
 TEST(Capture, ImageSizeMustMatchCamera) {
