@@ -20,7 +20,7 @@ endmacro()
 graspforge_bench(bench_evaluate.cc evaluate runtime sim gripper)
 graspforge_bench(bench_fuse.cc segment fuse mesh render objects)
 graspforge_bench(bench_grasps.cc grasps gripper)
-graspforge_bench(bench_import.cc interop render)
+graspforge_bench(bench_interop.cc interop render)
 graspforge_bench(bench_labels.cc labels io)
 graspforge_bench(bench_registration.cc runtime io)
 graspforge_bench(bench_render.cc render objects)
@@ -31,7 +31,7 @@ list(REMOVE_DUPLICATES GF_BENCH_LIBS)
 add_executable(graspforge-bench ${GF_BENCH_SOURCES})
 target_include_directories(graspforge-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspforge-bench PRIVATE CLI11::CLI11 ${GF_BENCH_LIBS})
-# bench_import writes its BigBIRD folder with scripts/write_bigbird_layout.py (Debian's h5py and PIL).
+# bench_interop writes its BigBIRD folder with scripts/write_bigbird_layout.py (Debian's h5py and PIL).
 find_program(GF_BENCH_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 target_compile_definitions(graspforge-bench PRIVATE GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            GF_BINARY_DIR="${PROJECT_BINARY_DIR}" GF_SYSTEM_PYTHON3="${GF_BENCH_PYTHON3}")

@@ -1,21 +1,19 @@
 // ACRONYM export: the gripper frame against ACRONYM's published Panda geometry, files read back by an
-// independent reader (scripts/check_acronym_export.py, h5py), bad input, speed.
+// independent reader (scripts/check_acronym_export.py, h5py), bad input (speed: bench export).
 #include <gtest/gtest.h>
 
-#include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/json_io.h"
-#include "core/random.h"
 #include "core/transform.h"
 #include "gripper/gripper.h"
 #include "interop/acronym.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "testing/grasp_files.h"
 #include "testing/meshes.h"
 #include "testing/run_graspforge.h"
 #include "testing/temp_dir.h"
@@ -30,6 +28,8 @@ std::string ReadText(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
+using gf::testing::FakeSim;
+using gf::testing::RandomGrasps;
 using gf::testing::RunShell;
 using Shell = gf::testing::CliResult;
 
@@ -39,33 +39,6 @@ Shell CheckWithH5py(const fs::path& h5, const fs::path& grasps, const fs::path& 
   return RunShell(std::string(GF_SYSTEM_PYTHON3) + " " + GF_SOURCE_DIR + "/scripts/check_acronym_export.py " +
                   h5.string() + " --grasps " + grasps.string() + " --sim " + sim.string() +
                   " --base-offset " + std::to_string(base_offset) + " --up " + up + " --tol 1e-9");
-}
-
-// A sim.json as `graspforge sim` writes it (the keys the exporter reads), every third grasp failing.
-nlohmann::json FakeSim(size_t n, const std::string& gripper) {
-  nlohmann::json j;
-  j["results"] = nlohmann::json::array();
-  for (size_t i = 0; i < n; ++i)
-    j["results"].push_back({{"index", i}, {"success", i % 3 != 0}, {"lifted_m", 0.2}, {"slip_m", 0.0},
-                            {"reason", i % 3 != 0 ? "" : "slipped"}, {"width_m", 0.05}});
-  j["settings"] = {{"gripper", gripper}, {"mass_kg", 0.25}, {"options", {{"object_friction", "0.8"}}}};
-  return j;
-}
-
-GraspFile RandomGrasps(size_t n, const std::string& gripper, uint64_t seed) {
-  GraspFile f;
-  f.gripper = gripper;
-  f.object = "box";
-  Rng rng(seed);
-  for (size_t i = 0; i < n; ++i) {
-    GraspRecord g;
-    const Eigen::Quaterniond q(rng.Normal(), rng.Normal(), rng.Normal(), rng.Normal());
-    g.T_obj_grasp.linear() = q.normalized().toRotationMatrix();
-    g.T_obj_grasp.translation() = Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()) * 0.05;
-    g.width_m = 0.05;
-    f.grasps.push_back(g);
-  }
-  return f;
 }
 
 // The Panda's pads and palm, carried into ACRONYM's frame, sit where ACRONYM's own gripper model has
@@ -215,9 +188,9 @@ TEST(ExportAcronym, BadInputExitsThreeNamingTheFileAndWritesNothing) {
   EXPECT_EQ(leftovers, 0) << "temporary files left behind";
 }
 
-// The speed criterion: 2,000 grasps in under a second (the library call: reading grasps.json,
-// sim.json and the mesh, writing the file). A centimetre, y-up mesh, so --scale and --up are checked too.
-TEST(ExportAcronym, TwoThousandGraspsUnderASecondAndReadBackByH5py) {
+// 2,000 grasps (the size of the speed criterion, measured by `graspforge bench export`) read
+// back by h5py. A centimetre, y-up mesh, so --scale and --up are checked too.
+TEST(ExportAcronym, TwoThousandGraspsReadBackByH5py) {
   const fs::path dir = testing::TempDir("export_acronym_2000");
   TriMesh cm = testing::MakeBox({0.05, 0.12, 0.09}, 4);  // y-up: 12 cm tall
   cm.V *= 100.0;
@@ -228,17 +201,9 @@ TEST(ExportAcronym, TwoThousandGraspsUnderASecondAndReadBackByH5py) {
   o.mesh.scale = 0.01;
   o.mesh.up = UpAxis::kY;
   o.object_file = "meshes/Box/box_cm.obj";
-  // CPU time, which other work on the machine does not stretch (ctest and other builds share 2 cores:
-  // wall time under that load measured 2.9 s for 0.22 s alone).
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::clock_t c0 = std::clock();
   const AcronymExportSummary s = ExportAcronym(dir / "g.json", dir / "s.json", dir / "box_cm.obj", dir / "box.h5", o);
-  const double cpu_seconds = double(std::clock() - c0) / CLOCKS_PER_SEC;
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("export of %zu grasps: %.3f s CPU, %.3f s wall\n", s.grasps, cpu_seconds, seconds);
   EXPECT_EQ(s.grasps, 2000u);
   EXPECT_EQ(s.successes, 2000u - 667u);
-  EXPECT_LT(cpu_seconds, 1.0);
   const Shell check = CheckWithH5py(dir / "box.h5", dir / "g.json", dir / "s.json", 0.1034, "y");
   EXPECT_EQ(check.code, 0) << check.out;
   std::printf("h5py: %s", check.out.c_str());

@@ -7,8 +7,9 @@ target_include_directories(gf_testing PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 target_link_libraries(gf_testing PUBLIC gf_core GTest::gmock)
 target_compile_definitions(gf_testing PRIVATE GF_GRASPFORGE="$<TARGET_FILE:graspforge>")
 if(TARGET gf_io)
-  # exact_box_capture (lib/labels' fixture) and noisy_box_capture.h (segment, fuse, reconstruction).
-  target_sources(gf_testing PRIVATE exact_box_capture.cc)
+  # exact_box_capture (lib/labels' fixture), noisy_box_capture.h (segment, fuse, reconstruction) and
+  # grasp_files (export acronym).
+  target_sources(gf_testing PRIVATE exact_box_capture.cc grasp_files.cc)
   target_link_libraries(gf_testing PUBLIC gf_io PRIVATE opencv_imgcodecs)
 endif()
 if(TARGET gf_runtime)
