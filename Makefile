@@ -8,7 +8,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build demo test bench clean fuzz fuzz-build
+.PHONY: all deps build demo test test-sanitize bench clean fuzz fuzz-build
 
 all: build
 
@@ -26,6 +26,22 @@ demo: build
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The whole CTest suite under ASan + UBSan (docs/testing.md), gcc, in its own folder: its tests run its own
+# binaries (every script test is given this folder's bin/graspforge). Any report fails the test that made it.
+SAN_BUILD ?= build-sanitize
+SAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1
+SAN_ENV := ASAN_OPTIONS=halt_on_error=1:abort_on_error=0:detect_leaks=1:check_initialization_order=1:print_stacktrace=1 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizer/lsan.supp:print_suppressions=0
+
+$(SAN_BUILD)/build.ninja:
+	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) \
+	  "-DCMAKE_C_FLAGS=$(SAN_FLAGS)" "-DCMAKE_CXX_FLAGS=$(SAN_FLAGS)"
+
+test-sanitize: deps $(SAN_BUILD)/build.ninja
+	cmake --build $(SAN_BUILD) -j $(JOBS)
+	cd $(SAN_BUILD) && env $(SAN_ENV) ctest --output-on-failure -j $(JOBS)
 
 # libFuzzer harnesses (fuzz/README.md): clang with ASan + UBSan on our libraries, in its own folder, only
 # the stages the harnesses need; then each harness FUZZ_S seconds, one at a time (FUZZ_ONLY=a,b picks).

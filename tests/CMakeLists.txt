@@ -135,7 +135,8 @@ if(GF_SYSTEM_PYTHON3)
   add_test(NAME train_bad_manifest
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/fixtures/runtime/check_bad_manifest.sh ${PROJECT_SOURCE_DIR}
                    ${PROJECT_BINARY_DIR})
-  set_tests_properties(train_bad_manifest PROPERTIES TIMEOUT 120)
+  # GRASPFORGE: this build's binary, not whatever build/ beside the scripts holds (make test-sanitize).
+  set_tests_properties(train_bad_manifest PROPERTIES TIMEOUT 120 ENVIRONMENT GRASPFORGE=${PROJECT_BINARY_DIR}/bin/graspforge)
 endif()
 
 # The second gripper (issue 14): configs/grippers/franka_panda.yaml planned, simulated and carried
