@@ -44,9 +44,10 @@ test-sanitize: deps $(SAN_BUILD)/build.ninja
 	cd $(SAN_BUILD) && env $(SAN_ENV) ctest --output-on-failure -j $(JOBS)
 
 # libFuzzer harnesses (fuzz/README.md): clang with ASan + UBSan on our libraries, in its own folder, only
-# the stages the harnesses need; then each harness FUZZ_S seconds, one at a time (FUZZ_ONLY=a,b picks).
+# the stages the harnesses need; then each harness FUZZ_S seconds, FUZZ_JOBS at a time (FUZZ_ONLY=a,b picks).
 FUZZ_BUILD ?= build-fuzz
 FUZZ_S ?= 20
+FUZZ_JOBS ?= 1
 # The default stages build 12 harnesses; add render;objects;runtime;interop for rig, object_spec,
 # weights and sim_json (heavier builds: embree, CGAL, PCL registration, HDF5; not yet run).
 FUZZ_STAGES ?= core;io;gripper;exemplar
@@ -61,7 +62,7 @@ fuzz-build: $(FUZZ_BUILD)/build.ninja
 	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_all
 
 fuzz: fuzz-build
-	nice -n 10 bash fuzz/run.sh $(FUZZ_BUILD)/bin $(FUZZ_S)
+	FUZZ_JOBS=$(FUZZ_JOBS) nice -n 10 bash fuzz/run.sh $(FUZZ_BUILD)/bin $(FUZZ_S)
 
 bench: build
 	$(BUILD)/bin/graspforge bench
