@@ -146,9 +146,16 @@ cv::Mat ReadImageFile(const fs::path& file, int imread_flags, const std::string&
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file, unreadable + ": cannot open");
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // imdecode asserts on no bytes (a cv::Exception, not an empty Mat).
+  if (bytes.empty()) throw InputError(file, unreadable + ": empty file");
   if (bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin()))
     if (const std::string defect = PngDefect(bytes); !defect.empty()) throw InputError(file, unreadable + ": " + defect);
-  cv::Mat m = cv::imdecode(bytes, imread_flags);
+  cv::Mat m;
+  try {
+    m = cv::imdecode(bytes, imread_flags);
+  } catch (const cv::Exception& e) {  // a decoder's own assertion on bytes it cannot take
+    throw InputError(file, unreadable + ": " + e.err);
+  }
   if (m.empty()) throw InputError(file, unreadable);
   return m;
 }

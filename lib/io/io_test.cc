@@ -217,6 +217,25 @@ TEST(Capture, ImageSizeMustMatchCamera) {
   EXPECT_THROW(ReadDepthImage(dir / "missing.png", cam), InputError);
 }
 
+// Found by fuzz_depth_png (its empty seed): OpenCV's imdecode throws cv::Exception on no bytes, which left
+// the CLI as exit 1 with OpenCV's assertion text instead of exit 3 naming the file.
+TEST(Capture, EmptyImageFilesAreInputErrorsNamingTheFile) {
+  const fs::path dir = TempDir("empty_images");
+  PinholeCamera cam;
+  WriteText(dir / "d.png", "");
+  for (const auto& read : {ReadDepthImage, ReadMaskImage, ReadColorImage}) {
+    try {
+      read(dir / "d.png", cam);
+      ADD_FAILURE() << "an empty image loaded";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("d.png"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("empty file"), std::string::npos) << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not an InputError: " << e.what();
+    }
+  }
+}
+
 TEST(GraspFile, RoundTripKeepsExtrasAndRejectsBadPoses) {
   const fs::path dir = TempDir("grasps");
   GraspFile g;
