@@ -188,6 +188,8 @@ for harness, good, other in [("depth_png", png(depth), png(mask)), ("mask_png", 
     put(harness, "zeros.png", png(np.zeros((24, 32), np.uint16 if harness == "depth_png" else np.uint8)))
     put(harness, "one_pixel.png", png(np.pad(np.full((1, 1), 255, np.uint8), ((0, 23), (0, 31)))))
     put(harness, "jpeg_bytes.png", b"\xff\xd8\xff\xe0" + good[4:])
+    # A DICOM preamble: imdecode gave it to GDCM, whose assertion aborted (found by mask_png).
+    put(harness, "dicom_preamble.png", b"\x89" + b"\xff" * 127 + b"DICM\x1a")
 
 # Meshes: a 5 cm box of quads (ASCII PLY), binary PLY and STL, OBJ; the bad classes of each
 V = [(x, y, z) for x in (0, .05) for y in (0, .05) for z in (0, .05)]

@@ -148,7 +148,12 @@ cv::Mat ReadImageFile(const fs::path& file, int imread_flags, const std::string&
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   // imdecode asserts on no bytes (a cv::Exception, not an empty Mat).
   if (bytes.empty()) throw InputError(file, unreadable + ": empty file");
-  if (bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin()))
+  // imdecode picks its decoder by the bytes, and some of Debian's (GDCM's DICOM reader) abort the process on
+  // bad input; ours are PNG (every capture image) and JPEG (a camera's gray frame), nothing else.
+  const bool png = bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin());
+  const bool jpeg = bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
+  if (!png && !jpeg) throw InputError(file, unreadable + ": not a PNG or JPEG image");
+  if (png)
     if (const std::string defect = PngDefect(bytes); !defect.empty()) throw InputError(file, unreadable + ": " + defect);
   cv::Mat m;
   try {

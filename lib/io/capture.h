@@ -62,7 +62,8 @@ cv::Mat ReadColorImage(const std::filesystem::path& file, const PinholeCamera& c
 /// Reads an image file with OpenCV's `imread_flags`. A PNG is first checked whole (every chunk inside
 /// the file, every CRC right, IEND present), so that a truncated or corrupt one is an InputError naming
 /// the file ("unreadable <what> image: truncated PNG ...") instead of libpng's own "libpng error"
-/// line on stderr. An empty result is an InputError too. @throws InputError.
+/// line on stderr. Bytes that are neither PNG nor JPEG, and an empty result, are InputErrors too.
+/// @throws InputError.
 cv::Mat ReadImageFile(const std::filesystem::path& file, int imread_flags, const std::string& what);
 
 /// Writes a PNG atomically. @throws Error when OpenCV cannot encode it.

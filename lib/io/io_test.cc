@@ -236,6 +236,24 @@ TEST(Capture, EmptyImageFilesAreInputErrorsNamingTheFile) {
   }
 }
 
+// Found by fuzz_mask_png: 128 bytes and "DICM" made imdecode hand a "mask.png" to GDCM's DICOM reader,
+// whose assertion aborted the process. Only PNG and JPEG bytes reach a decoder.
+TEST(Capture, ImageBytesOfAnotherFormatAreInputErrors) {
+  const fs::path dir = TempDir("dicom_mask");
+  std::string dicom(133, '\xff');
+  dicom[0] = '\x89';
+  dicom[51] = '$';
+  dicom.replace(126, 7, "PNDICM\x1a");
+  WriteText(dir / "mask.png", dicom);
+  PinholeCamera cam;
+  try {
+    ReadMaskImage(dir / "mask.png", cam);
+    ADD_FAILURE() << "DICOM bytes loaded as a mask";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a PNG or JPEG"), std::string::npos) << e.what();
+  }
+}
+
 TEST(GraspFile, RoundTripKeepsExtrasAndRejectsBadPoses) {
   const fs::path dir = TempDir("grasps");
   GraspFile g;
