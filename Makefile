@@ -48,9 +48,9 @@ test-sanitize: deps $(SAN_BUILD)/build.ninja
 FUZZ_BUILD ?= build-fuzz
 FUZZ_S ?= 20
 FUZZ_JOBS ?= 1
-# The default stages build 12 harnesses; add render;objects;runtime;interop for rig, object_spec,
-# weights and sim_json (heavier builds: embree, CGAL, PCL registration, HDF5; not yet run).
-FUZZ_STAGES ?= core;io;gripper;exemplar
+# The default stages build 13 harnesses; add render;runtime;interop for rig, weights and sim_json
+# (heavier builds: embree, PCL registration, HDF5; written and seeded, not yet built or run).
+FUZZ_STAGES ?= core;io;gripper;exemplar;objects
 FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
 
 $(FUZZ_BUILD)/build.ninja:
