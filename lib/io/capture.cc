@@ -166,9 +166,21 @@ cv::Mat ReadImageFile(const fs::path& file, int imread_flags, const std::string&
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file, unreadable + ": cannot open");
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin()))
+  // imdecode asserts on no bytes (a cv::Exception, not an empty Mat).
+  if (bytes.empty()) throw InputError(file, unreadable + ": empty file");
+  // imdecode picks its decoder by the bytes, and some of Debian's (GDCM's DICOM reader) abort the process on
+  // bad input; ours are PNG (every capture image) and JPEG (a camera's gray frame), nothing else.
+  const bool png = bytes.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, bytes.begin());
+  const bool jpeg = bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
+  if (!png && !jpeg) throw InputError(file, unreadable + ": not a PNG or JPEG image");
+  if (png)
     if (const std::string defect = PngDefect(bytes); !defect.empty()) throw InputError(file, unreadable + ": " + defect);
-  cv::Mat m = cv::imdecode(bytes, imread_flags);
+  cv::Mat m;
+  try {
+    m = cv::imdecode(bytes, imread_flags);
+  } catch (const cv::Exception& e) {  // a decoder's own assertion on bytes it cannot take
+    throw InputError(file, unreadable + ": " + e.err);
+  }
   if (m.empty()) throw InputError(file, unreadable);
   return m;
 }

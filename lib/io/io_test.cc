@@ -394,6 +394,43 @@ TEST(Capture, ImageSizeMustMatchCamera) {
   EXPECT_THROW(ReadDepthImage(dir / "missing.png", cam), InputError);
 }
 
+// Found by fuzz_depth_png (its empty seed): OpenCV's imdecode throws cv::Exception on no bytes, which left
+// the CLI as exit 1 with OpenCV's assertion text instead of exit 3 naming the file.
+TEST(Capture, EmptyImageFilesAreInputErrorsNamingTheFile) {
+  const fs::path dir = TempDir("empty_images");
+  PinholeCamera cam;
+  WriteText(dir / "d.png", "");
+  for (const auto& read : {ReadDepthImage, ReadMaskImage, ReadColorImage}) {
+    try {
+      read(dir / "d.png", cam);
+      ADD_FAILURE() << "an empty image loaded";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("d.png"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("empty file"), std::string::npos) << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not an InputError: " << e.what();
+    }
+  }
+}
+
+// Found by fuzz_mask_png: 128 bytes and "DICM" made imdecode hand a "mask.png" to GDCM's DICOM reader,
+// whose assertion aborted the process. Only PNG and JPEG bytes reach a decoder.
+TEST(Capture, ImageBytesOfAnotherFormatAreInputErrors) {
+  const fs::path dir = TempDir("dicom_mask");
+  std::string dicom(133, '\xff');
+  dicom[0] = '\x89';
+  dicom[51] = '$';
+  dicom.replace(126, 7, "PNDICM\x1a");
+  WriteText(dir / "mask.png", dicom);
+  PinholeCamera cam;
+  try {
+    ReadMaskImage(dir / "mask.png", cam);
+    ADD_FAILURE() << "DICOM bytes loaded as a mask";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a PNG or JPEG"), std::string::npos) << e.what();
+  }
+}
+
 TEST(GraspFile, RoundTripKeepsExtrasAndRejectsBadPoses) {
   const fs::path dir = TempDir("grasps");
   GraspFile g;
