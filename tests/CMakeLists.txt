@@ -197,3 +197,11 @@ if(have_demo_stages AND TARGET gf_exemplar AND GF_SYSTEM_PYTHON3)
                    ${PROJECT_BINARY_DIR}/bin/graspforge ${PROJECT_BINARY_DIR}/readme_pipeline)
   set_tests_properties(readme_pipeline PROPERTIES TIMEOUT 300)
 endif()
+
+# Two graspforge renders into one folder at once, several rounds (issue 16): one complete result, no
+# mix, no temporaries, and a result already there never missing while it is replaced.
+if(TARGET gf_render)
+  graspforge_test(concurrent_writers_test concurrent_writers_test.cc)
+  target_link_libraries(concurrent_writers_test PRIVATE gf_io)
+  add_dependencies(concurrent_writers_test graspforge)
+endif()

@@ -1,7 +1,12 @@
 #include "core/atomic_file.h"
 
+#include <fcntl.h>  // AT_FDCWD
+#include <stdio.h>  // renameat2, RENAME_EXCHANGE, RENAME_NOREPLACE (glibc >= 2.28)
 #include <sys/types.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <atomic>
 #include <chrono>
@@ -134,6 +139,24 @@ bool WriterMayBeAlive(const fs::path& entry, pid_t pid) {
   return *start <= modified_sys + std::chrono::seconds(2);
 }
 
+void ReplaceByTwoRenames(const fs::path& staging, const fs::path& target) {
+  // The previous folder is moved aside and removed before the new one moves in; another writer may put
+  // its folder in place in between, so this retries until its own rename succeeds.
+  for (int attempt = 0;; ++attempt) {
+    std::error_code ec;
+    if (fs::exists(target, ec)) {
+      const fs::path old = TempSibling(target, "old");
+      fs::rename(target, old, ec);
+      if (!ec) fs::remove_all(old, ec);
+      Live().Remove(old);
+    }
+    fs::rename(staging, target, ec);
+    if (!ec) return;
+    if (attempt >= 100 || (ec != std::errc::directory_not_empty && ec != std::errc::file_exists))
+      throw Error(target.string() + ": cannot move output into place: " + ec.message());
+  }
+}
+
 }  // namespace
 
 size_t SweepStaleStaging(const fs::path& folder) {
@@ -210,20 +233,32 @@ StagingDir::~StagingDir() {
 }
 
 void StagingDir::Commit() {
-  std::error_code ec;
-  if (fs::exists(target_, ec)) {
-    const fs::path old = TempSibling(target_, "old");
-    fs::rename(target_, old, ec);
-    if (ec) {
-      Live().Remove(old);
-      throw Error(target_.string() + ": cannot replace existing output: " + ec.message());
+  // Swapped in, not removed and renamed: a complete target stays in place until the new one takes its
+  // name in the same step, so a reader, a concurrent writer or a kill never finds it missing. The
+  // previous folder then lies under the staging name, a temporary like any other.
+  bool swapped = false;
+  for (int attempt = 0;; ++attempt) {
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE) == 0) break;
+    int err = errno;
+    if (err == EEXIST) {
+      if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) == 0) {
+        swapped = true;
+        break;
+      }
+      err = errno;
+      if (err == ENOENT && attempt < 100) continue;  // the target was removed between the two calls
     }
-    fs::remove_all(old, ec);
-    Live().Remove(old);
+    if (err == EINVAL || err == ENOSYS || err == ENOTSUP) {  // a file system without renameat2 (NFS)
+      ReplaceByTwoRenames(staging_, target_);
+      break;
+    }
+    throw Error(target_.string() + ": cannot move output into place: " + std::strerror(err));
   }
-  fs::rename(staging_, target_, ec);
-  if (ec) throw Error(target_.string() + ": cannot move output into place: " + ec.message());
   committed_ = true;
+  if (swapped) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);  // the previous output; a kill here leaves it to the next sweep
+  }
   Live().Remove(staging_);
 }
 

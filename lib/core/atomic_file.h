@@ -26,9 +26,14 @@ void WriteAtomic(const std::filesystem::path& path,
 /// A folder built under a temporary sibling name (`.<name>.partial-<pid>-<n>`) and moved into place by
 /// Commit(). An existing folder at the target is replaced only at Commit(), so a failed run leaves the
 /// previous output intact. Without Commit() the partial folder is removed on destruction.
-/// Commit() removes the previous folder before moving the new one in: a run killed during Commit()
-/// leaves no target (a resumed `make` rebuilds it and sweeps the rest), never a fresh target beside
-/// a half-removed old one that nothing would rebuild.
+/// Commit() swaps the new folder with the previous one in one step (renameat2 RENAME_EXCHANGE), then
+/// removes the previous one under the staging name. The target is never missing: a reader sees the old
+/// or the new folder complete; a run killed during Commit() leaves one of them complete (the other is
+/// a temporary that the next write into the parent folder sweeps); of two processes committing the
+/// same target at once both succeed and the later one's folder stays, whole, never a mix of the two.
+/// A lock file around the commit was the alternative: it would serialise the writers but add a file to
+/// every output folder and still leave the target missing while the old folder is moved aside. On
+/// file systems without renameat2 (some NFS) Commit() moves the previous folder aside first instead.
 /// Adds files to a staged folder before its Commit() (a command's `<stage>.options.yaml`), so they
 /// appear together with the rest of the folder or not at all.
 using StagedFilesFn = std::function<void(const std::filesystem::path& staging_dir)>;
