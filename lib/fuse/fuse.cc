@@ -6,8 +6,8 @@
 #include <pcl/point_types.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
+#include <functional>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
@@ -50,6 +50,8 @@ struct View {
   size_t points = 0;
 };
 
+// One frame's masked depth inside its mask's bounding box; with `samples_obj`, also every fourth
+// reading as a point in the object frame (for the grid's bounds).
 View LoadView(const Capture& capture, size_t index, const FuseOptions& o,
               std::vector<Eigen::Vector3f>* samples_obj) {
   const CaptureFrame& f = capture.frames[index];
@@ -81,7 +83,7 @@ View LoadView(const Capture& capture, size_t index, const FuseOptions& o,
       if (z < o.min_depth_m || z > o.max_depth_m) continue;
       out[u] = static_cast<float>(z);
       ++view.points;
-      if (((u | v) & 1) == 0) {
+      if (samples_obj && ((u | v) & 1) == 0) {
         const float uu = static_cast<float>(u + view.roi.x), vv = static_cast<float>(v + view.roi.y);
         const Eigen::Vector3f p_cam((uu - K.cx) / K.fx * z, (vv - K.cy) / K.fy * z, z);
         samples_obj->push_back(T_obj_cam * p_cam);
@@ -91,45 +93,97 @@ View LoadView(const Capture& capture, size_t index, const FuseOptions& o,
   return view;
 }
 
-// Robust bounds: a few stray pixels must not blow up the grid.
-Eigen::AlignedBox3f TrimmedBounds(std::vector<Eigen::Vector3f>* pts, double trim) {
-  Eigen::AlignedBox3f box;
-  const size_t n = pts->size();
-  const size_t lo = static_cast<size_t>(trim * n), hi = n - 1 - lo;
-  std::vector<float> axis(n);
-  for (int k = 0; k < 3; ++k) {
-    for (size_t i = 0; i < n; ++i) axis[i] = (*pts)[i][k];
-    std::nth_element(axis.begin(), axis.begin() + lo, axis.end());
-    box.min()[k] = axis[lo];
-    std::nth_element(axis.begin(), axis.begin() + hi, axis.end());
-    box.max()[k] = axis[hi];
+// Frames are read this many at a time: memory holds one chunk's views, never the whole capture's, so
+// a capture of any length fuses in the memory of its grid.
+constexpr size_t kChunkFrames = 64;
+
+// The trimmed bounds of every frame's point samples without holding them: per axis, only the
+// `keep` smallest and largest values seen so far. `keep` is set from the most samples the capture
+// can yield (a quarter of each image's pixels), so the value at the trimmed rank is always among them
+// and the bounds are exactly those of sorting every sample.
+class TrimmedBounds {
+ public:
+  TrimmedBounds(const Capture& capture, double trim) : trim_(trim) {
+    double most = 0;
+    for (const auto& f : capture.frames) {
+      const PinholeCamera& K = capture.camera(f.camera).intrinsics;
+      most += std::ceil(K.width / 2.0) * std::ceil(K.height / 2.0);
+    }
+    keep_ = static_cast<size_t>(trim * most) + 1;
   }
-  return box;
+
+  void Add(const std::vector<Eigen::Vector3f>& pts) {
+    count_ += pts.size();
+    for (int k = 0; k < 3; ++k) {
+      for (const auto& p : pts) low_[k].push_back(p[k]), high_[k].push_back(p[k]);
+      if (low_[k].size() > 2 * keep_ + kPrune) {
+        Prune(&low_[k], std::less<float>());
+        Prune(&high_[k], std::greater<float>());
+      }
+    }
+  }
+
+  size_t count() const { return count_; }
+
+  // The values at ranks lo and n - 1 - lo of all samples (lo = trim * n), per axis.
+  Eigen::AlignedBox3f Box() {
+    Eigen::AlignedBox3f box;
+    const size_t lo = static_cast<size_t>(trim_ * count_);
+    for (int k = 0; k < 3; ++k) {
+      std::nth_element(low_[k].begin(), low_[k].begin() + lo, low_[k].end());
+      box.min()[k] = low_[k][lo];
+      std::nth_element(high_[k].begin(), high_[k].begin() + lo, high_[k].end(), std::greater<float>());
+      box.max()[k] = high_[k][lo];
+    }
+    return box;
+  }
+
+ private:
+  static constexpr size_t kPrune = 1 << 16;  // values gathered before pruning: amortises nth_element
+  template <typename Less>
+  void Prune(std::vector<float>* v, Less less) const {
+    if (v->size() <= keep_) return;
+    std::nth_element(v->begin(), v->begin() + keep_, v->end(), less);
+    v->resize(keep_);
+  }
+
+  double trim_;
+  size_t keep_ = 1, count_ = 0;
+  std::vector<float> low_[3], high_[3];
+};
+
+// Frames [begin, end) of the capture, read in parallel; with `bounds`, their point samples added to it.
+std::vector<View> ReadViews(const Capture& capture, size_t begin, size_t end, const FuseOptions& o, int threads,
+                            TrimmedBounds* bounds) {
+  std::vector<View> views(end - begin);
+  std::vector<std::vector<Eigen::Vector3f>> samples(bounds ? views.size() : 0);
+  ParallelFor(views.size(), threads,
+              [&](size_t i) { views[i] = LoadView(capture, begin + i, o, bounds ? &samples[i] : nullptr); });
+  for (const auto& s : samples) bounds->Add(s);
+  return views;
 }
 
-// Every frame's masked depth, and its point samples (object frame) for the grid's bounds; counts
-// the frames and readings into `r`.
-std::vector<View> ReadViews(const Capture& capture, const FuseOptions& o, int threads, const ProgressFn& progress,
-                            std::vector<Eigen::Vector3f>* samples_obj, FuseResult* r) {
+// The first pass over the frames: counts the frames and readings into `r`, and the bounds of the
+// object (frame by frame, nothing kept but the counts and the bounds' extreme values).
+Eigen::AlignedBox3f ScanFrames(const Capture& capture, const FuseOptions& o, int threads, const ProgressFn& progress,
+                               FuseResult* r) {
   const size_t n = capture.frames.size();
   const fs::path json = capture.dir / "capture.json";
-  std::vector<View> views(n);
-  std::vector<std::vector<Eigen::Vector3f>> samples(n);
-  std::atomic<size_t> done{0};
-  ParallelFor(n, threads, [&](size_t i) {
-    views[i] = LoadView(capture, i, o, &samples[i]);
-    Report(progress, ++done, n, "read");
-  });
-  for (size_t i = 0; i < n; ++i) {
-    if (views[i].points == 0) ++r->views_empty;
-    r->depth_points += views[i].points;
-    samples_obj->insert(samples_obj->end(), samples[i].begin(), samples[i].end());
+  // Robust bounds: a few stray pixels must not blow up the grid.
+  TrimmedBounds bounds(capture, 1e-4);
+  for (size_t begin = 0; begin < n; begin += kChunkFrames) {
+    const size_t end = std::min(n, begin + kChunkFrames);
+    for (const View& v : ReadViews(capture, begin, end, o, threads, &bounds)) {
+      if (v.points == 0) ++r->views_empty;
+      r->depth_points += v.points;
+    }
+    Report(progress, end, n, "read");
   }
   r->views_used = n - r->views_empty;
   if (r->views_used == 0) throw InputError(json, "every mask is empty: nothing to fuse");
-  if (samples_obj->size() < 100)
-    throw InputError(json, "only " + std::to_string(samples_obj->size()) + " masked depth readings: nothing to fuse");
-  return views;
+  if (bounds.count() < 100)
+    throw InputError(json, "only " + std::to_string(bounds.count()) + " masked depth readings: nothing to fuse");
+  return bounds.Box();
 }
 
 // Multi-view ICP on the cameras' calibration: corrects each capture->cameras[k].T_table_cam in place.
@@ -164,11 +218,10 @@ struct Tsdf {
   }
 };
 
-Tsdf MakeTsdf(std::vector<Eigen::Vector3f>* samples_obj, const FuseOptions& o) {
+Tsdf MakeTsdf(const Eigen::AlignedBox3f& bounds, const FuseOptions& o) {
   Tsdf g;
   g.voxel = static_cast<float>(o.voxel_m), g.mu = static_cast<float>(o.truncation_m);
   // Bounds from the refined poses are within millimetres of these; the margin covers it.
-  Eigen::AlignedBox3f bounds = TrimmedBounds(samples_obj, 1e-4);
   const float margin = g.mu + 2 * g.voxel;
   g.lo = bounds.min().array() - margin;
   const Eigen::Vector3f extent = bounds.max() - bounds.min() + Eigen::Vector3f::Constant(2 * margin);
@@ -184,10 +237,10 @@ Tsdf MakeTsdf(std::vector<Eigen::Vector3f>* samples_obj, const FuseOptions& o) {
   return g;
 }
 
-// Voxel-centric integration, one z slice per task: each voxel's running average sees the frames in
-// capture order whatever the thread count, so the result is deterministic.
-void Integrate(const Capture& capture, const std::vector<View>& views, int threads, const ProgressFn& progress,
-               Tsdf* g) {
+// Voxel-centric integration of frames [first, first + views.size()), one z slice per task: each
+// voxel's running average sees the frames in capture order whatever the thread count and however
+// the frames are chunked, so the result is deterministic.
+void Integrate(const Capture& capture, const std::vector<View>& views, size_t first, int threads, Tsdf* g) {
   struct ViewPose {
     Eigen::Matrix3f R_cam_obj;
     Eigen::Vector3f t_cam_obj;
@@ -196,14 +249,14 @@ void Integrate(const Capture& capture, const std::vector<View>& views, int threa
   const size_t n = views.size();
   std::vector<ViewPose> poses(n);
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Isometry3f T_cam_obj = capture.T_cam_obj(capture.frames[i]).cast<float>();
-    const auto& K = capture.camera(capture.frames[i].camera).intrinsics;
+    const CaptureFrame& frame = capture.frames[first + i];
+    const Eigen::Isometry3f T_cam_obj = capture.T_cam_obj(frame).cast<float>();
+    const auto& K = capture.camera(frame.camera).intrinsics;
     poses[i] = {T_cam_obj.linear(), T_cam_obj.translation(), static_cast<float>(K.fx), static_cast<float>(K.fy),
                 static_cast<float>(K.cx), static_cast<float>(K.cy)};
   }
   const float voxel = g->voxel, mu = g->mu;
   const int nx = g->nx, ny = g->ny;
-  std::atomic<size_t> done{0};
   ParallelFor(static_cast<size_t>(g->nz), threads, [&](size_t k) {
     float* T = g->value.data() + k * g->slice;
     float* W = g->weight.data() + k * g->slice;
@@ -235,8 +288,18 @@ void Integrate(const Capture& capture, const std::vector<View>& views, int threa
         }
       }
     }
-    Report(progress, ++done, static_cast<size_t>(g->nz), "integrate");
   });
+}
+
+// Integrates the frames chunk by chunk, each read again (the first pass kept none of them).
+void IntegrateFrames(const Capture& capture, const FuseOptions& o, int threads, const ProgressFn& progress,
+                     Tsdf* g) {
+  const size_t n = capture.frames.size();
+  for (size_t begin = 0; begin < n; begin += kChunkFrames) {
+    const size_t end = std::min(n, begin + kChunkFrames);
+    Integrate(capture, ReadViews(capture, begin, end, o, threads, nullptr), begin, threads, g);
+    Report(progress, end, n, "integrate");
+  }
 }
 
 // Zero crossings along the grid edges between two well observed, untruncated voxels, with the
@@ -331,13 +394,16 @@ FuseResult FuseCapture(const Capture& input, const FuseOptions& o, int threads, 
   if (auto why = o.Check(); !why.empty()) throw UsageError("fuse options: " + why);
   Capture capture = input;
   FuseResult r;
-  std::vector<Eigen::Vector3f> samples_obj;
-  std::vector<View> views = ReadViews(capture, o, threads, progress, &samples_obj, &r);
-  if (o.refine_poses) RefinePoses(views, o, threads, &capture, &r);
-  Tsdf tsdf = MakeTsdf(&samples_obj, o);
+  Tsdf tsdf = MakeTsdf(ScanFrames(capture, o, threads, progress, &r), o);
   r.grid = Eigen::Vector3i(tsdf.nx, tsdf.ny, tsdf.nz);
-  Integrate(capture, views, threads, progress, &tsdf);
-  views.clear();
+  if (o.refine_poses) {
+    // ICP aligns every view with the others: this one option holds all of them at once.
+    const std::vector<View> views = ReadViews(capture, 0, capture.frames.size(), o, threads, nullptr);
+    RefinePoses(views, o, threads, &capture, &r);
+    Integrate(capture, views, 0, threads, &tsdf);
+  } else {
+    IntegrateFrames(capture, o, threads, progress, &tsdf);
+  }
   const pcl::PointCloud<pcl::PointNormal>::Ptr pc = ExtractSurface(tsdf, o, threads);
   if (pc->size() < 10) throw WorkError("fuse: no surface came out of the TSDF (check masks and poses)");
   KeepInliers(pc, o, &r);

@@ -60,7 +60,9 @@ struct FuseResult {
   std::vector<std::pair<std::string, Eigen::Isometry3d>> camera_corrections;
 };
 
-/// Fuses the capture's masked depth (frames[].mask must be set: run segment first).
+/// Fuses the capture's masked depth (frames[].mask must be set: run segment first). The frames are
+/// read twice, a chunk at a time (once for the grid's bounds, once to integrate), so memory does not
+/// grow with their number; refine_poses alone holds every frame's masked depth at once.
 /// @throws InputError for frames without a mask, missing/unreadable/mis-sized images, or when every
 /// mask is empty; WorkError when no surface comes out.
 FuseResult FuseCapture(const Capture& capture, const FuseOptions& options, int threads = 0,

@@ -2,7 +2,7 @@
 # folders, running the CLI, Eigen matchers); never linked into a product target or the graspforge
 # binary. Added after every stage, so each part is built only when the stages it uses are.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-add_library(gf_testing STATIC meshes.cc temp_dir.cc run_graspforge.cc)
+add_library(gf_testing STATIC meshes.cc temp_dir.cc run_graspforge.cc peak_memory.cc)
 target_include_directories(gf_testing PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 target_link_libraries(gf_testing PUBLIC gf_core GTest::gmock)
 target_compile_definitions(gf_testing PRIVATE GF_GRASPFORGE="$<TARGET_FILE:graspforge>")

@@ -136,6 +136,21 @@ inline Capture WriteSyntheticCapture(const std::filesystem::path& dir, const std
   return c;
 }
 
+/// Rewrites the capture in `dir` to `count` frames that cycle through its own (the same images named
+/// again and again: real frames to read, at no cost in disk), for tests and benchmarks of long captures.
+/// With `truth_masks`, every frame's mask is its truth mask, so fuse can run without segment.
+inline void RepeatFrames(const std::filesystem::path& dir, size_t count, bool truth_masks = false) {
+  Capture c = ReadCapture(dir);
+  const std::vector<CaptureFrame> distinct = c.frames;
+  c.frames.clear();
+  for (size_t i = 0; i < count; ++i) {
+    CaptureFrame f = distinct[i % distinct.size()];
+    if (truth_masks) f.mask = "truth/mask/" + std::filesystem::path(f.depth).filename().string();
+    c.frames.push_back(f);
+  }
+  WriteCapture(c);
+}
+
 inline double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
   cv::Mat i, u;
   cv::bitwise_and(a, b, i);
