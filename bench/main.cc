@@ -13,6 +13,7 @@
 
 #include "bench.h"
 #include "core/error.h"
+#include "testing/peak_memory.h"
 
 namespace fs = std::filesystem;
 
@@ -55,10 +56,13 @@ int Run(const BenchFlags& flags) {
     c.work_dir = dir.string();
     std::printf("%s: %s\n", b.name.c_str(), b.help.c_str());
     std::fflush(stdout);
+    // Each benchmark's own peak: the high-water mark restarts at what the earlier ones left resident.
+    testing::ResetPeakRss();
     const auto t0 = std::chrono::steady_clock::now();
     const bool ok = b.run(c);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("  (%.1f s, %s)\n", s, flags.quick ? "quick: targets not judged" : ok ? "all targets met" : "some targets MISSED");
+    std::printf("  (%.1f s, peak memory %.0f MB, %s)\n", s, testing::PeakRssMb(),
+                flags.quick ? "quick: targets not judged" : ok ? "all targets met" : "some targets MISSED");
     missed += ok ? 0 : 1;
     ++ran;
   }
