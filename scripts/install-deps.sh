@@ -22,6 +22,8 @@ PACKAGES=(
   # itself (without recommends: 6 packages, slurm-wlm pulls in 34; Slurm's own services do not start
   # without /etc/slurm/slurm.conf, and the test never uses them)
   slurmctld slurmd slurm-client munge
+  # the benchmarks' peak memory of each command they run (GNU time's %M: its child's own peak)
+  time
   # `make fuzz` (fuzz/README.md): libFuzzer and the sanitizers' runtimes come with clang
   clang libclang-rt-dev
 )

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <chrono>
 #include <fstream>
+#include <string>
 
 namespace gf::testing {
 
@@ -31,8 +32,24 @@ bool ResetPeakRss() {
   return static_cast<bool>(clear);
 }
 
+namespace {
+std::string ShellQuoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+}  // namespace
+
 MeasuredRun RunMeasured(const std::string& command_line, const std::filesystem::path& log) {
-  const std::string cmd = command_line + " > '" + log.string() + "' 2>&1";
+  // A forked child's ru_maxrss starts at its parent's resident set (Linux keeps the high-water mark
+  // across exec), so a big caller would be measured too: GNU time, small itself, forks the command
+  // and reports that child's own peak. Without it, ru_maxrss is the bound.
+  const std::filesystem::path peak_file = log.string() + ".peak";
+  const bool gnu_time = ::access("/usr/bin/time", X_OK) == 0;
+  const std::string cmd = (gnu_time ? "/usr/bin/time -f %M -o " + ShellQuoted(peak_file.string()) + " /bin/sh -c " +
+                                          ShellQuoted("exec " + command_line)
+                                    : command_line) +
+                          " > " + ShellQuoted(log.string()) + " 2>&1";
   MeasuredRun r;
   const auto t0 = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
@@ -43,13 +60,24 @@ MeasuredRun RunMeasured(const std::string& command_line, const std::filesystem::
   }
   int status = 0;
   struct rusage ru {};
-  // The child's own rusage: its peak, or that of the processes it waited for when larger (Linux
-  // folds waited-for descendants into ru_maxrss), whatever else this process has run.
   while (::wait4(pid, &status, 0, &ru) < 0 && errno == EINTR) {
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.peak_mb = ru.ru_maxrss / 1024.0;
+  if (gnu_time) {
+    // GNU time's output file ends with %M (kB); a command killed by a signal adds a line before it.
+    std::ifstream in(peak_file);
+    std::string line, last;
+    while (std::getline(in, line))
+      if (!line.empty()) last = line;
+    try {
+      r.peak_mb = std::stod(last) / 1024.0;
+    } catch (...) {
+    }
+    std::error_code ec;
+    std::filesystem::remove(peak_file, ec);
+  }
   return r;
 }
 

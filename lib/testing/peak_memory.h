@@ -17,10 +17,11 @@ bool ResetPeakRss();
 struct MeasuredRun {
   int code = -1;       ///< exit status; -1 when the command did not exit normally
   double seconds = 0;  ///< wall-clock time
-  double peak_mb = 0;  ///< peak resident set of the command and every process it waited for
+  double peak_mb = 0;  ///< peak resident set of the command (MB)
 };
 
-/// Runs `command_line` through /bin/sh with stdout and stderr to `log`, and measures it.
+/// Runs `command_line` through /bin/sh with stdout and stderr to `log`, and measures it (the peak
+/// through GNU time when /usr/bin/time exists, which keeps this process out of the figure).
 MeasuredRun RunMeasured(const std::string& command_line, const std::filesystem::path& log);
 
 }  // namespace gf::testing
