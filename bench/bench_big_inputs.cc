@@ -103,10 +103,14 @@ bool BenchBigMesh(const BenchContext& c) {
                    "mesh --cloud " + (dir / "cloud.ply").string() + " --out " + (dir / "mesh.ply").string() +
                        " --mass 0.5" + flags,
                    dir, kMemoryTargetMb);
-  // Grasps and physics on the 2M-triangle mesh itself, as a user's scanned mesh would come.
+  // Grasps and physics on the 2M-triangle mesh itself, as a user's scanned mesh would come. Fewer
+  // candidates than the defaults' ~16,000: each one's collision test meets ~80 times the triangles of a
+  // fused mesh, so the defaults take tens of minutes (the time grows with the count; the peak, the
+  // figure judged here, does not).
   const std::string grasps = (dir / "grasps.json").string();
   const bool planned = Stage("grasps", "grasps --mesh " + mesh.string() + " --object big --out " + grasps +
-                                           " --count 20" + flags,
+                                           " --count 20 --set antipodal_samples=200 --set approach_samples=20" +
+                                           flags,
                              dir, kMemoryTargetMb);
   ok &= planned;
   ok = planned && Stage("sim",
