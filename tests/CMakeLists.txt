@@ -8,6 +8,10 @@ if(TARGET gf_segment AND TARGET gf_fuse AND TARGET gf_mesh)
   graspforge_test(reconstruction_cli_test reconstruction_cli_test.cc)
   target_link_libraries(reconstruction_cli_test PRIVATE gf_segment gf_fuse gf_mesh opencv_imgcodecs)
   add_dependencies(reconstruction_cli_test graspforge)
+  # fuse's peak memory at 200 and 2,000 frames of a long capture (issue 16): the same.
+  graspforge_test(long_capture_test long_capture_test.cc)
+  target_link_libraries(long_capture_test PRIVATE gf_io)
+  add_dependencies(long_capture_test graspforge)
   if(TARGET gf_render AND TARGET gf_objects)
     graspforge_test(reconstruction_test reconstruction_test.cc)
     target_link_libraries(reconstruction_test PRIVATE gf_segment gf_fuse gf_mesh gf_render gf_objects)
@@ -214,4 +218,12 @@ if(have_demo_stages AND TARGET gf_exemplar AND TARGET gf_interop AND GF_SYSTEM_P
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/ycb_real_recipe_test.sh ${PROJECT_SOURCE_DIR}
                    ${PROJECT_BINARY_DIR}/bin/graspforge ${GF_SYSTEM_PYTHON3} ${PROJECT_BINARY_DIR}/ycb_real_recipe)
   set_tests_properties(ycb_real_recipe PROPERTIES TIMEOUT 400)
+endif()
+
+# Two graspforge renders into one folder at once, several rounds (issue 16): one complete result, no
+# mix, no temporaries, and a result already there never missing while it is replaced.
+if(TARGET gf_render)
+  graspforge_test(concurrent_writers_test concurrent_writers_test.cc)
+  target_link_libraries(concurrent_writers_test PRIVATE gf_io)
+  add_dependencies(concurrent_writers_test graspforge)
 endif()
