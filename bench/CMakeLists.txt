@@ -32,10 +32,8 @@ list(REMOVE_DUPLICATES GF_BENCH_LIBS)
 add_executable(graspforge-bench ${GF_BENCH_SOURCES})
 target_include_directories(graspforge-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspforge-bench PRIVATE CLI11::CLI11 ${GF_BENCH_LIBS})
-# bench_interop writes its BigBIRD folder with scripts/write_bigbird_layout.py (Debian's h5py and PIL).
-find_program(GF_BENCH_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 target_compile_definitions(graspforge-bench PRIVATE GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                           GF_BINARY_DIR="${PROJECT_BINARY_DIR}" GF_SYSTEM_PYTHON3="${GF_BENCH_PYTHON3}")
+                           GF_BINARY_DIR="${PROJECT_BINARY_DIR}")
 # bench_sim uses the objects' YCB boxes and mug, and the planner's epsilon, when the build has them.
 if(TARGET gf_sim)
   if(TARGET gf_objects)

@@ -15,6 +15,7 @@
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "render/render.h"
+#include "testing/bigbird_folder.h"
 #include "testing/grasp_files.h"
 #include "testing/meshes.h"
 #include "testing/run_graspforge.h"
@@ -34,22 +35,10 @@ bool BenchImportBigbird(const BenchContext& c) {
   RenderOptions ro;
   ro.object = "box";
   const TriMesh mesh = testing::MakeBox({0.038, 0.089, 0.175}, 4);
-  RenderCapture(mesh, rig, ro, dir / "depth_render", 1, c.threads);
-  // The RGB cameras: BigBIRD's 1280x1024 colour images, a little round the arc from the depth cameras.
-  Rig rgb = rig;
-  rgb.width = 1280;
-  rgb.height = 1024;
-  rgb.fx = rgb.fy = 1050;
-  rgb.cx = 639.5;
-  rgb.cy = 511.5;
-  for (double& a : rgb.azimuths_deg) a += 2;
-  RenderCapture(mesh, rgb, ro, dir / "rgb_render", 1, c.threads);
-  const testing::CliResult w = testing::RunShell(
-      std::string(GF_SYSTEM_PYTHON3) + " " + (SourceDir() / "scripts/write_bigbird_layout.py").string() +
-      " --depth-capture " + (dir / "depth_render").string() + " --rgb-capture " + (dir / "rgb_render").string() +
-      " --sensors 1,2,3,4,5 --depth-scales 0.97,1.0,1.03,0.99,1.01 --out " + (dir / "bigbird").string());
-  if (w.code != 0) {
-    std::fprintf(stderr, "write_bigbird_layout.py failed: %s%s\n", w.out.c_str(), w.err.c_str());
+  const testing::BigbirdFolder written = testing::WriteBigbirdFolder(
+      mesh, rig, ro, dir, "bigbird", "--sensors 1,2,3,4,5 --depth-scales 0.97,1.0,1.03,0.99,1.01", c.threads);
+  if (written.writer.code != 0) {
+    std::fprintf(stderr, "write_bigbird_layout.py failed: %s%s\n", written.writer.out.c_str(), written.writer.err.c_str());
     return false;
   }
   const double cpu0 = CpuSeconds();

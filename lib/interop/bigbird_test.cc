@@ -16,6 +16,7 @@
 #include "io/capture.h"
 #include "io/cloud_io.h"
 #include "render/render.h"
+#include "testing/bigbird_folder.h"
 #include "testing/eigen_matchers.h"
 #include "testing/meshes.h"
 #include "testing/reconstruction_accuracy.h"
@@ -58,22 +59,11 @@ struct Fixture {
     RenderOptions ro;
     ro.noise = false;
     ro.object = "box";
-    depth_capture = dir / "depth_render";
-    RenderCapture(mesh, rig, ro, depth_capture, 1, 2);
-    Rig rgb = rig;
-    rgb.width = 1280;
-    rgb.height = 1024;
-    rgb.fx = rgb.fy = 1050;
-    rgb.cx = 639.5;
-    rgb.cy = 511.5;
-    rgb.azimuths_deg = {2, 2};
-    rgb_capture = dir / "rgb_render";
-    RenderCapture(mesh, rgb, ro, rgb_capture, 1, 2);
-    bigbird = dir / "box_berkeley_rgbd";
-    const Shell w = RunShell(std::string(GF_SYSTEM_PYTHON3) + " " + GF_SOURCE_DIR +
-                             "/scripts/write_bigbird_layout.py --depth-capture " + depth_capture.string() +
-                             " --rgb-capture " + rgb_capture.string() + " --out " + bigbird.string());
-    EXPECT_EQ(w.code, 0) << w.out;
+    const testing::BigbirdFolder written = testing::WriteBigbirdFolder(mesh, rig, ro, dir, "box_berkeley_rgbd");
+    EXPECT_EQ(written.writer.code, 0) << written.writer.out << written.writer.err;
+    depth_capture = written.depth_capture;
+    rgb_capture = written.rgb_capture;
+    bigbird = written.folder;
   }
 };
 const Fixture& F() {

@@ -20,3 +20,11 @@ if(TARGET gf_mesh AND TARGET gf_fuse)
   target_sources(gf_testing PRIVATE reconstruction_accuracy.cc)
   target_link_libraries(gf_testing PUBLIC gf_mesh gf_fuse)
 endif()
+if(TARGET gf_render)
+  # bigbird_folder (import bigbird's test and benchmark): renders, then scripts/write_bigbird_layout.py.
+  find_program(GF_TESTING_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  target_sources(gf_testing PRIVATE bigbird_folder.cc)
+  target_link_libraries(gf_testing PUBLIC gf_render)
+  target_compile_definitions(gf_testing PRIVATE GF_SYSTEM_PYTHON3="${GF_TESTING_PYTHON3}"
+                             GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
