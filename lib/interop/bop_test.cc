@@ -470,10 +470,7 @@ TEST(ImportBop, BadInputExitsThreeNamingFileAndKeyAndWritesNothing) {
   for (const auto& c : cases) {
     const fs::path out = c.in.string() + "_out";
     const Shell r = ImportInto(c.in, out);
-    EXPECT_EQ(r.code, 3) << c.in << ": " << r.out;
-    EXPECT_NE(r.out.find(c.named), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find(c.key), std::string::npos) << r.out;
-    EXPECT_FALSE(fs::exists(out)) << out;
+    testing::ExpectBadInputRefused(r, c.named, c.key, out);
   }
 }
 

@@ -1,5 +1,7 @@
 #include "testing/run_graspforge.h"
 
+#include <gtest/gtest.h>
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -42,6 +44,15 @@ CliResult RunShell(const std::string& command_line) {
   const int status = pclose(p);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+void ExpectBadInputRefused(const CliResult& r, const std::string& named, const std::string& reason,
+                           const std::filesystem::path& out) {
+  const std::string said = r.out + r.err;
+  EXPECT_EQ(r.code, 3) << out << ": " << said;
+  EXPECT_NE(said.find(named), std::string::npos) << "the message does not name '" << named << "': " << said;
+  EXPECT_NE(said.find(reason), std::string::npos) << "the message does not say '" << reason << "': " << said;
+  EXPECT_FALSE(std::filesystem::exists(out)) << out << " was written";
 }
 
 }  // namespace gf::testing

@@ -23,4 +23,9 @@ CliResult RunGraspforge(const std::string& args);
 /// stdout and stderr together in `out` (in the order written), `err` empty.
 CliResult RunShell(const std::string& command_line);
 
+/// The bad-input contract (docs/formats.md) as test expectations: `r` exited 3 with a message (stdout
+/// or stderr) holding `named` (the file) and `reason` (the key or why), and nothing was written at `out`.
+void ExpectBadInputRefused(const CliResult& r, const std::string& named, const std::string& reason,
+                           const std::filesystem::path& out);
+
 }  // namespace gf::testing
