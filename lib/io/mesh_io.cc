@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -298,17 +299,18 @@ namespace {
 // whose first vertex's x (a little-endian float) starts with byte 0x0a could not be read back, 1 in 256
 // of the meshes written (found on a mesh the mesh stage had written; no other byte value does it). Such
 // a mesh is written with another vertex first, the faces renumbered: the same surface.
-TriMesh WithPlyReadableFirstVertex(const TriMesh& mesh) {
+// Empty when the mesh can be written as it is.
+std::optional<TriMesh> WithPlyReadableFirstVertex(const TriMesh& mesh) {
   const auto starts_with_line_end = [&](Eigen::Index v) {
     const float x = static_cast<float>(mesh.V(v, 0));
     unsigned char bytes[sizeof x];
     std::memcpy(bytes, &x, sizeof x);
     return bytes[0] == '\n';  // the file is little-endian, as this machine
   };
-  if (mesh.V.rows() == 0 || !starts_with_line_end(0)) return mesh;
+  if (mesh.V.rows() == 0 || !starts_with_line_end(0)) return std::nullopt;
   Eigen::Index other = 1;
   while (other < mesh.V.rows() && starts_with_line_end(other)) ++other;
-  if (other == mesh.V.rows()) return mesh;
+  if (other == mesh.V.rows()) return std::nullopt;
   TriMesh swapped = mesh;
   swapped.V.row(0).swap(swapped.V.row(other));
   for (Eigen::Index f = 0; f < swapped.F.rows(); ++f)
@@ -329,7 +331,9 @@ void SaveMesh(const fs::path& file, const TriMesh& mesh_in) {
   else if (ext == ".stl") format = "stlb";
   else if (ext == ".obj") format = "objnomtl";
   else throw UsageError(file.string() + ": unsupported mesh output format (use .ply, .stl or .obj)");
-  const TriMesh mesh = format == "plyb" ? WithPlyReadableFirstVertex(mesh_in) : mesh_in;
+  // Copied only in the rare case that needs it: a mesh can be millions of triangles.
+  const std::optional<TriMesh> reordered = format == "plyb" ? WithPlyReadableFirstVertex(mesh_in) : std::nullopt;
+  const TriMesh& mesh = reordered ? *reordered : mesh_in;
 
   aiScene scene;
   scene.mRootNode = new aiNode();
