@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -37,6 +39,56 @@ std::string Id6(long n) {
   return b;
 }
 
+// BOP's own toolkit writes its JSON with Python's json module, which spells a non-finite float as a bare
+// NaN, Infinity or -Infinity: not JSON, so a plain parser's error names a byte offset, not the key. Such
+// tokens (outside strings) are read as the strings "NaN", "Infinity", "-Infinity", which the number
+// readers below refuse by the key they sit at.
+nlohmann::json ReadPythonJson(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "cannot open file");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string out;
+  out.reserve(text.size() + 64);
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      out += c;
+      if (c == '\\' && i + 1 < text.size()) out += text[++i];
+      else if (c == '"') in_string = false;
+      continue;
+    }
+    if (c == '"') in_string = true;
+    bool replaced = false;
+    for (const char* token : {"NaN", "Infinity", "-Infinity"}) {
+      const size_t n = std::char_traits<char>::length(token);
+      if (text.compare(i, n, token) == 0) {
+        out += std::string("\"") + token + "\"";
+        i += n - 1;
+        replaced = true;
+        break;
+      }
+    }
+    if (!replaced) out += c;
+  }
+  try {
+    return nlohmann::json::parse(out);
+  } catch (const nlohmann::json::exception& e) {
+    std::string what = e.what();
+    if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    throw InputError(file, "not valid JSON: " + what);
+  }
+}
+
+// How a value that should be a number is described when it is not one.
+std::string NotANumber(const nlohmann::json& v) {
+  if (v.is_string()) {
+    const std::string s = v.get<std::string>();
+    if (s == "NaN" || s == "Infinity" || s == "-Infinity") return "is " + s + ", not a finite number";
+  }
+  return "is not a number";
+}
+
 // The value at `key` of the object `j`, else an InputError naming the file and the key.
 const nlohmann::json& Key(const nlohmann::json& j, const std::string& key, const fs::path& file,
                           const std::string& where) {
@@ -50,7 +102,7 @@ std::vector<double> NumbersOf(const nlohmann::json& v, size_t n, const fs::path&
   if (!v.is_array() || v.size() != n) throw InputError(file, what + " is not a list of " + std::to_string(n) + " numbers");
   std::vector<double> out(n);
   for (size_t i = 0; i < n; ++i) {
-    if (!v[i].is_number()) throw InputError(file, what + " has a non-number entry");
+    if (!v[i].is_number()) throw InputError(file, what + " entry " + std::to_string(i) + " " + NotANumber(v[i]));
     out[i] = v[i].get<double>();
     if (!std::isfinite(out[i])) throw InputError(file, what + " is not finite");
   }
@@ -65,7 +117,7 @@ std::vector<double> Numbers(const nlohmann::json& j, const std::string& key, siz
 
 double Number(const nlohmann::json& j, const std::string& key, const fs::path& file, const std::string& where) {
   const nlohmann::json& v = Key(j, key, file, where);
-  if (!v.is_number()) throw InputError(file, where + ": '" + key + "' is not a number");
+  if (!v.is_number()) throw InputError(file, where + ": '" + key + "' " + NotANumber(v));
   return v.get<double>();
 }
 
@@ -138,7 +190,7 @@ fs::path ExistingFile(const std::vector<fs::path>& tries) {
 // The scene's images that show the object, with their cameras, poses and files.
 std::vector<BopImage> ReadImages(const fs::path& scene_dir, int object, size_t* images_in_scene) {
   const fs::path cam_file = scene_dir / "scene_camera.json", gt_file = scene_dir / "scene_gt.json";
-  const nlohmann::json cams = ReadJsonFile(cam_file), gts = ReadJsonFile(gt_file);
+  const nlohmann::json cams = ReadPythonJson(cam_file), gts = ReadPythonJson(gt_file);
   if (!cams.is_object()) throw InputError(cam_file, "not a JSON object of images");
   if (!gts.is_object()) throw InputError(gt_file, "not a JSON object of images");
   std::vector<std::pair<long, std::string>> keys;
@@ -182,7 +234,7 @@ std::vector<BopImage> ReadImages(const fs::path& scene_dir, int object, size_t* 
 
 Model ReadModel(const fs::path& dataset, int object) {
   const fs::path file = dataset / "models" / "models_info.json";
-  const nlohmann::json info = ReadJsonFile(file);
+  const nlohmann::json info = ReadPythonJson(file);
   const std::string key = std::to_string(object);
   const nlohmann::json& m = Key(info, key, file, "models_info");
   const std::string where = "object " + key;

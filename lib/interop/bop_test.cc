@@ -296,7 +296,9 @@ TEST(ImportBop, BackProjectionAndFusedCloudAsGoodAsTheRendersOwn) {
 
 // Labels from a capture whose frames carry T_cam_obj, with turntable_deg deliberately wrong: the same
 // labels as from the turntable capture, which `labels check` confirms; without the poses, the wrong
-// angles give labels that check refuses (the test can fail).
+// angles give labels that check refuses (the test can fail). The posed capture's T_table_obj absorbs
+// the wrong angle, so its table is the true one: the manifest carries that table for the runtime's
+// table prior (the turntable formula would turn it by 17 degrees), and no table where the formula holds.
 TEST(ImportBop, LabelsFromFramePosesAreExactWhateverTheTurntableSays) {
   const fs::path dir = testing::TempRoot() / "bop_labels";
   testing::SyntheticCaptureSpec spec;
@@ -435,14 +437,24 @@ TEST(ImportBop, BadInputExitsThreeNamingFileAndKeyAndWritesNothing) {
     cases.push_back({d, "scene_gt.json", "'cam_t_m2c' is not a list of 3 numbers"});
   }
   {
-    // Python's json.dump writes NaN as a bare NaN: not JSON.
+    // Python's json.dump writes NaN as a bare NaN: not JSON, but named by its key.
     const fs::path d = broken("nan");
     const fs::path file = d / scene / "scene_gt.json";
+    edit_json(file, [&](nlohmann::json* j) { (*j)[key][1]["cam_t_m2c"][2] = 123456.5; });
     std::string text = ReadJsonFile(file).dump();
-    const std::string from = "\"cam_t_m2c\":[";
-    text.replace(text.rfind(from) + from.size(), 0, "NaN,");
+    text.replace(text.find("123456.5"), 8, "NaN");
     std::ofstream(file) << text;
-    cases.push_back({d, "scene_gt.json", "cam_t_m2c\":[N"});
+    cases.push_back({d, "scene_gt.json", "image " + key + "[1]: 'cam_t_m2c' entry 2 is NaN, not a finite number"});
+  }
+  {
+    const fs::path d = broken("infinity");
+    const fs::path file = d / scene / "scene_camera.json";
+    std::string text = ReadJsonFile(file).dump();
+    const std::string from = "\"depth_scale\":";
+    const size_t at = text.find(from) + from.size();
+    text.replace(at, text.find_first_of(",}", at) - at, "-Infinity");
+    std::ofstream(file) << text;
+    cases.push_back({d, "scene_camera.json", ": 'depth_scale' must be a positive number"});
   }
   {
     const fs::path d = broken("nonrigid");
