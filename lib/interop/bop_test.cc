@@ -315,6 +315,7 @@ TEST(ImportBop, LabelsFromFramePosesAreExactWhateverTheTurntableSays) {
       if (d == posed) fr.T_cam_obj = c.T_cam_obj(fr);
       fr.turntable_deg += 17;
     }
+    if (d == posed) c.T_table_obj = RotZ(-17 * M_PI / 180) * c.T_table_obj;
     WriteCapture(c);
   }
   auto labels = [&](const fs::path& capture) {
@@ -333,6 +334,14 @@ TEST(ImportBop, LabelsFromFramePosesAreExactWhateverTheTurntableSays) {
     worst = std::max(worst, (la[i].T_cam_grasp.matrix() - lb[i].T_cam_grasp.matrix()).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(worst, 1e-12);
+  double worst_table = 0;
+  for (size_t i = 0; i < la.size(); ++i) {
+    EXPECT_FALSE(la[i].T_cam_table.has_value()) << la[i].id;
+    ASSERT_TRUE(lb[i].T_cam_table.has_value()) << lb[i].id;
+    const Eigen::Matrix4d d = la[i].T_cam_table_or_formula().matrix() - lb[i].T_cam_table_or_formula().matrix();
+    worst_table = std::max(worst_table, d.cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst_table, 1e-12);
   EXPECT_EQ(Graspforge("labels check " + b.string() + " --mesh " + mesh.string()).code, 0);
   EXPECT_NE(Graspforge("labels check " + c.string() + " --mesh " + mesh.string()).code, 0);
 }

@@ -1,5 +1,6 @@
 #include "io/manifest.h"
 
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -34,7 +35,7 @@ namespace {
 // The keys LabelSample types; every other key goes to `extra`.
 const char* const kTypedKeys[] = {"id",          "object",     "camera",  "split",       "turntable_deg",
                                   "gray",        "depth",      "mask",    "depth_scale", "intrinsics",
-                                  "T_cam_obj",   "T_cam_grasp", "label12", "T_obj_grasp", "T_robot_cam",
+                                  "T_cam_obj",   "T_cam_grasp", "label12", "T_obj_grasp", "T_robot_cam", "T_cam_table",
                                   "gripper",     "mesh",       "srnet_target"};
 
 std::string OptionalString(const nlohmann::json& j, const char* key) {
@@ -47,6 +48,11 @@ std::optional<double> OptionalNumber(const nlohmann::json& j, const char* key) {
   return j[key].get<double>();
 }
 }  // namespace
+
+Eigen::Isometry3d LabelSample::T_cam_table_or_formula() const {
+  if (T_cam_table) return *T_cam_table;
+  return T_cam_obj * RotZ(-turntable_or_zero() * M_PI / 180);
+}
 
 LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::path& dir) {
   if (!j.is_object()) throw ValueError("a sample is a JSON object");
@@ -68,6 +74,7 @@ LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::
     if (j.contains("label12")) s.label12 = j.at("label12").get<std::vector<double>>();
     if (j.contains("T_obj_grasp")) s.T_obj_grasp = TransformFromJson(j.at("T_obj_grasp"));
     if (j.contains("T_robot_cam")) s.T_robot_cam = TransformFromJson(j.at("T_robot_cam"));
+    if (j.contains("T_cam_table")) s.T_cam_table = TransformFromJson(j.at("T_cam_table"));
     s.gripper = OptionalString(j, "gripper");
     s.mesh = OptionalString(j, "mesh");
     s.srnet_target = OptionalString(j, "srnet_target");
@@ -103,6 +110,7 @@ nlohmann::json LabelSampleToJson(const LabelSample& s) {
   if (!s.label12.empty()) j["label12"] = s.label12;
   if (s.T_obj_grasp) j["T_obj_grasp"] = TransformToJson(*s.T_obj_grasp);
   if (s.T_robot_cam) j["T_robot_cam"] = TransformToJson(*s.T_robot_cam);
+  if (s.T_cam_table) j["T_cam_table"] = TransformToJson(*s.T_cam_table);
   string("gripper", s.gripper);
   string("mesh", s.mesh);
   string("srnet_target", s.srnet_target);

@@ -33,6 +33,9 @@ struct LabelSample {
   std::vector<double> label12;                   ///< [tx, ty, tz, r00..r22]; empty when absent
   std::optional<Eigen::Isometry3d> T_obj_grasp;  ///< the exemplar pose the labels derive from
   std::optional<Eigen::Isometry3d> T_robot_cam;  ///< where the rig gives one
+  /// The table in the sample's camera, written only where the turntable formula (below) does not give
+  /// it: frames with their own poses (BOP scenes) or an object not at the table's origin.
+  std::optional<Eigen::Isometry3d> T_cam_table;
   std::string gripper;       ///< gripper name; empty when absent
   std::string mesh;          ///< the object's mesh; empty when absent
   std::string srnet_target;  ///< SRNet target points (.npy); empty when absent
@@ -41,8 +44,11 @@ struct LabelSample {
   nlohmann::json extra = nlohmann::json::object();
 
   std::filesystem::path path_of(const std::string& relative) const { return dir / relative; }
-  /// The turntable angle, 0 when absent (T_cam_table = T_cam_obj * Rz(-turntable)).
+  /// The turntable angle, 0 when absent.
   double turntable_or_zero() const { return turntable_deg.value_or(0.0); }
+  /// The table in the sample's camera: `T_cam_table` when written, else the turntable formula
+  /// T_cam_obj * Rz(-turntable) (T_table_obj the identity, as in our own captures).
+  Eigen::Isometry3d T_cam_table_or_formula() const;
 };
 
 /// Reads every line of a manifest as JSON, for readers of keys this version does not type (tests,

@@ -576,6 +576,10 @@ size_t LabelFrame(const LabelsJob& job, size_t i, const FramePaths& paths, const
     T_cam_src.linear() = d.view.R_sample_source;
     const Eigen::Isometry3d T_cam_obj = T_cam_src * T_src_obj;
     lines->push_back(MakeSampleLine(job, i, id, split, d, tries, T_cam_obj, rel_g, rel_z, rel_m));
+    // The runtime's table prior: the turntable formula from T_cam_obj unless this capture places the
+    // table otherwise (frame poses, an object off the table's origin), then the table itself.
+    const Eigen::Isometry3d T_cam_table = T_cam_src * job.capture.T_table_cam(f).inverse();
+    if (!T_cam_table.isApprox(lines->back().T_cam_table_or_formula(), 1e-9)) lines->back().T_cam_table = T_cam_table;
     if (cv::Mat* tile = sheet->TileOf(i * per_frame + k))
       *tile = MakeTile(job, f, k, g, d, lines->back().T_cam_grasp, *sheet);
   }

@@ -18,8 +18,7 @@ InferInputs InferInputsFromSample(const LabelSample& s, const fs::path& manifest
     in.image.source = manifest.string() + ":" + s.id;
     in.T_cam_obj_true = s.T_cam_obj;
     in.T_cam_grasp_label = s.T_cam_grasp;
-    // The rig: T_cam_obj = T_cam_table * Rz(turntable) (T_table_obj is the identity for labels).
-    in.T_cam_table = s.T_cam_obj * RotZ(-s.turntable_or_zero() * M_PI / 180);
+    in.T_cam_table = s.T_cam_table_or_formula();
     return in;
   });
 }
