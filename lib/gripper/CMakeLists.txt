@@ -1,4 +1,5 @@
-graspforge_library(gf_gripper gripper.cc)
-target_link_libraries(gf_gripper PUBLIC gf_core)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+graspforge_library(gf_gripper gripper.cc gripper_drawing.cc)
+target_link_libraries(gf_gripper PUBLIC gf_core opencv_core PRIVATE opencv_imgproc)
 graspforge_test(gripper_test gripper_test.cc)
 target_link_libraries(gripper_test PRIVATE gf_gripper)

@@ -22,6 +22,7 @@
 #include "core/surface_sampling.h"
 #include "core/transform.h"
 #include "gripper/gripper.h"
+#include "gripper/gripper_drawing.h"
 #include "io/capture.h"
 #include "io/grasp_file.h"
 #include "io/symmetries.h"
@@ -290,33 +291,6 @@ void WriteNpyPoints(const fs::path& file, const std::vector<Eigen::Vector3f>& po
   bytes.resize(off + points.size() * 12);
   for (size_t i = 0; i < points.size(); ++i) std::memcpy(&bytes[off + 12 * i], points[i].data(), 12);
   WriteFileAtomic(file, bytes);
-}
-
-void DrawGripper(cv::Mat* bgr, const PinholeCamera& cam, const Eigen::Isometry3d& T_cam_grasp,
-                 const GripperModel& gripper, double width_m, double scale) {
-  for (const auto& box : GripperBoxes(gripper, width_m)) {
-    std::vector<Eigen::Vector3d> corners;
-    for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d s((i & 1) ? 1 : -1, (i & 2) ? 1 : -1, (i & 4) ? 1 : -1);
-      corners.push_back(T_cam_grasp * (box.T_grasp_box * box.half_extents_m.cwiseProduct(s)));
-    }
-    const cv::Scalar colour = box.part == GripperBox::Part::kPad ? cv::Scalar(0, 255, 0)
-                              : box.part == GripperBox::Part::kFinger ? cv::Scalar(0, 200, 255)
-                                                                      : cv::Scalar(255, 160, 0);
-    for (int i = 0; i < 8; ++i)
-      for (int bit : {1, 2, 4}) {
-        const int j = i | bit;
-        if (j == i) continue;
-        if (corners[i].z() < 0.01 || corners[j].z() < 0.01) continue;
-        const Eigen::Vector2d a = cam.Project(corners[i]) * scale, b = cam.Project(corners[j]) * scale;
-        cv::line(*bgr, cv::Point2d(a.x(), a.y()), cv::Point2d(b.x(), b.y()), colour, 1, cv::LINE_AA);
-      }
-  }
-  const Eigen::Vector3d p = T_cam_grasp.translation();
-  if (p.z() > 0.01) {
-    const Eigen::Vector2d t = cam.Project(p) * scale;
-    cv::circle(*bgr, cv::Point2d(t.x(), t.y()), 3, cv::Scalar(0, 0, 255), -1, cv::LINE_AA);
-  }
 }
 
 // Which object the labels are of: flags, exemplar and capture must agree. The capture's object is its
