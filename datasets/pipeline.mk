@@ -22,7 +22,7 @@ if [ "$(PROGRESS)" != 0 ]; then \
 fi
 endef
 
-.PHONY: segment clouds meshes grasps sims exemplars labels dataset validate clean
+.PHONY: segment clouds meshes grasps sims exemplars labels dataset validate report clean
 .PHONY: $(addprefix object-,$(OBJECTS))
 .SECONDARY:
 .DELETE_ON_ERROR:
@@ -69,6 +69,11 @@ $(OUT)/dataset/manifest.jsonl: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifes
 validate: $(OUT)/dataset/validate_labels.json
 $(OUT)/dataset/validate_labels.json: $(OUT)/dataset/manifest.jsonl $(GRASPFORGE)
 	$(GF) validate-labels --labels $(OUT)/dataset --out $@ $(FLAGS)
+
+# The dataset at a glance (graspforge report, docs/formats.md), not part of the default goal: `make report`.
+report: $(OUT)/report/index.html
+$(OUT)/report/index.html: $(OUT)/dataset/validate_labels.json $(GRASPFORGE)
+	$(GF) report --dataset $(OUT) --out $(OUT)/report $(FLAGS)
 
 clean:
 	rm -rf $(OUT)

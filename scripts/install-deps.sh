@@ -24,6 +24,8 @@ PACKAGES=(
   slurmctld slurmd slurm-client munge
   # the benchmarks' peak memory of each command they run (GNU time's %M: its child's own peak)
   time
+  # `graspforge report`'s test loads the page in headless Chromium (the screenshot, every image resolved)
+  chromium
   # `make fuzz` (fuzz/README.md): libFuzzer and the sanitizers' runtimes come with clang
   clang libclang-rt-dev
 )

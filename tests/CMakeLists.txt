@@ -31,7 +31,7 @@ endif()
 # Every stage's options: defaults valid, YAML round trip, every stated range enforced (options_test).
 graspforge_test(options_test options_test.cc)
 target_link_libraries(options_test PRIVATE gf_evaluate gf_exemplar gf_fuse gf_interop gf_grasps gf_gripper gf_io gf_labels gf_mesh gf_objects
-                      gf_render gf_runtime gf_segment gf_sim)
+                      gf_render gf_report gf_runtime gf_segment gf_sim)
 
 # Each <stage>.options.yaml, fed back with --config, regenerates its output (grasps, sim, exemplar).
 if(TARGET gf_grasps AND TARGET gf_sim AND TARGET gf_exemplar)
@@ -194,13 +194,22 @@ if(have_demo_stages AND TARGET gf_exemplar)
 endif()
 
 # Every subcommand gives the same bytes at 1 and at 2 threads (issue 16): the recipe on two boxes, then
-# infer, evaluate (every proposal, refinement and network), export acronym and import bigbird on its
-# outputs (tests/determinism_every_stage.sh; measured times are taken out before comparing).
+# infer, evaluate (every proposal, refinement and network), export acronym, import bigbird, export and
+# import bop, and report on its outputs (tests/determinism_every_stage.sh; measured times are taken out
+# before comparing).
 if(have_demo_stages AND TARGET gf_exemplar AND TARGET gf_interop AND TARGET gf_evaluate AND GF_SYSTEM_PYTHON3)
   add_test(NAME determinism_every_stage
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/determinism_every_stage.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
                    ${GF_SYSTEM_PYTHON3})
   set_tests_properties(determinism_every_stage PROPERTIES TIMEOUT 900)
+endif()
+
+# graspforge report on the demo dataset, loaded in headless Chromium (tests/report_test.sh; skipped, exit
+# 77, where chromium is not installed).
+if(demo_out AND TARGET gf_report AND TARGET gf_evaluate AND GF_SYSTEM_PYTHON3)
+  add_test(NAME report_chromium
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/report_test.sh ${PROJECT_BINARY_DIR} ${demo_out} ${GF_SYSTEM_PYTHON3})
+  set_tests_properties(report_chromium PROPERTIES FIXTURES_REQUIRED gf_demo_dataset SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
 
 # The README's pipeline table, command by command as written, on one object (readme_pipeline_test.py).

@@ -20,6 +20,7 @@
 #include "mesh/mesh.h"
 #include "objects/objects.h"
 #include "render/render.h"
+#include "report/report.h"
 #include "evaluate/evaluate.h"
 #include "runtime/runtime.h"
 #include "segment/segment.h"
@@ -112,6 +113,7 @@ TEST(Options, EveryStagesDefaultsAreValidAndEveryRangeIsChecked) {
   ExpectRangesEnforced(MeshLoadOptions{}, "mesh load");
   ExpectRangesEnforced(RenderOptions{}, "render");
   ExpectRangesEnforced(AcronymExportOptions{}, "export acronym");
+  ExpectRangesEnforced(ReportOptions{}, "report");
   EXPECT_EQ(ObjectsOptions{}.Check(), "");
 }
 
