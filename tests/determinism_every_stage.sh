@@ -1,8 +1,8 @@
 #!/bin/sh
 # Every subcommand gives the same bytes at 1 and at 2 threads (issue 16): the dataset recipe (objects,
 # render, segment, fuse, mesh, grasps, sim, exemplar, labels, labels merge, validate-labels) on two
-# boxes, then infer, evaluate (every proposal, refinement and network), export acronym and import
-# bigbird on its outputs. Each run writes to the same folder (so that paths inside outputs agree), which
+# boxes, then infer, evaluate (every proposal, refinement and network), export acronym, import
+# bigbird, export bop -> import bop, and report on its outputs. Each run writes to the same folder (so that paths inside outputs agree), which
 # is then moved aside; the two are compared file by file.
 #
 # What may differ, and is taken out before comparing: the thread count in each <stage>.options.yaml's
@@ -57,6 +57,10 @@ EOF
   "$python" "$src/scripts/write_bigbird_layout.py" --depth-capture "$out/bigbird/depth_render" \
     --rgb-capture "$out/bigbird/rgb_render" --out "$out/bigbird/cracker_berkeley_rgbd" > /dev/null
   "$gf" import bigbird --in "$out/bigbird/cracker_berkeley_rgbd" --out "$out/bigbird/imported" $common
+  # The box's labels as a BOP scene and back (the support plane fitted by RANSAC on the way in).
+  "$gf" export bop --labels "$out/cracker/labels" --out "$out/bop/dataset" --scene 2 --object 5 $common
+  "$gf" import bop --in "$out/bop/dataset" --split test --scene 2 --object 5 --out "$out/bop/imported" $common
+  "$gf" report --dataset "$out" --evaluate "$out/evaluate" --out "$out/report" $common
   mv "$out" "$work/t$threads"
 }
 
