@@ -37,6 +37,8 @@ void EvaluateOptions::Serialize(OptionsVisitor* v) {
   v->Visit("infer", &infer, "inference options (proposal/refine set per combination)");
   v->Visit("physics", &physics, "execute every final grasp in the simulator and report success rates");
   v->Visit("sim", &sim, "simulation of the grasps (physics)");
+  v->Visit("pose_table", &pose_table,
+           "also success per system and object pose (turntable angle): the shoe experiments' Tables I-II");
 }
 
 std::string EvaluateOptions::Check() const {
@@ -112,7 +114,10 @@ struct PhysicsTrial {
   size_t row = 0;
   TrialResult result;
   bool no_grasp = false;  ///< the system proposed nothing: a failure without a simulation
+  int pose_deg = 0;       ///< the sample's turntable angle, rounded: the object's pose on the table
 };
+
+int PoseDeg(const LabelSample& s) { return int(((std::lround(s.turntable_or_zero()) % 360) + 360) % 360); }
 
 // Table III's row names, as the paper writes them.
 std::string SystemName(const std::string& key, const EvaluateOptions& o) {
@@ -283,6 +288,7 @@ void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, 
     if (o.physics) {
       PhysicsTrial tr{key, s.object, object, Eigen::Isometry3d::Identity(), ev->rows.size() - 1, {}};
       tr.no_grasp = true;
+      tr.pose_deg = PoseDeg(s);
       tr.result.reason = failure;
       ev->trials.push_back(tr);
     }
@@ -322,7 +328,8 @@ void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, 
   ev->rows.push_back(row);
   if (o.physics)
     ev->trials.push_back(
-        {key, s.object, object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, ev->rows.size() - 1, {}});
+        {key, s.object, object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, ev->rows.size() - 1, {}, false,
+         PoseDeg(s)});
 }
 
 // The symmetries sample `s` states (its manifest `symmetries`), expanded once per distinct set; null
@@ -372,13 +379,15 @@ void RunTrials(const InferInputs& shared, const SimOptions& sim, const ProgressF
 struct PhysicsTally {
   std::map<std::string, Outcomes> per_system;
   std::map<std::pair<std::string, std::string>, Outcomes> per_object;  // per (system, object)
+  std::map<std::pair<std::string, int>, Outcomes> per_pose;            // per (system, pose in deg)
 };
 
 // Counts the outcomes per system and per system and object, and writes each into its result row.
 PhysicsTally TallyTrials(const std::vector<PhysicsTrial>& trials, nlohmann::json* rows) {
   PhysicsTally tally;
   for (const auto& tr : trials) {
-    for (Outcomes* oc : {&tally.per_system[tr.key], &tally.per_object[{tr.key, tr.object}]}) {
+    for (Outcomes* oc :
+         {&tally.per_system[tr.key], &tally.per_object[{tr.key, tr.object}], &tally.per_pose[{tr.key, tr.pose_deg}]}) {
       ++oc->trials;
       oc->successes += tr.result.success;
       if (!tr.result.success) ++oc->reasons[tr.result.reason];
@@ -446,6 +455,39 @@ void AddTableIII(const std::vector<std::string>& order, const std::vector<std::s
   out->chart_png = ChartPng(bars);
 }
 
+// The paper's shoe experiments (Tables I-II): success (%) per system and object pose, with 95% Wilson
+// intervals, as Markdown and as report.json "pose_table".
+void AddPoseTable(const std::vector<std::string>& order, const PhysicsTally& tally, const EvaluateOptions& o,
+                  std::string* md, EvaluateResult* out) {
+  std::vector<int> poses;
+  for (const auto& [k, oc] : tally.per_pose)
+    if (std::find(poses.begin(), poses.end(), k.second) == poses.end()) poses.push_back(k.second);
+  std::sort(poses.begin(), poses.end());
+  auto md_out = std::back_inserter(*md);
+  fmt::format_to(md_out, "## Success per object pose (the layout of the paper's Tables I-II; %, [95% Wilson interval])\n\n| system |");
+  for (int p : poses) fmt::format_to(md_out, " {} deg |", p);
+  fmt::format_to(md_out, " total |\n|---|");
+  for (size_t i = 0; i <= poses.size(); ++i) fmt::format_to(md_out, "---|");
+  fmt::format_to(md_out, "\n");
+  nlohmann::json table = {{"poses_deg", poses}, {"rows", nlohmann::json::array()}};
+  for (const auto& k : order) {
+    const Outcomes& oc = OutcomesOf(tally, k);
+    nlohmann::json row{{"key", k}, {"system", SystemName(k, o)}, {"per_pose", nlohmann::json::object()},
+                       {"total", RateJson(WilsonRate(oc.successes, oc.trials))}};
+    fmt::format_to(md_out, "| {} |", SystemName(k, o));
+    for (int p : poses) {
+      const auto it = tally.per_pose.find({k, p});
+      const Rate r = it == tally.per_pose.end() ? Rate{} : WilsonRate(it->second.successes, it->second.trials);
+      fmt::format_to(md_out, " {} |", r.trials ? Percent(r) : "-");
+      row["per_pose"][std::to_string(p)] = RateJson(r);
+    }
+    fmt::format_to(md_out, " {} ({}/{}) |\n", Percent(WilsonRate(oc.successes, oc.trials)), oc.successes, oc.trials);
+    table["rows"].push_back(row);
+  }
+  fmt::format_to(md_out, "\n");
+  out->report["pose_table"] = table;
+}
+
 // The Markdown table of median errors against the labels, alignment errors and times per system.
 std::string ErrorsTable(const std::vector<std::string>& order, const Evaluation& ev, const EvaluateOptions& o) {
   std::string md =
@@ -470,6 +512,7 @@ EvaluateResult MakeReport(const std::string& manifest, const std::vector<LabelSa
   std::string md = fmt::format("# graspforge evaluate: {}\n\n{} samples (split {})\n\n", manifest,
                                samples.size(), o.split.empty() ? "all" : o.split);
   if (o.physics) AddTableIII(order, ObjectOrder(samples, o.split), tally, o, &md, &out);
+  if (o.physics && o.pose_table) AddPoseTable(order, tally, o, &md, &out);
   md += ErrorsTable(order, ev, o);
   out.report["manifest"] = manifest;
   out.report["samples"] = samples.size();

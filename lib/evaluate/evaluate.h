@@ -31,6 +31,9 @@ struct EvaluateOptions {
   /// mesh or one folder up (the pipeline's), else the density.
   bool physics = true;
   SimOptions sim;
+  /// Also the layout of the paper's shoe experiments (Tables I-II): success per system and object pose
+  /// (the sample's turntable angle, one column each), in report.md and report.json "pose_table".
+  bool pose_table = false;
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -115,6 +118,32 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   EXPECT_EQ(table.at("rows")[2].at("per_object").at("box").at("successes"), 16);
   EXPECT_GT(r1.chart_png.size(), 1000u);
   EXPECT_EQ(r1.chart_png.substr(1, 3), "PNG");
+  EXPECT_FALSE(r1.report.contains("pose_table"));
+  // The shoe experiments' layout: a column per object pose (turntable angle, rounded), each sample's
+  // trial in its pose's column.
+  {
+    EvaluateOptions op = o;
+    op.pose_table = true;
+    const EvaluateResult rp = EvaluateManifest(dir / "manifest.jsonl", shared, op, {}, 2);
+    const auto& pt = rp.report.at("pose_table");
+    std::vector<int> poses;
+    for (int k = 0; k < kViews; ++k) poses.push_back(int(std::lround(20 + 360.0 / kViews * k)) % 360);
+    std::sort(poses.begin(), poses.end());
+    EXPECT_EQ(pt.at("poses_deg").get<std::vector<int>>(), poses);
+    EXPECT_NE(rp.markdown.find("| system | 20 deg | 43 deg | 65 deg |"), std::string::npos) << rp.markdown;
+    std::map<std::string, int> success_at_43;  // the sample at 42.5 deg, per system
+    for (const auto& row : rp.report.at("results"))
+      if (row.at("id") == "box_1") success_at_43[row.at("proposal").get<std::string>() + " + " + row.at("refine").get<std::string>()] = row.at("success").get<bool>();
+    for (const auto& row : pt.at("rows")) {
+      int sum = 0;
+      for (const auto& [pose, rate] : row.at("per_pose").items()) {
+        EXPECT_EQ(rate.at("trials"), 1) << pose;
+        sum += rate.at("successes").get<int>();
+      }
+      EXPECT_EQ(sum, row.at("total").at("successes").get<int>()) << row.at("key");
+      EXPECT_EQ(row.at("per_pose").at("43").at("successes").get<int>(), success_at_43.at(row.at("key"))) << row.at("key");
+    }
+  }
   // A sample without a mesh is an input error naming the manifest, unless physics is off.
   {
     std::ofstream(dir / "nomesh.jsonl") << [&] {

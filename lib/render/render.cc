@@ -36,7 +36,9 @@ void Rig::Serialize(OptionsVisitor* v) {
   v->Visit("cy", &cy, "principal point y (px)", Finite());
   v->Visit("distance_m", &distance_m, "distance from each camera to the look-at point on the axis (m)", InRangeOpen(0.05, 10));
   v->Visit("target_z_m", &target_z_m, "height of the look-at point on the turntable axis (m)", Finite());
-  v->Visit("elevations_deg", &elevations_deg, "one camera per elevation above the table (deg)", InRangeOpen(0, 90));
+  // 0 is a camera looking along the table (the shoe experiments' hidden-grasp view); 90, straight down,
+  // has no up direction for the image.
+  v->Visit("elevations_deg", &elevations_deg, "one camera per elevation above the table (deg)", InRangeBelow(0, 90));
   v->Visit("azimuths_deg", &azimuths_deg, "azimuth of each camera about the axis (deg), as many as elevations", Finite());
   v->Visit("turntable_step_deg", &turntable_step_deg, "turntable step between frames (deg)", InRangeAbove(0, 360));
   v->Visit("steps", &steps, "turntable steps (frames per camera)", InRange(1, 100000));
