@@ -15,7 +15,9 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import graspforge_nets as gn  # noqa: E402
+import protocol_subset  # noqa: E402
 import train_gpnet  # noqa: E402
+import train_srnet  # noqa: E402
 
 
 def rot(axis, deg):
@@ -171,6 +173,72 @@ class NaiveBaselineTest(unittest.TestCase):
                     t_cpp = np.asarray(json.load(f)["T_cam_grasp"], dtype=np.float64)[:3, 3]
                 t_py = gn.naive_translation(s, np.random.default_rng(0), height, 0.0)
                 self.assertLess(np.linalg.norm(t_py - t_cpp), 1e-4, s["id"])
+
+
+FIXTURE_MANIFEST = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "fixtures", "runtime",
+                                "labels", "box_a", "labels", "manifest.jsonl")
+
+
+class PresetTest(unittest.TestCase):
+    """--tiny stays what CI and the committed fixtures were made with; --preset cpu fills only the
+    arguments left unset, as --tiny does (docs/weights.md)."""
+
+    def resolved(self, *flags, script=train_gpnet):
+        with tempfile.TemporaryDirectory() as tmp:
+            args = gn.common_args("t").parse_args(["--labels", FIXTURE_MANIFEST, "--out", tmp, *flags])
+            gn.setup(args, script.TINY, cpu_preset=script.CPU)
+        return args
+
+    def test_tiny_is_unchanged(self):
+        a = self.resolved("--tiny")
+        self.assertEqual((a.arch, a.size, a.batch, a.lr, a.lr_schedule, a.max_steps, a.validate_every),
+                         ("tiny", 32, 32, 2e-3, "cosine", 1000, 0))
+        self.assertEqual(torch.get_num_threads(), 1)
+        self.assertEqual(self.resolved("--tiny", script=train_srnet).max_steps, 600)
+
+    def test_cpu_preset_and_an_explicit_flag_over_it(self):
+        a = self.resolved("--preset", "cpu")
+        self.assertEqual((a.arch, a.size, a.batch, a.lr, a.lr_schedule, a.max_steps, a.validate_every),
+                         ("resnet18", 64, 32, 1e-3, "cosine", 1500, 0))
+        self.assertEqual(torch.get_num_threads(), 1)
+        self.assertEqual(self.resolved("--preset", "cpu", script=train_srnet).max_steps, 2000)
+        b = self.resolved("--preset", "cpu", "--max-steps", "7", "--size", "96")
+        self.assertEqual((b.arch, b.size, b.max_steps), ("resnet18", 96, 7))
+        self.assertEqual(self.resolved().arch, "resnet34")  # no preset: the paper's
+
+    def test_tiny_and_preset_exclude_each_other(self):
+        with self.assertRaises(SystemExit):
+            self.resolved("--tiny", "--preset", "cpu")
+
+
+class ProtocolSubsetTest(unittest.TestCase):
+    """scripts/protocol_subset.py: the unaugmented samples of the chosen splits, in manifest order; lines
+    verbatim beside the manifest, paths rewritten relative to the output elsewhere."""
+
+    @staticmethod
+    def sample(i, split, augmented):
+        return {"id": f"s{i}", "split": split, "augmentation": {"augmented": augmented},
+                "gray": f"objects/o/gray/{i}.png", "mesh": "objects/o/mesh.ply", "x": 0.1 + i}
+
+    def test_views_of_the_protocol_splits(self):
+        rows = [self.sample(0, "train", False), self.sample(1, "test", False), self.sample(2, "test", True),
+                self.sample(3, "val", False), self.sample(4, "val", True), self.sample(5, "test", False)]
+        with tempfile.TemporaryDirectory() as tmp:
+            data = os.path.join(tmp, "data")
+            os.makedirs(data)
+            manifest = os.path.join(data, "manifest.jsonl")
+            with open(manifest, "w") as f:
+                f.writelines(json.dumps(r) + "\n" for r in rows)
+            with open(manifest) as f:
+                lines = f.readlines()
+            beside = protocol_subset.protocol_lines(manifest, ["test", "val"], data)
+            self.assertEqual([line for _, line in beside], [lines[1], lines[3], lines[5]])
+            elsewhere = protocol_subset.protocol_lines(manifest, ["test"], os.path.join(tmp, "eval"))
+            got = [json.loads(line) for _, line in elsewhere]
+            self.assertEqual([s["id"] for s in got], ["s1", "s5"])
+            self.assertEqual(got[0]["gray"], os.path.join("..", "data", "objects", "o", "gray", "1.png"))
+            self.assertEqual(got[0]["mesh"], os.path.join("..", "data", "objects", "o", "mesh.ply"))
+            self.assertEqual(got[0]["x"], 1.1)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 """Train GPNet (Yang et al.) on graspforge labels and export the ONNX weights contract.
 
   scripts/train_gpnet.py --labels DATASET/*/labels/manifest.jsonl --out weights/ [--arch resnet18]
-      [--device cuda] [--epochs N] [--resume] [--tiny]
+      [--device cuda] [--epochs N] [--resume] [--tiny | --preset cpu]
 
 Writes OUT/gpnet.onnx, OUT/gpnet.json (the contract, docs/weights.md), OUT/gpnet.reference.json (saved
 inputs and PyTorch outputs for the C++ check), OUT/gpnet.log.json and OUT/gpnet.ckpt.pt.
@@ -26,14 +26,22 @@ import graspforge_nets as gn  # noqa: E402
 TINY = {"size": 32, "batch": 32, "lr": 2e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 1000,
         "validate_every": 0}
 TINY_DROPOUT, TINY_LAMBDA_R = 0.8, 0.001
+# --preset cpu (`make reproduce`, docs/weights.md): ResNet-18 trunks at 64x64 (96 px cost 2-2.5x a step
+# for the same budget), a fixed step budget sized so that GPNet and SRNet, side by side with one thread
+# each, train on the protocol dataset within an hour on 2 cores; the tiny preset's regularisation (the
+# same four training boxes, the same held-out one).
+CPU = {"size": 64, "batch": 32, "lr": 1e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 1500,
+       "validate_every": 0}
 
 
 def main():
     ap = gn.common_args(__doc__.splitlines()[1])
     ap.add_argument("--lambda-t", type=float, default=1.0, help="weight of the translation loss (per m^2)")
-    ap.add_argument("--lambda-r", type=float, help="weight of the rotation loss (default 0.01; 0.001 with --tiny)")
+    ap.add_argument("--lambda-r", type=float,
+                    help="weight of the rotation loss (default 0.01; 0.001 with --tiny or --preset cpu)")
     ap.add_argument("--hidden", type=int, default=256, help="width of the first FC layer")
-    ap.add_argument("--dropout", type=float, help=f"dropout on the embedding (default 0; {TINY_DROPOUT} with --tiny)")
+    ap.add_argument("--dropout", type=float,
+                    help=f"dropout on the embedding (default 0; {TINY_DROPOUT} with --tiny or --preset cpu)")
     ap.add_argument("--label-frame", choices=("view", "cam"), default="view",
                     help="frame of the regressed pose: view (the camera turned to look through the image "
                          "centre, which a crop's pixels determine) or cam (docs/weights.md)")
@@ -51,11 +59,12 @@ def main():
     except gn.GraspforgeNotFound as e:
         sys.stderr.write(f"error: {e}\n")
         raise SystemExit(3)
-    train, val, test = gn.setup(args, TINY)
+    train, val, test = gn.setup(args, TINY, cpu_preset=CPU)
+    preset = args.tiny or args.preset == "cpu"
     if args.dropout is None:
-        args.dropout = TINY_DROPOUT if args.tiny else 0.0
+        args.dropout = TINY_DROPOUT if preset else 0.0
     if args.lambda_r is None:
-        args.lambda_r = TINY_LAMBDA_R if args.tiny else 0.01
+        args.lambda_r = TINY_LAMBDA_R if preset else 0.01
     half_turn = args.grasp_symmetry == "half-turn"
     t0 = time.time()
     images = gn.load_images(train)

@@ -2,7 +2,7 @@
 """Train SRNet (a Higher-Order Function network) on graspforge labels and export the ONNX contract.
 
   scripts/train_srnet.py --labels DATASET/*/labels/manifest.jsonl --out weights/ [--arch resnet18]
-      [--frame obj|cam] [--mlp 3,56,56,56,3] [--device cuda] [--resume] [--tiny]
+      [--frame obj|cam] [--mlp 3,56,56,56,3] [--device cuda] [--resume] [--tiny | --preset cpu]
 
 Targets: each sample's `srnet_target` (object-frame points, .npy/.ply/.bin) from the manifest, else
 points sampled on the object's mesh (<manifest dir>/../mesh.ply, or --mesh). Writes OUT/srnet.onnx,
@@ -24,6 +24,10 @@ import graspforge_nets as gn  # noqa: E402
 # cosine decay, validation only at the end.
 TINY = {"size": 32, "batch": 32, "lr": 2e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 600,
         "validate_every": 0}
+# --preset cpu (`make reproduce`, docs/weights.md): a ResNet-18 trunk at 64x64 and 512 sphere points (the
+# Chamfer matrices are half of a step's time at 1,024), a fixed step budget: see train_gpnet.py.
+CPU = {"size": 64, "batch": 32, "lr": 1e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 2000,
+       "validate_every": 0}
 
 
 def main():
@@ -32,7 +36,8 @@ def main():
                     help="frame of the reconstruction (obj as the paper)")
     ap.add_argument("--mlp", default="3,56,56,56,3", help="mapping MLP layer sizes (3,...,3); "
                     "the default has 6,779 parameters, as the HOF paper's smallest")
-    ap.add_argument("--points", type=int, default=1024, help="sphere points per sample and step")
+    ap.add_argument("--points", type=int, default=1024,
+                    help="sphere points per sample and step (at most 512 with --tiny or --preset cpu)")
     ap.add_argument("--target-points", type=int, default=2048, help="target points kept per sample")
     ap.add_argument("--eval-points", type=int, default=1024,
                     help="sphere points and target points per sample when validating")
@@ -43,9 +48,9 @@ def main():
     layers = [int(x) for x in args.mlp.split(",")]
     if layers[0] != 3 or layers[-1] != 3 or len(layers) < 2:
         raise SystemExit("error: --mlp must start and end with 3")
-    if args.tiny:
+    if args.tiny or args.preset == "cpu":
         args.points = min(args.points, 512)
-    train, val, test = gn.setup(args, TINY)
+    train, val, test = gn.setup(args, TINY, cpu_preset=CPU)
     t0 = time.time()
     try:
         tr_t = gn.srnet_targets(train, args.target_points, args.mesh or None, args.seed)

@@ -50,12 +50,16 @@ def common_args(description):
                     help="validate every N epochs (0 = only after the last; default 1)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=0,
-                    help="torch CPU threads (0 = all cores; 1 with --tiny, robust on shared CI machines)")
+                    help="torch CPU threads (0 = all cores; 1 with --tiny or --preset cpu, robust on shared "
+                         "machines)")
     ap.add_argument("--device", default="cpu", help="cpu or cuda")
     ap.add_argument("--resume", action="store_true", help="continue from OUT/<net>.ckpt.pt")
     ap.add_argument("--max-steps", type=int, help="stop after this many steps (0 = no limit)")
     ap.add_argument("--tiny", action="store_true",
                     help="CI preset: tiny trunk, small inputs, a fixed step budget (docs/weights.md)")
+    ap.add_argument("--preset", choices=["cpu"],
+                    help="cpu: ResNet-18 trunks at 64x64, a fixed step budget that trains both networks on the "
+                         "protocol dataset in under an hour on 2 cores, one thread each (docs/weights.md)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     ap.add_argument("--reference-count", type=int, default=2,
                     help="test samples whose inputs and outputs are saved for the C++ check")
@@ -77,15 +81,21 @@ def resolve_manifests(paths):
     return out
 
 
-def setup(args, tiny_preset, defaults=None):
-    """Fills unset arguments (the script's `defaults` over DEFAULTS, or `tiny_preset` first with
-    --tiny), seeds, threads; reads every split. Returns the train, val (maybe empty) and test samples."""
-    tiny_preset = {"arch": "tiny", **tiny_preset}
+def setup(args, tiny_preset, defaults=None, cpu_preset=None):
+    """Fills unset arguments (the script's `defaults` over DEFAULTS, or first `tiny_preset` with --tiny,
+    `cpu_preset` with --preset cpu), seeds, threads; reads every split. Returns the train, val (maybe
+    empty) and test samples."""
+    if args.tiny and args.preset:
+        raise SystemExit("error: --tiny and --preset exclude each other")
+    preset = {"arch": "tiny", **tiny_preset} if args.tiny else \
+        {"arch": "resnet18", **(cpu_preset or {})} if args.preset == "cpu" else {}
     for k, v in DEFAULTS.items():
         if getattr(args, k) is None:
-            v = (tiny_preset if args.tiny else {}).get(k, (defaults or {}).get(k, v))
+            v = preset.get(k, (defaults or {}).get(k, v))
             setattr(args, k, v)
-    threads = args.threads or (1 if args.tiny else os.cpu_count() or 1)
+    # Two OpenMP threads on a 2-core machine others share were ~10x slower than one (docs/weights.md):
+    # the presets run one thread each, and `make reproduce` trains the two networks side by side.
+    threads = args.threads or (1 if args.tiny or args.preset else os.cpu_count() or 1)
     torch.set_num_threads(threads)
     random.seed(args.seed)
     np.random.seed(args.seed)
