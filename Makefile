@@ -8,7 +8,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build demo test test-sanitize bench clean fuzz fuzz-build
+.PHONY: all deps build demo test test-sanitize bench clean fuzz fuzz-build reproduce repro-dataset
 
 all: build
 
@@ -66,6 +66,74 @@ fuzz: fuzz-build
 
 bench: build
 	$(BUILD)/bin/graspforge bench
+
+# `make reproduce` (docs/reproduce.md): the paper's Table III end to end. The five YCB boxes on the
+# BigBIRD-like rig (600 views an object, the sugar box held out) -> GPNet and SRNet trained with
+# `--preset cpu`, side by side on one thread each -> `graspforge evaluate` of Table III's systems on the
+# paper's protocol (all 600 sugar views, the 60 held-out views of each training box) -> OUT/table3.md
+# (scripts/table3.py: ours beside the paper's, and issue 13's orderings) from OUT/eval/*/report.md.
+# OUT: everything it makes (data/ the dataset recipe's, protocol.jsonl, weights/, eval/); a rerun redoes
+# only what is missing or older than what it is made from. THREADS: cores of the dataset recipe and of
+# the evaluation (0 = all). DATASET: a labels dataset folder made before with RIG=bigbird_5x_carmine
+# (only read; OUT/data is then not made). TRAIN_FLAGS, EVAL_FLAGS: further flags of both trainings and of
+# the evaluations (a quick check of the chain: TRAIN_FLAGS="--max-steps 2" EVAL_FLAGS="--max-per-object 2").
+OUT ?= reproduce-out
+THREADS ?= 0
+REPRO := $(abspath $(OUT))
+DATASET ?= $(REPRO)/data/dataset
+REPRO_RIG ?= bigbird_5x_carmine
+TRAIN_FLAGS ?=
+EVAL_FLAGS ?=
+PYTHON ?= /usr/bin/python3
+GF_BIN := $(CURDIR)/$(BUILD)/bin/graspforge
+# Table III's systems in three evaluations (a single one would run every proposal x refinement, 20
+# systems where Table III has 13): the learned proposals and the library under every refinement, the Naive
+# baseline as the paper ran it, and GPD's candidates unrefined.
+REPRO_EVALS := learned naive gpd
+SYSTEMS_learned := --set proposals=[gpnet,library] --set refines=[none,visible,srnet,library,srnet+orient]
+SYSTEMS_naive := --set proposals=[naive] --set refines=[visible,srnet]
+SYSTEMS_gpd := --set proposals=[gpd] --set refines=[none]
+WEIGHTS_learned := $(REPRO)/weights/gpnet.json $(REPRO)/weights/srnet.json
+WEIGHTS_naive := $(REPRO)/weights/srnet.json
+WEIGHTS_gpd :=
+
+reproduce: build
+	$(MAKE) repro-dataset
+	$(MAKE) -j2 $(REPRO)/weights/gpnet.json $(REPRO)/weights/srnet.json
+	$(MAKE) $(REPRO)/table3.md
+	@echo "reproduce: $(REPRO)/table3.md"
+
+# The dataset recipe decides itself what is up to date (each stage a file target).
+ifeq ($(abspath $(DATASET)),$(REPRO)/data/dataset)
+repro-dataset:
+	$(MAKE) -C datasets/ycb-boxes GRASPFORGE=$(GF_BIN) OUT=$(REPRO)/data THREADS=$(THREADS) RIG=$(REPRO_RIG)
+else
+repro-dataset:
+	test -f $(DATASET)/manifest.jsonl
+endif
+
+# The protocol's views, in manifest order (scripts/protocol_subset.py): a file, so that the reports
+# name the exact samples evaluated.
+$(REPRO)/protocol.jsonl: $(DATASET)/manifest.jsonl scripts/protocol_subset.py
+	mkdir -p $(REPRO)
+	python3 scripts/protocol_subset.py --manifest $< --out $@
+
+$(REPRO)/weights/%.json: $(DATASET)/manifest.jsonl scripts/train_%.py
+	mkdir -p $(REPRO)/weights
+	GRASPFORGE=$(GF_BIN) $(PYTHON) scripts/train_$*.py --labels $< --out $(REPRO)/weights --preset cpu \
+	  --quiet $(TRAIN_FLAGS) > $(REPRO)/weights/$*.train.log 2>&1 || { tail -20 $(REPRO)/weights/$*.train.log; exit 1; }
+	tail -1 $(REPRO)/weights/$*.train.log
+
+# Kept whichever make asked for them (the pattern rules would make them intermediate files).
+.SECONDARY: $(REPRO)/protocol.jsonl $(REPRO)/weights/gpnet.json $(REPRO)/weights/srnet.json \
+  $(foreach e,$(REPRO_EVALS),$(REPRO)/eval/$(e)/report.json)
+.SECONDEXPANSION:
+$(REPRO)/eval/%/report.json: $(REPRO)/protocol.jsonl $$(WEIGHTS_$$*)
+	$(GF_BIN) evaluate --labels $< --split test,val $(if $(WEIGHTS_$*),--gpnet $(REPRO)/weights/gpnet.json \
+	  --srnet $(REPRO)/weights/srnet.json) $(SYSTEMS_$*) --threads $(THREADS) --quiet $(EVAL_FLAGS) --out $(REPRO)/eval/$*
+
+$(REPRO)/table3.md: $(foreach e,$(REPRO_EVALS),$(REPRO)/eval/$(e)/report.json) scripts/table3.py
+	python3 scripts/table3.py $(filter %.json,$^) --out $@
 
 clean:
 	rm -rf $(BUILD)

@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""Table III of one or more `graspforge evaluate` reports, beside the paper's, and issue 13's orderings.
+
+  scripts/table3.py EVAL/a/report.json [EVAL/b/report.json ...] [--out table3.md]
+
+Rows in the paper's order (then any other system the reports hold), columns per object (the reports'
+order: the test object first) and total, each "ours [95% Wilson interval] (paper)". Below the table, each
+ordering of issue 13's "Done when", measured on these reports: holds, does not hold, or not measured (a
+system missing). Standard library only.
+"""
+import argparse
+import json
+import os
+import sys
+
+# Yang et al., Table III (success %, per object and total); GPD only as a total ("GPD: 55%").
+PAPER = {
+    "naive + visible": ([73, 60, 88, 75, 30], 70),
+    "library + visible": ([93, 78, 98, 98, 81], 92),
+    "naive + srnet": ([66, 47, 2, 38, 9], 59),
+    "gpnet + none": ([69, 100, 100, 98, 68], 76),
+    "gpnet + visible": ([79, 81, 98, 95, 63], 81),
+    "gpnet + srnet": ([82, 98, 100, 98, 68], 84),
+    "gpnet + library": ([82, 98, 100, 98, 83], 86),
+    "library + srnet": ([79, 70, 96, 88, 73], 80),
+    "gpd + none": (None, 55),
+}
+PAPER_OBJECTS = ["sugar", "cracker", "pudding", "gelatin", "potted_meat"]
+ORDER = ["naive + visible", "gpd + none", "library + visible", "library + none", "naive + srnet", "gpnet + none",
+         "gpnet + visible", "gpnet + srnet", "gpnet + library", "library + srnet", "gpnet + srnet+orient",
+         "library + srnet+orient", "library + library"]
+KEEP = 0.97  # library proposals keep this share of Library + None under every refinement, on every object
+
+
+def load(paths):
+    rows, objects = {}, []
+    for p in paths:
+        with open(p) as f:
+            t = json.load(f)["table3"]
+        for o in t["objects"]:
+            if o not in objects:
+                objects.append(o)
+        for r in t["rows"]:
+            if r["key"] in rows:
+                raise SystemExit(f"error: {p}: system '{r['key']}' is in two reports")
+            rows[r["key"]] = r
+    return rows, objects
+
+
+def cell(rate, paper):
+    if rate is None:
+        return "-"
+    lo, hi = rate["ci95"]
+    s = f"{100 * rate['rate']:.1f} [{100 * lo:.0f}, {100 * hi:.0f}]"
+    return s + (f" ({paper})" if paper is not None else "")
+
+
+def table(rows, objects):
+    keys = [k for k in ORDER if k in rows] + sorted(k for k in rows if k not in ORDER)
+    out = ["| system | " + " | ".join(objects) + " | total | failures |",
+           "|---|" + "---|" * (len(objects) + 2)]
+    for k in keys:
+        r = rows[k]
+        paper_obj, paper_total = PAPER.get(k, (None, None))
+        cells = []
+        for o in objects:
+            p = paper_obj[PAPER_OBJECTS.index(o)] if paper_obj and o in PAPER_OBJECTS else None
+            cells.append(cell(r["per_object"].get(o), p))
+        tot = cell(r["total"], paper_total) + f" {r['total']['successes']}/{r['total']['trials']}"
+        fails = ", ".join(f"{n} {c}" for n, c in sorted(r.get("failures", {}).items(), key=lambda x: -x[1])) or "-"
+        out.append(f"| {r['system']} | " + " | ".join(cells) + f" | {tot} | {fails} |")
+    return out
+
+
+def orderings(rows, objects):
+    def total(k):
+        return rows[k]["total"]["rate"] if k in rows else None
+
+    def fmt(k):
+        return f"{k} {100 * total(k):.1f}" if total(k) is not None else f"{k} (not measured)"
+
+    def check(name, keys, ok):
+        vals = [total(k) for k in keys]
+        if any(v is None for v in vals):
+            return f"- not measured: {name} ({', '.join(fmt(k) for k in keys)})"
+        (lo0, hi0), (lo1, hi1) = (rows[k]["total"]["ci95"] for k in keys)
+        overlap = "; the 95% intervals overlap" if lo0 <= hi1 and lo1 <= hi0 else ""
+        return f"- {'holds' if ok(*vals) else 'does not hold'}: {name} ({', '.join(fmt(k) for k in keys)}{overlap})"
+
+    out = [
+        check("GPNet + None < GPNet + Visible", ["gpnet + none", "gpnet + visible"], lambda a, b: a < b),
+        check("GPNet + Visible < GPNet + SRNet", ["gpnet + visible", "gpnet + srnet"], lambda a, b: a < b),
+        check("GPNet + SRNet <= GPNet + Library", ["gpnet + srnet", "gpnet + library"], lambda a, b: a <= b),
+        check("full system above Naive + Visible", ["gpnet + srnet", "naive + visible"], lambda a, b: a > b),
+        check("full system above Naive + SRNet", ["gpnet + srnet", "naive + srnet"], lambda a, b: a > b),
+        check("srnet+orient >= srnet (GPNet)", ["gpnet + srnet+orient", "gpnet + srnet"], lambda a, b: a >= b),
+        check("srnet+orient >= srnet (Library)", ["library + srnet+orient", "library + srnet"], lambda a, b: a >= b),
+    ]
+    base = rows.get("library + none")
+    refined = [k for k in rows if k.startswith("library + ") and k != "library + none"]
+    if base is None or not refined:
+        out.append(f"- not measured: Library proposals keep >= {KEEP:.0%} of Library + None")
+        return out
+    misses = []
+    for k in sorted(refined):
+        for o in objects:
+            b, r = base["per_object"].get(o), rows[k]["per_object"].get(o)
+            if b and r and r["rate"] < KEEP * b["rate"]:
+                misses.append(f"{k} on {o}: {100 * r['rate']:.1f} against {100 * b['rate']:.1f}")
+    out.append(f"- {'holds' if not misses else 'does not hold'}: Library proposals keep >= {KEEP:.0%} of "
+               f"Library + None under every refinement ({', '.join(refined)}) on every object"
+               + (f"; misses: {'; '.join(misses)}" if misses else ""))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("reports", nargs="+", help="report.json files of graspforge evaluate")
+    ap.add_argument("--out", help="write the markdown here (default: stdout)")
+    args = ap.parse_args()
+    rows, objects = load(args.reports)
+    md = ["## Table III: grasp success in physics (%, [95% Wilson interval], (the paper's))", ""]
+    md += table(rows, objects)
+    md += ["", "## Issue 13's orderings", ""] + orderings(rows, objects)
+    md += ["", "Reports: " + ", ".join(os.path.relpath(p, os.path.dirname(os.path.abspath(args.out)))
+                                        if args.out else p for p in args.reports)]
+    text = "\n".join(md) + "\n"
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+
+
+if __name__ == "__main__":
+    main()
