@@ -16,6 +16,7 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import graspforge_nets as gn  # noqa: E402
 import protocol_subset  # noqa: E402
+import table3  # noqa: E402
 import train_gpnet  # noqa: E402
 import train_srnet  # noqa: E402
 
@@ -239,6 +240,36 @@ class ProtocolSubsetTest(unittest.TestCase):
             self.assertEqual(got[0]["gray"], os.path.join("..", "data", "objects", "o", "gray", "1.png"))
             self.assertEqual(got[0]["mesh"], os.path.join("..", "data", "objects", "o", "mesh.ply"))
             self.assertEqual(got[0]["x"], 1.1)
+
+
+class Table3Test(unittest.TestCase):
+    """scripts/table3.py: issue 13's orderings on report rows (totals; Library's keep rule per object)."""
+
+    @staticmethod
+    def row(key, per_object, ci=(0.0, 1.0)):
+        rate = lambda s, n: {"successes": s, "trials": n, "rate": s / n, "ci95": list(ci)}  # noqa: E731
+        tot_s, tot_n = sum(s for s, _ in per_object.values()), sum(n for _, n in per_object.values())
+        return {"key": key, "system": key, "per_object": {o: rate(*v) for o, v in per_object.items()},
+                "total": rate(tot_s, tot_n), "failures": {}}
+
+    def test_orderings(self):
+        objs = ["sugar", "cracker"]
+        rows = {k: self.row(k, {"sugar": (s, 100), "cracker": (c, 10)}) for k, s, c in [
+            ("gpnet + none", 50, 5), ("gpnet + visible", 60, 6), ("gpnet + srnet", 55, 6), ("gpnet + library", 70, 7),
+            ("naive + visible", 40, 4), ("library + none", 100, 10), ("library + visible", 97, 10),
+            ("library + srnet", 98, 9)]}
+        lines = table3.orderings(rows, objs)
+        self.assertTrue(lines[0].startswith("- holds: GPNet + None < GPNet + Visible"), lines[0])
+        self.assertTrue(lines[1].startswith("- does not hold: GPNet + Visible < GPNet + SRNet"), lines[1])
+        self.assertIn("intervals overlap", lines[1])
+        self.assertTrue(lines[3].startswith("- holds: full system above Naive + Visible"), lines[3])
+        self.assertTrue(lines[4].startswith("- not measured: full system above Naive + SRNet"), lines[4])
+        keep = lines[-1]
+        self.assertTrue(keep.startswith("- does not hold: Library proposals keep"), keep)
+        self.assertIn("library + srnet on cracker: 90.0 against 100.0", keep)
+        self.assertNotIn("library + visible on", keep)  # 97 of 100: kept
+        md = "\n".join(table3.table(rows, objs))
+        self.assertIn("| gpnet + none | 50.0 [0, 100] (69) | 50.0 [0, 100] (100) | 50.0 [0, 100] (76) 55/110 |", md)
 
 
 if __name__ == "__main__":
