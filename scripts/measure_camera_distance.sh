@@ -5,13 +5,15 @@
 # `evaluate` with gpnet and naive proposals, no refinement, no physics. Prints one line per distance:
 # median translation error of GPNet and of Naive, and GPNet's median error along the view axis and
 # across it (from `infer` on every 6th view); and GPNet's error with the input contract proposed for
-# robustness to distance emulated at inference (scripts/emulate_centroid_depth.py).
+# robustness to distance emulated at inference (scripts/emulate_centroid_depth.py) for weights with the
+# absolute contract. WEIGHTS_DIRS is one weights folder or several separated by commas (for example
+# the same training with --contract absolute and relative): each is scored on the same renders.
 #
-#   sh scripts/measure_camera_distance.sh GRASPFORGE DEMO_OUT WEIGHTS_DIR WORK_DIR [distances...]
+#   sh scripts/measure_camera_distance.sh GRASPFORGE DEMO_OUT WEIGHTS_DIRS WORK_DIR [distances...]
 #   e.g. sh scripts/measure_camera_distance.sh build/bin/graspforge build/demo_dataset \
-#          build/tiny_training/weights /tmp/distance 0.4 0.5 0.7
+#          /tmp/tiny_absolute,/tmp/tiny_relative /tmp/distance 0.4 0.5 0.7
 set -e
-GF=$1 DEMO=$2 W=$3 WORK=$4
+GF=$1 DEMO=$2 WEIGHTS=$3 WORK=$4
 shift 4
 [ $# -gt 0 ] || set -- 0.4 0.5 0.7
 RIG=$(dirname "$0")/../configs/rigs/turntable_3x_d435.yaml
@@ -26,7 +28,12 @@ for d in "$@"; do
   [ -f "$D/sugar/labels/manifest.jsonl" ] ||
     "$GF" labels --quiet --capture "$D/sugar/capture" --exemplar "$DEMO/sugar/exemplar.json" \
       --mesh "$DEMO/sugar/mesh.ply" --mask truth --split test --out "$D/sugar/labels" --threads 2
-  "$GF" evaluate --quiet --labels "$D/sugar/labels" --gpnet "$W/gpnet.json" --out "$D/eval" \
+  for W in $(echo "$WEIGHTS" | tr ',' ' '); do
+  E=$D/$(basename "$W")
+  rm -rf "$E"
+  mkdir -p "$E"
+  echo "weights $W:"
+  "$GF" evaluate --quiet --labels "$D/sugar/labels" --gpnet "$W/gpnet.json" --out "$E/eval" \
     --set 'proposals=[gpnet,naive]' --set 'refines=[none]' --set physics=false --split test > /dev/null
   ids=$(python3 -c "
 import json
@@ -34,17 +41,20 @@ ids=[json.loads(l)['id'] for l in open('$D/sugar/labels/manifest.jsonl')]
 print(' '.join(ids[::6]))")
   for id in $ids; do
     "$GF" infer --quiet --labels "$D/sugar/labels" --sample "$id" --gpnet "$W/gpnet.json" --refine none \
-      --out "$D/infer_$id.json" > /dev/null
+      --out "$E/infer_$id.json" > /dev/null
   done
-  # The proposed contract, emulated on this network: depth relative to the visible object's depth.
-  /usr/bin/python3 "$(dirname "$0")/emulate_centroid_depth.py" "$D/sugar/labels" "$W/gpnet.json" "$D/relative"
-  "$GF" evaluate --quiet --labels "$D/relative" --gpnet "$W/gpnet.json" --out "$D/eval_relative" \
-    --set 'proposals=[gpnet]' --set 'refines=[none]' --set physics=false --split test > /dev/null
-  python3 - "$D" "$d" <<'EOF'
-import glob, json, statistics, sys
-d, dist = sys.argv[1], sys.argv[2]
+  # The relative contract, emulated on a network with the absolute one: depth relative to the visible
+  # object's depth.
+  if ! grep -q translation_reference "$W/gpnet.json"; then
+    /usr/bin/python3 "$(dirname "$0")/emulate_centroid_depth.py" "$D/sugar/labels" "$W/gpnet.json" "$E/relative"
+    "$GF" evaluate --quiet --labels "$E/relative" --gpnet "$W/gpnet.json" --out "$E/eval_relative" \
+      --set 'proposals=[gpnet]' --set 'refines=[none]' --set physics=false --split test > /dev/null
+  fi
+  python3 - "$E" "$d" "$D" <<'EOF'
+import glob, json, os, statistics, sys
+d, dist, renders = sys.argv[1:4]
 s = json.load(open(d + "/eval/report.json"))["summary"]
-labels = {json.loads(l)["id"]: json.loads(l) for l in open(d + "/sugar/labels/manifest.jsonl")}
+labels = {json.loads(l)["id"]: json.loads(l) for l in open(renders + "/sugar/labels/manifest.jsonl")}
 along, across, zs = [], [], []
 for f in glob.glob(d + "/infer_*.json"):
     sid = f.split("/infer_")[1][:-5]
@@ -64,8 +74,10 @@ print("distance %s m: views %d, label depth %.3f m; GPNet median t error %.1f mm
       "GPNet along the ray %+.1f mm (median signed), across %.1f mm (%d views)" % (
       dist, len(labels), m(zs), 1e3 * s["gpnet + none"]["median_t_err_m"], 1e3 * s["naive + none"]["median_t_err_m"],
       s["gpnet + none"]["median_r_err_deg"], 1e3 * m(along), 1e3 * m(across), len(along)))
-r = json.load(open(d + "/eval_relative/report.json"))["summary"]["gpnet + none"]
-print("  emulated depth-relative input (depth - median visible depth + training mean, shift added back): "
-      "GPNet median t error %.1f mm, rotation %.1f deg" % (1e3 * r["median_t_err_m"], r["median_r_err_deg"]))
+if os.path.exists(d + "/eval_relative/report.json"):
+    r = json.load(open(d + "/eval_relative/report.json"))["summary"]["gpnet + none"]
+    print("  emulated depth-relative input (depth - median visible depth + training mean, shift added back): "
+          "GPNet median t error %.1f mm, rotation %.1f deg" % (1e3 * r["median_t_err_m"], r["median_r_err_deg"]))
 EOF
+  done
 done

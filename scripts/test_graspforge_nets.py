@@ -122,6 +122,64 @@ class PreprocessTest(unittest.TestCase):
         self.assertAlmostEqual(float(g[0, 1]), 2.0, places=5)  # gray needs no depth reading
 
 
+class DistanceContractTest(unittest.TestCase):
+    """The contract robust to camera distance (--contract relative, docs/weights.md): depth input and
+    translation relative to the visible object's median depth."""
+    INTR = {"fx": 400.0, "fy": 400.0, "cx": 60.0, "cy": 150.0, "width": 8, "height": 6}
+
+    def frame(self, shift_units=0):
+        depth = np.zeros((6, 8), np.uint16)
+        mask = np.zeros((6, 8), np.uint8)
+        mask[1:5, 2:6] = 255
+        depth[1:5, 2:6] = 500 + np.arange(16, dtype=np.uint16).reshape(4, 4) * 3 + shift_units
+        depth[1, 2] = 0  # no reading: not counted
+        depth[0, 0] = 900  # off the mask: not counted
+        return np.full((6, 8), 128, np.uint8), depth, mask
+
+    def test_median_depth_known_answer(self):
+        g, d, m = self.frame()
+        # 15 readings 503, 506, ..., 545: the 8th is 524.
+        self.assertAlmostEqual(gn.visible_median_depth(d, m, 0.001), 0.524, places=12)
+        d[1, 2] = 500  # 16 readings: the mean of the 8th and 9th, (521 + 524) / 2
+        self.assertAlmostEqual(gn.visible_median_depth(d, m, 0.001), 0.5225, places=12)
+
+    def test_relative_depth_input_is_the_same_at_any_distance(self):
+        spec = {"source": "depth", "height": 6, "width": 8, "offset": 0.0, "divisor": 0.01, "background": -3.0,
+                "mask_threshold": 128, "depth_reference": "visible_median"}
+        g, d, m = self.frame()
+        near = gn.preprocess(g, d, m, 0.001, spec)
+        g, d2, m = self.frame(shift_units=200)  # 20 cm further
+        np.testing.assert_array_equal(near, gn.preprocess(g, d2, m, 0.001, spec))
+        self.assertAlmostEqual(float(near[0, 1, 2]), -3.0)
+        self.assertAlmostEqual(float(near[0, 4, 5]), (0.545 - 0.524) / 0.01, places=5)
+        # The absolute contract sees the distance.
+        absolute = dict(spec, depth_reference="none", offset=0.5)
+        self.assertGreater(float(np.abs(gn.preprocess(g, d, m, 0.001, absolute)
+                                        - gn.preprocess(g, d2, m, 0.001, absolute)).max()), 15.0)
+
+    def test_translation_reference_and_label(self):
+        g, d, m = self.frame()
+        s = {"intrinsics": self.INTR, "depth_scale": 0.001}
+        ref = gn.translation_reference(s, d, m)
+        np.testing.assert_allclose(ref, 0.524 * np.array([(3.5 - 60) / 400, (2.5 - 150) / 400, 1]), atol=1e-15)
+        T = np.eye(4)
+        T[:3, :3] = rot([1, -2, 0.5], 50)
+        T[:3, 3] = [0.05, -0.02, 0.45]
+        s["label12"] = list(T[:3, 3]) + list(T[:3, :3].reshape(-1))
+        for frame in ("view", "cam"):
+            y = np.asarray(gn.label12_target(s, frame, ref))
+            R = gn.view_rotation(self.INTR) if frame == "view" else np.eye(3)
+            # gf::GpnetGraspInCamera: T_cam_grasp = R^T T_out_grasp, translation + reference.
+            np.testing.assert_allclose(R.T @ y[:3] + ref, T[:3, 3], atol=1e-12)
+            np.testing.assert_allclose(R.T @ y[3:].reshape(3, 3), T[:3, :3], atol=1e-12)
+        # The object and its grasp 20 cm further along the view axis: the same target.
+        g, d2, m = self.frame(shift_units=200)
+        ray = ref / ref[2]
+        s2 = dict(s, label12=list(T[:3, 3] + 0.2 * ray) + s["label12"][3:])
+        np.testing.assert_allclose(gn.label12_target(s2, "view", gn.translation_reference(s2, d2, m)),
+                                   gn.label12_target(s, "view", ref), atol=1e-12)
+
+
 class CheckBaselineTest(unittest.TestCase):
     # The tiny run on the demo dataset (docs/weights.md): 19.0 mm vs Naive 60 mm, 21 deg vs constant 50.8 deg.
     GOOD = {"test_median_t_err_m": 0.019, "naive_median_t_err_m": 0.060,

@@ -26,6 +26,8 @@ import graspforge_nets as gn  # noqa: E402
 TINY = {"size": 32, "batch": 32, "lr": 2e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 1000,
         "validate_every": 0}
 TINY_DROPOUT, TINY_LAMBDA_R = 0.8, 0.001
+# --contract: the depth input's reference and label12's translation reference (docs/weights.md).
+CONTRACTS = {"absolute": ("none", "none"), "relative": ("visible_median", "visible_median_depth")}
 
 
 def main():
@@ -37,6 +39,9 @@ def main():
     ap.add_argument("--label-frame", choices=("view", "cam"), default="view",
                     help="frame of the regressed pose: view (the camera turned to look through the image "
                          "centre, which a crop's pixels determine) or cam (docs/weights.md)")
+    ap.add_argument("--contract", choices=tuple(CONTRACTS), default="absolute",
+                    help="input and output relative to the visible object's median depth (relative: robust to "
+                         "the camera's distance) or absolute (weights before it) (docs/weights.md)")
     ap.add_argument("--grasp-symmetry", choices=("half-turn", "none"), default="half-turn",
                     help="rotation loss and error against the nearer of the label and its half turn about the "
                          "approach axis (the same parallel-jaw grasp), or the label alone")
@@ -59,11 +64,13 @@ def main():
     half_turn = args.grasp_symmetry == "half-turn"
     t0 = time.time()
     images = gn.load_images(train)
-    specs = gn.input_specs_from_data(train, args.size, args.background, images)
-    train_ds = gn.LabelsDataset(train, specs, images=images, label_frame=args.label_frame)
+    depth_reference, t_reference = CONTRACTS[args.contract]
+    specs = gn.input_specs_from_data(train, args.size, args.background, images, depth_reference)
+    ds_args = {"label_frame": args.label_frame, "translation_reference_kind": t_reference}
+    train_ds = gn.LabelsDataset(train, specs, images=images, **ds_args)
     del images
-    test_ds = gn.LabelsDataset(test, specs, label_frame=args.label_frame)
-    val_ds = gn.LabelsDataset(val, specs, label_frame=args.label_frame) if val else None
+    test_ds = gn.LabelsDataset(test, specs, **ds_args)
+    val_ds = gn.LabelsDataset(val, specs, **ds_args) if val else None
     labels = train_ds.labels
     std = labels.std(0).clamp_min(1e-2) if len(labels) > 1 else torch.ones(12)
     model = gn.GPNet(args.arch, args.hidden, labels.mean(0), std, args.dropout)
@@ -117,21 +124,26 @@ def main():
         "graspforge_weights": gn.CONTRACT_VERSION, "model": "gpnet", "onnx": "gpnet.onnx", "arch": args.arch,
         "inputs": specs,
         "output": {"name": "label12", "size": 12, "frame": args.label_frame, "units": "m",
-                   "layout": "tx ty tz r00 r01 r02 r10 r11 r12 r20 r21 r22"},
+                   "layout": "tx ty tz r00 r01 r02 r10 r11 r12 r20 r21 r22",
+                   **({"translation_reference": t_reference, "reference_mask_threshold": 128}
+                      if t_reference != "none" else {})},
         "training": {"epochs": len(log), "steps": log[-1]["steps"] if log else 0, "seed": args.seed,
                      "lambda_t": args.lambda_t, "lambda_r": args.lambda_r, "dropout": args.dropout,
                      "label_frame": args.label_frame, "grasp_symmetry": args.grasp_symmetry,
+                     "contract": args.contract,
                      "train_samples": len(train), "val_samples": len(val), "test_samples": len(test),
                      "final": log[-1] if log else {}},
     }
     gn.write_contract(os.path.join(args.out, "gpnet.json"), contract)
     refs = []
     with torch.no_grad():
-        for s, x in gn.reference_inputs(test_ds, args.reference_count):
+        for i, (s, x) in enumerate(gn.reference_inputs(test_ds, args.reference_count)):
             y = model(*x)
             refs.append({"id": s["id"], "manifest": os.path.relpath(s["_manifest"], os.path.abspath(args.out)),
                          "inputs": {sp["name"]: gn.flat(t) for sp, t in zip(specs, x)},
                          "output": gn.flat(y)})
+            if t_reference != "none":
+                refs[-1]["translation_reference_cam"] = [float(v) for v in test_ds.references[i]]
     gn.atomic_write(os.path.join(args.out, "gpnet.reference.json"), json.dumps({"samples": refs}) + "\n")
     gn.atomic_write(os.path.join(args.out, "gpnet.log.json"), json.dumps(log, indent=1) + "\n")
     f = log[-1] if log else {}

@@ -1,7 +1,7 @@
 // infer --raw on a raw camera frame: the networks must see the crop labels made of that frame, and the
 // proposal must come back in the frame's camera. Through the real binary: labels on a synthetic capture
 // (lib/testing's analytic box), then infer on each of a few frames twice, as the label sample and as the
-// raw frame, with the committed GPNet fixture.
+// raw frame, with the committed GPNet fixtures (both contracts).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -48,39 +48,43 @@ TEST(InferRawFrame, GivesTheProposalOfTheFramesLabelCrop) {
   WriteExemplarFile(dir / "box/exemplar.json", testing::SyntheticBoxExemplar(spec, Eigen::Vector2d(0.003, -0.01)));
   Graspforge("labels --quiet --capture " + capture_dir.string() + " --exemplar " + d + "box/exemplar.json --mesh " +
       (capture_dir / "truth/mesh.ply").string() + " --out " + d + "box/labels");
-  const std::string gpnet = (fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights/gpnet.json").string();
-  const std::string common = " --quiet --gpnet " + gpnet + " --refine none";
-
   const Capture capture = ReadCapture(capture_dir);
-  double max_t = 0, max_r = 0, min_uncropped_t = 1e300;
-  for (size_t i : {size_t(0), size_t(5), size_t(10)}) {  // one frame of each camera, 3 cameras x 4 steps
-    const CaptureFrame& f = capture.frames[i];
-    char id[64];
-    std::snprintf(id, sizeof id, "box_%s_f%04zu_a00", f.camera.c_str(), i);
-    const std::string n = std::to_string(i);
-    Graspforge("infer" + common + " --labels " + d + "box/labels --sample " + id + " --out " + d + "label" + n + ".json");
-    const fs::path intrinsics = dir / ("intrinsics" + n + ".json");
-    WriteJsonFile(intrinsics, CameraToJson(capture.camera(f.camera).intrinsics));
-    const std::string frame = " --gray " + capture.path_of(f.rgb).string() + " --depth " +
-                              capture.path_of(f.depth).string() + " --mask " + capture.path_of(f.mask).string() +
-                              " --intrinsics " + intrinsics.string() + " --depth-scale " +
-                              std::to_string(capture.depth_scale);
-    Graspforge("infer" + common + " --raw" + frame + " --out " + d + "raw" + n + ".json");
-    Graspforge("infer" + common + frame + " --out " + d + "uncropped" + n + ".json");
+  // Both contracts: absolute (weights/), and relative to the visible median depth (weights_relative/),
+  // whose reference the crop's own depth and intrinsics give.
+  std::string common;
+  for (const char* weights : {"weights", "weights_relative"}) {
+    const std::string gpnet = (fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime" / weights / "gpnet.json").string();
+    common = " --quiet --gpnet " + gpnet + " --refine none";
+    double max_t = 0, max_r = 0, min_uncropped_t = 1e300;
+    for (size_t i : {size_t(0), size_t(5), size_t(10)}) {  // one frame of each camera, 3 cameras x 4 steps
+      const CaptureFrame& f = capture.frames[i];
+      char id[64];
+      std::snprintf(id, sizeof id, "box_%s_f%04zu_a00", f.camera.c_str(), i);
+      const std::string n = std::string(weights) + std::to_string(i);
+      Graspforge("infer" + common + " --labels " + d + "box/labels --sample " + id + " --out " + d + "label" + n + ".json");
+      const fs::path intrinsics = dir / ("intrinsics" + n + ".json");
+      WriteJsonFile(intrinsics, CameraToJson(capture.camera(f.camera).intrinsics));
+      const std::string frame = " --gray " + capture.path_of(f.rgb).string() + " --depth " +
+                                capture.path_of(f.depth).string() + " --mask " + capture.path_of(f.mask).string() +
+                                " --intrinsics " + intrinsics.string() + " --depth-scale " +
+                                std::to_string(capture.depth_scale);
+      Graspforge("infer" + common + " --raw" + frame + " --out " + d + "raw" + n + ".json");
+      Graspforge("infer" + common + frame + " --out " + d + "uncropped" + n + ".json");
 
-    const Eigen::Isometry3d T_label = Proposal(dir / ("label" + n + ".json"));
-    const Eigen::Isometry3d T_raw = Proposal(dir / ("raw" + n + ".json"));
-    EXPECT_THAT(T_raw, testing::IsNearTransform(T_label, 0.001, 0.5 * M_PI / 180)) << id;
-    max_t = std::max(max_t, (T_raw.translation() - T_label.translation()).norm());
-    max_r = std::max(max_r, RotationAngle(T_raw.linear(), T_label.linear()));
-    // The frame given as it is (no crop) is another input to the network: a test the crop must pass.
-    min_uncropped_t =
-        std::min(min_uncropped_t, (Proposal(dir / ("uncropped" + n + ".json")).translation() - T_label.translation()).norm());
+      const Eigen::Isometry3d T_label = Proposal(dir / ("label" + n + ".json"));
+      const Eigen::Isometry3d T_raw = Proposal(dir / ("raw" + n + ".json"));
+      EXPECT_THAT(T_raw, testing::IsNearTransform(T_label, 0.001, 0.5 * M_PI / 180)) << weights << " " << id;
+      max_t = std::max(max_t, (T_raw.translation() - T_label.translation()).norm());
+      max_r = std::max(max_r, RotationAngle(T_raw.linear(), T_label.linear()));
+      // The frame given as it is (no crop) is another input to the network: a test the crop must pass.
+      min_uncropped_t =
+          std::min(min_uncropped_t, (Proposal(dir / ("uncropped" + n + ".json")).translation() - T_label.translation()).norm());
+    }
+    std::printf("%s: raw frame vs its label crop: proposals differ by at most %.3g mm and %.3g deg; the uncropped "
+                "frame's by at least %.1f mm\n",
+                weights, 1e3 * max_t, max_r * 180 / M_PI, 1e3 * min_uncropped_t);
+    EXPECT_GT(min_uncropped_t, 0.01) << weights;
   }
-  std::printf("raw frame vs its label crop: proposals differ by at most %.3g mm and %.3g deg; the uncropped frame's "
-              "by at least %.1f mm\n",
-              1e3 * max_t, max_r * 180 / M_PI, 1e3 * min_uncropped_t);
-  EXPECT_GT(min_uncropped_t, 0.01);
 
   // --raw is for camera frames; a labels sample is a crop already.
   EXPECT_EQ(testing::RunGraspforge("infer" + common + " --raw --labels " + d + "box/labels --sample box_cam0_f0000_a00 --out " +

@@ -168,8 +168,9 @@ Eigen::Isometry3d ProposeGpnet(InferRun& run) {
   const RgbdImage& image = run.NetworkImage();
   const Eigen::VectorXf label12 = run.time("gpnet", [&] { return run.in.gpnet->Run(image); });
   // The network's grasp is in the camera of the image it saw (the crop's, for a raw frame).
-  const Eigen::Isometry3d T_crop_grasp =
-      GpnetGraspInCamera(label12, run.in.gpnet->contract().output_frame, image.camera, image.source);
+  const NetContract& contract = run.in.gpnet->contract();
+  const Eigen::Isometry3d T_crop_grasp = GpnetGraspInCamera(label12, contract.output_frame, image.camera, image.source,
+                                                            GpnetTranslationReference(contract, image));
   return run.in.network_crop ? run.CamFromCrop() * T_crop_grasp : T_crop_grasp;
 }
 
@@ -243,12 +244,21 @@ SnapResult Snap(InferRun& run, const Eigen::Isometry3d& T_cam_proposal, const Ei
 }  // namespace
 
 Eigen::Isometry3d GpnetGraspInCamera(const Eigen::VectorXf& label12, const std::string& output_frame,
-                                     const PinholeCamera& camera, const std::string& source) {
-  if (output_frame != "view") return PoseFromLabel12(label12, source);
-  const Eigen::Isometry3d T_view_grasp = PoseFromLabel12(label12, source);
-  Eigen::Isometry3d T_cam_view = Eigen::Isometry3d::Identity();
-  T_cam_view.linear() = ViewRotation(camera).transpose();
-  return T_cam_view * T_view_grasp;
+                                     const PinholeCamera& camera, const std::string& source,
+                                     const Eigen::Vector3d& reference_cam) {
+  const Eigen::Isometry3d T_out_grasp = PoseFromLabel12(label12, source);
+  Eigen::Isometry3d T_cam_out = Eigen::Isometry3d::Identity();
+  if (output_frame == "view") T_cam_out.linear() = ViewRotation(camera).transpose();
+  Eigen::Isometry3d T_cam_grasp = T_cam_out * T_out_grasp;
+  T_cam_grasp.translation() += reference_cam;
+  return T_cam_grasp;
+}
+
+Eigen::Vector3d GpnetTranslationReference(const NetContract& contract, const RgbdImage& image) {
+  if (contract.translation_reference == "none") return Eigen::Vector3d::Zero();
+  const PinholeCamera& c = image.camera;
+  const double z = VisibleMedianDepth(image, contract.reference_mask_threshold);
+  return z * Eigen::Vector3d(((c.width - 1) / 2.0 - c.cx) / c.fx, ((c.height - 1) / 2.0 - c.cy) / c.fy, 1.0);
 }
 
 InferResult RunInfer(const InferInputs& in, const InferOptions& o) {

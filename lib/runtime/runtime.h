@@ -114,8 +114,17 @@ Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& s
 
 /// The grasp (T_cam_grasp) of a GPNet output `label12` in the contract's `output_frame`: "cam", or
 /// "view", the camera turned by ViewRotation(camera) (docs/weights.md), mapped back as
-/// R_view_cam^T * T_view_grasp. @throws InputError(source) as PoseFromLabel12.
+/// R_view_cam^T * T_view_grasp; then moved by `reference_cam` (GpnetTranslationReference), the point the
+/// translation was regressed relative to. @throws InputError(source) as PoseFromLabel12.
 Eigen::Isometry3d GpnetGraspInCamera(const Eigen::VectorXf& label12, const std::string& output_frame,
-                                     const PinholeCamera& camera, const std::string& source);
+                                     const PinholeCamera& camera, const std::string& source,
+                                     const Eigen::Vector3d& reference_cam = Eigen::Vector3d::Zero());
+
+/// The point (camera frame of `image`) a GPNet contract's translation is relative to: zero for
+/// translation_reference "none"; for "visible_median_depth" the ray through the image centre
+/// ((W-1)/2, (H-1)/2) at camera depth VisibleMedianDepth(image): on the view axis, at the object.
+/// Regressing the grasp relative to it leaves the network the grasp's offset from the object, which
+/// does not change with the camera's distance (graspforge_nets.translation_reference).
+Eigen::Vector3d GpnetTranslationReference(const NetContract& contract, const RgbdImage& image);
 
 }  // namespace gf

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/transform.h"
+#include "runtime/runtime.h"
 #include "runtime/weights.h"
 #include "testing/temp_dir.h"
 
@@ -58,8 +59,11 @@ RgbdImage LoadSample(const Sample& s) {
                        CameraFromJson(j.at("intrinsics")));
 }
 
-void CheckNetAgainstReference(const std::string& name) {
-  const fs::path dir = WeightsDir();
+// The committed GPNet fixture with the contract robust to camera distance (train_gpnet --contract
+// relative: depth input and translation relative to the visible median depth).
+fs::path RelativeWeightsDir() { return fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights_relative"; }
+
+void CheckNetAgainstReference(const std::string& name, const fs::path& dir = WeightsDir()) {
   OnnxNet net(dir / (name + ".json"));
   const auto ref = ReadJsonFile(dir / (name + ".reference.json"));
   ASSERT_GE(ref.at("samples").size(), 1u);
@@ -86,6 +90,13 @@ void CheckNetAgainstReference(const std::string& name) {
     }
     const Eigen::VectorXf y2 = net.Run(im);
     EXPECT_LE((y2 - y).cwiseAbs().maxCoeff(), 1e-4);
+    if (r.contains("translation_reference_cam")) {
+      const auto want_ref = r.at("translation_reference_cam").get<std::vector<double>>();
+      const Eigen::Vector3d got_ref = GpnetTranslationReference(net.contract(), im);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(got_ref[k], want_ref[k], 1e-12) << "translation reference";
+    } else {
+      EXPECT_EQ(net.contract().translation_reference, "none") << "the reference file lacks the translation reference";
+    }
 
     if (name == "srnet") {
       const auto sp = ToFloats(r.at("sphere_points"));
@@ -103,6 +114,72 @@ void CheckNetAgainstReference(const std::string& name) {
 
 TEST(Weights, GpnetMatchesPytorchReference) { CheckNetAgainstReference("gpnet"); }
 TEST(Weights, SrnetMatchesPytorchReference) { CheckNetAgainstReference("srnet"); }
+TEST(Weights, DistanceRelativeGpnetMatchesPytorchReference) {
+  const NetContract c = ReadNetContract(RelativeWeightsDir() / "gpnet.json");
+  ASSERT_EQ(c.translation_reference, "visible_median_depth");
+  ASSERT_EQ(c.inputs.at(1).depth_reference, "visible_median");
+  CheckNetAgainstReference("gpnet", RelativeWeightsDir());
+}
+
+// Weights from before the contract robust to distance have none of its keys: they read as absolute.
+TEST(Weights, ContractWithoutReferencesIsAbsolute) {
+  const NetContract c = ReadNetContract(fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights/gpnet.json");
+  EXPECT_EQ(c.translation_reference, "none");
+  for (const auto& in : c.inputs) EXPECT_EQ(in.depth_reference, "none") << in.name;
+}
+
+// A small frame: 4 x 4 object pixels at 500 + 3k mm (k = 0..15), one without a reading, one reading off
+// the mask; `shift_mm` moves the object away from the camera.
+RgbdImage MedianDepthFrame(int shift_mm) {
+  RgbdImage im;
+  im.camera.width = 8;
+  im.camera.height = 6;
+  im.camera.fx = im.camera.fy = 400;
+  im.camera.cx = 60;
+  im.camera.cy = 150;
+  im.depth_scale = 0.001;
+  im.gray = cv::Mat(6, 8, CV_8U, cv::Scalar(128));
+  im.depth = cv::Mat(6, 8, CV_16U, cv::Scalar(0));
+  im.mask = cv::Mat(6, 8, CV_8U, cv::Scalar(0));
+  for (int k = 0; k < 16; ++k) {
+    im.mask.at<uint8_t>(1 + k / 4, 2 + k % 4) = 255;
+    im.depth.at<uint16_t>(1 + k / 4, 2 + k % 4) = uint16_t(500 + 3 * k + shift_mm);
+  }
+  im.depth.at<uint16_t>(1, 2) = 0;
+  im.depth.at<uint16_t>(0, 0) = 900;
+  im.source = "frame";
+  return im;
+}
+
+// The same known answers as graspforge_nets' DistanceContractTest (scripts/test_graspforge_nets.py).
+TEST(Weights, VisibleMedianDepthKnownAnswer) {
+  RgbdImage im = MedianDepthFrame(0);
+  EXPECT_NEAR(VisibleMedianDepth(im, 128), 0.524, 1e-12);  // 15 readings 503 ... 545: the 8th
+  im.depth.at<uint16_t>(1, 2) = 500;
+  EXPECT_NEAR(VisibleMedianDepth(im, 128), 0.5225, 1e-12);  // 16: (521 + 524) / 2
+  im.mask.setTo(0);
+  EXPECT_THROW(VisibleMedianDepth(im, 128), InputError);
+}
+
+TEST(Weights, RelativeDepthInputIsTheSameAtAnyDistance) {
+  NetInputSpec spec;
+  spec.name = "depth";
+  spec.source = "depth";
+  spec.height = 6;
+  spec.width = 8;
+  spec.divisor = 0.01;
+  spec.background = -3;
+  spec.depth_reference = "visible_median";
+  const std::vector<float> near = PrepareInput(MedianDepthFrame(0), spec);
+  EXPECT_EQ(PrepareInput(MedianDepthFrame(200), spec), near);
+  EXPECT_EQ(near[1 * 8 + 2], -3.0f);
+  EXPECT_NEAR(near[4 * 8 + 5], (0.545 - 0.524) / 0.01, 1e-5);
+  spec.depth_reference = "none";  // the absolute contract sees the 20 cm
+  spec.offset = 0.5;
+  EXPECT_NEAR(PrepareInput(MedianDepthFrame(200), spec)[4 * 8 + 5] - PrepareInput(MedianDepthFrame(0), spec)[4 * 8 + 5],
+              20.0, 1e-4);
+}
+
 
 // Errors: a contract that disagrees with its ONNX file.
 
@@ -131,6 +208,15 @@ TEST(Weights, ContractNotMatchingOnnxIsInputError) {
   ExpectContractRejected([](nlohmann::json* j) { (*j)["output"]["name"] = "pose"; }, "a wrong output name");
   ExpectContractRejected([](nlohmann::json* j) { (*j)["model"] = "srnet"; }, "no MLP layout");
   ExpectContractRejected([](nlohmann::json* j) { (*j)["onnx"] = "missing.onnx"; }, "a missing ONNX file");
+}
+
+TEST(Weights, BadReferencesAreRejected) {
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"][1]["depth_reference"] = "mean"; },
+                         "an unknown depth reference");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["inputs"][0]["depth_reference"] = "visible_median"; },
+                         "a depth reference on the gray input");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["output"]["translation_reference"] = "centroid"; },
+                         "an unknown translation reference");
 }
 
 TEST(Weights, CorruptOnnxIsInputError) {
@@ -439,6 +525,66 @@ TEST(Infer, GpnetViewFrameOutputIsMappedBackToTheCamera) {
   Eigen::Isometry3d T_wrong = Eigen::Isometry3d::Identity();
   T_wrong.linear() = R_view_cam;
   EXPECT_GT((as_view.T_cam_proposal.translation() - (T_wrong * T_net).translation()).norm(), 0.01);
+}
+
+// "visible_median_depth": the network's translation is relative to the view axis's point at the
+// visible median depth; GpnetGraspInCamera adds it back after the view frame's rotation.
+TEST(Infer, GpnetTranslationIsRelativeToTheVisibleMedianDepth) {
+  const RgbdImage im = MedianDepthFrame(0);
+  NetContract contract;
+  contract.model = "gpnet";
+  EXPECT_EQ(GpnetTranslationReference(contract, im), Eigen::Vector3d::Zero());
+  contract.translation_reference = "visible_median_depth";
+  const Eigen::Vector3d ray((3.5 - 60) / 400, (2.5 - 150) / 400, 1);
+  const Eigen::Vector3d ref_cam = GpnetTranslationReference(contract, im);
+  EXPECT_LT((ref_cam - 0.524 * ray).norm(), 1e-15);
+  // A grasp regressed 3 cm beyond the reference along the view axis, turned 90 deg about it.
+  Eigen::VectorXf label12(12);
+  label12 << 0, 0, 0.03, 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  const Eigen::Isometry3d T_cam_grasp = GpnetGraspInCamera(label12, "view", im.camera, "img", ref_cam);
+  EXPECT_LT((T_cam_grasp.translation() - (0.524 + 0.03 / ray.norm()) * ray).norm(), 1e-7);
+  EXPECT_LT((T_cam_grasp.linear().col(2) - ray.normalized()).norm(), 1e-7);
+}
+
+// The same object moved along the view axis: a network with the relative contract sees the same input
+// and proposes the same grasp moved with the object, exactly (known answer: the depth shift times the
+// image centre's ray). One with the absolute contract (the committed fixture) does not.
+TEST(Infer, RelativeGpnetProposalMovesWithTheObject) {
+  const nlohmann::json ref = ReadJsonFile(RelativeWeightsDir() / "gpnet.reference.json").at("samples").at(0);
+  const Sample s = FindSample(RelativeWeightsDir(), ref);
+  ASSERT_FALSE(s.manifest_line.is_null());
+  InferInputs in;
+  in.image = LoadSample(s);
+  in.gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  RgbdImage further = in.image;
+  further.depth = in.image.depth.clone();
+  const int shift_units = 150;
+  for (int y = 0; y < further.depth.rows; ++y)
+    for (int x = 0; x < further.depth.cols; ++x)
+      if (further.depth.at<uint16_t>(y, x) > 0) further.depth.at<uint16_t>(y, x) += shift_units;
+  const PinholeCamera& c = in.image.camera;
+  const Eigen::Vector3d shift_cam = shift_units * in.image.depth_scale *
+      Eigen::Vector3d(((c.width - 1) / 2.0 - c.cx) / c.fx, ((c.height - 1) / 2.0 - c.cy) / c.fy, 1);
+  InferOptions o;
+  o.proposal = Proposal::kGpnet;
+  o.refine = Refine::kNone;
+  for (const fs::path& dir : {RelativeWeightsDir(), fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights"}) {
+    const OnnxNet net(dir / "gpnet.json");
+    in.gpnet = &net;
+    in.image = LoadSample(s);
+    const Eigen::Isometry3d T_near = RunInfer(in, o).T_cam_proposal;
+    in.image = further;
+    const Eigen::Isometry3d T_far = RunInfer(in, o).T_cam_proposal;
+    const double miss = (T_far.translation() - T_near.translation() - shift_cam).norm();
+    if (dir == RelativeWeightsDir()) {
+      // Same input, same 12 numbers: only the reference moved. Measured 0 m; allowed 1e-9 m.
+      EXPECT_LT(miss, 1e-9);
+      EXPECT_LT((T_far.linear() - T_near.linear()).norm(), 1e-12);
+    } else {
+      EXPECT_GT(miss, 0.02) << "the absolute contract followed the object";
+    }
+    std::printf("%s: the proposal misses the object's 15 cm move by %.3g mm\n", dir.filename().c_str(), 1e3 * miss);
+  }
 }
 
 }  // namespace

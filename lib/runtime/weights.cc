@@ -1,5 +1,6 @@
 #include "runtime/weights.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <opencv2/dnn.hpp>
@@ -48,6 +49,11 @@ NetContract ReadNetContract(const fs::path& json_file) {
       s.divisor = ji.at("divisor").get<double>();
       s.background = ji.value("background", 0.0);
       s.mask_threshold = ji.value("mask_threshold", 128);
+      s.depth_reference = ji.value("depth_reference", "none");
+      if (s.depth_reference != "none" && s.depth_reference != "visible_median")
+        throw ValueError("input " + s.name + ": depth_reference must be none or visible_median");
+      if (s.depth_reference != "none" && s.source != "depth")
+        throw ValueError("input " + s.name + ": depth_reference is for a depth input");
       if (ji.value("resize", "nearest") != "nearest")
         throw ValueError("input " + s.name + ": only resize \"nearest\" is supported");
       if (s.source != "gray" && s.source != "depth")
@@ -62,6 +68,12 @@ NetContract ReadNetContract(const fs::path& json_file) {
     c.output_name = jo.at("name").get<std::string>();
     c.output_size = jo.at("size").get<int>();
     c.output_frame = jo.value("frame", "cam");
+    c.translation_reference = jo.value("translation_reference", "none");
+    c.reference_mask_threshold = jo.value("reference_mask_threshold", 128);
+    if (c.translation_reference != "none" && c.translation_reference != "visible_median_depth")
+      throw ValueError("output.translation_reference must be none or visible_median_depth");
+    if (c.translation_reference != "none" && c.model != "gpnet")
+      throw ValueError("output.translation_reference is for a gpnet output");
     if (c.output_size <= 0) throw ValueError("output.size must be > 0");
     if (c.model == "gpnet" && c.output_size != 12)
       throw ValueError("a gpnet output is the 12-vector, not " + std::to_string(c.output_size));
@@ -209,6 +221,21 @@ OnnxSignature ReadOnnxSignature(const fs::path& onnx_file) {
 
 // ---------------------------------------------------------------------------------------------------
 
+double VisibleMedianDepth(const RgbdImage& im, int mask_threshold) {
+  std::vector<uint16_t> d;
+  for (int y = 0; y < im.depth.rows; ++y)
+    for (int x = 0; x < im.depth.cols; ++x) {
+      const uint16_t v = im.depth.at<uint16_t>(y, x);
+      if (v > 0 && im.mask.at<uint8_t>(y, x) >= mask_threshold) d.push_back(v);
+    }
+  if (d.empty()) throw InputError(im.source, "no object pixel has a depth reading");
+  const size_t n = d.size(), h = n / 2;
+  std::nth_element(d.begin(), d.begin() + h, d.end());
+  double median = d[h];
+  if (n % 2 == 0) median = (double(*std::max_element(d.begin(), d.begin() + h)) + median) / 2;
+  return median * im.depth_scale;
+}
+
 std::vector<float> PrepareInput(const RgbdImage& im, const NetInputSpec& spec) {
   std::vector<int> iy(spec.height), ix(spec.width);
   for (int i = 0; i < spec.height; ++i)
@@ -217,6 +244,7 @@ std::vector<float> PrepareInput(const RgbdImage& im, const NetInputSpec& spec) {
     ix[i] = std::min(int(std::floor((i + 0.5) * im.gray.cols / spec.width)), im.gray.cols - 1);
   std::vector<float> out(size_t(spec.height) * spec.width);
   const bool gray = spec.source == "gray";
+  const double reference_m = spec.depth_reference == "visible_median" ? VisibleMedianDepth(im, spec.mask_threshold) : 0.0;
   for (int y = 0; y < spec.height; ++y) {
     for (int x = 0; x < spec.width; ++x) {
       const bool m = im.mask.at<uint8_t>(iy[y], ix[x]) >= spec.mask_threshold;
@@ -225,7 +253,7 @@ std::vector<float> PrepareInput(const RgbdImage& im, const NetInputSpec& spec) {
         if (m) value = (im.gray.at<uint8_t>(iy[y], ix[x]) / 255.0 - spec.offset) / spec.divisor;
       } else {
         const uint16_t d = im.depth.at<uint16_t>(iy[y], ix[x]);
-        if (m && d > 0) value = (d * im.depth_scale - spec.offset) / spec.divisor;
+        if (m && d > 0) value = (d * im.depth_scale - reference_m - spec.offset) / spec.divisor;
       }
       out[size_t(y) * spec.width + x] = float(value);
     }

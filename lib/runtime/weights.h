@@ -29,14 +29,18 @@ class NetworkOutputError : public InputError {
 };
 
 /// One network input: an image channel resized (nearest neighbour at pixel centres) to width x height,
-/// value = (v - offset) / divisor on masked pixels with a reading (v = gray / 255, or depth in metres),
-/// `background` elsewhere.
+/// value = (v - offset) / divisor on masked pixels with a reading (v = gray / 255, or depth in metres,
+/// minus the image's VisibleMedianDepth with depth_reference "visible_median"), `background` elsewhere.
 struct NetInputSpec {
   std::string name;    ///< ONNX input name
   std::string source;  ///< "gray" or "depth"
   int height = 0, width = 0;
   double offset = 0.0, divisor = 1.0, background = 0.0;
   int mask_threshold = 128;  ///< mask pixels >= this are the object
+  /// Depth only: "none" (absolute depth: weights from before the contract robust to camera distance,
+  /// and contracts without the key) or "visible_median" (depth relative to the object's median depth:
+  /// the same object at another distance gives the same input).
+  std::string depth_reference = "none";
 };
 
 struct NetContract {
@@ -50,6 +54,11 @@ struct NetContract {
   /// "cam", "obj" (SRNet) or "view" (GPNet: the camera turned to look through the image centre,
   /// ViewRotation; a crop's label then depends only on what the crop shows).
   std::string output_frame;
+  /// GPNet: the point the regressed translation is relative to. "none" (absolute; contracts without the
+  /// key) or "visible_median_depth": the point of the view axis (the ray through the image centre) at the
+  /// image's VisibleMedianDepth (GpnetTranslationReference in runtime.h), with reference_mask_threshold.
+  std::string translation_reference = "none";
+  int reference_mask_threshold = 128;
   // SRNet only: the mapping MLP f_θ (θ = per layer weights out x in row-major, then biases).
   std::vector<int> mlp_layers;
   std::string mlp_activation = "relu";  ///< between layers; none after the last
@@ -70,6 +79,13 @@ struct OnnxSignature {
   std::vector<Tensor> inputs, outputs;
 };
 OnnxSignature ReadOnnxSignature(const std::filesystem::path& onnx_file);
+
+/// The median depth (m) of the object's pixels with a reading (mask >= mask_threshold, depth > 0) at
+/// full resolution: the median of the 16-bit values (the mean of the two middle ones for an even count)
+/// times depth_scale, exactly as graspforge_nets.visible_median_depth. A median, not a mean: flying
+/// pixels and mask errors at the silhouette barely move it. @throws InputError(image.source) when no
+/// object pixel has a reading.
+double VisibleMedianDepth(const RgbdImage& image, int mask_threshold);
 
 /// The network input for `spec` (height x width floats, row-major), exactly as scripts/graspforge_nets/contract.py.
 std::vector<float> PrepareInput(const RgbdImage& image, const NetInputSpec& spec);

@@ -45,6 +45,25 @@ def nearest_indices(src, dst):
     return np.minimum((np.floor((np.arange(dst) + 0.5) * src / dst)).astype(np.int64), src - 1)
 
 
+def visible_median_depth(depth, mask, depth_scale, mask_threshold=128):
+    """The median depth (m) of the object's pixels with a reading, at full resolution: the median of the
+    16-bit values (the mean of the two middle ones for an even count) times depth_scale
+    (gf::VisibleMedianDepth). The reference of the contract robust to camera distance."""
+    d = depth[(mask >= mask_threshold) & (depth > 0)]
+    if d.size == 0:
+        raise ValueError("no object pixel has a depth reading")
+    return float(np.median(d.astype(np.float64))) * depth_scale
+
+
+def translation_reference(s, depth, mask, mask_threshold=128):
+    """The point (camera frame of sample `s`) a "visible_median_depth" GPNet translation is relative to
+    (gf::GpnetTranslationReference): the ray through the image centre at the visible median depth."""
+    intr = s["intrinsics"]
+    z = visible_median_depth(depth, mask, s["depth_scale"], mask_threshold)
+    return z * np.array([((intr["width"] - 1) / 2.0 - intr["cx"]) / intr["fx"],
+                         ((intr["height"] - 1) / 2.0 - intr["cy"]) / intr["fy"], 1.0])
+
+
 def preprocess(gray, depth, mask, depth_scale, spec):
     """One network input (1 x H x W float32) per contract input `spec`."""
     h, w = spec["height"], spec["width"]
@@ -57,6 +76,8 @@ def preprocess(gray, depth, mask, depth_scale, spec):
     elif spec["source"] == "depth":
         d = depth[np.ix_(iy, ix)]
         v = d.astype(np.float64) * depth_scale
+        if spec.get("depth_reference", "none") == "visible_median":
+            v = v - visible_median_depth(depth, mask, depth_scale, spec.get("mask_threshold", 128))
         valid = m & (d > 0)
     else:
         raise ValueError(spec["source"])
@@ -83,17 +104,26 @@ def view_rotation(intr):
 
 def label12_in_view(s):
     """The sample's label T_cam_grasp expressed in the view frame: T_view_grasp = R_view_cam T_cam_grasp."""
-    R = view_rotation(s["intrinsics"])
+    return label12_target(s, "view")
+
+
+def label12_target(s, frame, reference_cam=None):
+    """What GPNet regresses for sample `s`: its label T_cam_grasp in `frame` ("view": R_view_cam ·, or
+    "cam"), the translation taken relative to `reference_cam` (translation_reference; None: absolute).
+    gf::GpnetGraspInCamera inverts it."""
+    R = view_rotation(s["intrinsics"]) if frame == "view" else np.eye(3)
     y = np.asarray(s["label12"], dtype=np.float64)
-    t, Rl = R @ y[:3], R @ y[3:].reshape(3, 3)
+    t = y[:3] if reference_cam is None else y[:3] - np.asarray(reference_cam, dtype=np.float64)
+    t, Rl = R @ t, R @ y[3:].reshape(3, 3)
     return list(np.concatenate([t, Rl.reshape(-1)]))
 
 
-def input_specs_from_data(samples, size, background=0.0, images=None):
+def input_specs_from_data(samples, size, background=0.0, images=None, depth_reference="none"):
     """Contract input specs with normalisation from the masked pixels of (up to 200 of) the training
     samples, spread over the whole list. `background` is the value of pixels off the object, in
     normalised units (0 = the object's mean value; far outside the object's values, the silhouette
-    stands out)."""
+    stands out). `depth_reference` "visible_median": the depth input relative to each image's
+    visible_median_depth (its offset/divisor then those of the relative depths)."""
     pick = np.unique(np.linspace(0, len(samples) - 1, min(len(samples), 200)).astype(np.int64))
     gv, dv = [], []
     for i in pick:
@@ -103,6 +133,8 @@ def input_specs_from_data(samples, size, background=0.0, images=None):
         sel = m >= 128
         gv.append(g[sel].astype(np.float64) / 255.0)
         dd = d[sel & (d > 0)].astype(np.float64) * s["depth_scale"]
+        if depth_reference == "visible_median":
+            dd = dd - visible_median_depth(d, m, s["depth_scale"])
         dv.append(dd)
     gv, dv = np.concatenate(gv), np.concatenate(dv)
     common = {"height": size, "width": size, "resize": "nearest", "mask_threshold": 128,
@@ -110,7 +142,7 @@ def input_specs_from_data(samples, size, background=0.0, images=None):
     return [dict(name="gray", source="gray", offset=float(gv.mean()), divisor=float(max(gv.std(), 1e-3)),
                  **common),
             dict(name="depth", source="depth", offset=float(dv.mean()), divisor=float(max(dv.std(), 1e-3)),
-                 **common)]
+                 **common, **({"depth_reference": depth_reference} if depth_reference != "none" else {}))]
 
 
 def export_onnx(model, path, input_specs, output_name):

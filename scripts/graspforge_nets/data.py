@@ -7,7 +7,7 @@ import numpy as np
 import torch
 from PIL import Image
 
-from .contract import label12_in_view, preprocess
+from .contract import label12_target, preprocess, translation_reference
 from .files import png_size, read_png
 
 
@@ -248,9 +248,11 @@ class LabelsDataset:
     """Every sample's preprocessed network inputs (one N x 1 x H x W float32 tensor per contract input,
     decoded and resized once: the demo datasets fit in memory), 12-vector labels (N x 12) and, for
     SRNet, the target points (N x P x 3). `images` are the decoded PNGs (load_images) when the caller
-    already has them."""
+    already has them. `translation_reference` "visible_median_depth": GPNet labels relative to each
+    sample's translation_reference (kept in self.references, camera frame; zeros otherwise)."""
 
-    def __init__(self, samples, input_specs, targets=None, frame="obj", images=None, label_frame="cam"):
+    def __init__(self, samples, input_specs, targets=None, frame="obj", images=None, label_frame="cam",
+                 translation_reference_kind="none"):
         self.samples = samples
         images = images if images is not None else load_images(samples)
         xs = [np.empty((len(samples), 1, sp["height"], sp["width"]), np.float32) for sp in input_specs]
@@ -260,7 +262,14 @@ class LabelsDataset:
             for x, sp in zip(xs, input_specs):
                 x[i] = preprocess(g, d, m, s["depth_scale"], sp)
         self.x = [torch.from_numpy(x) for x in xs]
-        labels = [s["label12"] if label_frame == "cam" else label12_in_view(s) for s in samples]
+        self.references = np.zeros((len(samples), 3))
+        if translation_reference_kind == "visible_median_depth":
+            for i, (s, (g, d, m)) in enumerate(zip(samples, images)):
+                self.references[i] = translation_reference(s, d, m)
+        elif translation_reference_kind != "none":
+            raise ValueError(translation_reference_kind)
+        labels = [label12_target(s, label_frame, r if translation_reference_kind != "none" else None)
+                  for s, r in zip(samples, self.references)]
         self.labels = torch.tensor(labels, dtype=torch.float32).reshape(-1, 12)
         self.targets = None
         if targets is not None:
