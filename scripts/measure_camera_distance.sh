@@ -4,10 +4,10 @@
 # rendered with it (12 turntable steps x 3 cameras), its labels (true masks, no augmentation), and
 # `evaluate` with gpnet and naive proposals, no refinement, no physics. Prints one line per distance:
 # median translation error of GPNet and of Naive, and GPNet's median error along the view axis and
-# across it (from `infer` on every 6th view); and GPNet's error with the input contract proposed for
-# robustness to distance emulated at inference (scripts/emulate_centroid_depth.py) for weights with the
-# absolute contract. WEIGHTS_DIRS is one weights folder or several separated by commas (for example
-# the same training with --contract absolute and relative): each is scored on the same renders.
+# across it (from `infer` on every 6th view); and, for weights with the absolute contract, GPNet's error
+# with the input recentred at inference (infer.gpnet_recentre_depth). WEIGHTS_DIRS is one weights
+# folder or several separated by commas, with different folder names (for example the same training
+# with --contract absolute and relative): each is scored on the same renders.
 #
 #   sh scripts/measure_camera_distance.sh GRASPFORGE DEMO_OUT WEIGHTS_DIRS WORK_DIR [distances...]
 #   e.g. sh scripts/measure_camera_distance.sh build/bin/graspforge build/demo_dataset \
@@ -43,12 +43,12 @@ print(' '.join(ids[::6]))")
     "$GF" infer --quiet --labels "$D/sugar/labels" --sample "$id" --gpnet "$W/gpnet.json" --refine none \
       --out "$E/infer_$id.json" > /dev/null
   done
-  # The relative contract, emulated on a network with the absolute one: depth relative to the visible
-  # object's depth.
+  # A network with the absolute contract, its input recentred at inference: the object moved to the
+  # training mean depth and the proposal moved back (infer.gpnet_recentre_depth).
   if ! grep -q translation_reference "$W/gpnet.json"; then
-    /usr/bin/python3 "$(dirname "$0")/emulate_centroid_depth.py" "$D/sugar/labels" "$W/gpnet.json" "$E/relative"
-    "$GF" evaluate --quiet --labels "$E/relative" --gpnet "$W/gpnet.json" --out "$E/eval_relative" \
-      --set 'proposals=[gpnet]' --set 'refines=[none]' --set physics=false --split test > /dev/null
+    "$GF" evaluate --quiet --labels "$D/sugar/labels" --gpnet "$W/gpnet.json" --out "$E/eval_recentred" \
+      --set 'proposals=[gpnet]' --set 'refines=[none]' --set physics=false --split test \
+      --set infer.gpnet_recentre_depth=true > /dev/null
   fi
   python3 - "$E" "$d" "$D" <<'EOF'
 import glob, json, os, statistics, sys
@@ -74,9 +74,9 @@ print("distance %s m: views %d, label depth %.3f m; GPNet median t error %.1f mm
       "GPNet along the ray %+.1f mm (median signed), across %.1f mm (%d views)" % (
       dist, len(labels), m(zs), 1e3 * s["gpnet + none"]["median_t_err_m"], 1e3 * s["naive + none"]["median_t_err_m"],
       s["gpnet + none"]["median_r_err_deg"], 1e3 * m(along), 1e3 * m(across), len(along)))
-if os.path.exists(d + "/eval_relative/report.json"):
-    r = json.load(open(d + "/eval_relative/report.json"))["summary"]["gpnet + none"]
-    print("  emulated depth-relative input (depth - median visible depth + training mean, shift added back): "
+if os.path.exists(d + "/eval_recentred/report.json"):
+    r = json.load(open(d + "/eval_recentred/report.json"))["summary"]["gpnet + none"]
+    print("  recentred (infer.gpnet_recentre_depth: object at the training mean depth, shift added back): "
           "GPNet median t error %.1f mm, rotation %.1f deg" % (1e3 * r["median_t_err_m"], r["median_r_err_deg"]))
 EOF
   done

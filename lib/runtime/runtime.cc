@@ -27,6 +27,8 @@ void InferOptions::Serialize(OptionsVisitor* v) {
                kLibraryPoseNames);
   v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud", AtLeast(1));
   v->Visit("srnet_with_visible", &srnet_with_visible, "srnet refinements snap onto the aligned reconstruction together with the visible cloud");
+  v->Visit("gpnet_recentre_depth", &gpnet_recentre_depth,
+           "GPNet with an absolute depth input: move the object to the training mean depth and the proposal back");
   v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
   v->Visit("snap", &snap, "snapping refinement");
   v->Visit("gpd", &gpd, "proposal gpd: GPD's geometric candidate stage");
@@ -163,14 +165,43 @@ class InferRun {
   std::optional<Eigen::MatrixX3d> srnet_cam_;
 };
 
+// InferOptions::gpnet_recentre_depth: `image` with the object's depth shifted by whole depth units so
+// that its visible median depth is the contract's absolute depth offset, and the shift (m, along the
+// optical axis: what shifting every depth value means). Unset for a contract whose depth input is
+// relative already (its input does not change with the shift) or has no depth input.
+struct RecentredDepth {
+  RgbdImage image;
+  double shift_m = 0;
+};
+std::optional<RecentredDepth> RecentreDepth(const NetContract& contract, const RgbdImage& image) {
+  const auto depth = std::find_if(contract.inputs.begin(), contract.inputs.end(),
+                                  [](const NetInputSpec& s) { return s.source == "depth"; });
+  if (depth == contract.inputs.end() || depth->depth_reference != "none") return std::nullopt;
+  const double median_units = VisibleMedianDepthUnits(image, depth->mask_threshold);
+  const long shift_units = std::lround(median_units - depth->offset / image.depth_scale);
+  RecentredDepth r{image, double(shift_units) * image.depth_scale};
+  r.image.depth = image.depth.clone();
+  for (int y = 0; y < image.depth.rows; ++y)
+    for (int x = 0; x < image.depth.cols; ++x) {
+      uint16_t& d = r.image.depth.at<uint16_t>(y, x);
+      if (d > 0 && image.mask.at<uint8_t>(y, x) >= depth->mask_threshold)
+        d = uint16_t(std::clamp<long>(long(d) - shift_units, 1, 65535));
+    }
+  return r;
+}
+
 Eigen::Isometry3d ProposeGpnet(InferRun& run) {
   if (!run.in.gpnet) throw UsageError("proposal gpnet needs GPNet weights (--gpnet)");
-  const RgbdImage& image = run.NetworkImage();
-  const Eigen::VectorXf label12 = run.time("gpnet", [&] { return run.in.gpnet->Run(image); });
-  // The network's grasp is in the camera of the image it saw (the crop's, for a raw frame).
   const NetContract& contract = run.in.gpnet->contract();
-  const Eigen::Isometry3d T_crop_grasp = GpnetGraspInCamera(label12, contract.output_frame, image.camera, image.source,
-                                                            GpnetTranslationReference(contract, image));
+  const RgbdImage& image = run.NetworkImage();
+  const std::optional<RecentredDepth> recentred =
+      run.o.gpnet_recentre_depth ? RecentreDepth(contract, image) : std::nullopt;
+  const RgbdImage& net_image = recentred ? recentred->image : image;
+  const Eigen::VectorXf label12 = run.time("gpnet", [&] { return run.in.gpnet->Run(net_image); });
+  // The network's grasp is in the camera of the image it saw (the crop's, for a raw frame).
+  Eigen::Isometry3d T_crop_grasp = GpnetGraspInCamera(label12, contract.output_frame, image.camera, image.source,
+                                                      GpnetTranslationReference(contract, net_image));
+  if (recentred) T_crop_grasp.translation().z() += recentred->shift_m;
   return run.in.network_crop ? run.CamFromCrop() * T_crop_grasp : T_crop_grasp;
 }
 

@@ -56,6 +56,11 @@ struct InferOptions {
   /// measured surface where the camera saw the object, the reconstruction only where it did not (the
   /// paper snaps onto the reconstruction alone: false).
   bool srnet_with_visible = true;
+  /// GPNet weights whose depth input is absolute (no depth_reference in the contract): shift the
+  /// object's depth so that its visible median depth is the training set's mean (the input's offset),
+  /// and the proposal back by the same shift along the optical axis: as if the camera stood at the
+  /// training distance (docs/weights.md, Camera distance). Off: the input as it is, as trained.
+  bool gpnet_recentre_depth = false;
   AlignOptions align;
   SnapOptions snap;
   GpdOptions gpd;

@@ -585,6 +585,25 @@ TEST(Infer, RelativeGpnetProposalMovesWithTheObject) {
     }
     std::printf("%s: the proposal misses the object's 15 cm move by %.3g mm\n", dir.filename().c_str(), 1e3 * miss);
   }
+
+  // infer.gpnet_recentre_depth on the absolute fixture: both images reach the network with the object
+  // at the training mean depth, and each proposal is moved back by its own shift along the optical
+  // axis (known answer: 15 cm along z, whole depth units either way).
+  const OnnxNet absolute(fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights/gpnet.json");
+  in.gpnet = &absolute;
+  o.gpnet_recentre_depth = true;
+  in.image = LoadSample(s);
+  const Eigen::Isometry3d T_near = RunInfer(in, o).T_cam_proposal;
+  in.image = further;
+  const Eigen::Isometry3d T_far = RunInfer(in, o).T_cam_proposal;
+  EXPECT_LT((T_far.translation() - T_near.translation() - Eigen::Vector3d(0, 0, 0.150)).norm(), 1e-9);
+  EXPECT_LT((T_far.linear() - T_near.linear()).norm(), 1e-12);
+  // The relative fixture's input does not change with the shift: the option leaves it alone.
+  const OnnxNet relative(RelativeWeightsDir() / "gpnet.json");
+  in.gpnet = &relative;
+  const Eigen::Isometry3d T_relative = RunInfer(in, o).T_cam_proposal;
+  o.gpnet_recentre_depth = false;
+  EXPECT_LT((RunInfer(in, o).T_cam_proposal.translation() - T_relative.translation()).norm(), 1e-12);
 }
 
 }  // namespace

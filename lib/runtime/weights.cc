@@ -222,6 +222,10 @@ OnnxSignature ReadOnnxSignature(const fs::path& onnx_file) {
 // ---------------------------------------------------------------------------------------------------
 
 double VisibleMedianDepth(const RgbdImage& im, int mask_threshold) {
+  return VisibleMedianDepthUnits(im, mask_threshold) * im.depth_scale;
+}
+
+double VisibleMedianDepthUnits(const RgbdImage& im, int mask_threshold) {
   std::vector<uint16_t> d;
   for (int y = 0; y < im.depth.rows; ++y)
     for (int x = 0; x < im.depth.cols; ++x) {
@@ -233,7 +237,7 @@ double VisibleMedianDepth(const RgbdImage& im, int mask_threshold) {
   std::nth_element(d.begin(), d.begin() + h, d.end());
   double median = d[h];
   if (n % 2 == 0) median = (double(*std::max_element(d.begin(), d.begin() + h)) + median) / 2;
-  return median * im.depth_scale;
+  return median;
 }
 
 std::vector<float> PrepareInput(const RgbdImage& im, const NetInputSpec& spec) {

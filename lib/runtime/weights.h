@@ -86,6 +86,8 @@ OnnxSignature ReadOnnxSignature(const std::filesystem::path& onnx_file);
 /// pixels and mask errors at the silhouette barely move it. @throws InputError(image.source) when no
 /// object pixel has a reading.
 double VisibleMedianDepth(const RgbdImage& image, int mask_threshold);
+/// The same median in the image's 16-bit depth units (a whole number or a half).
+double VisibleMedianDepthUnits(const RgbdImage& image, int mask_threshold);
 
 /// The network input for `spec` (height x width floats, row-major), exactly as scripts/graspforge_nets/contract.py.
 std::vector<float> PrepareInput(const RgbdImage& image, const NetInputSpec& spec);
