@@ -56,6 +56,11 @@ struct InferOptions {
   /// measured surface where the camera saw the object, the reconstruction only where it did not (the
   /// paper snaps onto the reconstruction alone: false).
   bool srnet_with_visible = true;
+  /// GPNet weights whose depth input is absolute (no depth_reference in the contract): shift the
+  /// object's depth so that its visible median depth is the training set's mean (the input's offset),
+  /// and the proposal back by the same shift along the optical axis: as if the camera stood at the
+  /// training distance (docs/weights.md, Camera distance). Off: the input as it is, as trained.
+  bool gpnet_recentre_depth = false;
   AlignOptions align;
   SnapOptions snap;
   GpdOptions gpd;
@@ -114,8 +119,17 @@ Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& s
 
 /// The grasp (T_cam_grasp) of a GPNet output `label12` in the contract's `output_frame`: "cam", or
 /// "view", the camera turned by ViewRotation(camera) (docs/weights.md), mapped back as
-/// R_view_cam^T * T_view_grasp. @throws InputError(source) as PoseFromLabel12.
+/// R_view_cam^T * T_view_grasp; then moved by `reference_cam` (GpnetTranslationReference), the point the
+/// translation was regressed relative to. @throws InputError(source) as PoseFromLabel12.
 Eigen::Isometry3d GpnetGraspInCamera(const Eigen::VectorXf& label12, const std::string& output_frame,
-                                     const PinholeCamera& camera, const std::string& source);
+                                     const PinholeCamera& camera, const std::string& source,
+                                     const Eigen::Vector3d& reference_cam = Eigen::Vector3d::Zero());
+
+/// The point (camera frame of `image`) a GPNet contract's translation is relative to: zero for
+/// translation_reference "none"; for "visible_median_depth" the ray through the image centre
+/// ((W-1)/2, (H-1)/2) at camera depth VisibleMedianDepth(image): on the view axis, at the object.
+/// Regressing the grasp relative to it leaves the network the grasp's offset from the object, which
+/// does not change with the camera's distance (graspforge_nets.translation_reference).
+Eigen::Vector3d GpnetTranslationReference(const NetContract& contract, const RgbdImage& image);
 
 }  // namespace gf
