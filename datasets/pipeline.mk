@@ -42,7 +42,7 @@ $(OUT)/%/mesh.ply: $(OUT)/%/cloud.ply $(MASS_DEP) $(GRASPFORGE)
 
 grasps: $(foreach o,$(OBJECTS),$(OUT)/$(o)/grasps.json)
 $(OUT)/%/grasps.json: $(OUT)/%/mesh.ply $(GRASPFORGE)
-	$(GF) grasps --mesh $< --object $* --out $@ --count $(GRASP_COUNT) $(GRASP_FLAGS) $(FLAGS)
+	$(GF) grasps --mesh $< --object $* --out $@ --count $(GRASP_COUNT) --category $(CATEGORY) $(GRASP_FLAGS) $(FLAGS)
 
 sims: $(foreach o,$(OBJECTS),$(OUT)/$(o)/sim.json)
 $(OUT)/%/sim.json: $(OUT)/%/grasps.json $(OUT)/%/mesh.ply $(MASS_DEP) $(GRASPFORGE)

@@ -45,6 +45,8 @@ endif()
 if(TARGET gf_grasps AND TARGET gf_exemplar AND TARGET gf_objects)
   graspforge_test(exemplar_categories_test exemplar_categories_test.cc)
   target_link_libraries(exemplar_categories_test PRIVATE gf_grasps gf_exemplar gf_objects gf_gripper gf_io)
+  # `grasps --category` then `exemplar` through the real binary.
+  add_dependencies(exemplar_categories_test graspforge)
 endif()
 
 # evaluate with GPNet proposals executed in physics, through the real binary, on the committed fixtures.

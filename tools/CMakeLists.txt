@@ -5,6 +5,9 @@ get_property(GF_STAGE_TARGETS GLOBAL PROPERTY GF_STAGE_TARGETS)
 add_executable(graspforge main.cc cli.cc cmd_bench.cc ${GF_COMMAND_SOURCES})
 target_include_directories(graspforge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspforge PRIVATE CLI11::CLI11 ${GF_STAGE_TARGETS})
+# `grasps --category` resolves the category rule's targets (lib/exemplar) when this build has it.
+set_property(SOURCE ${PROJECT_SOURCE_DIR}/tools/cmd_grasps.cc APPEND PROPERTY COMPILE_DEFINITIONS
+             $<$<TARGET_EXISTS:gf_exemplar>:GF_HAVE_EXEMPLAR=1>)
 
 graspforge_test(cli_test cli_test.cc)
 # The subcommands this build must list: bench, plus one per registered tools/cmd_<name>.cc

@@ -10,6 +10,9 @@
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "with_mesh_load.h"
+#ifdef GF_HAVE_EXEMPLAR
+#include "exemplar/exemplar.h"
+#endif
 #ifdef GF_HAVE_SIM
 #include "sim/sim.h"
 #endif
@@ -33,9 +36,49 @@ std::string ObjectOfMesh(const fs::path& mesh) {
 }
 
 struct GraspsFlags {
-  std::string mesh, out, gripper = "robotiq_2f85", object;
+  std::string mesh, out, gripper = "robotiq_2f85", object, category;
   bool verify = false;
 };
+
+#ifdef GF_HAVE_EXEMPLAR
+// Where none of the planned grasps lies in one of the category rule's target regions (RuleRegions),
+// grasps planned in the region itself are appended after the planned ones (whose indices stay), so
+// that the exemplar stage can choose one and the sim stage checks them as it checks the others.
+// *record (grasps.json's "target_seeding") says what was found and added.
+void SeedCategoryTargets(const std::string& category, const TriMesh& mesh, const GripperModel& gripper,
+                         const GraspPlanOptions& opts, const CommonFlags& common, GraspPlanResult* plan,
+                         nlohmann::json* record) {
+  const CategoryRule rule = LoadCategoryRule(category);
+  ExemplarObject object;
+  object.bounds = mesh.Bounds();
+  object.known = true;
+  object.vertices = mesh.V;
+  std::vector<Eigen::Isometry3d> planned;
+  for (const GraspCandidate& g : plan->grasps) planned.push_back(g.T_obj_grasp);
+  const std::vector<RuleRegion> regions = RuleRegions(rule, object, planned);
+  if (regions.empty()) return;
+  std::vector<GraspTarget> missed;
+  nlohmann::json targets = nlohmann::json::array();
+  for (const RuleRegion& r : regions) {
+    if (r.grasps_in_region == 0) missed.push_back(r.region);
+    const Eigen::Vector3d& p = r.target.point_obj;
+    targets.push_back({{"region", r.target.region}, {"target_m", {p.x(), p.y(), p.z()}}, {"planned_in_region", r.grasps_in_region}});
+  }
+  const size_t first_seeded = plan->grasps.size();
+  *record = {{"category", category}, {"region_m", rule.region_m}, {"region_deg", rule.region_deg}, {"targets", targets}};
+  if (!missed.empty()) {
+    GraspPlanResult seeded = PlanGraspsNearTargets(mesh, gripper, opts, missed, common.seed, common.threads);
+    plan->candidates += seeded.candidates;
+    for (GraspCandidate& g : seeded.grasps) plan->grasps.push_back(std::move(g));
+    nlohmann::json failures = nlohmann::json::object();
+    for (const auto& [why, n] : seeded.failures) failures[why] = n;
+    (*record)["samples"] = {{"sampled", seeded.sampled}, {"valid", seeded.valid_samples},
+                            {"force_closure", seeded.force_closure_samples}, {"failures", failures}};
+  }
+  (*record)["seeded"] = plan->grasps.size() - first_seeded;
+  (*record)["first_seeded_index"] = first_seeded;
+}
+#endif
 
 std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   auto f = std::make_shared<GraspsFlags>();
@@ -46,6 +89,10 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
                   "beside the mesh, else the mesh file's stem)");
   app->add_option("--gripper", f->gripper, "gripper name (configs/grippers/<name>.yaml) or YAML file")
       ->capture_default_str();
+  app->add_option("--category", f->category,
+                  "the category whose rule will choose the exemplar (as `exemplar --category`): where none of "
+                  "the planned grasps lies in the rule's target region, grasps planned in that region are "
+                  "appended (options target.*)");
   app->add_flag("--verify", f->verify,
                 "execute every planned grasp in the physics simulator (lib/sim) and record the outcome");
   const auto infos = DescribeOptions(WithMeshLoad<GraspPlanOptions>{});
@@ -69,7 +116,16 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     } catch (const ValueError& e) {
       throw InputError(f->mesh, e.what());
     }
+    nlohmann::json target_seeding;
+    if (!f->category.empty()) {
+#ifdef GF_HAVE_EXEMPLAR
+      SeedCategoryTargets(f->category, mesh, gripper, opts.stage, *common, &plan, &target_seeding);
+#else
+      throw UsageError("--category needs the exemplar stage, which this build leaves out");
+#endif
+    }
     GraspFile file = ToGraspFile(plan, gripper.name, !f->object.empty() ? f->object : ObjectOfMesh(f->mesh));
+    if (!target_seeding.is_null()) file.extra["target_seeding"] = target_seeding;
     const fs::path out(f->out);
     file.extra["mesh"] = PathRelativeToHolder(f->mesh, out);
     file.extra["seed"] = common->seed;

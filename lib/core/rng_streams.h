@@ -13,6 +13,9 @@ inline constexpr uint64_t kGraspAntipodalSample = 1;    ///< i-th antipodal surf
 inline constexpr uint64_t kGraspApproachDirection = 2;  ///< i-th random approach direction
 inline constexpr uint64_t kGraspAnnealRun = 3;          ///< j-th simulated-annealing run
 inline constexpr uint64_t kGraspRobustness = 4;         ///< pose perturbations of the i-th grasp's robust epsilon
+/// PlanGraspsNearTargets: {5, k, i} the i-th pose drawn in target k's region; {5, k} the seed of
+/// target k's annealing and robustness streams (the four above under another seed).
+inline constexpr uint64_t kGraspTargetSeeded = 5;
 
 // sim: the second id of a trial's streams (the first is the trial's id).
 inline constexpr uint64_t kSimPoseNoise = 0x5151;  ///< the trial's gripper pose noise

@@ -29,6 +29,9 @@ void CategoryRule::Serialize(OptionsVisitor* v) {
            InRangeBelow(0, 0.05));
   v->Visit("position_scale_m", &position_scale_m, "side_point: metres worth one unit of cost", Above(0));
   v->Visit("angle_scale_deg", &angle_scale_deg, "side_point: degrees worth one unit of cost", Above(0));
+  v->Visit("region_m", &region_m, "side_point: a target's region: the tool point within this of it (m)", Above(0));
+  v->Visit("region_deg", &region_deg, "side_point: ... and the approach (and closing) within this (deg)",
+           InRangeAbove(0, 180));
   v->VisitEnum("fallback", &fallback, "when no grasp passes: \"\" (error) or max_quality", kExemplarFallbackNames);
 }
 
@@ -236,32 +239,30 @@ bool ChooseBox(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
   return true;
 }
 
-// The grasp of least cost to any target; the details say which region it chose and by how much it
-// missed the target (distance, approach and closing angles).
+// The grasp of least cost to any target, among those in a target's region when any is (a grasp just
+// outside the region must not win over one inside it by cost); the details say which region it chose,
+// whether the grasp lies in it, and by how much it missed the target (distance, approach and closing
+// angles).
 bool ChooseNearestTarget(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
                          const std::vector<RuleTarget>& targets, ExemplarChoice* best) {
-  bool found = false;
+  bool found = false, best_in_region = false;
   for (size_t i = 0; i < grasps.size(); ++i) {
-    const Eigen::Vector3d t = grasps[i].T_obj_grasp.translation();
-    const Eigen::Matrix3d R = grasps[i].T_obj_grasp.linear();
     for (size_t k = 0; k < targets.size(); ++k) {
       const RuleTarget& target = targets[k];
-      const double dist = (t - target.point_obj).norm();
-      const double approach = AngleDeg(R.col(2), target.approach_obj);
-      const double closing = target.closing_obj
-                                 ? std::acos(std::clamp(std::abs(R.col(1).dot(target.closing_obj->normalized())), 0.0, 1.0)) / kDeg
-                                 : 0.0;
-      const double cost = dist / rule.position_scale_m + (approach + closing) / rule.angle_scale_deg;
-      if (found && !(cost < best->cost)) continue;
+      const TargetMiss miss = MeasureTargetMiss(ToGraspTarget(target, rule), grasps[i].T_obj_grasp);
+      const double cost = miss.distance_m / rule.position_scale_m + (miss.approach_deg + miss.closing_deg) / rule.angle_scale_deg;
+      if (found && (miss.in_region != best_in_region ? best_in_region : !(cost < best->cost))) continue;
+      best_in_region = miss.in_region;
       found = true;
       best->index = i;
       best->cost = cost;
       best->details = {{"target", k},
                        {"region", target.region},
                        {"target_m", {target.point_obj.x(), target.point_obj.y(), target.point_obj.z()}},
-                       {"distance_m", dist},
-                       {"approach_angle_deg", approach}};
-      if (target.closing_obj) best->details["closing_angle_deg"] = closing;
+                       {"distance_m", miss.distance_m},
+                       {"approach_angle_deg", miss.approach_deg}};
+      if (target.closing_obj) best->details["closing_angle_deg"] = miss.closing_deg;
+      best->details["in_region"] = miss.in_region;
       if (!target.found.empty()) best->details["found"] = target.found;
     }
   }
@@ -269,6 +270,16 @@ bool ChooseNearestTarget(const std::vector<GraspRecord>& grasps, const CategoryR
 }
 
 }  // namespace
+
+GraspTarget ToGraspTarget(const RuleTarget& target, const CategoryRule& rule) {
+  GraspTarget t;
+  t.point_obj = target.point_obj;
+  t.approach_obj = target.approach_obj.normalized();
+  if (target.closing_obj) t.closing_obj = target.closing_obj->normalized();
+  t.radius_m = rule.region_m;
+  t.angle_deg = rule.region_deg;
+  return t;
+}
 
 std::vector<RuleTarget> ResolveTargets(const CategoryRule& rule, const ExemplarObject& object) {
   if (rule.anchor == RuleAnchor::kRimOppositeHandle) {
@@ -290,6 +301,21 @@ std::vector<RuleTarget> ResolveTargets(const CategoryRule& rule, const ExemplarO
     targets.push_back(std::move(t));
   }
   return targets;
+}
+
+std::vector<RuleRegion> RuleRegions(const CategoryRule& rule, const ExemplarObject& object,
+                                    const std::vector<Eigen::Isometry3d>& T_obj_grasps) {
+  std::vector<RuleRegion> regions;
+  if (rule.rule != ExemplarRule::kSidePoint) return regions;
+  for (RuleTarget& t : ResolveTargets(rule, object)) {
+    RuleRegion r;
+    r.region = ToGraspTarget(t, rule);
+    for (const Eigen::Isometry3d& T_obj_grasp : T_obj_grasps)
+      r.grasps_in_region += MeasureTargetMiss(r.region, T_obj_grasp).in_region;
+    r.target = std::move(t);
+    regions.push_back(std::move(r));
+  }
+  return regions;
 }
 
 ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/options.h"
+#include "grasps/grasp_target.h"
 #include "io/grasp_file.h"
 
 namespace gf {
@@ -62,6 +63,11 @@ struct CategoryRule {
   double rim_depth_m = 0.005;         ///< rim_opposite_handle: tool point below the rim's top (m)
   double position_scale_m = 0.01;     ///< side_point: metres worth one unit of cost
   double angle_scale_deg = 30;        ///< side_point: degrees worth one unit of cost
+  /// side_point: the region each target stands for: the tool point within region_m of it, approach
+  /// (and closing) within region_deg. The exemplar's figures say whether its choice lies there; where
+  /// no planned grasp does, `grasps --category` plans in the region itself (PlanGraspsNearTargets).
+  double region_m = 0.01;
+  double region_deg = 20;
   /// When no grasp passes the rule's filters: kNone (an error) or kMaxQuality.
   ExemplarFallback fallback = ExemplarFallback::kNone;
 
@@ -89,10 +95,28 @@ struct RuleTarget {
   nlohmann::json found = nlohmann::json::object();  ///< what the anchor measured (handle azimuth, rim radius)
 };
 
+/// A target with the rule's region about it, as the planner and the figures judge it.
+GraspTarget ToGraspTarget(const RuleTarget& target, const CategoryRule& rule);
+
 /// The rule's targets for this object: targets_m as stated (scaled by the bounds for extent), or the
 /// anchor found on `object.vertices`. @throws UsageError when the rule needs bounds or vertices that
 /// `object` lacks, WorkError when the anchor is not found (a mug without a handle).
 std::vector<RuleTarget> ResolveTargets(const CategoryRule& rule, const ExemplarObject& object);
+
+/// A target of the rule with its region, and how many of the grasps given lie there.
+struct RuleRegion {
+  RuleTarget target;
+  GraspTarget region;
+  size_t grasps_in_region = 0;
+};
+
+/// The regions where the rule wants its grasp on this object, each with the count of `T_obj_grasps`
+/// in it: what `grasps --category` checks the planned grasps against, planning in a region that holds
+/// none (PlanGraspsNearTargets). side_point rules only (empty for the others: the box rule's filters
+/// pick among the grasps along the object's axes, which the planner always samples).
+/// @throws as ResolveTargets.
+std::vector<RuleRegion> RuleRegions(const CategoryRule& rule, const ExemplarObject& object,
+                                    const std::vector<Eigen::Isometry3d>& T_obj_grasps);
 
 struct ExemplarChoice {
   size_t index = 0;      ///< into the grasp list

@@ -36,6 +36,14 @@ void AnnealOptions::Serialize(OptionsVisitor* v) {
 
 std::string AnnealOptions::Check() const { return CheckOptionRanges(*this); }
 
+void TargetSeedOptions::Serialize(OptionsVisitor* v) {
+  v->Visit("samples", &samples, "tool poses drawn in each target's region", AtLeast(1));
+  v->Visit("count", &count, "grasps kept per target (at most)", AtLeast(1));
+  v->Visit("anneal_starts", &anneal_starts, "annealing runs from the best of them (anneal's schedule)", AtLeast(0));
+}
+
+std::string TargetSeedOptions::Check() const { return CheckOptionRanges(*this); }
+
 void GraspPlanOptions::Serialize(OptionsVisitor* v) {
   v->Visit("count", &count, "grasps returned (at most)", AtLeast(1));
   v->Visit("antipodal_samples", &antipodal_samples, "surface points for antipodal sampling", AtLeast(0));
@@ -62,6 +70,8 @@ void GraspPlanOptions::Serialize(OptionsVisitor* v) {
   v->Visit("robust_sigma_m", &robust_sigma_m, "their translation sigma (m)", AtLeast(0));
   v->Visit("robust_sigma_deg", &robust_sigma_deg, "their rotation sigma (deg)", AtLeast(0));
   v->Visit("anneal", &anneal, "simulated annealing and polish");
+  v->Visit("target", &target,
+           "target-seeded planning, where a category rule's region holds no planned grasp (grasps --category)");
 }
 
 std::string GraspPlanOptions::Check() const {
@@ -446,7 +456,75 @@ std::string WhyNoGrasp(const GraspPlanResult& result, const GripperModel& grippe
   return why.str();
 }
 
+/// options.target.samples tool poses in target's region, the tool point uniform in the ball. The first
+/// half keep the target's own approach and closing axis: a thin wall between flat pads is a grasp only
+/// with the pads square to it (a few degrees off and each pad touches with one edge, and the contacts'
+/// line leaves the friction cones), which random directions almost never hit. The other half draw the
+/// approach in the cone (uniform in solid angle) and the closing axis turned within the cone's angle
+/// of the target's about it (any turn when the target gives none).
+std::vector<Sample> TargetSamples(const GraspTarget& target, const TargetSeedOptions& ts, uint64_t seed, size_t k) {
+  const Eigen::Vector3d a = target.approach_obj.normalized();
+  const Eigen::Vector3d u = Perpendicular(a), v = a.cross(u);
+  const double angle = target.angle_deg * kDeg;
+  std::vector<Sample> samples;
+  for (int i = 0; i < ts.samples; ++i) {
+    Rng rng(seed, {stream::kGraspTargetSeeded, k, uint64_t(i)});
+    const Eigen::Vector3d p = target.point_obj + target.radius_m * std::cbrt(rng.Uniform()) * rng.UnitVector();
+    const bool square = 2 * i < ts.samples;
+    const double cos_t = square ? 1.0 : rng.Uniform(std::cos(angle), 1.0), phi = rng.Uniform(0, 2 * M_PI);
+    const double sin_t = std::sqrt(std::max(0.0, 1 - cos_t * cos_t));
+    const Eigen::Vector3d z = cos_t * a + sin_t * (std::cos(phi) * u + std::sin(phi) * v);
+    Eigen::Vector3d y0 = target.closing_obj ? Eigen::Vector3d(*target.closing_obj) : u;
+    y0 = (y0 - y0.dot(z) * z);
+    if (y0.norm() < 1e-9) y0 = Perpendicular(z);
+    const double turn = target.closing_obj ? (square ? 0.0 : rng.Uniform(-angle, angle)) : rng.Uniform(0, M_PI);
+    const Eigen::Vector3d y = Eigen::AngleAxisd(turn, z) * y0.normalized();
+    samples.push_back({ToolFrame(p, z, y), "target"});
+  }
+  return samples;
+}
+
 }  // namespace
+
+GraspPlanResult PlanGraspsNearTargets(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& opts,
+                                      const std::vector<GraspTarget>& targets, uint64_t seed, int threads) {
+  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+  if (auto why = gripper.Check(); !why.empty()) throw UsageError("gripper: " + why);
+  const auto t_start = std::chrono::steady_clock::now();
+  GraspEvaluator eval(mesh, gripper, opts);
+  GraspPlanResult result;
+  result.object = eval.object();
+  for (size_t k = 0; k < targets.size(); ++k) {
+    const GraspTarget& target = targets[k];
+    auto in_region = [&](const GraspCandidate& c) { return MeasureTargetMiss(target, c.T_obj_grasp).in_region; };
+    auto keep_in_region = [&](std::vector<GraspCandidate>* pool) {
+      pool->erase(std::remove_if(pool->begin(), pool->end(), [&](const GraspCandidate& c) { return !in_region(c); }),
+                  pool->end());
+    };
+    // Target k's annealing and robustness draw from streams of their own, not PlanGrasps'.
+    const uint64_t target_seed = Rng(seed, {stream::kGraspTargetSeeded, k}).Next();
+    GraspPlanResult counts;
+    std::vector<GraspCandidate> pool = EvaluateSamples(eval, TargetSamples(target, opts.target, seed, k), threads, {}, &counts);
+    keep_in_region(&pool);
+    AddRefined(eval, Suppress(pool, size_t(opts.target.anneal_starts), false, opts), opts.anneal, target_seed, threads,
+               &pool, &counts);
+    keep_in_region(&pool);
+    std::vector<GraspCandidate> kept = Suppress(pool, size_t(opts.target.count), false, opts);
+    RankByRobustEpsilon(eval, opts, target_seed, threads, &kept);
+    counts.candidates += kept.size() * size_t(opts.robust_samples);
+    result.candidates += counts.candidates;
+    result.sampled += counts.sampled;
+    result.valid_samples += counts.valid_samples;
+    result.force_closure_samples += counts.force_closure_samples;
+    for (const auto& [why, n] : counts.failures) result.failures[why] += n;
+    for (GraspCandidate& g : kept) {
+      if (g.found_by != "target") g.found_by = "target+" + g.found_by;
+      result.grasps.push_back(std::move(g));
+    }
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return result;
+}
 
 GraspRecord ToGraspRecord(const GraspCandidate& g) {
   GraspRecord r;

@@ -35,6 +35,7 @@
 #include "core/mesh.h"
 #include "core/options.h"
 #include "core/progress.h"
+#include "grasps/grasp_target.h"
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
 
@@ -57,6 +58,18 @@ struct AnnealOptions {
   int polish_evaluations = 40;  ///< objective evaluations per polish, >= 1
   double polish_m = 0.005;      ///< polish bounds: +- this translation (m) ...
   double polish_deg = 8;        ///< ... and +- this rotation (deg)
+
+  void Serialize(OptionsVisitor* v);
+  std::string Check() const;
+};
+
+/// Target-seeded planning (PlanGraspsNearTargets): where a category rule's region holds none of the
+/// planned grasps (a mug's rim opposite its handle is a small part of a mug's surface), poses drawn in
+/// the region itself, evaluated, annealed and ranked as PlanGrasps' own.
+struct TargetSeedOptions {
+  int samples = 400;      ///< tool poses drawn in each target's region, >= 1
+  int count = 4;          ///< grasps kept per target (at most), >= 1
+  int anneal_starts = 4;  ///< annealing runs (anneal's schedule) from the best of them, >= 0
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;
@@ -96,6 +109,7 @@ struct GraspPlanOptions {
   double robust_sigma_m = 0.002;   ///< their translation sigma (m)
   double robust_sigma_deg = 3;     ///< their rotation sigma (deg)
   AnnealOptions anneal;
+  TargetSeedOptions target;  ///< used by PlanGraspsNearTargets only (grasps --category)
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;
@@ -180,6 +194,17 @@ struct GraspPlanResult {
 /// ValueError for a mesh without area (callers name their file).
 GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options,
                            uint64_t seed = 0, int threads = 0, const ProgressFn& progress = {});
+
+/// Grasps in the regions of `targets` by the planner's own machinery: options.target.samples poses
+/// drawn uniformly in each region (tool point in the ball, approach in the cone, closing within the
+/// cone about its axis or any about the approach), evaluated as PlanGrasps' samples (open gripper,
+/// approach and table collisions, closing, contact quality), annealed and polished from the best
+/// (options.anneal's schedule), suppressed and ranked by robust epsilon. Only grasps that end in their
+/// target's region are kept (annealing and re-centring between the contacts may leave it), at most
+/// options.target.count per target; found_by "target" ("target+anneal", "target+polish"). An empty
+/// result is no error: the region may hold no grasp at all. Same determinism as PlanGrasps.
+GraspPlanResult PlanGraspsNearTargets(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& options,
+                                      const std::vector<GraspTarget>& targets, uint64_t seed = 0, int threads = 0);
 
 /// The grasps.json entry of a grasp: T_obj_grasp, width_m, quality{...}, contacts[...], found_by.
 GraspRecord ToGraspRecord(const GraspCandidate& grasp);
