@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bench.h"
+#include "core/error.h"
 #include "testing/exemplar_regions.h"
 
 namespace fs = std::filesystem;
@@ -38,8 +39,13 @@ bool RunExemplarRegions(const BenchContext& c) {
       const int count = c.quick ? std::min(spec.count, 3) : spec.count;
       for (int i = 0; i < count; ++i) {
         const GeneratedObject o = MakeObject(spec, 1, i);
-        testing::ExemplarOnObject planned_only;
-        const testing::ExemplarOnObject r = testing::ChooseExemplarOn(o, gripper, options, 1, threads, &planned_only);
+        testing::ExemplarOnObject planned_only, r;
+        try {
+          r = testing::ChooseExemplarOn(o, gripper, options, 1, threads, &planned_only);
+        } catch (const WorkError& e) {
+          // The grasps stage fails on such an object: no exemplar, a miss either way.
+          r.miss = planned_only.miss = std::string("no grasp planned (") + e.what() + ")";
+        }
         ++n;
         in_region += r.miss.empty();
         before += planned_only.miss.empty();
