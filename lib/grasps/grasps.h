@@ -139,7 +139,9 @@ struct GraspCandidate {
   double width_m = 0;
   std::array<PadContact, 2> contacts{};
   GraspQuality quality;
-  std::string found_by;  ///< "antipodal", "axis" (approach along an object axis), "approach", "anneal", "polish"
+  /// "antipodal", "axis" (approach along an object axis), "approach", "anneal", "polish"; from
+  /// PlanGraspsNearTargets "target", "target+anneal", "target+polish".
+  std::string found_by;
   bool ok() const { return failure.empty(); }
   double score() const { return ok() ? quality.epsilon : -1.0; }
 };
