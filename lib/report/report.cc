@@ -141,10 +141,10 @@ std::string KeyValueTable(const nlohmann::json& j) {
 }
 
 // Up to `n` capture frames, evenly spaced.
-std::string CaptureThumbnails(const fs::path& dir, const std::string& name, const fs::path& out, const ReportOptions& o,
-                              size_t* count) {
-  if (!fs::exists(dir / "capture.json")) return "<p class=missing>capture: not run</p>";
-  const Capture c = ReadCapture(dir);
+std::string CaptureThumbnails(const std::optional<Capture>& capture, const std::string& name, const fs::path& out,
+                              const ReportOptions& o, size_t* count) {
+  if (!capture) return "<p class=missing>capture: not run</p>";
+  const Capture& c = *capture;
   std::string h = "<h3>Capture</h3><p>" + std::to_string(c.frames.size()) + " frames, " +
                   std::to_string(c.cameras.size()) + " cameras</p><div class=row>";
   const size_t n = std::min<size_t>(o.thumbnails, c.frames.size());
@@ -186,13 +186,12 @@ Rig ViewRig(const TriMesh& mesh_table, const ReportOptions& o) {
 
 // The mesh with its planned grasps marked (closing segment and approach stem), green where physics
 // lifted, red where not, grey where untried, and the exemplar as the gripper in its part colours.
-std::string MeshView(const fs::path& dir, const std::string& name, const fs::path& out, const ReportOptions& o,
-                     size_t* count) {
+std::string MeshView(const fs::path& dir, const std::optional<Capture>& capture, const std::string& name,
+                     const fs::path& out, const ReportOptions& o, size_t* count) {
   if (!fs::exists(dir / "mesh.ply")) return "<p class=missing>mesh: not run</p>";
   const TriMesh mesh_obj = LoadMesh(dir / "mesh.ply");
-  const Eigen::Isometry3d T_table_obj = fs::exists(dir / "capture/capture.json")
-                                            ? ReadCapture(dir / "capture").T_table_obj
-                                            : PlaceOnTable(mesh_obj, MeshPlacement::kAuto);
+  const Eigen::Isometry3d T_table_obj =
+      capture ? capture->T_table_obj : PlaceOnTable(mesh_obj, MeshPlacement::kAuto);
   TriMesh mesh_table = mesh_obj;
   for (Eigen::Index i = 0; i < mesh_table.V.rows(); ++i)
     mesh_table.V.row(i) = (T_table_obj * mesh_obj.vertex(i)).transpose();
@@ -273,8 +272,11 @@ std::string ObjectSection(const DatasetFiles& f, const std::string& name, const 
                           size_t* count) {
   const fs::path dir = f.root / name;
   std::string h = "<section id=\"obj-" + Esc(name) + "\"><h2>" + Esc(name) + "</h2>";
-  h += CaptureThumbnails(dir / "capture", name, out, o, count);
-  h += MeshView(dir, name, out, o, count);
+  // Read once: the thumbnails show its frames, the mesh view rests the mesh as it placed it.
+  std::optional<Capture> capture;
+  if (fs::exists(dir / "capture/capture.json")) capture = ReadCapture(dir / "capture");
+  h += CaptureThumbnails(capture, name, out, o, count);
+  h += MeshView(dir, capture, name, out, o, count);
   h += PhysicsSummary(dir);
   h += ExemplarSummary(dir);
   if (fs::exists(dir / "labels/contact_sheet.png"))
