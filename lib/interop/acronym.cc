@@ -13,6 +13,7 @@
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/sim_file.h"
 
 namespace fs = std::filesystem;
 
@@ -30,56 +31,6 @@ struct AcronymFile {
   std::string gripper_type;
   double gripper_configuration = 0;  ///< the open finger position (m), as ACRONYM's [0.04] for the Panda
 };
-
-struct SimFile {
-  std::vector<int64_t> success;
-  std::string gripper;
-  double mass_kg = 0;
-  double object_friction = 0;
-};
-
-double NumberFrom(const nlohmann::json& v) {
-  // Settings' options hold YAML text ("0.8"); sim.json's own figures are numbers.
-  if (v.is_number()) return v.get<double>();
-  if (v.is_string()) {
-    size_t used = 0;
-    const std::string s = v.get<std::string>();
-    const double x = std::stod(s, &used);
-    if (used == s.size()) return x;
-  }
-  throw ValueError("not a number: " + v.dump());
-}
-
-SimFile ReadSimFile(const fs::path& file, size_t grasps) {
-  const nlohmann::json j = ReadJsonFile(file);
-  SimFile s;
-  WithJsonErrors(file, [&] {
-    const auto& results = j.at("results");
-    if (!results.is_array()) throw ValueError("results: not an array");
-    if (results.size() != grasps)
-      throw ValueError("results: " + std::to_string(results.size()) + " results for " +
-                                  std::to_string(grasps) + " grasps");
-    for (size_t i = 0; i < results.size(); ++i) {
-      const auto& r = results[i];
-      if (r.at("index").get<int64_t>() != static_cast<int64_t>(i))
-        throw ValueError("results[" + std::to_string(i) + "].index: " + r["index"].dump() +
-                                    ", results must be in grasp order");
-      const auto& ok = r.at("success");
-      if (!ok.is_boolean()) throw ValueError("results[" + std::to_string(i) + "].success: not a boolean");
-      s.success.push_back(ok.get<bool>() ? 1 : 0);
-    }
-    const auto& settings = j.at("settings");
-    s.gripper = settings.at("gripper").get<std::string>();
-    s.mass_kg = NumberFrom(settings.at("mass_kg"));
-    if (!(std::isfinite(s.mass_kg) && s.mass_kg > 0))
-      throw ValueError("settings.mass_kg: must be a positive number");
-    s.object_friction = NumberFrom(settings.at("options").at("object_friction"));
-    if (!(std::isfinite(s.object_friction) && s.object_friction >= 0))
-      throw ValueError("settings.options.object_friction: must be a non-negative number");
-    return 0;
-  });
-  return s;
-}
 
 // HDF5 writing, as ACRONYM's files store it (h5py defaults): float64 and int64 arrays row-major,
 // scalars as scalar dataspaces, strings variable-length. HDF5 stamps every object header with its
@@ -212,7 +163,7 @@ AcronymExportSummary ExportAcronym(const fs::path& grasps_file, const fs::path& 
   const Eigen::Isometry3d T_grasp_acronym = AcronymGripperInToolFrame(base_offset_m);
   for (const auto& g : grasps.grasps)
     a.T_mesh_acronym.push_back((T_mesh_obj * g.T_obj_grasp * T_grasp_acronym).matrix());
-  a.object_in_gripper = sim.success;
+  for (const auto& r : sim.results) a.object_in_gripper.push_back(r.success ? 1 : 0);
 
   WriteAtomic(out, [&](const fs::path& tmp) { WriteAcronymHdf5(tmp, a); });
 

@@ -13,7 +13,9 @@
 #include "io/cloud_io.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/sim_file.h"
 #include "io/symmetries.h"
+#include "testing/grasp_files.h"
 #include "testing/temp_dir.h"
 
 namespace fs = std::filesystem;
@@ -461,4 +463,55 @@ TEST(GraspFile, RoundTripKeepsExtrasAndRejectsBadPoses) {
   ExemplarFile e{"box", "cracker", "robotiq_2f85", r, {}};
   WriteExemplarFile(dir / "exemplar.json", e);
   EXPECT_EQ(ReadExemplarFile(dir / "exemplar.json").rule, "box");
+}
+
+// sim.json through the one reader every consumer uses (export acronym, exemplar, report). settings.options
+// holds YAML text, so numbers there arrive as strings: text that is no number at all ("abc", "1e999") was
+// a std::invalid_argument / std::out_of_range from std::stod, escaping as an unnamed crash of the CLI.
+TEST(SimFile, ReadsOutcomesInGraspOrderAndNamesTheFileOfABadOne) {
+  const fs::path dir = TempDir("sim_file");
+  nlohmann::json good = gf::testing::FakeSim(4, "robotiq_2f85");
+  WriteJsonFile(dir / "sim.json", good);
+  const SimFile s = ReadSimFile(dir / "sim.json", 4);
+  ASSERT_EQ(s.results.size(), 4u);
+  EXPECT_FALSE(s.results[0].success);
+  EXPECT_EQ(s.results[0].reason, "slipped");
+  EXPECT_TRUE(s.results[1].success);
+  EXPECT_EQ(s.successes(), 2u);
+  EXPECT_EQ(s.gripper, "robotiq_2f85");
+  EXPECT_DOUBLE_EQ(s.mass_kg, 0.25);
+  EXPECT_DOUBLE_EQ(s.object_friction, 0.8);
+  EXPECT_EQ(ReadSimFile(dir / "sim.json").results.size(), 4u);  // no count expected
+
+  auto bad = [&](const std::string& name, const nlohmann::json& j, const std::string& key,
+                 std::optional<size_t> n = 4) {
+    WriteJsonFile(dir / name, j);
+    try {
+      ReadSimFile(dir / name, n);
+      ADD_FAILURE() << name << " was read";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(name), std::string::npos) << what;
+      EXPECT_NE(what.find(key), std::string::npos) << name << ": " << what;
+    }
+  };
+  bad("count.json", good, "3 grasps", 3);
+  nlohmann::json j = good;
+  j["settings"]["options"]["object_friction"] = "abc";
+  bad("friction_text.json", j, "object_friction");
+  j = good;
+  j["settings"]["mass_kg"] = "1e999";
+  bad("mass_huge.json", j, "mass_kg");
+  j = good;
+  j["settings"]["mass_kg"] = -1;
+  bad("mass_negative.json", j, "mass_kg");
+  j = good;
+  std::swap(j["results"][0], j["results"][1]);
+  bad("order.json", j, "grasp order");
+  j = good;
+  j["results"][2] = 7;
+  bad("not_object.json", j, "results[2]");
+  j = good;
+  j["results"][1]["reason"] = 3;
+  bad("reason.json", j, "reason");
 }

@@ -22,6 +22,7 @@
 #include "io/grasp_file.h"
 #include "io/manifest.h"
 #include "io/mesh_io.h"
+#include "io/sim_file.h"
 #include "render/render.h"
 
 namespace fs = std::filesystem;
@@ -214,10 +215,8 @@ std::string MeshView(const fs::path& dir, const std::optional<Capture>& capture,
     const GripperModel gripper = LoadGripper(FindGripperFile(grasps.gripper));
     std::map<size_t, bool> success;
     if (fs::exists(dir / "sim.json")) {
-      const nlohmann::json sim = ReadJsonFile(dir / "sim.json");
-      WithJsonErrors(dir / "sim.json", [&] {
-        for (const auto& r : sim.at("results")) success[r.at("index").get<size_t>()] = r.at("success").get<bool>();
-      });
+      const SimFile sim = ReadSimFile(dir / "sim.json", grasps.grasps.size());
+      for (size_t i = 0; i < sim.results.size(); ++i) success[i] = sim.results[i].success;
     }
     const size_t n = std::min<size_t>(o.max_grasps_drawn, grasps.grasps.size());
     for (size_t i = 0; i < n; ++i) {
