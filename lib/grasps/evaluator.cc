@@ -108,6 +108,29 @@ struct SatCallback : btTriangleCallback {
   }
 };
 
+// The hull test is an early out before the exact triangle test: any set of the object's supporting planes
+// gives the same answers, only more or fewer triangle visits. A dense smooth mesh (the 2M-triangle
+// benchmark) has a hull of ~10^5 faces and vertices, and visiting them all for every box made each
+// candidate ~200 ms. Such a hull is replaced by the supporting planes along kHullFilterPlanes fixed
+// directions (a k-DOP of the hull, exact support values over its vertices), and the box-axis
+// projections, which need every vertex, are dropped; small hulls are kept as they are.
+constexpr size_t kHullFilterLimit = 512;
+constexpr int kHullFilterPlanes = 128;
+void BoundHullFilter(std::vector<Eigen::Vector4d>* planes, std::vector<Eigen::Vector3d>* vertices) {
+  if (planes->size() <= kHullFilterLimit && vertices->size() <= kHullFilterLimit) return;
+  std::vector<Eigen::Vector4d> dop;
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < kHullFilterPlanes; ++k) {  // a Fibonacci sphere: evenly spread, deterministic
+    const double z = 1.0 - (2.0 * k + 1.0) / kHullFilterPlanes, r = std::sqrt(1.0 - z * z);
+    const Eigen::Vector3d n(r * std::cos(golden * k), r * std::sin(golden * k), z);
+    double support = -std::numeric_limits<double>::infinity();
+    for (const auto& v : *vertices) support = std::max(support, n.dot(v));
+    dop.emplace_back(n.x(), n.y(), n.z(), -support);
+  }
+  *planes = std::move(dop);
+  vertices->clear();
+}
+
 }  // namespace
 
 // One thread's Bullet state: contactPairTest needs a world for its dispatcher, whose algorithm pool is
@@ -227,6 +250,7 @@ struct GraspEvaluator::Impl {
       const double r = h.dot((R_obj_box.transpose() * n).cwiseAbs());
       if (n.dot(c) + pl[3] - r > 1e-9) return true;
     }
+    if (hull_vertices.empty()) return false;  // a bounded filter (BoundHullFilter): planes only
     for (int i = 0; i < 3; ++i) {
       const Eigen::Vector3d a = R_obj_box.col(i);
       const double cc = a.dot(c);
@@ -487,6 +511,7 @@ GraspEvaluator::GraspEvaluator(const TriMesh& mesh, const GripperModel& gripper,
   m.info = ObjectInfo(mesh, FaceData(mesh, &m.face_normals, &m.tri_spheres), options);
   m.BuildBulletShapes(mesh);
   m.have_hull = ConvexHull3(mesh.V, &m.hull_planes, &m.hull_vertices);
+  if (m.have_hull) BoundHullFilter(&m.hull_planes, &m.hull_vertices);
   m.BuildRayScene(mesh);
 }
 
