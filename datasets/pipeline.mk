@@ -50,7 +50,7 @@ $(OUT)/%/sim.json: $(OUT)/%/grasps.json $(OUT)/%/mesh.ply $(MASS_DEP) $(GRASPFOR
 
 exemplars: $(foreach o,$(OBJECTS),$(OUT)/$(o)/exemplar.json)
 $(OUT)/%/exemplar.json: $(OUT)/%/grasps.json $(OUT)/%/sim.json $(GRASPFORGE)
-	$(GF) exemplar --grasps $< --category $(CATEGORY) --mesh $(OUT)/$*/mesh.ply --out $@ $(FLAGS)
+	$(GF) exemplar --grasps $< --sim $(OUT)/$*/sim.json --category $(CATEGORY) --mesh $(OUT)/$*/mesh.ply --out $@ $(FLAGS)
 
 labels: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl)
 $(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply $(GRASPFORGE)

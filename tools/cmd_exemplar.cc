@@ -1,4 +1,5 @@
 // `graspforge exemplar`: one grasp per object from grasps.json by its category rule.
+#include <algorithm>
 #include <cstdio>
 
 #include "cli.h"
@@ -16,7 +17,7 @@ namespace gf::cli {
 namespace {
 
 struct ExemplarFlags {
-  std::string grasps, category, out, mesh, gripper;
+  std::string grasps, category, out, mesh, gripper, sim;
 };
 
 // A category named on the command line is a shipped config: recorded as its place in graspforge's
@@ -36,6 +37,8 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
                   "name (box, max_quality)")
       ->required();
   app->add_option("--out", f->out, "output exemplar.json")->required();
+  app->add_option("--sim", f->sim,
+                  "sim.json of these grasps (`graspforge sim`): choose only among the grasps that lifted in physics");
   app->add_option("--mesh", f->mesh, "object mesh, for the object's bounds (default: grasps.json's object_info)");
   app->add_option("--gripper", f->gripper,
                   "gripper name or YAML file the grasps were planned for (checked against grasps.json; names it "
@@ -62,7 +65,15 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
       object.known = true;
     }
     if (grasps.grasps.empty()) throw InputError(f->grasps, "holds no grasps");
-    const ExemplarChoice choice = ChooseExemplar(grasps.grasps, rule, object);
+    // A grasp that slipped in physics gives labels that slip, however well it meets the rule.
+    std::vector<bool> lifted;
+    if (!f->sim.empty()) {
+      lifted = ReadLiftedFromSim(f->sim, grasps.grasps.size());
+      if (std::find(lifted.begin(), lifted.end(), true) == lifted.end())
+        throw InputError(f->sim, "none of the " + std::to_string(lifted.size()) +
+                                     " grasps lifted in physics: no exemplar to choose");
+    }
+    const ExemplarChoice choice = ChooseExemplar(grasps.grasps, rule, object, lifted);
     const fs::path out(f->out);
     ExemplarFile e;
     e.rule = choice.rule;
@@ -76,6 +87,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     e.extra["index"] = choice.index;
     e.extra["figures"] = choice.details;
     e.extra["grasps_file"] = PathRelativeToHolder(f->grasps, out);
+    if (!f->sim.empty()) e.extra["sim_file"] = PathRelativeToHolder(f->sim, out);
     // The options first: exemplar.json is the recipe's file target, so it appears last.
     WriteResolvedOptions(out.parent_path().empty() ? fs::path(".") : out.parent_path(), "exemplar",
                          OptionsToYaml(opts), *common);

@@ -6,6 +6,7 @@
 
 #include "core/config_files.h"
 #include "core/error.h"
+#include "core/json_io.h"
 
 namespace fs = std::filesystem;
 
@@ -198,23 +199,31 @@ RuleTarget RimOppositeHandle(const Eigen::MatrixX3d& V, double rim_depth_m) {
 
 Eigen::Vector3d Triple(const std::vector<double>& v, size_t k) { return {v[k], v[k + 1], v[k + 2]}; }
 
+Eigen::Vector3d BoxThinAxis(const ExemplarObject& object) {
+  const Eigen::Vector3d ext = object.bounds.sizes();
+  return ext.x() <= ext.y() ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+}
+double BoxApproachDeg(const Eigen::Matrix3d& R) { return AngleDeg(R.col(2), -Eigen::Vector3d::UnitZ()); }
+double BoxClosingDeg(const Eigen::Matrix3d& R, const ExemplarObject& object) {
+  return std::acos(std::clamp(std::abs(R.col(1).dot(BoxThinAxis(object))), 0.0, 1.0)) / kDeg;
+}
+// The box rule's filters: approach from above, closing across the thinner side.
+bool PassesBoxFilters(const Eigen::Isometry3d& T_obj_grasp, const CategoryRule& rule, const ExemplarObject& object) {
+  const Eigen::Matrix3d R = T_obj_grasp.linear();
+  return BoxApproachDeg(R) <= rule.max_approach_deg && BoxClosingDeg(R, object) <= rule.closing_tolerance_deg;
+}
+
 // The best grasp among those that pass the box rule's filters (approach from above, closing across
 // the thinner side), by distance of the tool point to the vertical axis through the top's centre.
 bool ChooseBox(const std::vector<GraspRecord>& grasps, const CategoryRule& rule, const ExemplarObject& object,
                ExemplarChoice* best) {
   if (!object.known) throw UsageError("the box rule needs the object's bounds: pass --mesh");
   const Eigen::Vector3d ext = object.bounds.sizes();
-  const Eigen::Vector3d thin = ext.x() <= ext.y() ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   const Eigen::Vector2d axis = object.bounds.center().head<2>();
-  auto approach_deg = [](const Eigen::Matrix3d& R) { return AngleDeg(R.col(2), -Eigen::Vector3d::UnitZ()); };
-  auto closing_deg = [&](const Eigen::Matrix3d& R) {
-    return std::acos(std::clamp(std::abs(R.col(1).dot(thin)), 0.0, 1.0)) / kDeg;
-  };
   double best_d = std::numeric_limits<double>::infinity();
   std::vector<std::pair<size_t, double>> passing;
   for (size_t i = 0; i < grasps.size(); ++i) {
-    const Eigen::Matrix3d R = grasps[i].T_obj_grasp.linear();
-    if (approach_deg(R) > rule.max_approach_deg || closing_deg(R) > rule.closing_tolerance_deg) continue;
+    if (!PassesBoxFilters(grasps[i].T_obj_grasp, rule, object)) continue;
     const double d = (grasps[i].T_obj_grasp.translation().head<2>() - axis).norm();
     passing.push_back({i, d});
     best_d = std::min(best_d, d);
@@ -232,8 +241,8 @@ bool ChooseBox(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
   const Eigen::Matrix3d R = grasps[best->index].T_obj_grasp.linear();
   best->details = {{"region", "top centre, across the thinner side"},
                    {"axis_distance_m", best->cost},
-                   {"approach_deg", approach_deg(R)},
-                   {"closing_deg", closing_deg(R)},
+                   {"approach_deg", BoxApproachDeg(R)},
+                   {"closing_deg", BoxClosingDeg(R, object)},
                    {"thin_axis", ext.x() <= ext.y() ? "x" : "y"},
                    {"candidates", passing.size()}};
   return true;
@@ -318,8 +327,10 @@ std::vector<RuleRegion> RuleRegions(const CategoryRule& rule, const ExemplarObje
   return regions;
 }
 
-ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
-                              const ExemplarObject& object) {
+namespace {
+
+ExemplarChoice ChooseByRule(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
+                            const ExemplarObject& object) {
   if (grasps.empty()) throw WorkError("the grasp file holds no grasps");
   if (rule.rule == ExemplarRule::kMaxQuality) return MaxQuality(grasps);
   ExemplarChoice best;
@@ -339,6 +350,73 @@ ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const Cate
   best.details["robust_epsilon"] = RobustEps(grasps[best.index]);
   best.details["epsilon"] = Eps(grasps[best.index]);
   return best;
+}
+
+
+// Whether a grasp is one the rule would consider before ranking: in a target's region (side_point) or
+// through the filters (box); max_quality considers every grasp.
+bool RuleCandidate(const GraspRecord& g, const CategoryRule& rule, const ExemplarObject& object,
+                   const std::vector<RuleTarget>& targets) {
+  if (rule.rule == ExemplarRule::kBox) return PassesBoxFilters(g.T_obj_grasp, rule, object);
+  if (rule.rule == ExemplarRule::kMaxQuality) return true;
+  for (const RuleTarget& t : targets)
+    if (MeasureTargetMiss(ToGraspTarget(t, rule), g.T_obj_grasp).in_region) return true;
+  return false;
+}
+
+}  // namespace
+
+ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
+                              const ExemplarObject& object, const std::vector<bool>& lifted) {
+  if (lifted.empty()) return ChooseByRule(grasps, rule, object);
+  if (lifted.size() != grasps.size())
+    throw ValueError("physics results: " + std::to_string(lifted.size()) + " for " + std::to_string(grasps.size()) +
+                     " grasps");
+  // The rule among the grasps that lifted, its index mapped back into the whole list.
+  std::vector<GraspRecord> kept;
+  std::vector<size_t> kept_index;
+  for (size_t i = 0; i < grasps.size(); ++i)
+    if (lifted[i]) {
+      kept.push_back(grasps[i]);
+      kept_index.push_back(i);
+    }
+  if (kept.empty())
+    throw ValueError("none of the " + std::to_string(grasps.size()) + " grasps lifted in physics");
+  if (rule.rule == ExemplarRule::kBox && !object.known)
+    throw UsageError("the box rule needs the object's bounds: pass --mesh");
+  const std::vector<RuleTarget> targets =
+      rule.rule == ExemplarRule::kSidePoint ? ResolveTargets(rule, object) : std::vector<RuleTarget>{};
+  size_t dropped_candidates = 0;
+  for (size_t i = 0; i < grasps.size(); ++i)
+    dropped_candidates += !lifted[i] && RuleCandidate(grasps[i], rule, object, targets);
+  ExemplarChoice choice = ChooseByRule(kept, rule, object);
+  choice.index = kept_index[choice.index];
+  choice.details["physics"] = {{"lifted", kept.size()},
+                               {"dropped_not_lifted", grasps.size() - kept.size()},
+                               {"dropped_rule_candidates", dropped_candidates}};
+  return choice;
+}
+
+std::vector<bool> ReadLiftedFromSim(const fs::path& sim_file, size_t grasps) {
+  const nlohmann::json j = ReadJsonFile(sim_file);
+  return WithJsonErrors(sim_file, [&] {
+    const auto& results = j.at("results");
+    if (!results.is_array()) throw ValueError("results: not an array");
+    if (results.size() != grasps)
+      throw ValueError("results: " + std::to_string(results.size()) + " results for " + std::to_string(grasps) +
+                       " grasps (not the sim.json of this grasps.json)");
+    std::vector<bool> lifted;
+    for (size_t i = 0; i < results.size(); ++i) {
+      const auto& r = results[i];
+      if (r.at("index").get<int64_t>() != static_cast<int64_t>(i))
+        throw ValueError("results[" + std::to_string(i) + "].index: " + r["index"].dump() +
+                         ", results must be in grasp order");
+      const auto& ok = r.at("success");
+      if (!ok.is_boolean()) throw ValueError("results[" + std::to_string(i) + "].success: not a boolean");
+      lifted.push_back(ok.get<bool>());
+    }
+    return lifted;
+  });
 }
 
 }  // namespace gf

@@ -126,10 +126,19 @@ struct ExemplarChoice {
   nlohmann::json details = nlohmann::json::object();  ///< the rule's figures (axis distance, angles...)
 };
 
+/// `lifted`: empty, or one flag per grasp (sim.json's results): the rule then chooses only among the
+/// grasps that lifted in physics, as a grasp that slips gives labels that slip however well it meets
+/// the rule, and `details["physics"]` says how many were dropped (in all, and among those in the
+/// rule's region or passing its filters).
 /// @throws WorkError when no grasp passes the rule and there is no fallback; UsageError when the rule
-/// needs the object's bounds and none are known.
+/// needs the object's bounds and none are known; ValueError when `lifted` does not hold one flag per
+/// grasp or holds none set.
 ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
-                              const ExemplarObject& object);
+                              const ExemplarObject& object, const std::vector<bool>& lifted = {});
+
+/// Which grasps lifted in physics, from a sim.json of `grasps` grasps (`graspforge sim`): results in
+/// grasp order, each with a boolean `success`. @throws InputError(sim_file) for another file.
+std::vector<bool> ReadLiftedFromSim(const std::filesystem::path& sim_file, size_t grasps);
 
 /// Bounds from a grasps.json's "object_info", if present.
 ExemplarObject ExemplarObjectFromGraspFile(const GraspFile& file);
