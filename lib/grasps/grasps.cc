@@ -438,12 +438,17 @@ std::string WhyNoGrasp(const GraspPlanResult& result, const GripperModel& grippe
   if (!std::isfinite(narrowest_m) && ext.minCoeff() > W) {
     why << "the object is wider than the gripper's " << W * 1000 << " mm stroke everywhere (smallest extent "
         << ext.minCoeff() * 1000 << " mm)";
-  } else if (ext.maxCoeff() < 2 * opts.min_width_m || narrowest_m < opts.min_width_m) {
-    why << "the object is too small or too thin for the pads (narrowest opposite surfaces "
-        << narrowest_m * 1000 << " mm, minimum width " << opts.min_width_m * 1000 << " mm)";
+  } else if (ext.maxCoeff() < 2 * opts.min_width_m) {
+    why << "the object is too small for the pads (largest extent " << ext.maxCoeff() * 1000 << " mm, minimum width "
+        << opts.min_width_m * 1000 << " mm)";
   } else if (!std::isfinite(narrowest_m)) {
     why << "no two opposite surfaces lie within the " << W * 1000 << " mm stroke";
   } else {
+    // A thin sheet somewhere (narrowest below min_width_m) says nothing of the rest of the surface:
+    // the failures say why the candidates elsewhere were not grasps.
+    if (narrowest_m < opts.min_width_m)
+      why << "narrowest opposite surfaces " << narrowest_m * 1000 << " mm (minimum width " << opts.min_width_m * 1000
+          << " mm); ";
     why << "every candidate failed (";
     bool first = true;
     for (const auto& [k, n] : result.failures) {

@@ -360,6 +360,41 @@ TEST(Plan, MugWiderThanTheStrokeIsGraspedByRimOrHandle) {
 }
 #endif
 
+#ifdef GF_HAVE_OBJECTS
+// A shoe wider than the stroke (the datasets/shoes family's widest, 103 mm) can only be grasped on its
+// collar or toe. With the collar a padded wall whose inner face is the mouth's edge, the pads close
+// across it from above, one in the mouth: force-closure grasps there. (The earlier shoe, a closed top
+// with the mouth cut in it, curled 6-12 mm over the inside: on its widest instances the planner found
+// none at all, true mesh or reconstruction.)
+TEST(Plan, ShoeWiderThanTheStrokeIsGraspedOnItsPaddedCollar) {
+  ShoeParams p;
+  p.width_m = 0.103;
+  p.length_m = 0.257;
+  p.heel_height_m = 0.108;
+  p.toe_height_m = 0.060;
+  p.mouth_length_m = 0.103;
+  p.mouth_width_m = 0.059;
+  const TriMesh mesh = MakeShoe(p);
+  ASSERT_GT(p.width_m, Gripper().stroke_max_m);
+  GraspPlanOptions o = FastOptions();
+  o.antipodal_samples = 600;
+  const GraspPlanResult plan = PlanGrasps(mesh, Gripper(), o, 0, 2);
+  ExpectValidGrasps(mesh, plan, "shoe");
+  const double mouth_cx = -0.5 * p.length_m + 2 * p.wall_m + 0.003 + 0.5 * p.mouth_length_m;  // as MakeShoe
+  // One contact on the mouth's edge, the other on the upper's outside, on one side, beside the mouth.
+  auto on_collar = [&](const GraspCandidate& g) {
+    const double y0 = std::abs(g.contacts[0].point.y()), y1 = std::abs(g.contacts[1].point.y());
+    const bool one_side = g.contacts[0].point.y() * g.contacts[1].point.y() > 0;
+    return one_side && std::abs(g.T_obj_grasp.translation().x() - mouth_cx) < 0.5 * p.mouth_length_m &&
+           std::min(y0, y1) < 0.5 * p.mouth_width_m + 0.004 && std::max(y0, y1) > 0.5 * p.width_m - 0.008;
+  };
+  size_t collar = 0;
+  for (const auto& g : plan.grasps) collar += on_collar(g) && g.quality.force_closure;
+  std::printf("wide shoe: %zu grasps, %zu force-closure on the collar\n", plan.grasps.size(), collar);
+  EXPECT_GE(collar, 5u);
+}
+#endif
+
 #if defined(GF_HAVE_SIM) && defined(GF_HAVE_OBJECTS)
 TEST(Plan, TopFiftyLiftInSimulation) {
   const TriMesh mesh = MakeYcbBox("potted_meat");

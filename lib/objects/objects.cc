@@ -253,6 +253,7 @@ TriMesh MakeShoe(const ShoeParams& s) {
   Require(s.mouth_width_m > 0 && s.mouth_width_m < W - 4 * wall, "mouth must be narrower than the upper");
   Require(s.mouth_length_m > 0 && s.mouth_length_m < 0.6 * L, "mouth must be shorter than 0.6 x length");
   Require(s.resolution_m > 0, "resolution must be positive");
+  Require(s.collar_m >= 0, "collar depth must not be negative");
   const double inset = 0.003;  // the upper sits slightly inside the sole's outline
   const double top_round = std::min(0.025, 0.4 * (W * 0.5 - inset));
   const double mouth_cx = -0.5 * L + 2 * wall + inset + 0.5 * s.mouth_length_m;
@@ -277,7 +278,11 @@ TriMesh MakeShoe(const ShoeParams& s) {
     const double upper_outer = std::max(
         std::hypot(std::max(du, 0.0), std::max(dz, 0.0)) + std::min(std::max(du, dz), 0.0) - top_round,
         0.5 * st - p.z());
-    const double inner = std::max(upper_outer + wall, st - p.z());
+    // Round the mouth (from the heel to the mouth's front) the inside stops collar_m below the top:
+    // above that only the mouth is open, through the collar's padding.
+    const double collar_bottom = std::max(mouth_z, top - s.collar_m);
+    const double collar = std::min(p.z() - collar_bottom, mouth_cx + 0.5 * s.mouth_length_m - p.x());
+    const double inner = std::max({upper_outer + wall, st - p.z(), s.collar_m > 0 ? collar : -1.0});
     const double mouth_r = std::hypot((p.x() - mouth_cx) / (0.5 * s.mouth_length_m), p.y() / (0.5 * s.mouth_width_m));
     const double mouth = std::max((mouth_r - 1.0) * 0.5 * s.mouth_width_m, mouth_z - p.z());
     const double cavity = SmoothMin(inner, mouth, 0.5 * wall);
@@ -311,7 +316,7 @@ std::map<std::string, double> FamilyDefaults(const std::string& family) {
     ShoeParams s;
     return {{"length_m", s.length_m}, {"width_m", s.width_m}, {"sole_m", s.sole_m},
             {"heel_height_m", s.heel_height_m}, {"toe_height_m", s.toe_height_m}, {"wall_m", s.wall_m},
-            {"mouth_length_m", s.mouth_length_m}, {"mouth_width_m", s.mouth_width_m},
+            {"mouth_length_m", s.mouth_length_m}, {"mouth_width_m", s.mouth_width_m}, {"collar_m", s.collar_m},
             {"resolution_m", s.resolution_m}};
   }
   throw ValueError("unknown family '" + family + "' (ycb_box, box, cylinder, mug, shoe)");
@@ -447,6 +452,7 @@ GeneratedObject MakeObject(const ObjectSpec& spec, uint64_t seed, int index) {
       s.wall_m = p["wall_m"];
       s.mouth_length_m = p["mouth_length_m"];
       s.mouth_width_m = p["mouth_width_m"];
+      s.collar_m = p["collar_m"];
       s.resolution_m = p["resolution_m"];
       o.mesh = MakeShoe(s);
     }

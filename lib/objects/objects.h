@@ -57,7 +57,10 @@ struct MugParams {
 TriMesh MakeMug(const MugParams& params = {});
 
 /// A shoe-like shape along +x (toe at +x): a flat sole, a closed upper (low at the toe, high at the
-/// heel) and an open mouth at the top rear leading into the hollow inside.
+/// heel) and an open mouth at the top rear leading into the hollow inside. Round the mouth the upper
+/// is a padded collar, as a real shoe's: from the top down to collar_m below it the wall is solid out
+/// to the mouth, whose edge is a vertical inner face (a gripper's inner finger in the mouth closes on
+/// it against the wall's outer face); below the collar the inside widens to the 6 mm upper.
 struct ShoeParams {
   double length_m = 0.26;
   double width_m = 0.095;
@@ -67,6 +70,7 @@ struct ShoeParams {
   double wall_m = 0.006;        ///< upper thickness
   double mouth_length_m = 0.10; ///< length of the opening along x (at the rear)
   double mouth_width_m = 0.065; ///< width of the opening along y
+  double collar_m = 0.035;      ///< depth of the padded collar below the top (m), 0 = none
   double resolution_m = 0.005;  ///< target triangle size
 };
 TriMesh MakeShoe(const ShoeParams& params = {});
