@@ -99,10 +99,12 @@ TEST(ExemplarCategories, MugRimsOppositeTheHandleWherePlanningMissedThem) {
   EXPECT_EQ(r.chose_seeded, r.objects);
 }
 
-TEST(ExemplarCategories, ShoeCollarsLeftOfTheMouthWherePlanningMissedThem) {
-  const FamilyResult r = MeasureFamily("shoes", {0, 3, 4});
+// Shoes: the widest of the recipe (98-103 mm, wider than the stroke: the collar or the toe only), on
+// which the earlier shoe (a closed top curling over the mouth) gave no grasp at all. With the padded
+// collar the planned grasps reach the collar's region on most shoes, target seeding on the others.
+TEST(ExemplarCategories, ShoeCollarsLeftOfTheMouthOnShoesWiderThanTheStroke) {
+  const FamilyResult r = MeasureFamily("shoes", {10, 18, 19});
   EXPECT_EQ(r.in_region, r.objects);
-  EXPECT_EQ(r.chose_seeded, r.objects);
 }
 
 // Through the binary, as the recipes run it: `grasps --category mug` plans the rim opposite the
