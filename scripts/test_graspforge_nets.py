@@ -183,6 +183,50 @@ class DistanceContractTest(unittest.TestCase):
                                    gn.label12_target(s, "view", ref), atol=1e-12)
 
 
+class LabelCropTest(unittest.TestCase):
+    """The contract's "crop" (gf::NetContract::crop) from the labels folders' labels.options.yaml."""
+
+    def folder(self, root, name, size=160, margin=0.6):
+        d = os.path.join(root, name)
+        os.makedirs(os.path.join(d, "images", "gray"))
+        with open(os.path.join(d, "labels.options.yaml"), "w") as f:
+            f.write(f"# Resolved options of 'graspforge labels'\nsize: {size}  # px\ncrop_margin: {margin}  # m\n"
+                    "depth_scale: 0.001  # m\ndepth_discontinuity_m: 0.01  # m\naugment: 4\n")
+        return {"id": name + "_0", "_gray": os.path.join(d, "images", "gray", "x.png"), "depth_scale": 0.001,
+                "intrinsics": {"width": size, "height": size}}
+
+    def test_declared_when_every_folder_agrees(self):
+        with tempfile.TemporaryDirectory() as root:
+            crop, why = gn.label_crop([self.folder(root, "a"), self.folder(root, "b")])
+            self.assertIsNone(why)
+            self.assertEqual(crop, {"size": 160, "crop_margin": 0.6, "depth_scale": 0.001,
+                                    "depth_discontinuity_m": 0.01})
+
+    def test_none_without_options_or_when_folders_disagree(self):
+        with tempfile.TemporaryDirectory() as root:
+            a, b = self.folder(root, "a"), self.folder(root, "b", margin=0.3)
+            crop, why = gn.label_crop([a, b])
+            self.assertIsNone(crop)
+            self.assertIn("different crops", why)
+            os.remove(os.path.join(root, "b", "labels.options.yaml"))
+            crop, why = gn.label_crop([b])
+            self.assertIsNone(crop)
+            self.assertIn("labels.options.yaml", why)
+            # An image that is not the options' crop size (not a label crop).
+            a["intrinsics"] = {"width": 96, "height": 72}
+            crop, why = gn.label_crop([a])
+            self.assertIsNone(crop)
+
+    def test_absolute_specs_declare_their_depth_reference(self):
+        s = {"id": "x", "depth_scale": 0.001}
+        d = np.full((4, 4), 500, np.uint16)
+        m = np.full((4, 4), 255, np.uint8)
+        g = np.full((4, 4), 100, np.uint8)
+        specs = gn.input_specs_from_data([s], 4, images=[(g, d, m)])
+        self.assertEqual(specs[1]["depth_reference"], "none")
+        self.assertNotIn("depth_reference", specs[0])
+
+
 class CheckBaselineTest(unittest.TestCase):
     # The tiny run on the demo dataset (docs/weights.md): 19.0 mm vs Naive 60 mm, 21 deg vs constant 50.8 deg.
     GOOD = {"test_median_t_err_m": 0.019, "naive_median_t_err_m": 0.060,

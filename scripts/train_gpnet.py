@@ -143,6 +143,12 @@ def main():
                      "train_samples": len(train), "val_samples": len(val), "test_samples": len(test),
                      "final": log[-1] if log else {}},
     }
+    # The label crop the training images are (infer --raw makes it of a raw frame; docs/weights.md).
+    crop, why = gn.label_crop(train)
+    if crop:
+        contract["crop"] = crop
+    elif not args.quiet:
+        sys.stderr.write(f"train_gpnet: the contract declares no label crop ({why})\n")
     gn.write_contract(os.path.join(args.out, "gpnet.json"), contract)
     refs = []
     with torch.no_grad():

@@ -134,6 +134,12 @@ def main():
                      "points": args.points, "train_samples": len(train), "val_samples": len(val),
                      "test_samples": len(test), "final": log[-1] if log else {}},
     }
+    # The label crop the training images are (infer --raw makes it of a raw frame; docs/weights.md).
+    crop, why = gn.label_crop(train)
+    if crop:
+        contract["crop"] = crop
+    elif not args.quiet:
+        sys.stderr.write(f"train_srnet: the contract declares no label crop ({why})\n")
     gn.write_contract(os.path.join(args.out, "srnet.json"), contract)
     refs = []
     ref_pts = gn.sphere_points(1, 64, torch.Generator().manual_seed(7))

@@ -3,6 +3,7 @@
 // frame (--raw) whose training crop infer builds as labels does.
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <opencv2/core.hpp>
 
 #include "cli.h"
@@ -27,7 +28,10 @@ struct InferFlags {
   double depth_scale = 0.001;
   std::string gpnet, srnet, mesh, exemplar, grasps_file, table, robot_cam, gripper = "robotiq_2f85";
   bool raw = false;  ///< the image is a raw camera frame: the networks get the labels' training crop of it
-  CropOptions crop;
+  // With --raw: the label crop's size and margin when given (else the contracts', else the labels
+  // defaults); the values outside their flags' ranges say "not given".
+  int crop_size = 0;
+  double crop_margin = -1;
 };
 
 Eigen::Isometry3d ReadTransformFile(const fs::path& file, const std::string& key) {
@@ -55,12 +59,14 @@ void AddInferFlags(CLI::App* app, InferFlags* f) {
   app->add_option("--depth-scale", f->depth_scale, "metres per depth unit (with --depth)")->capture_default_str();
   app->add_flag("--raw", f->raw,
                 "the image is a raw camera frame (a robot's, or a capture's rgb/depth/mask): GPNet and SRNet "
-                "get the crop labels would make of it (--crop-size, --crop-margin: those of the training "
-                "labels), the geometry the frame itself; grasps are in the frame's camera");
-  app->add_option("--crop-size", f->crop.size, "with --raw: the labels' size (px)")
-      ->capture_default_str()->check(CLI::Range(16, 4096));
-  app->add_option("--crop-margin", f->crop.margin, "with --raw: the labels' crop_margin")
-      ->capture_default_str()->check(CLI::Range(0.0, 10.0));
+                "get the crop labels would make of it (the label crop the contracts declare, or --crop-size, "
+                "--crop-margin), the geometry the frame itself; grasps are in the frame's camera");
+  app->add_option("--crop-size", f->crop_size,
+                  "with --raw: the labels' size (px), overriding the contracts' crop (default: theirs, else 224)")
+      ->check(CLI::Range(16, 4096));
+  app->add_option("--crop-margin", f->crop_margin,
+                  "with --raw: the labels' crop_margin, overriding the contracts' crop (default: theirs, else 0.3)")
+      ->check(CLI::Range(0.0, 10.0));
   app->add_option("--gpnet", f->gpnet, "GPNet contract (weights/gpnet.json)");
   app->add_option("--srnet", f->srnet, "SRNet contract (weights/srnet.json)");
   app->add_option("--mesh", f->mesh, "the object's mesh, object frame (library proposal/refinement)");
@@ -73,9 +79,26 @@ void AddInferFlags(CLI::App* app, InferFlags* f) {
   app->add_option("--out", f->out, "output grasp.json")->required();
 }
 
+// What the command holds for RunInfer's borrowed pointers.
+struct InferResources {
+  std::unique_ptr<OnnxNet> gpnet, srnet;
+  TriMesh mesh;
+};
+
+// The crop --raw makes: the contracts' label crop unless a flag overrides it (said on stderr).
+CropOptions RawCrop(const InferFlags& f, const InferResources& res) {
+  std::vector<std::string> notes;
+  const std::optional<int> size = f.crop_size > 0 ? std::optional<int>(f.crop_size) : std::nullopt;
+  const std::optional<double> margin = f.crop_margin >= 0 ? std::optional<double>(f.crop_margin) : std::nullopt;
+  const CropOptions crop = RawFrameCrop(res.gpnet ? &res.gpnet->contract() : nullptr,
+                                        res.srnet ? &res.srnet->contract() : nullptr, size, margin, &notes);
+  for (const auto& n : notes) std::fprintf(stderr, "infer: %s\n", n.c_str());
+  return crop;
+}
+
 // The image and what is known about it: a labels sample (image, table, true pose, label), or the PNGs
 // and intrinsics given one by one.
-InferInputs ReadImageInputs(const InferFlags& f) {
+InferInputs ReadImageInputs(const InferFlags& f, const InferResources& res) {
   if (!f.labels.empty()) {
     if (f.sample.empty()) throw UsageError("--labels needs --sample ID");
     if (f.raw) throw UsageError("--raw is for a camera frame (--gray, --depth, --mask, --intrinsics): labels samples are crops already");
@@ -87,7 +110,7 @@ InferInputs ReadImageInputs(const InferFlags& f) {
     throw UsageError("give --labels DIR --sample ID, or --gray, --depth, --mask and --intrinsics");
   const auto j = ReadJsonFile(f.intrinsics);
   const PinholeCamera cam = WithJsonErrors(f.intrinsics, [&] { return CameraFromJson(j.contains("intrinsics") ? j.at("intrinsics") : j); });
-  if (f.raw) return InferInputsFromRawFrame(f.gray, f.depth, f.mask, f.depth_scale, cam, f.crop);
+  if (f.raw) return InferInputsFromRawFrame(f.gray, f.depth, f.mask, f.depth_scale, cam, RawCrop(f, res));
   InferInputs in;
   in.image = LoadRgbdImage(f.gray, f.depth, f.mask, f.depth_scale, cam);
   return in;
@@ -104,18 +127,16 @@ std::vector<Eigen::Isometry3d> ReadProposalGrasps(const fs::path& file) {
   return grasps_cam;
 }
 
-// What the command holds for RunInfer's borrowed pointers.
-struct InferResources {
-  std::unique_ptr<OnnxNet> gpnet, srnet;
-  TriMesh mesh;
-};
+// The networks, loaded first: their contracts say which crop a raw frame needs.
+void LoadNetworks(const InferFlags& f, InferResources* res) {
+  if (!f.gpnet.empty()) res->gpnet = std::make_unique<OnnxNet>(f.gpnet);
+  if (!f.srnet.empty()) res->srnet = std::make_unique<OnnxNet>(f.srnet);
+}
 
 // The optional inputs given by flags, added to `in`; `res` keeps what `in` points to.
 void AddFlagInputs(const InferFlags& f, const MeshLoadOptions& mesh_load, InferInputs* in, InferResources* res) {
   if (!f.table.empty()) in->T_cam_table = ReadTransformFile(f.table, "T_cam_table");
   if (!f.robot_cam.empty()) in->T_robot_cam = ReadTransformFile(f.robot_cam, "T_robot_cam");
-  if (!f.gpnet.empty()) res->gpnet = std::make_unique<OnnxNet>(f.gpnet);
-  if (!f.srnet.empty()) res->srnet = std::make_unique<OnnxNet>(f.srnet);
   in->gpnet = res->gpnet.get();
   in->srnet = res->srnet.get();
   if (!f.mesh.empty()) {
@@ -154,10 +175,11 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     if (auto why = resolved.Check(); !why.empty()) throw UsageError(why);
     const InferOptions& opts = resolved.stage;
     const GripperModel gripper = LoadGripper(FindGripperFile(f->gripper));
-    InferInputs in = ReadImageInputs(*f);
+    InferResources resources;
+    LoadNetworks(*f, &resources);
+    InferInputs in = ReadImageInputs(*f, resources);
     in.seed = common->seed;
     in.gripper = gripper;
-    InferResources resources;
     AddFlagInputs(*f, resolved.mesh, &in, &resources);
     const InferResult r = RunInfer(in, opts);
     const fs::path out(f->out);

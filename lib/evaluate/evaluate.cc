@@ -529,6 +529,8 @@ EvaluateResult MakeReport(const std::string& manifest, const std::vector<LabelSa
 EvaluateResult EvaluateManifest(const fs::path& manifest, InferInputs shared, const EvaluateOptions& o,
                                 const ProgressFn& progress, int threads, const fs::path& report_file) {
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
+  // Before any view: RunInfer would refuse every one.
+  if (auto why = CheckInferWeights(o.infer, shared.gpnet); !why.empty()) throw UsageError("infer." + why);
   const std::vector<LabelSample> samples = SelectSamples(manifest, o);
   Evaluation ev = InferAll(samples, manifest, shared, o, progress);
   RunTrials(shared, o.sim, progress, threads, &ev);

@@ -168,7 +168,8 @@ class InferRun {
 // InferOptions::gpnet_recentre_depth: `image` with the object's depth shifted by whole depth units so
 // that its visible median depth is the contract's absolute depth offset, and the shift (m, along the
 // optical axis: what shifting every depth value means). Unset for a contract whose depth input is
-// relative already (its input does not change with the shift) or has no depth input.
+// relative already (its input does not change with the shift) or has no depth input: CheckInferWeights
+// refuses those before.
 struct RecentredDepth {
   RgbdImage image;
   double shift_m = 0;
@@ -292,8 +293,22 @@ Eigen::Vector3d GpnetTranslationReference(const NetContract& contract, const Rgb
   return z * Eigen::Vector3d(((c.width - 1) / 2.0 - c.cx) / c.fx, ((c.height - 1) / 2.0 - c.cy) / c.fy, 1.0);
 }
 
+std::string CheckInferWeights(const InferOptions& o, const OnnxNet* gpnet) {
+  if (!gpnet || !o.gpnet_recentre_depth) return {};
+  const NetContract& c = gpnet->contract();
+  const std::string reference = DepthReference(c);
+  if (reference != "none")
+    return "gpnet_recentre_depth is for GPNet weights with an absolute depth input, but " + c.contract_file.string() +
+           " declares depth_reference \"" + reference +
+           "\": its input is relative to the object already (the same at any distance); leave the option off";
+  if (std::none_of(c.inputs.begin(), c.inputs.end(), [](const NetInputSpec& s) { return s.source == "depth"; }))
+    return "gpnet_recentre_depth needs a depth input, but " + c.contract_file.string() + " has none";
+  return {};
+}
+
 InferResult RunInfer(const InferInputs& in, const InferOptions& o) {
   if (auto why = o.Check(); !why.empty()) throw UsageError(why);
+  if (auto why = CheckInferWeights(o, in.gpnet); !why.empty()) throw UsageError(why);
   CheckRgbdImage(in.image);
   if (in.network_crop) CheckRgbdImage(in.network_crop->image);
   InferResult r;

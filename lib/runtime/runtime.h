@@ -56,10 +56,11 @@ struct InferOptions {
   /// measured surface where the camera saw the object, the reconstruction only where it did not (the
   /// paper snaps onto the reconstruction alone: false).
   bool srnet_with_visible = true;
-  /// GPNet weights whose depth input is absolute (no depth_reference in the contract): shift the
-  /// object's depth so that its visible median depth is the training set's mean (the input's offset),
-  /// and the proposal back by the same shift along the optical axis: as if the camera stood at the
-  /// training distance (docs/weights.md, Camera distance). Off: the input as it is, as trained.
+  /// GPNet weights whose depth input is absolute (depth_reference "none" or no key in the contract):
+  /// shift the object's depth so that its visible median depth is the training set's mean (the input's
+  /// offset), and the proposal back by the same shift along the optical axis: as if the camera stood at
+  /// the training distance (docs/weights.md, Camera distance). Off: the input as it is, as trained. With
+  /// a relative contract (depth_reference "visible_median") it is a usage error (CheckInferWeights).
   bool gpnet_recentre_depth = false;
   AlignOptions align;
   SnapOptions snap;
@@ -105,8 +106,15 @@ struct InferResult {
   nlohmann::json ToJson(const InferOptions& options, const InferInputs& inputs) const;
 };
 
+/// Why `options` cannot run with this GPNet (empty when they can, or when there is none): the contract
+/// declares what the depth input needs (docs/weights.md), and gpnet_recentre_depth is only for an
+/// absolute one (depth_reference "none"): on a relative contract it would change nothing the network
+/// sees but let a user believe the proposal was corrected for the camera's distance twice.
+std::string CheckInferWeights(const InferOptions& options, const OnnxNet* gpnet);
+
 /// @throws InputError for bad images (CheckRgbdImage) or non-finite network outputs, UsageError when a
-/// choice lacks its input (gpnet without a model, naive without the table...), WorkError otherwise.
+/// choice lacks its input (gpnet without a model, naive without the table...) or CheckInferWeights
+/// fails, WorkError otherwise.
 InferResult RunInfer(const InferInputs& inputs, const InferOptions& options);
 
 /// `n` points uniform on the mesh surface (area weighted), from Rng(seed): the points of

@@ -11,6 +11,7 @@
 #include "core/json_io.h"
 #include "core/transform.h"
 #include "runtime/runtime.h"
+#include "runtime/sample_inputs.h"  // RawFrameCrop
 #include "runtime/weights.h"
 #include "testing/temp_dir.h"
 
@@ -122,11 +123,47 @@ TEST(Weights, DistanceRelativeGpnetMatchesPytorchReference) {
 }
 
 // Weights from before the contract robust to distance have none of its keys: they read as absolute.
+// (The committed absolute fixture declares depth_reference "none" as the training scripts now write it.)
 TEST(Weights, ContractWithoutReferencesIsAbsolute) {
-  const NetContract c = ReadNetContract(fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights/gpnet.json");
+  const fs::path src = fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights";
+  EXPECT_EQ(ReadNetContract(src / "gpnet.json").inputs.at(1).depth_reference, "none");
+  const fs::path d = testing::TempDir("old_contract");
+  auto j = ReadJsonFile(src / "gpnet.json");
+  for (auto& in : j.at("inputs")) in.erase("depth_reference");
+  j["onnx"] = (src / "gpnet.onnx").string();
+  WriteJsonFile(d / "gpnet.json", j);
+  const NetContract c = ReadNetContract(d / "gpnet.json");
   EXPECT_EQ(c.translation_reference, "none");
   for (const auto& in : c.inputs) EXPECT_EQ(in.depth_reference, "none") << in.name;
+  EXPECT_EQ(DepthReference(c), "none");
+  EXPECT_FALSE(c.crop) << "no crop key: no declared label crop";
+  fs::remove_all(d);
 }
+
+// The label crop a contract declares (the training scripts' "crop", the labels options' names).
+TEST(Weights, ContractDeclaresItsLabelCrop) {
+  const fs::path src = fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights";
+  const fs::path d = testing::TempDir("crop_contract");
+  auto j = ReadJsonFile(src / "gpnet.json");
+  j["onnx"] = (src / "gpnet.onnx").string();
+  j["crop"] = {{"size", 160}, {"crop_margin", 0.5}, {"depth_scale", 0.0005}, {"depth_discontinuity_m", 0.02}};
+  WriteJsonFile(d / "gpnet.json", j);
+  const NetContract c = ReadNetContract(d / "gpnet.json");
+  ASSERT_TRUE(c.crop);
+  EXPECT_EQ(c.crop->size, 160);
+  EXPECT_EQ(c.crop->margin, 0.5);
+  EXPECT_EQ(c.crop->depth_scale, 0.0005);
+  EXPECT_EQ(c.crop->depth_discontinuity_m, 0.02);
+  // The depth encoding defaults as labels' does.
+  j["crop"] = {{"size", 96}, {"crop_margin", 0.25}};
+  WriteJsonFile(d / "gpnet.json", j);
+  const NetContract c2 = ReadNetContract(d / "gpnet.json");
+  ASSERT_TRUE(c2.crop);
+  EXPECT_EQ(c2.crop->depth_scale, CropOptions{}.depth_scale);
+  EXPECT_EQ(c2.crop->depth_discontinuity_m, CropOptions{}.depth_discontinuity_m);
+  fs::remove_all(d);
+}
+
 
 // A small frame: 4 x 4 object pixels at 500 + 3k mm (k = 0..15), one without a reading, one reading off
 // the mask; `shift_mm` moves the object away from the camera.
@@ -217,6 +254,62 @@ TEST(Weights, BadReferencesAreRejected) {
                          "a depth reference on the gray input");
   ExpectContractRejected([](nlohmann::json* j) { (*j)["output"]["translation_reference"] = "centroid"; },
                          "an unknown translation reference");
+}
+
+TEST(Weights, BadCropIsRejected) {
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["crop"] = {{"crop_margin", 0.3}}; }, "a crop without size");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["crop"] = {{"size", 224}}; }, "a crop without margin");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["crop"] = {{"size", 8}, {"crop_margin", 0.3}}; },
+                         "a crop below 16 px");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["crop"] = {{"size", 224}, {"crop_margin", -0.1}}; },
+                         "a negative crop margin");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["crop"] = {{"size", 224}, {"crop_margin", 0.3}, {"depth_scale", 0}}; },
+                         "a zero crop depth scale");
+  ExpectContractRejected([](nlohmann::json* j) { (*j)["crop"] = {{"size", "224"}, {"crop_margin", 0.3}}; },
+                         "a crop size that is not a number");
+}
+
+// infer --raw's crop: the contracts' label crop, a flag overriding it with a note, the labels defaults
+// where nothing declares one, and an error when the two networks declare different crops.
+TEST(Weights, RawFrameCropComesFromTheContracts) {
+  NetContract g, sr, none;
+  g.contract_file = "gpnet.json";
+  sr.contract_file = "srnet.json";
+  g.crop = CropOptions{};
+  g.crop->size = 160;
+  g.crop->margin = 0.5;
+  std::vector<std::string> notes;
+  CropOptions c = RawFrameCrop(&g, nullptr, std::nullopt, std::nullopt, &notes);
+  EXPECT_EQ(c.size, 160);
+  EXPECT_EQ(c.margin, 0.5);
+  EXPECT_TRUE(notes.empty());
+  // Without declared crops: the labels defaults (224, 0.30), as before the key.
+  c = RawFrameCrop(&none, nullptr, std::nullopt, std::nullopt, &notes);
+  EXPECT_EQ(c.size, CropOptions{}.size);
+  EXPECT_EQ(c.margin, CropOptions{}.margin);
+  c = RawFrameCrop(nullptr, &none, 128, 0.2, &notes);
+  EXPECT_EQ(c.size, 128);
+  EXPECT_EQ(c.margin, 0.2);
+  EXPECT_TRUE(notes.empty()) << "nothing declared, nothing overridden";
+  // A flag that agrees says nothing; one that differs overrides, and says so.
+  c = RawFrameCrop(&g, &none, 160, std::nullopt, &notes);
+  EXPECT_TRUE(notes.empty());
+  c = RawFrameCrop(&g, &none, 224, 0.3, &notes);
+  EXPECT_EQ(c.size, 224);
+  EXPECT_EQ(c.margin, 0.3);
+  ASSERT_EQ(notes.size(), 2u);
+  EXPECT_NE(notes[0].find("--crop-size 224 overrides the size 160"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find("--crop-margin 0.3 overrides the crop_margin 0.5"), std::string::npos) << notes[1];
+  // SRNet's crop alone; both the same; both different: one crop cannot serve both.
+  notes.clear();
+  sr.crop = g.crop;
+  EXPECT_EQ(RawFrameCrop(nullptr, &sr, std::nullopt, std::nullopt, &notes).size, 160);
+  EXPECT_EQ(RawFrameCrop(&g, &sr, std::nullopt, std::nullopt, &notes).size, 160);
+  sr.crop->size = 224;
+  EXPECT_THROW(RawFrameCrop(&g, &sr, std::nullopt, std::nullopt, &notes), UsageError);
+  EXPECT_EQ(RawFrameCrop(&g, &sr, 224, std::nullopt, &notes).size, 224) << "the flag settles it";
+  sr.crop->depth_scale = 0.0001;
+  EXPECT_THROW(RawFrameCrop(&g, &sr, 224, std::nullopt, &notes), UsageError);
 }
 
 TEST(Weights, CorruptOnnxIsInputError) {
@@ -598,12 +691,18 @@ TEST(Infer, RelativeGpnetProposalMovesWithTheObject) {
   const Eigen::Isometry3d T_far = RunInfer(in, o).T_cam_proposal;
   EXPECT_LT((T_far.translation() - T_near.translation() - Eigen::Vector3d(0, 0, 0.150)).norm(), 1e-9);
   EXPECT_LT((T_far.linear() - T_near.linear()).norm(), 1e-12);
-  // The relative fixture's input does not change with the shift: the option leaves it alone.
+  // The relative fixture declares its input relative already: recentring on top of it is refused
+  // (a usage error before any work), not silently ignored.
   const OnnxNet relative(RelativeWeightsDir() / "gpnet.json");
   in.gpnet = &relative;
-  const Eigen::Isometry3d T_relative = RunInfer(in, o).T_cam_proposal;
+  EXPECT_THROW(RunInfer(in, o), UsageError);
+  EXPECT_NE(CheckInferWeights(o, &relative).find("depth_reference \"visible_median\""), std::string::npos)
+      << CheckInferWeights(o, &relative);
+  EXPECT_EQ(CheckInferWeights(o, &absolute), "");
+  EXPECT_EQ(CheckInferWeights(o, nullptr), "");
   o.gpnet_recentre_depth = false;
-  EXPECT_LT((RunInfer(in, o).T_cam_proposal.translation() - T_relative.translation()).norm(), 1e-12);
+  EXPECT_EQ(CheckInferWeights(o, &relative), "");
+  EXPECT_NO_THROW(RunInfer(in, o));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "runtime/sample_inputs.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 #include "core/json_io.h"
@@ -44,6 +45,51 @@ InferInputs InferInputsFromRawFrame(const fs::path& rgb, const fs::path& depth, 
     throw;
   }
   return in;
+}
+
+namespace {
+std::string CropText(const CropOptions& c) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "size %d, crop_margin %g, depth_scale %g, depth_discontinuity_m %g", c.size, c.margin,
+                c.depth_scale, c.depth_discontinuity_m);
+  return buf;
+}
+}  // namespace
+
+CropOptions RawFrameCrop(const NetContract* gpnet, const NetContract* srnet, std::optional<int> size,
+                         std::optional<double> margin, std::vector<std::string>* notes) {
+  const NetContract* declared = nullptr;
+  for (const NetContract* c : {gpnet, srnet}) {
+    if (!c || !c->crop) continue;
+    if (declared) {
+      CropOptions a = *declared->crop, b = *c->crop;
+      if (size) a.size = b.size = *size;
+      if (margin) a.margin = b.margin = *margin;
+      if (a.size != b.size || a.margin != b.margin || a.depth_scale != b.depth_scale ||
+          a.depth_discontinuity_m != b.depth_discontinuity_m)
+        throw UsageError("the networks were trained on different label crops (" + declared->contract_file.string() +
+                         ": " + CropText(*declared->crop) + "; " + c->contract_file.string() + ": " +
+                         CropText(*c->crop) + "), and --raw makes one crop for both");
+      continue;
+    }
+    declared = c;
+  }
+  CropOptions crop = declared ? *declared->crop : CropOptions{};
+  if (size) {
+    if (declared && *size != crop.size)
+      notes->push_back("--crop-size " + std::to_string(*size) + " overrides the size " + std::to_string(crop.size) +
+                       " of the label crop " + declared->contract_file.string() + " was trained on");
+    crop.size = *size;
+  }
+  if (margin) {
+    if (declared && *margin != crop.margin) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "--crop-margin %g overrides the crop_margin %g", *margin, crop.margin);
+      notes->push_back(std::string(buf) + " of the label crop " + declared->contract_file.string() + " was trained on");
+    }
+    crop.margin = *margin;
+  }
+  return crop;
 }
 
 }  // namespace gf

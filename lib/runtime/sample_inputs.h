@@ -3,6 +3,9 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "io/crop.h"      // CropOptions
 #include "io/manifest.h"  // LabelSample
@@ -22,5 +25,14 @@ InferInputs InferInputsFromSample(const LabelSample& sample, const std::filesyst
 InferInputs InferInputsFromRawFrame(const std::filesystem::path& rgb, const std::filesystem::path& depth,
                                     const std::filesystem::path& mask, double depth_scale,
                                     const PinholeCamera& camera, const CropOptions& crop);
+
+/// The crop `infer --raw` builds for these networks: the label crop their contracts declare
+/// (NetContract::crop), `size` and `margin` (the --crop-size and --crop-margin flags) overriding the
+/// contracts' where given, CropOptions' defaults (the labels defaults) where neither says. Each override of
+/// a declared value adds a sentence to `notes` (infer prints them: a documented override, not a silent one).
+/// @throws UsageError when the two contracts declare different crops (one crop feeds both networks)
+/// and the flags do not settle it.
+CropOptions RawFrameCrop(const NetContract* gpnet, const NetContract* srnet, std::optional<int> size,
+                         std::optional<double> margin, std::vector<std::string>* notes);
 
 }  // namespace gf

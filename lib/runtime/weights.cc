@@ -27,7 +27,29 @@ int MlpParamCount(const std::vector<int>& layers) {
   return n;
 }
 
+// The label crop in the labels options' own names and ranges (LabelsOptions::Serialize); size and
+// crop_margin are required, the depth encoding defaults as labels' does.
+CropOptions ReadCrop(const nlohmann::json& j) {
+  CropOptions c;
+  c.size = j.at("size").get<int>();
+  c.margin = j.at("crop_margin").get<double>();
+  c.depth_scale = j.value("depth_scale", c.depth_scale);
+  c.depth_discontinuity_m = j.value("depth_discontinuity_m", c.depth_discontinuity_m);
+  if (c.size < 16 || c.size > 4096) throw ValueError("crop.size must be in [16, 4096]");
+  if (!(c.margin >= 0 && c.margin <= 10)) throw ValueError("crop.crop_margin must be in [0, 10]");
+  if (!(c.depth_scale > 0 && c.depth_scale <= 0.01)) throw ValueError("crop.depth_scale must be in (0, 0.01]");
+  if (!(c.depth_discontinuity_m > 0) || !std::isfinite(c.depth_discontinuity_m))
+    throw ValueError("crop.depth_discontinuity_m must be > 0");
+  return c;
+}
+
 }  // namespace
+
+std::string DepthReference(const NetContract& contract) {
+  for (const auto& s : contract.inputs)
+    if (s.source == "depth") return s.depth_reference;
+  return "none";
+}
 
 NetContract ReadNetContract(const fs::path& json_file) {
   const nlohmann::json j = ReadJsonFile(json_file);
@@ -75,6 +97,7 @@ NetContract ReadNetContract(const fs::path& json_file) {
     if (c.translation_reference != "none" && c.model != "gpnet")
       throw ValueError("output.translation_reference is for a gpnet output");
     if (c.output_size <= 0) throw ValueError("output.size must be > 0");
+    if (j.contains("crop")) c.crop = ReadCrop(j.at("crop"));
     if (c.model == "gpnet" && c.output_size != 12)
       throw ValueError("a gpnet output is the 12-vector, not " + std::to_string(c.output_size));
     if (c.model == "srnet") {

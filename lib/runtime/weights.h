@@ -11,11 +11,13 @@
 #include <filesystem>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/camera.h"
 #include "core/error.h"
+#include "io/crop.h"        // CropOptions, the label crop a contract declares
 #include "io/rgbd_image.h"  // RgbdImage, the networks' input
 
 namespace gf {
@@ -59,6 +61,10 @@ struct NetContract {
   /// image's VisibleMedianDepth (GpnetTranslationReference in runtime.h), with reference_mask_threshold.
   std::string translation_reference = "none";
   int reference_mask_threshold = 128;
+  /// The label crop the network was trained on (the labels' `size`, `crop_margin`, `depth_scale` and
+  /// `depth_discontinuity_m`, key "crop"): what `infer --raw` makes of a raw camera frame. Unset for
+  /// contracts without the key (weights written before it, or trained on images that were not label crops).
+  std::optional<CropOptions> crop;
   // SRNet only: the mapping MLP f_θ (θ = per layer weights out x in row-major, then biases).
   std::vector<int> mlp_layers;
   std::string mlp_activation = "relu";  ///< between layers; none after the last
@@ -66,7 +72,8 @@ struct NetContract {
 };
 
 /// Reads and checks a contract JSON. @throws InputError naming the file for a missing or malformed key,
-/// an unknown source/activation, or an MLP layout whose parameter count differs from output.size.
+/// an unknown source/activation, an MLP layout whose parameter count differs from output.size, or a crop
+/// outside the labels' ranges.
 NetContract ReadNetContract(const std::filesystem::path& json_file);
 
 /// Inputs and outputs declared in an ONNX file's graph (initialisers excluded), with their shapes
@@ -91,6 +98,10 @@ double VisibleMedianDepthUnits(const RgbdImage& image, int mask_threshold);
 
 /// The network input for `spec` (height x width floats, row-major), exactly as scripts/graspforge_nets/contract.py.
 std::vector<float> PrepareInput(const RgbdImage& image, const NetInputSpec& spec);
+
+/// "none" or "visible_median": the depth_reference of the contract's depth input ("none" when it has
+/// none: nothing to recentre).
+std::string DepthReference(const NetContract& contract);
 
 /// A network of the contract, loaded with OpenCV DNN.
 class OnnxNet {

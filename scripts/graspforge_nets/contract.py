@@ -142,7 +142,48 @@ def input_specs_from_data(samples, size, background=0.0, images=None, depth_refe
     return [dict(name="gray", source="gray", offset=float(gv.mean()), divisor=float(max(gv.std(), 1e-3)),
                  **common),
             dict(name="depth", source="depth", offset=float(dv.mean()), divisor=float(max(dv.std(), 1e-3)),
-                 **common, **({"depth_reference": depth_reference} if depth_reference != "none" else {}))]
+                 **common, depth_reference=depth_reference)]
+
+
+# The labels options that frame a label crop (gf::CropOptions, LabelsOptions::Serialize's names).
+LABEL_CROP_KEYS = ("size", "crop_margin", "depth_scale", "depth_discontinuity_m")
+
+
+def labels_folder(s):
+    """The labels folder sample `s`'s images were written in (`images/<kind>/<file>` under it)."""
+    return os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(s["_gray"]))))
+
+
+def label_crop(samples):
+    """The label crop `samples` were made with, for the contract's "crop" key (gf::NetContract::crop:
+    what `infer --raw` makes of a raw camera frame): the labels options size, crop_margin, depth_scale
+    and depth_discontinuity_m of each sample's labels folder (its labels.options.yaml, the resolved
+    options `labels` wrote). Returns (crop, None), or (None, why) when a folder has no options file
+    (images that are not label crops, such as scripts/make_fixture_labels.py's), or the folders or the
+    samples disagree with them: then the contract declares no crop and the runtime uses its defaults."""
+    crops = {}
+    for s in samples:
+        folder = labels_folder(s)
+        if folder not in crops:
+            path = os.path.join(folder, "labels.options.yaml")
+            if not os.path.isfile(path):
+                return None, f"{path}: no such file (not label crops?)"
+            with open(path) as f:
+                opts = yaml.safe_load(f) or {}
+            missing = [k for k in LABEL_CROP_KEYS if k not in opts]
+            if missing:
+                return None, f"{path}: no {', '.join(missing)}"
+            crops[folder] = {"size": int(opts["size"]), "crop_margin": float(opts["crop_margin"]),
+                             "depth_scale": float(opts["depth_scale"]),
+                             "depth_discontinuity_m": float(opts["depth_discontinuity_m"])}
+        c = crops[folder]
+        intr = s["intrinsics"]
+        if (int(intr["width"]), int(intr["height"])) != (c["size"], c["size"]) or s["depth_scale"] != c["depth_scale"]:
+            return None, f"{s['id']}: its image is not a crop of {folder}'s size {c['size']} and depth_scale"
+    distinct = {json.dumps(c, sort_keys=True) for c in crops.values()}
+    if len(distinct) != 1:
+        return None, "the labels folders were made with different crops: " + "; ".join(sorted(distinct))
+    return next(iter(crops.values())), None
 
 
 def export_onnx(model, path, input_specs, output_name):
