@@ -17,6 +17,8 @@
 #include "core/statistics.h"
 #include "evaluate/evaluate.h"
 #include "gripper/gripper.h"
+#include "io/manifest.h"
+#include "runtime/sample_inputs.h"
 
 namespace fs = std::filesystem;
 
@@ -52,6 +54,39 @@ struct PhaseClock {
     }
   }
 };
+
+// This thread's CPU time (s): what one view's inference costs whatever else the machine runs.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// The full system (gpnet + srnet, evaluate's infer options) on `views` views of the test and val
+// splits, one at a time on this thread: the median CPU time of RunInfer a view (ms), and of each stage.
+void InferCpuPerView(const fs::path& manifest, InferInputs shared, int views, double* median_cpu_ms,
+                     double* median_wall_ms) {
+  InferOptions o = EvaluateOptions{}.infer;
+  o.proposal = Proposal::kGpnet;
+  o.refine = Refine::kSrnet;
+  std::vector<double> cpu_ms, wall_ms;
+  for (const LabelSample& s : ReadLabelManifest(manifest)) {
+    if (int(cpu_ms.size()) >= views) break;
+    if (s.split != "test" && s.split != "val") continue;
+    InferInputs in = InferInputsFromSample(s, manifest);
+    in.gpnet = shared.gpnet;
+    in.srnet = shared.srnet;
+    in.gripper = shared.gripper;
+    in.seed = shared.seed;
+    const double cpu0 = ThreadCpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    RunInfer(in, o);
+    wall_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    cpu_ms.push_back(1e3 * (ThreadCpuSeconds() - cpu0));
+  }
+  *median_cpu_ms = cpu_ms.empty() ? 0 : Median(cpu_ms);
+  *median_wall_ms = wall_ms.empty() ? 0 : Median(wall_ms);
+}
 
 bool Run(const BenchContext& c) {
   const fs::path manifest = DemoDataset() / "dataset/manifest.jsonl";
@@ -93,12 +128,16 @@ bool Run(const BenchContext& c) {
                          ">=", 40);
   for (const char* key : {"gpnet + none", "gpnet + visible", "gpnet + srnet", "naive + visible"}) {
     if (!r.report["summary"].contains(key)) continue;
-    const double ms = r.report["summary"][key].value("median_ms", 0.0);
-    if (std::string(key) == "gpnet + srnet")
-      ok &= ReportFigure(std::string("infer ") + key + " per view (median)", ms, "ms", "<=", 150);
-    else
-      ReportFigure(std::string("infer ") + key + " per view (median)", ms, "ms");
+    ReportFigure(std::string("infer ") + key + " per view (median, wall)", r.report["summary"][key].value("median_ms", 0.0),
+                 "ms");
   }
+  // Judged from CPU time, as the physics pass: on a shared machine the wall clock per view counts the
+  // other sessions' work too (gpnet + srnet measured 174 ms a view in wall time at a load of 12 on 2
+  // cores, 46 ms at a lighter load, and 20 ms of CPU time either way).
+  double cpu_ms = 0, wall_ms = 0;
+  InferCpuPerView(manifest, shared, c.quick ? 3 : 30, &cpu_ms, &wall_ms);
+  ReportFigure("infer gpnet + srnet per view, one thread (median, wall)", wall_ms, "ms");
+  ok &= ReportFigure("infer gpnet + srnet per view, one thread (median, CPU time)", cpu_ms, "ms", "<=", 150);
   return ok;
 }
 
