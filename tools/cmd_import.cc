@@ -56,6 +56,9 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
                  "masks at pixels without depth: the square whose nearest and farthest readings must both land "
                  "on the RGB mask (0 = none)")
       ->capture_default_str();
+  bb->add_option("--rgb-decode-scale", f->bigbird.rgb_decode_scale,
+                 "decode the RGB JPEGs at 1/n size for the colour (1, 2, 4, 8; the masks stay full size)")
+      ->capture_default_str();
   AddCommonFlags(bb, common);
   CLI::App* bop = app->add_subcommand("bop", "one object of a BOP scene as a capture with a pose per frame");
   bop->add_option("--in", f->in, "the dataset folder (models/models_info.json, <split>/<scene>/...)")->required();

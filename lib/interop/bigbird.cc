@@ -3,8 +3,13 @@
 #include <H5Cpp.h>
 
 #include <Eigen/Eigenvalues>
+#include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
@@ -356,24 +361,93 @@ void CheckInputsExist(const fs::path& dir, const std::vector<Job>& jobs) {
 
 struct FrameInput {
   cv::Mat raw;   // uint16 raw depth, in the depth camera
-  cv::Mat rgb;   // in the RGB camera
-  cv::Mat mask;  // in the RGB camera, black = object
+  cv::Mat rgb;   // in the RGB camera, decoded at 1/rgb_scale of its size
+  cv::Mat mask;  // in the RGB camera (full size), black = object
+  int rgb_scale = 1;
 };
 
+int ReducedColourFlag(int scale) {
+  switch (scale) {
+    case 2: return cv::IMREAD_REDUCED_COLOR_2;
+    case 4: return cv::IMREAD_REDUCED_COLOR_4;
+    case 8: return cv::IMREAD_REDUCED_COLOR_8;
+    default: return cv::IMREAD_COLOR;
+  }
+}
+
+// A BigBIRD mask as OpenCV's grayscale read gives it (black 0 = object, white 255). Binary PBM (P4, what
+// BigBIRD ships) is unpacked here with a table, 8 pixels a byte: OpenCV's PxM decoder took ~5% of the
+// import; anything else (ASCII P1, another format) goes to OpenCV. Empty when unreadable.
+cv::Mat ReadMask(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return {};
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  size_t at = 0;
+  // The header: "P4", then width and height as whitespace-separated decimals (comments from '#' to the
+  // end of a line), then one whitespace character before the packed rows.
+  auto skip_space = [&] {
+    while (at < bytes.size()) {
+      if (bytes[at] == '#') {
+        while (at < bytes.size() && bytes[at] != '\n') ++at;
+      } else if (std::isspace(static_cast<unsigned char>(bytes[at]))) {
+        ++at;
+      } else {
+        break;
+      }
+    }
+  };
+  auto number = [&]() -> long {
+    skip_space();
+    long v = 0;
+    size_t digits = 0;
+    while (at < bytes.size() && std::isdigit(static_cast<unsigned char>(bytes[at])) && digits < 7) {
+      v = 10 * v + (bytes[at++] - '0');
+      ++digits;
+    }
+    return digits ? v : -1;
+  };
+  if (bytes.size() < 2 || bytes[0] != 'P' || bytes[1] != '4') return cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  at = 2;
+  const long w = number(), h = number();
+  if (w <= 0 || h <= 0 || at >= bytes.size() || !std::isspace(static_cast<unsigned char>(bytes[at]))) return {};
+  ++at;
+  const size_t stride = (size_t(w) + 7) / 8;
+  if (bytes.size() - at < stride * size_t(h)) return {};
+  static const auto kUnpacked = [] {
+    std::array<std::array<uint8_t, 8>, 256> t{};
+    for (int b = 0; b < 256; ++b)
+      for (int k = 0; k < 8; ++k) t[b][k] = (b >> (7 - k)) & 1 ? 0 : 255;  // PBM: 1 = black
+    return t;
+  }();
+  cv::Mat mask(int(h), int(w), CV_8U);
+  std::vector<uint8_t> row(stride * 8);
+  for (int y = 0; y < h; ++y) {
+    const auto* packed = reinterpret_cast<const uint8_t*>(bytes.data() + at + size_t(y) * stride);
+    for (size_t i = 0; i < stride; ++i) std::memcpy(&row[8 * i], kUnpacked[packed[i]].data(), 8);
+    std::memcpy(mask.ptr<uint8_t>(y), row.data(), size_t(w));
+  }
+  return mask;
+}
+
 // One frame's depth, colour and mask, checked against the sensor's image sizes.
-FrameInput ReadFrame(const fs::path& dir, const Sensor& s, const std::string& name) {
+FrameInput ReadFrame(const fs::path& dir, const Sensor& s, const std::string& name, int rgb_scale) {
   FrameInput in;
   in.raw = H5In(dir / (name + ".h5")).Uint16Image("depth", s.depth_K.height, s.depth_K.width);
-  in.rgb = cv::imread((dir / (name + ".jpg")).string(), cv::IMREAD_COLOR);
-  if (in.rgb.empty()) throw InputError(dir / (name + ".jpg"), "cannot be read as an image");
-  if (in.rgb.cols != s.rgb_K.width || in.rgb.rows != s.rgb_K.height)
-    throw InputError(dir / (name + ".jpg"), "size differs from the camera's first image");
+  const fs::path jpg = dir / (name + ".jpg");
+  in.rgb = cv::imread(jpg.string(), ReducedColourFlag(rgb_scale));
+  in.rgb_scale = rgb_scale;
+  if (in.rgb.empty()) throw InputError(jpg, "cannot be read as an image");
+  // The DCT-scaled decode is ceil(size / scale) (and a PNG or other non-JPEG file under .jpg, which
+  // OpenCV resizes by area, the same).
+  const int rgb_w = (s.rgb_K.width + rgb_scale - 1) / rgb_scale, rgb_h = (s.rgb_K.height + rgb_scale - 1) / rgb_scale;
+  if (in.rgb.cols != rgb_w || in.rgb.rows != rgb_h) throw InputError(jpg, "size differs from the camera's first image");
   const fs::path mask_file = dir / "masks" / (name + "_mask.pbm");
-  in.mask = cv::imread(mask_file.string(), cv::IMREAD_GRAYSCALE);
+  in.mask = ReadMask(mask_file);
   if (in.mask.empty()) throw InputError(mask_file, "cannot be read as an image");
-  if (in.mask.size() != in.rgb.size())
+  if (in.mask.cols != s.rgb_K.width || in.mask.rows != s.rgb_K.height)
     throw InputError(mask_file, std::to_string(in.mask.cols) + "x" + std::to_string(in.mask.rows) +
-                                    ", but the RGB image is " + std::to_string(in.rgb.cols) + "x" + std::to_string(in.rgb.rows));
+                                    ", but the RGB image is " + std::to_string(s.rgb_K.width) + "x" +
+                                    std::to_string(s.rgb_K.height));
   return in;
 }
 
@@ -381,7 +455,7 @@ FrameInput ReadFrame(const fs::path& dir, const Sensor& s, const std::string& na
 class RgbLookup {
  public:
   RgbLookup(const Sensor& s, const FrameInput& in)
-      : s_(s), T_rgb_ir_(s.T_rgb_ref * s.T_ir_ref.inverse()), rgb_(in.rgb), mask_(in.mask) {}
+      : s_(s), T_rgb_ir_(s.T_rgb_ref * s.T_ir_ref.inverse()), rgb_(in.rgb), mask_(in.mask), rgb_scale_(in.rgb_scale) {}
   /// Whether depth pixel (u, v) at depth z (m) lands on the object; its colour into `colour` (if
   /// given) whenever it lands in the image.
   bool OnMask(double u, double v, double z, cv::Vec3b* colour) const {
@@ -390,8 +464,9 @@ class RgbLookup {
     const Eigen::Vector2d px = s_.rgb_K.Project(p_rgb);
     // Nearest pixel; floor(x + 0.5) is lround for every x that lands in the image, and far cheaper.
     const int x = static_cast<int>(std::floor(px.x() + 0.5)), y = static_cast<int>(std::floor(px.y() + 0.5));
-    if (x < 0 || y < 0 || x >= rgb_.cols || y >= rgb_.rows) return false;
-    if (colour) *colour = rgb_.at<cv::Vec3b>(y, x);
+    if (x < 0 || y < 0 || x >= mask_.cols || y >= mask_.rows) return false;
+    // The reduced decode's pixel that holds full-size pixel (x, y).
+    if (colour) *colour = rgb_.at<cv::Vec3b>(y / rgb_scale_, x / rgb_scale_);
     return mask_.at<uint8_t>(y, x) < 128;
   }
 
@@ -400,6 +475,7 @@ class RgbLookup {
   const Eigen::Isometry3d T_rgb_ir_;
   const cv::Mat& rgb_;
   const cv::Mat& mask_;
+  const int rgb_scale_;
 };
 
 // The nearest and farthest readings in a `window` square around each pixel; no reading around: 65535
@@ -453,7 +529,7 @@ FrameOutput ConvertFrame(const FrameInput& in, const Sensor& s, const BigbirdImp
 void ImportFrame(const fs::path& dir, const fs::path& staging, const Job& job, const BigbirdImportOptions& o) {
   const Sensor& s = *job.sensor;
   const std::string name = FrameName(s.id, job.angle);
-  FrameInput in = ReadFrame(dir, s, name);
+  FrameInput in = ReadFrame(dir, s, name, o.rgb_decode_scale);
   if (o.discontinuity_raw > 0) FilterDiscontinuities(&in.raw, o.discontinuity_window, o.discontinuity_raw);
   const FrameOutput out = ConvertFrame(in, s, o);
   WritePngFast(staging / "depth" / (name + ".png"), out.depth);
@@ -488,6 +564,7 @@ nlohmann::json ImportRecord(const fs::path& dir, const BigbirdImportOptions& o, 
           {"discontinuity_window", o.discontinuity_window},
           {"masks", "RGB masks sampled at each depth pixel's point"},
           {"fill_window", o.fill_window},
+          {"rgb_decode_scale", o.rgb_decode_scale},
           {"axis_misfit_m", table.misfit_m},
           {"axis_misfit_deg", table.misfit_deg}};
 }
@@ -508,6 +585,8 @@ std::string BigbirdImportOptions::Check() const {
   if (!(max_pose_misfit_m > 0 && max_pose_misfit_deg > 0)) return "the pose misfit bounds must be > 0";
   if (fill_window < 0 || (fill_window > 0 && fill_window % 2 == 0)) return "fill_window must be 0 or odd";
   if (!(out_depth_scale > 0 && out_depth_scale <= 0.01)) return "out_depth_scale must be in (0, 0.01]";
+  if (rgb_decode_scale != 1 && rgb_decode_scale != 2 && rgb_decode_scale != 4 && rgb_decode_scale != 8)
+    return "rgb_decode_scale must be 1, 2, 4 or 8";
   return {};
 }
 

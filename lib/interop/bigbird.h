@@ -49,6 +49,13 @@ struct BigbirdImportOptions {
   /// Depth unit of the written capture (metres per unit). Default 1e-4 (0.1 mm: the Carmine's raw
   /// resolution is about that; millimetres would round it).
   double out_depth_scale = 1e-4;
+  /// The RGB JPEGs are decoded at 1/rgb_decode_scale of their size (1, 2, 4 or 8: the JPEG decoder's
+  /// own DCT scaling, cv::IMREAD_REDUCED_COLOR_n) for the colour each depth pixel takes; the masks are
+  /// read at full size either way. Default 2: a Carmine's 1280x1024 RGB image then has about one pixel
+  /// per depth pixel (its focal length is ~1.8x the depth camera's), and the full decode was about half
+  /// of the import's time (docs/formats.md, BigBIRD import: measured speed and colour difference). 1 =
+  /// the full image, as before.
+  int rgb_decode_scale = 2;
 
   /// Empty when valid, else the reason.
   std::string Check() const;

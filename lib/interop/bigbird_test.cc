@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -129,6 +130,48 @@ TEST(ImportBigbird, PosesDepthAndMasksMatchTheRender) {
   EXPECT_LT(worst_r, 0.01);
   EXPECT_LE(worst_depth, 0.0006);  // the render's 1 mm unit, written in 0.1 mm x 0.97 / 1.03 raw units
   EXPECT_GE(min_iou, 0.98);  // measured 0.989 (mean 0.994); without the fill of pixels lacking depth 0.806
+}
+
+// The colour from the RGB JPEG decoded at half size (the default --rgb-decode-scale 2) against the full
+// decode: both against the render's own colour image of the depth camera, on the object pixels both
+// masks share. The half-size decode must be as close to it (it is the lossy choice of docs/formats.md).
+TEST(ImportBigbird, HalfSizeColourDecodeIsAsCloseAsTheFull) {
+  const Fixture& f = F();
+  const Capture orig = ReadCapture(f.depth_capture);
+  const auto truth_masks = orig.extra.at("truth").at("masks");
+  const std::vector<std::string> sensor{"NP1", "NP5"};
+  std::map<int, double> error;  // mean |difference| per channel (grey levels) by decode scale
+  for (int scale : {1, 2}) {
+    const fs::path out = f.dir / ("imported_rgb" + std::to_string(scale));
+    const Shell r = Graspforge("import bigbird --in " + f.bigbird.string() + " --out " + out.string() +
+                               " --rgb-decode-scale " + std::to_string(scale) + " --threads 2");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const Capture imp = ReadCapture(out);
+    double sum = 0;
+    size_t n = 0;
+    for (size_t k = 0; k < orig.frames.size(); ++k) {
+      const CaptureFrame& o = orig.frames[k];
+      const std::string name = sensor[o.camera == "cam0" ? 0 : 1] + "_" + std::to_string(int(std::lround(o.turntable_deg)));
+      const cv::Mat c_true = cv::imread(orig.path_of(o.rgb).string(), cv::IMREAD_COLOR);
+      const cv::Mat c_imp = cv::imread((out / "rgb" / (name + ".png")).string(), cv::IMREAD_COLOR);
+      const cv::Mat m_true = cv::imread(orig.path_of(truth_masks[k].get<std::string>()).string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat m_imp = cv::imread((out / "mask" / (name + ".png")).string(), cv::IMREAD_GRAYSCALE);
+      ASSERT_FALSE(c_true.empty() || c_imp.empty() || m_true.empty() || m_imp.empty()) << name;
+      for (int v = 0; v < c_true.rows; ++v)
+        for (int u = 0; u < c_true.cols; ++u) {
+          if (m_true.at<uint8_t>(v, u) < 128 || m_imp.at<uint8_t>(v, u) < 128) continue;
+          const cv::Vec3b a = c_true.at<cv::Vec3b>(v, u), b = c_imp.at<cv::Vec3b>(v, u);
+          for (int ch = 0; ch < 3; ++ch) sum += std::abs(int(a[ch]) - int(b[ch]));
+          n += 3;
+        }
+    }
+    ASSERT_GT(n, 0u);
+    error[scale] = sum / n;
+  }
+  std::printf("bigbird colour vs the render's depth-camera colour: mean |difference| %.2f grey levels with the full "
+              "decode, %.2f with the half-size decode\n",
+              error[1], error[2]);
+  EXPECT_LE(error[2], error[1] + 0.5);
 }
 
 // segment -> fuse on the imported capture and on the render; the clouds score alike against the true
