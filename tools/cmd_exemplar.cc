@@ -9,6 +9,7 @@
 #include "gripper/gripper.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/sim_file.h"
 #include "with_mesh_load.h"
 
 namespace fs = std::filesystem;
@@ -68,7 +69,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
     // A grasp that slipped in physics gives labels that slip, however well it meets the rule.
     std::vector<bool> lifted;
     if (!f->sim.empty()) {
-      lifted = ReadLiftedFromSim(f->sim, grasps.grasps.size());
+      for (const auto& r : ReadSimFile(f->sim, grasps.grasps.size()).results) lifted.push_back(r.success);
       if (std::find(lifted.begin(), lifted.end(), true) == lifted.end())
         throw InputError(f->sim, "none of the " + std::to_string(lifted.size()) +
                                      " grasps lifted in physics: no exemplar to choose");

@@ -6,7 +6,6 @@
 
 #include "core/config_files.h"
 #include "core/error.h"
-#include "core/json_io.h"
 
 namespace fs = std::filesystem;
 
@@ -395,28 +394,6 @@ ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const Cate
                                {"dropped_not_lifted", grasps.size() - kept.size()},
                                {"dropped_rule_candidates", dropped_candidates}};
   return choice;
-}
-
-std::vector<bool> ReadLiftedFromSim(const fs::path& sim_file, size_t grasps) {
-  const nlohmann::json j = ReadJsonFile(sim_file);
-  return WithJsonErrors(sim_file, [&] {
-    const auto& results = j.at("results");
-    if (!results.is_array()) throw ValueError("results: not an array");
-    if (results.size() != grasps)
-      throw ValueError("results: " + std::to_string(results.size()) + " results for " + std::to_string(grasps) +
-                       " grasps (not the sim.json of this grasps.json)");
-    std::vector<bool> lifted;
-    for (size_t i = 0; i < results.size(); ++i) {
-      const auto& r = results[i];
-      if (r.at("index").get<int64_t>() != static_cast<int64_t>(i))
-        throw ValueError("results[" + std::to_string(i) + "].index: " + r["index"].dump() +
-                         ", results must be in grasp order");
-      const auto& ok = r.at("success");
-      if (!ok.is_boolean()) throw ValueError("results[" + std::to_string(i) + "].success: not a boolean");
-      lifted.push_back(ok.get<bool>());
-    }
-    return lifted;
-  });
 }
 
 }  // namespace gf

@@ -136,9 +136,6 @@ struct ExemplarChoice {
 ExemplarChoice ChooseExemplar(const std::vector<GraspRecord>& grasps, const CategoryRule& rule,
                               const ExemplarObject& object, const std::vector<bool>& lifted = {});
 
-/// Which grasps lifted in physics, from a sim.json of `grasps` grasps (`graspforge sim`): results in
-/// grasp order, each with a boolean `success`. @throws InputError(sim_file) for another file.
-std::vector<bool> ReadLiftedFromSim(const std::filesystem::path& sim_file, size_t grasps);
 
 /// Bounds from a grasps.json's "object_info", if present.
 ExemplarObject ExemplarObjectFromGraspFile(const GraspFile& file);

@@ -478,10 +478,15 @@ TEST(SimFile, ReadsOutcomesInGraspOrderAndNamesTheFileOfABadOne) {
   EXPECT_EQ(s.results[0].reason, "slipped");
   EXPECT_TRUE(s.results[1].success);
   EXPECT_EQ(s.successes(), 2u);
-  EXPECT_EQ(s.gripper, "robotiq_2f85");
-  EXPECT_DOUBLE_EQ(s.mass_kg, 0.25);
-  EXPECT_DOUBLE_EQ(s.object_friction, 0.8);
+  ASSERT_TRUE(s.settings);
+  EXPECT_EQ(s.settings->gripper, "robotiq_2f85");
+  EXPECT_DOUBLE_EQ(s.settings->mass_kg, 0.25);
+  EXPECT_DOUBLE_EQ(s.settings->object_friction, 0.8);
   EXPECT_EQ(ReadSimFile(dir / "sim.json").results.size(), 4u);  // no count expected
+  nlohmann::json outcomes_only = good;
+  outcomes_only.erase("settings");
+  WriteJsonFile(dir / "outcomes.json", outcomes_only);
+  EXPECT_FALSE(ReadSimFile(dir / "outcomes.json", 4).settings);
 
   auto bad = [&](const std::string& name, const nlohmann::json& j, const std::string& key,
                  std::optional<size_t> n = 4) {

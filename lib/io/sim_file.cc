@@ -56,13 +56,16 @@ SimFile ReadSimFile(const std::filesystem::path& file, std::optional<size_t> exp
       }
       s.results.push_back(std::move(rec));
     }
+    if (!j.contains("settings")) return 0;
     const auto& settings = j.at("settings");
-    s.gripper = settings.at("gripper").get<std::string>();
-    s.mass_kg = NumberFrom(settings.at("mass_kg"), "settings.mass_kg");
-    if (!(std::isfinite(s.mass_kg) && s.mass_kg > 0)) throw ValueError("settings.mass_kg: must be a positive number");
-    s.object_friction = NumberFrom(settings.at("options").at("object_friction"), "settings.options.object_friction");
-    if (!(std::isfinite(s.object_friction) && s.object_friction >= 0))
+    SimSettings t;
+    t.gripper = settings.at("gripper").get<std::string>();
+    t.mass_kg = NumberFrom(settings.at("mass_kg"), "settings.mass_kg");
+    if (!(std::isfinite(t.mass_kg) && t.mass_kg > 0)) throw ValueError("settings.mass_kg: must be a positive number");
+    t.object_friction = NumberFrom(settings.at("options").at("object_friction"), "settings.options.object_friction");
+    if (!(std::isfinite(t.object_friction) && t.object_friction >= 0))
       throw ValueError("settings.options.object_friction: must be a non-negative number");
+    s.settings = t;
     return 0;
   });
   return s;

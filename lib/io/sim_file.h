@@ -17,11 +17,18 @@ struct SimResultRecord {
   std::string reason;  ///< why it failed ("" when it lifted, or when the file gives none)
 };
 
+/// The physics the outcomes hold under (sim.json's settings), as far as its readers need them.
+struct SimSettings {
+  std::string gripper;         ///< settings.gripper
+  double mass_kg = 0;          ///< settings.mass_kg (> 0)
+  double object_friction = 0;  ///< settings.options.object_friction (>= 0)
+};
+
 struct SimFile {
   std::vector<SimResultRecord> results;  ///< results[i] is grasp i of the grasps.json it was run on
-  std::string gripper;                   ///< settings.gripper
-  double mass_kg = 0;                    ///< settings.mass_kg (> 0)
-  double object_friction = 0;            ///< settings.options.object_friction (>= 0)
+  /// Absent where the file has no "settings" (the outcomes alone are enough to choose among grasps);
+  /// when present it is read whole and checked.
+  std::optional<SimSettings> settings;
 
   size_t successes() const;
 };
@@ -29,7 +36,7 @@ struct SimFile {
 /// Reads `file`. With `expected_results` (the number of grasps in the grasps.json it belongs to), a file
 /// of another length is an error: a sim.json of other grasps would pair each outcome with the wrong pose.
 /// @throws InputError naming the file: unreadable, not JSON, a missing or mistyped key, results out of
-///   grasp order, a non-positive mass, a negative friction.
+///   grasp order, settings with a non-positive mass or a negative friction.
 SimFile ReadSimFile(const std::filesystem::path& file, std::optional<size_t> expected_results = {});
 
 }  // namespace gf
