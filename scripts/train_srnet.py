@@ -23,11 +23,17 @@ import graspforge_nets as gn  # noqa: E402
 # --tiny (CI, docs/weights.md): the tiny trunk at 32x32, 512 sphere points, a fixed step budget with
 # cosine decay, validation only at the end.
 TINY = {"size": 32, "batch": 32, "lr": 2e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 600,
-        "validate_every": 0}
+        "validate_every": 0, "warmup_steps": 0}
 # --preset cpu (`make reproduce`, docs/weights.md): a ResNet-18 trunk at 64x64 and 512 sphere points (the
 # Chamfer matrices are half of a step's time at 1,024), a fixed step budget: see train_gpnet.py.
 CPU = {"size": 64, "batch": 32, "lr": 1e-3, "lr_schedule": "cosine", "epochs": 1000, "max_steps": 2000,
        "validate_every": 0}
+# Every run but --tiny (kept as CI and the committed fixtures were trained): the head starts at zero
+# around the fitted mean shape, its output scaled by HEAD_GAIN, and the learning rate warms up. Without
+# them the ResNet-18 SRNet blew up in its first epoch and ended worse than a sphere (docs/weights.md).
+NOT_TINY = {"warmup_steps": 100}
+HEAD_GAIN = 0.02
+MEAN_SHAPE_STEPS = 300
 
 
 def main():
@@ -42,6 +48,13 @@ def main():
     ap.add_argument("--eval-points", type=int, default=1024,
                     help="sphere points and target points per sample when validating")
     ap.add_argument("--mesh", default="", help="mesh (PLY) to sample targets from when the manifest has none")
+    ap.add_argument("--head-gain", type=float,
+                    help=f"factor on the θ head's output, which then starts at zero around the fitted mean "
+                         f"shape (default {HEAD_GAIN}; with --tiny the head of old: small random weights, no "
+                         "factor, no mean shape)")
+    ap.add_argument("--mean-shape-steps", type=int,
+                    help=f"Adam steps fitting the base θ to the training targets before training (default "
+                         f"{MEAN_SHAPE_STEPS}; 0 with --tiny)")
     ap.add_argument("--check-baseline", action="store_true",
                     help="exit 1 unless the final test figure beats the baseline (CI)")
     args = ap.parse_args()
@@ -50,7 +63,11 @@ def main():
         raise SystemExit("error: --mlp must start and end with 3")
     if args.tiny or args.preset == "cpu":
         args.points = min(args.points, 512)
-    train, val, test = gn.setup(args, TINY, cpu_preset=CPU)
+    train, val, test = gn.setup(args, TINY, defaults=NOT_TINY, cpu_preset={**NOT_TINY, **CPU})
+    if args.head_gain is None and not args.tiny:
+        args.head_gain = HEAD_GAIN
+    if args.mean_shape_steps is None:
+        args.mean_shape_steps = 0 if args.tiny else MEAN_SHAPE_STEPS
     t0 = time.time()
     try:
         tr_t = gn.srnet_targets(train, args.target_points, args.mesh or None, args.seed)
@@ -68,13 +85,22 @@ def main():
     if not args.quiet:
         sys.stderr.write(f"srnet: {len(train)} train, {len(val)} val, {len(test)} test samples read in "
                          f"{time.time() - t0:.1f} s\n")
-    model = gn.SRNet(args.arch, layers)
+    model = gn.SRNet(args.arch, layers, head_gain=args.head_gain)
     if args.frame == "cam":
         # camera-frame outputs are far from the origin: start the mean shape at the mean centroid
         c = torch.stack([t.mean(0) for t in train_ds.targets]).mean(0)
         n_last = layers[-1]
         with torch.no_grad():
             model.theta_base[0, -n_last:] += c
+    mean_shape_cd = None
+    resuming = args.resume and os.path.isfile(os.path.join(args.out, "srnet.ckpt.pt"))
+    if args.mean_shape_steps and not resuming:  # a resumed run loads its base θ from the checkpoint
+        t2 = time.time()
+        mean_shape_cd = gn.fit_mean_shape(model, train_ds.targets, args.mean_shape_steps, args.points,
+                                          seed=args.seed)
+        if not args.quiet:
+            sys.stderr.write(f"srnet: mean shape fitted in {time.time() - t2:.1f} s, Chamfer "
+                             f"{mean_shape_cd * 1e6:.0f} mm^2\n")
 
     def step_loss(m, batch, gen):
         theta = m(*batch["inputs"])
@@ -134,6 +160,10 @@ def main():
                      "points": args.points, "train_samples": len(train), "val_samples": len(val),
                      "test_samples": len(test), "final": log[-1] if log else {}},
     }
+    if args.head_gain is not None:  # --tiny's contract stays as it was
+        contract["training"].update({"head_gain": args.head_gain, "warmup_steps": args.warmup_steps,
+                                     "mean_shape_steps": args.mean_shape_steps,
+                                     "mean_shape_chamfer_m2": mean_shape_cd})
     gn.write_contract(os.path.join(args.out, "srnet.json"), contract)
     refs = []
     ref_pts = gn.sphere_points(1, 64, torch.Generator().manual_seed(7))

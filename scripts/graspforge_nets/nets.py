@@ -74,13 +74,23 @@ class SRNet(nn.Module):
     sphere points onto the object's surface. θ layout (the contract): per layer, weights out x in
     row-major then biases; ReLU between layers, none after the last."""
 
-    def __init__(self, arch, mlp_layers, out_scale=0.05):
+    def __init__(self, arch, mlp_layers, out_scale=0.05, head_gain=None):
         super().__init__()
         self.mlp_layers = list(mlp_layers)
         self.trunk = make_trunk(arch, in_ch=2)
         n = mlp_param_count(self.mlp_layers)
         self.head = nn.Linear(self.trunk.out_features, n)
-        nn.init.normal_(self.head.weight, std=1e-3)
+        # head_gain=None: the head as --tiny was trained (small random weights, gain 1). A number: the head
+        # starts at zero (every image gets the base shape, fit_mean_shape) and its output is multiplied by
+        # head_gain. Adam moves each weight by about lr a step whatever its gradient's size, so with F
+        # features of size ~a, all pulling θ the same way at first, θ moves by ~lr·F·a a step: with a
+        # ResNet-18 trunk (F = 512) and lr 1e-3 that is ~0.25 on MLP weights of ~0.1, and the first epoch
+        # of the CPU preset blew up (mean loss 205 m²) and never recovered (docs/weights.md).
+        self.head_gain = head_gain
+        if head_gain is None:
+            nn.init.normal_(self.head.weight, std=1e-3)
+        else:
+            nn.init.zeros_(self.head.weight)
         nn.init.zeros_(self.head.bias)
         # A learned base θ (the mean shape) plus an image-dependent part: standard initialisation,
         # the last layer scaled so that initial outputs are object sized (metres).
@@ -94,7 +104,34 @@ class SRNet(nn.Module):
         self.register_buffer("theta_scale", torch.cat(scale).unsqueeze(0))
 
     def forward(self, gray, depth):
-        return self.theta_base + self.head(self.trunk(torch.cat([gray, depth], 1))) * self.theta_scale
+        delta = self.head(self.trunk(torch.cat([gray, depth], 1)))
+        if self.head_gain is not None:
+            delta = delta * self.head_gain
+        return self.theta_base + delta * self.theta_scale
+
+
+def fit_mean_shape(model, targets, steps=300, points=512, batch=32, lr=1e-2, seed=0):
+    """Fits model.theta_base alone (the shape every image gets while the head is zero) to the training
+    targets (N x P x 3): the Chamfer-best single shape, so that training starts from the mean shape
+    rather than from the random MLP's blob. Returns the mean Chamfer (m²) of the last 20 steps."""
+    gen = torch.Generator().manual_seed(seed)
+    base = model.theta_base
+    opt = torch.optim.Adam([base], lr=lr)
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda k: 0.5 * (1 + np.cos(np.pi * min(k, steps) / steps)))
+    layers, last = model.mlp_layers, []
+    for _ in range(steps):
+        idx = torch.randint(len(targets), (min(batch, len(targets)),), generator=gen)
+        tgt = targets[idx]
+        if tgt.shape[1] > points:
+            tgt = tgt[:, torch.randperm(tgt.shape[1], generator=gen)[:points]]
+        pts = sphere_points(len(idx), points, gen)
+        loss = chamfer(hof_apply(base.expand(len(idx), -1), pts, layers), tgt).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+        last = (last + [float(loss)])[-20:]
+    return float(np.mean(last))
 
 
 def hof_apply(theta, points, layers):

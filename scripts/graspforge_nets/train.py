@@ -46,6 +46,9 @@ def common_args(description):
                     help="constant, or cosine decay to 0 over the run (default const)")
     ap.add_argument("--background", type=float,
                     help="input value off the object, in normalised units (default 0 = the object mean)")
+    ap.add_argument("--warmup-steps", type=int,
+                    help="learning rate rising linearly from 0 over the first N steps (default 0; the SRNet "
+                         "CPU preset 100)")
     ap.add_argument("--validate-every", type=int,
                     help="validate every N epochs (0 = only after the last; default 1)")
     ap.add_argument("--seed", type=int, default=0)
@@ -67,7 +70,7 @@ def common_args(description):
 
 
 DEFAULTS = {"arch": "resnet34", "size": 128, "epochs": 30, "batch": 16, "lr": 1e-3, "lr_schedule": "const",
-            "background": 0.0, "validate_every": 1, "max_steps": 0}
+            "background": 0.0, "validate_every": 1, "max_steps": 0, "warmup_steps": 0}
 
 
 def resolve_manifests(paths):
@@ -151,9 +154,14 @@ def fit(args, name, model, train_ds, step_loss, validate):
     if args.max_steps:
         total_steps = min(total_steps, args.max_steps)
     epochs = -(-total_steps // per_epoch)
-    if args.lr_schedule == "cosine":
+    warmup = args.warmup_steps or 0
+    if args.lr_schedule == "cosine" and not warmup:
         sched = torch.optim.lr_scheduler.LambdaLR(
             opt, lambda k: 0.5 * (1 + math.cos(math.pi * min(k, total_steps) / max(total_steps, 1))))
+    elif warmup:
+        cosine = args.lr_schedule == "cosine"
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda k: min(1.0, (k + 1) / warmup) * (
+            0.5 * (1 + math.cos(math.pi * min(k, total_steps) / max(total_steps, 1))) if cosine else 1.0))
     else:
         sched = None
     ckpt_path = os.path.join(args.out, f"{name}.ckpt.pt")
