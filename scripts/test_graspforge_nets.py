@@ -332,3 +332,47 @@ class Table3Test(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class SRNetLearnsTest(unittest.TestCase):
+    """The SRNet of every preset but --tiny (a ResNet-18 head: 512 features to θ) must learn. Its head
+    of old (small random weights, no gain, no mean shape, no warm-up) moved θ by ~lr·512 a step, blew up
+    in the first epoch of the CPU preset (mean loss 205 m²) and ended worse than an object-sized sphere on
+    held-out views of its own training boxes. A short run on the fixture's two boxes, scored on the
+    views it trained on, must beat both the sphere and the mean shape (telling the boxes apart)."""
+    STEPS = 40
+
+    def short_run(self, old_head=False):
+        torch.manual_seed(0)
+        with tempfile.TemporaryDirectory() as tmp:
+            args, layers, (train, _, _) = train_srnet.resolve(
+                ["--labels", FIXTURE_MANIFEST, FIXTURE_MANIFEST.replace("box_a", "box_b"), "--out", tmp,
+                 "--preset", "cpu", "--size", "32", "--batch", "18", "--max-steps", str(self.STEPS),
+                 "--mean-shape-steps", "20", "--quiet"])
+            if old_head:
+                args.head_gain, args.mean_shape_steps, args.warmup_steps = None, 0, 0
+            targets = gn.srnet_targets(train, args.target_points, None, args.seed)
+            images = gn.load_images(train)
+            specs = gn.input_specs_from_data(train, args.size, args.background, images)
+            # 20 copies of the 18 training views: 20 steps an epoch, so that fit checkpoints twice, not 40 times.
+            train_ds = gn.LabelsDataset(train * 20, specs, targets * 20, args.frame, images=images * 20)
+            views = gn.LabelsDataset(train, specs, targets, args.frame, images=images)
+            model, _ = train_srnet.make_model(args, layers, train_ds)
+            log = gn.fit(args, "srnet", model, train_ds, train_srnet.make_step_loss(args, layers), lambda m: {})
+        eval_pts = gn.sphere_points(1, 1024, torch.Generator().manual_seed(12345))
+        base = gn.SRNet("tiny", layers)  # the learned base θ alone: the shape every image would get
+        with torch.no_grad():
+            learned = np.median(train_srnet.chamfers(model, views, layers, eval_pts, 1024, "cpu"))
+            base.theta_base.copy_(model.theta_base)
+            mean = float(np.median(gn.chamfer(gn.hof_apply(base.theta_base.expand(len(views), -1),
+                                                           eval_pts.expand(len(views), -1, -1), layers),
+                                              views.targets[:, :1024]).numpy()))
+        sphere = np.median(train_srnet.sphere_chamfer(views.targets, eval_pts, 1024))
+        return learned, mean, sphere, log
+
+    def test_a_short_run_beats_the_sphere_and_the_mean_shape_on_its_training_views(self):
+        learned, mean, sphere, log = self.short_run()
+        self.assertEqual(log[-1]["steps"], self.STEPS)
+        self.assertLess(max(e["train_loss"] for e in log), 1e-3, "blew up: " + str([e["train_loss"] for e in log]))
+        self.assertLess(learned, sphere)
+        self.assertLess(learned, 0.8 * mean, f"learned {learned * 1e6:.0f} mm², mean shape {mean * 1e6:.0f} mm²")

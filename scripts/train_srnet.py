@@ -36,7 +36,8 @@ HEAD_GAIN = 0.02
 MEAN_SHAPE_STEPS = 300
 
 
-def main():
+def resolve(argv=None):
+    """The arguments with the presets filled in, the MLP layers, and the train, val and test samples."""
     ap = gn.common_args(__doc__.splitlines()[1])
     ap.add_argument("--frame", default="obj", choices=["obj", "cam"],
                     help="frame of the reconstruction (obj as the paper)")
@@ -57,7 +58,7 @@ def main():
                          f"{MEAN_SHAPE_STEPS}; 0 with --tiny)")
     ap.add_argument("--check-baseline", action="store_true",
                     help="exit 1 unless the final test figure beats the baseline (CI)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     layers = [int(x) for x in args.mlp.split(",")]
     if layers[0] != 3 or layers[-1] != 3 or len(layers) < 2:
         raise SystemExit("error: --mlp must start and end with 3")
@@ -68,6 +69,66 @@ def main():
         args.head_gain = HEAD_GAIN
     if args.mean_shape_steps is None:
         args.mean_shape_steps = 0 if args.tiny else MEAN_SHAPE_STEPS
+    return args, layers, (train, val, test)
+
+
+def make_model(args, layers, train_ds):
+    """SRNet as `args` say, its base θ fitted to the mean shape unless --tiny or resuming. Returns the model
+    and the mean shape's training Chamfer (m², None when not fitted)."""
+    model = gn.SRNet(args.arch, layers, head_gain=args.head_gain)
+    if args.frame == "cam":
+        # camera-frame outputs are far from the origin: start the mean shape at the mean centroid
+        c = torch.stack([t.mean(0) for t in train_ds.targets]).mean(0)
+        n_last = layers[-1]
+        with torch.no_grad():
+            model.theta_base[0, -n_last:] += c
+    mean_shape_cd = None
+    resuming = args.resume and os.path.isfile(os.path.join(args.out, "srnet.ckpt.pt"))
+    if args.mean_shape_steps and not resuming:  # a resumed run loads its base θ from the checkpoint
+        t2 = time.time()
+        mean_shape_cd = gn.fit_mean_shape(model, train_ds.targets, args.mean_shape_steps, args.points,
+                                          seed=args.seed)
+        if not args.quiet:
+            sys.stderr.write(f"srnet: mean shape fitted in {time.time() - t2:.1f} s, Chamfer "
+                             f"{mean_shape_cd * 1e6:.0f} mm^2\n")
+    return model, mean_shape_cd
+
+
+def make_step_loss(args, layers):
+    """The training loss of a batch: Chamfer of f_θ(fresh sphere points) to a fresh subset of the targets."""
+    def step_loss(m, batch, gen):
+        theta = m(*batch["inputs"])
+        pts = gn.sphere_points(theta.shape[0], args.points, gen).to(theta.device)
+        tgt = batch["target"]
+        if tgt.shape[1] > args.points:  # a fresh subset of the targets too: the cost is points x targets
+            sel = torch.randperm(tgt.shape[1], generator=gen)[:args.points].to(tgt.device)
+            tgt = tgt[:, sel]
+        return gn.chamfer(gn.hof_apply(theta, pts, layers), tgt).mean()
+    return step_loss
+
+
+def sphere_chamfer(targets, eval_pts, ne):
+    """Chamfer of a sphere with each target's centroid and RMS radius (targets N x P x 3, the first ne
+    points compared): the object-sized baseline."""
+    c = targets.mean(1, keepdim=True)
+    r = (targets - c).norm(dim=2).pow(2).mean(1).sqrt()
+    out = []
+    for a in range(0, len(targets), 16):
+        sph = eval_pts * r[a:a + 16, None, None] + c[a:a + 16]
+        out.append(gn.chamfer(sph, targets[a:a + 16, :ne]))
+    return torch.cat(out).numpy()
+
+
+def chamfers(model, ds, layers, eval_pts, ne, dev):
+    """Each sample's Chamfer distance (m²) of f_θ(eval_pts) to its first ne target points (eval mode)."""
+    def one(theta, b):
+        y = gn.hof_apply(theta, eval_pts.to(dev).expand(theta.shape[0], -1, -1), layers)
+        return gn.chamfer(y, b["target"][:, :ne]).cpu().numpy()
+    return np.concatenate(gn.batched(model, ds, one, dev, size=16))
+
+
+def main():
+    args, layers, (train, val, test) = resolve()
     t0 = time.time()
     try:
         tr_t = gn.srnet_targets(train, args.target_points, args.mesh or None, args.seed)
@@ -85,53 +146,19 @@ def main():
     if not args.quiet:
         sys.stderr.write(f"srnet: {len(train)} train, {len(val)} val, {len(test)} test samples read in "
                          f"{time.time() - t0:.1f} s\n")
-    model = gn.SRNet(args.arch, layers, head_gain=args.head_gain)
-    if args.frame == "cam":
-        # camera-frame outputs are far from the origin: start the mean shape at the mean centroid
-        c = torch.stack([t.mean(0) for t in train_ds.targets]).mean(0)
-        n_last = layers[-1]
-        with torch.no_grad():
-            model.theta_base[0, -n_last:] += c
-    mean_shape_cd = None
-    resuming = args.resume and os.path.isfile(os.path.join(args.out, "srnet.ckpt.pt"))
-    if args.mean_shape_steps and not resuming:  # a resumed run loads its base θ from the checkpoint
-        t2 = time.time()
-        mean_shape_cd = gn.fit_mean_shape(model, train_ds.targets, args.mean_shape_steps, args.points,
-                                          seed=args.seed)
-        if not args.quiet:
-            sys.stderr.write(f"srnet: mean shape fitted in {time.time() - t2:.1f} s, Chamfer "
-                             f"{mean_shape_cd * 1e6:.0f} mm^2\n")
-
-    def step_loss(m, batch, gen):
-        theta = m(*batch["inputs"])
-        pts = gn.sphere_points(theta.shape[0], args.points, gen).to(theta.device)
-        tgt = batch["target"]
-        if tgt.shape[1] > args.points:  # a fresh subset of the targets too: the cost is points x targets
-            sel = torch.randperm(tgt.shape[1], generator=gen)[:args.points].to(tgt.device)
-            tgt = tgt[:, sel]
-        return gn.chamfer(gn.hof_apply(theta, pts, layers), tgt).mean()
+    model, mean_shape_cd = make_model(args, layers, train_ds)
+    step_loss = make_step_loss(args, layers)
 
     dev = torch.device(args.device)
     eval_gen = torch.Generator().manual_seed(12345)
     eval_pts = gn.sphere_points(1, args.eval_points, eval_gen)
     ne = min(args.eval_points, args.target_points)  # targets are random picks: the first ne are too
 
-    def sphere_chamfer(ds):
-        """Chamfer of a sphere with each target's centroid and RMS radius: the object-sized baseline."""
-        c = ds.targets.mean(1, keepdim=True)
-        r = (ds.targets - c).norm(dim=2).pow(2).mean(1).sqrt()
-        out = []
-        for a in range(0, len(ds), 16):
-            sph = eval_pts * r[a:a + 16, None, None] + c[a:a + 16]
-            out.append(gn.chamfer(sph, ds.targets[a:a + 16, :ne]))
-        return torch.cat(out).numpy()
-    sphere_cd = {"test": sphere_chamfer(test_ds), "val": sphere_chamfer(val_ds) if val_ds is not None else None}
+    sphere_cd = {"test": sphere_chamfer(test_ds.targets, eval_pts, ne),
+                 "val": sphere_chamfer(val_ds.targets, eval_pts, ne) if val_ds is not None else None}
 
     def figures(m, ds, split):
-        def one(theta, b):
-            y = gn.hof_apply(theta, eval_pts.to(dev).expand(theta.shape[0], -1, -1), layers)
-            return gn.chamfer(y, b["target"][:, :ne]).cpu().numpy()
-        cd = np.concatenate(gn.batched(m, ds, one, dev, size=16))
+        cd = chamfers(m, ds, layers, eval_pts, ne, dev)
         return {f"{split}_chamfer_m2": float(np.mean(cd)), f"{split}_median_chamfer_m2": float(np.median(cd)),
                 f"{split}_sphere_median_chamfer_m2": float(np.median(sphere_cd[split]))}
 

@@ -133,11 +133,12 @@ endif()
 
 if(GF_SYSTEM_PYTHON3)
   # Unit tests of the training scripts' helpers (rotations, view frame, preprocessing, the
-  # --check-baseline rule): scripts/test_*.py, a few seconds.
+  # --check-baseline rule, a 40-step ResNet-18 SRNet on the fixture): scripts/test_*.py, ~20 CPU-seconds
+  # (340 s of wall at nice 5 beside two trainings and two builds on 2 cores).
   add_test(NAME python_unit
            COMMAND ${GF_SYSTEM_PYTHON3} -m unittest discover -s ${PROJECT_SOURCE_DIR}/scripts -p "test_*.py")
   # GRASPFORGE: the Naive-baseline tests read the runtime's defaults from this build's binary.
-  set_tests_properties(python_unit PROPERTIES TIMEOUT 60 ENVIRONMENT GRASPFORGE=${PROJECT_BINARY_DIR}/bin/graspforge)
+  set_tests_properties(python_unit PROPERTIES TIMEOUT 600 ENVIRONMENT GRASPFORGE=${PROJECT_BINARY_DIR}/bin/graspforge)
   add_test(NAME train_bad_manifest
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/fixtures/runtime/check_bad_manifest.sh ${PROJECT_SOURCE_DIR}
                    ${PROJECT_BINARY_DIR})
