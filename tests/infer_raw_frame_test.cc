@@ -30,6 +30,23 @@ std::string Graspforge(const std::string& args) {
   return r.out;
 }
 
+// The synthetic box's capture in dir/box/capture, seen off the optical axis (the crop's view frame is
+// then turned from the camera's by 6-8 deg, so that a proposal mapped back through the wrong
+// intrinsics, or made on the uncropped frame, lands centimetres away even from a network as insensitive
+// to its input as the 2-epoch fixture), and its labels in dir/box/labels made with `label_flags`.
+Capture BoxCaptureWithLabels(const fs::path& dir, const std::string& label_flags = "") {
+  testing::SyntheticCaptureSpec spec;
+  spec.steps = 4;
+  spec.look_at_offset_m = Eigen::Vector3d(0, 0.07, 0);
+  const fs::path capture_dir = dir / "box/capture";
+  testing::WriteSyntheticCapture(capture_dir, spec);
+  WriteExemplarFile(dir / "box/exemplar.json", testing::SyntheticBoxExemplar(spec, Eigen::Vector2d(0.003, -0.01)));
+  Graspforge("labels --quiet --capture " + capture_dir.string() + " --exemplar " + (dir / "box/exemplar.json").string() +
+             " --mesh " + (capture_dir / "truth/mesh.ply").string() + " --out " + (dir / "box/labels").string() +
+             label_flags);
+  return ReadCapture(capture_dir);
+}
+
 Eigen::Isometry3d Proposal(const fs::path& grasp_json) {
   return TransformFromJson(ReadJsonFile(grasp_json).at("proposal").at("T_cam_grasp"));
 }
@@ -37,18 +54,7 @@ Eigen::Isometry3d Proposal(const fs::path& grasp_json) {
 TEST(InferRawFrame, GivesTheProposalOfTheFramesLabelCrop) {
   const fs::path dir = testing::TempDir("infer_raw_frame");
   const std::string d = dir.string() + "/";
-  testing::SyntheticCaptureSpec spec;
-  spec.steps = 4;
-  // Off the optical axis: the crop's view frame is then turned from the camera's (by 6-8 deg), so that
-  // a proposal mapped back through the wrong intrinsics, or made on the uncropped frame, lands
-  // centimetres away even from a network as insensitive to its input as the 2-epoch fixture.
-  spec.look_at_offset_m = Eigen::Vector3d(0, 0.07, 0);
-  const fs::path capture_dir = dir / "box/capture";
-  testing::WriteSyntheticCapture(capture_dir, spec);
-  WriteExemplarFile(dir / "box/exemplar.json", testing::SyntheticBoxExemplar(spec, Eigen::Vector2d(0.003, -0.01)));
-  Graspforge("labels --quiet --capture " + capture_dir.string() + " --exemplar " + d + "box/exemplar.json --mesh " +
-      (capture_dir / "truth/mesh.ply").string() + " --out " + d + "box/labels");
-  const Capture capture = ReadCapture(capture_dir);
+  const Capture capture = BoxCaptureWithLabels(dir);
   // Both contracts: absolute (weights/), and relative to the visible median depth (weights_relative/),
   // whose reference the crop's own depth and intrinsics give.
   std::string common;
@@ -99,16 +105,8 @@ TEST(InferRawFrame, GivesTheProposalOfTheFramesLabelCrop) {
 TEST(InferRawFrame, TakesTheCropFromTheContract) {
   const fs::path dir = testing::TempDir("infer_raw_contract_crop");
   const std::string d = dir.string() + "/";
-  testing::SyntheticCaptureSpec spec;
-  spec.steps = 4;
-  spec.look_at_offset_m = Eigen::Vector3d(0, 0.07, 0);
-  const fs::path capture_dir = dir / "box/capture";
-  testing::WriteSyntheticCapture(capture_dir, spec);
-  WriteExemplarFile(dir / "box/exemplar.json", testing::SyntheticBoxExemplar(spec, Eigen::Vector2d(0.003, -0.01)));
   // Labels with a crop other than the defaults (224 px, margin 0.30).
-  Graspforge("labels --quiet --capture " + capture_dir.string() + " --exemplar " + d + "box/exemplar.json --mesh " +
-             (capture_dir / "truth/mesh.ply").string() + " --out " + d + "box/labels --set size=160 --set crop_margin=0.6");
-  const Capture capture = ReadCapture(capture_dir);
+  const Capture capture = BoxCaptureWithLabels(dir, " --set size=160 --set crop_margin=0.6");
   const fs::path fixtures = fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime";
   for (const char* weights : {"weights", "weights_relative"}) {
     // The committed fixture plus the labels' crop, as train_gpnet.py writes it for these labels.
