@@ -127,10 +127,10 @@ AcronymExportSummary ExportAcronym(const fs::path& grasps_file, const fs::path& 
   // Inputs: the grasps, their physics outcome, the mesh as the simulator loaded it.
   const GraspFile grasps = ReadGraspFile(grasps_file);
   if (grasps.grasps.empty()) throw InputError(grasps_file, "grasps: holds no grasps");
-  const SimFile sim_file_read = ReadSimFile(sim_file, grasps.grasps.size());
-  if (!sim_file_read.settings)
+  const SimFile outcomes = ReadSimFile(sim_file, grasps.grasps.size());
+  if (!outcomes.settings)
     throw InputError(sim_file, "settings: missing (the export records the mass and friction the trials used)");
-  const SimSettings& sim = *sim_file_read.settings;
+  const SimSettings& sim = *outcomes.settings;
   if (!grasps.gripper.empty() && sim.gripper != grasps.gripper)
     throw InputError(sim_file, "settings.gripper: '" + sim.gripper + "', but " + grasps_file.string() +
                                    " was planned for '" + grasps.gripper + "'");
@@ -166,7 +166,7 @@ AcronymExportSummary ExportAcronym(const fs::path& grasps_file, const fs::path& 
   const Eigen::Isometry3d T_grasp_acronym = AcronymGripperInToolFrame(base_offset_m);
   for (const auto& g : grasps.grasps)
     a.T_mesh_acronym.push_back((T_mesh_obj * g.T_obj_grasp * T_grasp_acronym).matrix());
-  for (const auto& r : sim_file_read.results) a.object_in_gripper.push_back(r.success ? 1 : 0);
+  for (const auto& r : outcomes.results) a.object_in_gripper.push_back(r.success ? 1 : 0);
 
   WriteAtomic(out, [&](const fs::path& tmp) { WriteAcronymHdf5(tmp, a); });
 
