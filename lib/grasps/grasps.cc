@@ -489,12 +489,17 @@ std::vector<Sample> TargetSamples(const GraspTarget& target, const TargetSeedOpt
   return samples;
 }
 
+// Both planners refuse options or a gripper that are out of range before building anything.
+void CheckPlanInputs(const GraspPlanOptions& opts, const GripperModel& gripper) {
+  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
+  if (auto why = gripper.Check(); !why.empty()) throw UsageError("gripper: " + why);
+}
+
 }  // namespace
 
 GraspPlanResult PlanGraspsNearTargets(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& opts,
                                       const std::vector<GraspTarget>& targets, uint64_t seed, int threads) {
-  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-  if (auto why = gripper.Check(); !why.empty()) throw UsageError("gripper: " + why);
+  CheckPlanInputs(opts, gripper);
   const auto t_start = std::chrono::steady_clock::now();
   GraspEvaluator eval(mesh, gripper, opts);
   GraspPlanResult result;
@@ -574,8 +579,7 @@ GraspFile ToGraspFile(const GraspPlanResult& plan, const std::string& gripper, c
 
 GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, const GraspPlanOptions& opts,
                            uint64_t seed, int threads, const ProgressFn& progress) {
-  if (auto why = opts.Check(); !why.empty()) throw UsageError(why);
-  if (auto why = gripper.Check(); !why.empty()) throw UsageError("gripper: " + why);
+  CheckPlanInputs(opts, gripper);
   const auto t_start = std::chrono::steady_clock::now();
   GraspEvaluator eval(mesh, gripper, opts);
   GraspPlanResult result;
