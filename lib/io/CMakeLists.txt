@@ -4,7 +4,7 @@ find_package(PNG REQUIRED)  # the captures' fast PNG encoder (png_writer.cc)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 # PCL reads and writes cloud.ply (cloud_io.cc); it stays PRIVATE: cloud_io.h is plain Eigen.
 find_package(PCL 1.10 REQUIRED COMPONENTS common io)
-graspforge_library(gf_io capture.cc cloud_io.cc crop.cc grasp_file.cc manifest.cc mesh_io.cc ply_header.cc png_writer.cc rig.cc sim_file.cc
+graspforge_library(gf_io capture.cc cloud_io.cc crop.cc grasp_file.cc manifest.cc mesh_io.cc net_contract.cc ply_header.cc png_writer.cc rig.cc sim_file.cc
                   rgbd_image.cc symmetries.cc)
 target_link_libraries(gf_io PUBLIC gf_core opencv_core PRIVATE assimp::assimp opencv_imgproc opencv_imgcodecs PNG::PNG ZLIB::ZLIB ${PCL_LIBRARIES})
 target_include_directories(gf_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

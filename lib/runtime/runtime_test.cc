@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 #include <nlohmann/json.hpp>
@@ -137,6 +138,38 @@ TEST(Weights, ContractWithoutReferencesIsAbsolute) {
   for (const auto& in : c.inputs) EXPECT_EQ(in.depth_reference, "none") << in.name;
   EXPECT_EQ(DepthReference(c), "none");
   EXPECT_FALSE(c.crop) << "no crop key: no declared label crop";
+  fs::remove_all(d);
+}
+
+// The MLP layout is outside data: widths whose products overflowed an int (undefined behaviour, then a
+// garbage parameter count in the message) and a zero width (accepted before: an MLP of constant output)
+// are rejected naming the width. So is an ONNX file ending inside a fixed-size field.
+TEST(Weights, ContractMlpWidthsAreChecked) {
+  const fs::path src = fs::path(GF_SOURCE_DIR) / "tests/fixtures/runtime/weights";
+  const fs::path d = testing::TempDir("mlp_contract");
+  auto j = ReadJsonFile(src / "srnet.json");
+  j["onnx"] = (src / "srnet.onnx").string();
+  for (const auto& [layers, size] : std::vector<std::pair<std::vector<int>, int>>{
+           {{3, 70000, 70000, 3}, 12}, {{3, 0, 3}, 3}, {{3, -2, 3}, 12}}) {
+    j["mlp"]["layers"] = layers;
+    j["output"]["size"] = size;
+    WriteJsonFile(d / "srnet.json", j);
+    try {
+      ReadNetContract(d / "srnet.json");
+      ADD_FAILURE() << "accepted layers of width " << layers.at(1);
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("each width must be in [1, 4096], not " + std::to_string(layers.at(1))),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  std::string onnx;
+  {
+    std::ifstream in(src / "srnet.onnx", std::ios::binary);
+    onnx.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  std::ofstream(d / "cut.onnx", std::ios::binary) << onnx << char(9 << 3 | 1) << "\x01\x02";
+  EXPECT_THROW(ReadOnnxSignature(d / "cut.onnx"), InputError);
   fs::remove_all(d);
 }
 
