@@ -48,9 +48,8 @@ test-sanitize: deps $(SAN_BUILD)/build.ninja
 FUZZ_BUILD ?= build-fuzz
 FUZZ_S ?= 20
 FUZZ_JOBS ?= 1
-# The default stages build 15 harnesses; add runtime for weights (a heavier build: OpenCV DNN and PCL
-# registration under clang; written and seeded, not yet built or run).
-FUZZ_STAGES ?= core;io;gripper;exemplar;objects
+# The default stages build every harness (18); the weights contract and ONNX signature readers are gf_io's.
+FUZZ_STAGES ?= core;io;gripper;exemplar;objects;interop
 FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
 
 $(FUZZ_BUILD)/build.ninja:

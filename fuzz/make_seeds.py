@@ -170,6 +170,68 @@ for name in ["gpnet", "srnet"]:
             "all_inf": lambda j: json.dumps({k: v for k, v in j.items()}).replace(": 0", ": 1e999"),
         })
     put("weights", name + "_valid.json", json.dumps(contract, indent=1))
+    if name == "srnet":
+        # Layer widths whose products overflow an int (found by reading the reader, now rejected).
+        j = copy.deepcopy(contract)
+        j["mlp"]["layers"] = [3, 70000, 70000, 3]
+        put("weights", "mlp_overflow.json", json.dumps(j))
+        j["mlp"]["layers"] = [3, 0, 3]
+        j["output"]["size"] = 3
+        put("weights", "mlp_zero_width.json", json.dumps(j))
+
+# ONNX graph signatures (ReadOnnxSignature): protobuf written field by field, a graph with two image
+# inputs, one initializer listed as an input too (old exporters do that) and a 12-vector output.
+def varint(n):
+    b = b""
+    while True:
+        byte = n & 0x7F
+        n >>= 7
+        if n:
+            b += bytes([byte | 0x80])
+        else:
+            return b + bytes([byte])
+
+def field(num, payload):
+    """A length-delimited field (wire type 2)."""
+    return varint(num << 3 | 2) + varint(len(payload)) + payload
+
+def value_info(name, dims):
+    shape = b"".join(field(1, varint(1 << 3 | 0) + varint(d)) for d in dims)
+    tensor = varint(1 << 3 | 0) + varint(1) + field(2, shape)  # elem_type FLOAT, shape
+    return field(1, name.encode()) + field(2, field(1, tensor))
+
+graph = (field(5, field(8, b"fc.weight")) + field(11, value_info("gray", [1, 1, 8, 8])) +
+         field(11, value_info("depth", [1, 1, 8, 8])) + field(11, value_info("fc.weight", [12, 64])) +
+         field(12, value_info("pose", [1, 12])))
+model = varint(1 << 3 | 0) + varint(7) + field(7, graph)  # ir_version 7, graph
+variants("onnx", model, ".onnx")
+put("onnx", "no_outputs.onnx", varint(1 << 3 | 0) + varint(7) + field(7, field(11, value_info("gray", [1, 1, 8, 8]))))
+put("onnx", "no_graph.onnx", varint(1 << 3 | 0) + varint(7))
+put("onnx", "huge_length.onnx", varint(7 << 3 | 2) + varint(1 << 40) + graph[:16])
+put("onnx", "fixed64_at_end.onnx", model + varint(9 << 3 | 1) + b"\x01\x02")
+put("onnx", "fixed32_at_end.onnx", model + varint(9 << 3 | 5) + b"\x01")
+put("onnx", "endless_varint.onnx", b"\xff" * 12)
+# BOP import: the first byte picks the file (0 scene_camera.json, 1 scene_gt.json, 2 models_info.json)
+# that the rest replaces in the harness's one-image dataset (fuzz_bop.cc).
+bop = [{"0": {"cam_K": [30, 0, 15.5, 0, 30, 11.5, 0, 0, 1], "depth_scale": 0.1}},
+       {"0": [{"obj_id": 1, "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_m2c": [0, 0, 500]}]},
+       {"1": {"diameter": 60, "min_x": -30, "min_y": -30, "min_z": -30, "size_x": 60, "size_y": 60,
+              "size_z": 60, "symmetries_continuous": [{"axis": [0, 0, 1], "offset": [0, 0, 0]}],
+              "symmetries_discrete": [[-1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]]}}]
+for k, (name, j) in enumerate(zip(["camera", "gt", "models"], bop)):
+    text = json.dumps(j, indent=1).encode()
+    sel = bytes([k])
+    put("bop", name + "_valid.json", sel + text)
+    put("bop", name + "_half.json", sel + text[: len(text) // 2])
+    put("bop", name + "_python_nan.json", sel + text.replace(b"500", b"NaN").replace(b"60", b"-Infinity"))
+    put("bop", name + "_array.json", sel + b"[1, 2]")
+    put("bop", name + "_huge_key.json", sel + text.replace(b'"0"', b'"99999999999999999999"').replace(b'"1"', b'"1e9"'))
+put("bop", "gt_not_rotation.json", b"\x01" + json.dumps({"0": [{"obj_id": 1, "cam_R_m2c": [2, 0, 0, 0, 1, 0, 0, 0, 1],
+                                                              "cam_t_m2c": [0, 0, 500]}]}).encode())
+put("bop", "camera_not_pinhole.json", b"\x00" + json.dumps({"0": {"cam_K": [30, 1, 15.5, 0, 30, 11.5, 0, 0, 2],
+                                                                "depth_scale": 0.1}}).encode())
+with open(os.path.join(root, "tests/fixtures/runtime/weights/gpnet.onnx"), "rb") as f:
+    put("onnx", "gpnet_head4k.onnx", f.read(4096))
 
 # PNGs of the harness's 32 x 24 camera
 def png(array, **kw):
