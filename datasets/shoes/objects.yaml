@@ -1,6 +1,8 @@
 # Twenty-five procedural shoes of varied length, width and height, as the paper's physical shoe dataset
 # (25 shoes, one held out), for the shoe category (configs/categories/shoe.yaml: on the collar, left of
-# the mouth). Each parameter is drawn uniformly in its range per shoe (lib/objects).
+# the mouth). Each parameter is drawn uniformly in its range per shoe (lib/objects). Parameters not
+# listed keep ShoeParams' defaults (lib/objects/objects.h), among them collar_m: 0.035, the padded collar
+# 35 mm deep round the mouth that the collar grasps close on (0 gives a bare 6 mm upper, as before).
 - name: shoe
   family: shoe
   category: shoe
