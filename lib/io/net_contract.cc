@@ -1,6 +1,7 @@
 #include "io/net_contract.h"
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -158,21 +159,15 @@ struct Wire {
       Wire sub{p, p};
       if (type == 0) {
         sub.value = Varint();
-      } else if (type == 1) {
+      } else if (type == 1 || type == 5) {
         // Fixed-size payloads are checked before the pointer moves: p + 8 past the end is undefined.
-        if (end - p < 8) {
+        const ptrdiff_t n = type == 1 ? 8 : 4;
+        if (end - p < n) {
           ok = false;
           return;
         }
-        sub.end = p + 8;
-        p += 8;
-      } else if (type == 5) {
-        if (end - p < 4) {
-          ok = false;
-          return;
-        }
-        sub.end = p + 4;
-        p += 4;
+        sub.end = p + n;
+        p += n;
       } else if (type == 2) {
         const uint64_t n = Varint();
         if (n > uint64_t(end - p)) {
