@@ -29,7 +29,7 @@ void WriteValidDataset(const fs::path& d) {
                                   "\"size_x\": 60, \"size_y\": 60, \"size_z\": 60, "
                                   "\"symmetries_continuous\": [{\"axis\": [0, 0, 1], \"offset\": [0, 0, 0]}]}}";
   cv::Mat depth(K.height, K.width, CV_16U, cv::Scalar(5200)), mask(K.height, K.width, CV_8U, cv::Scalar(0));
-  cv::rectangle(mask, cv::Rect(10, 6, 12, 12), cv::Scalar(255), cv::FILLED);
+  mask(cv::Rect(10, 6, 12, 12)).setTo(cv::Scalar(255));
   depth.setTo(cv::Scalar(4800), mask);
   cv::imwrite((d / "test/000000/depth/000000.png").string(), depth);
   cv::imwrite((d / "test/000000/mask_visib/000000_000000.png").string(), mask);
