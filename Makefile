@@ -30,7 +30,12 @@ test: build
 # The whole CTest suite under ASan + UBSan (docs/testing.md), gcc, in its own folder: its tests run its own
 # binaries (every script test is given this folder's bin/graspforge). Any report fails the test that made it.
 SAN_BUILD ?= build-sanitize
-SAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1
+# EIGEN_MALLOC_ALREADY_ALIGNED=1: under -fsanitize=address Eigen switches to its own aligned malloc (an
+# offset byte before each block), but Debian's PCL was built without it and frees our clouds' points with
+# plain free (and we free its): ASan's first report was exactly that bad-free, in PCL's RANSAC and our
+# fuse. glibc's and ASan's malloc both return 16-byte-aligned blocks, which is all Eigen needs here.
+SAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1 \
+  -DEIGEN_MALLOC_ALREADY_ALIGNED=1
 SAN_ENV := ASAN_OPTIONS=halt_on_error=1:abort_on_error=0:detect_leaks=1:check_initialization_order=1:print_stacktrace=1 \
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizer/lsan.supp:print_suppressions=0
@@ -50,7 +55,8 @@ FUZZ_S ?= 20
 FUZZ_JOBS ?= 1
 # The default stages build every harness (18); the weights contract and ONNX signature readers are gf_io's.
 FUZZ_STAGES ?= core;io;gripper;exemplar;objects;interop
-FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
+FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g \
+  -DEIGEN_MALLOC_ALREADY_ALIGNED=1
 
 $(FUZZ_BUILD)/build.ninja:
 	cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DGF_FUZZ=ON "-DGF_STAGES=$(FUZZ_STAGES)" \
