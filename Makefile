@@ -8,7 +8,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build demo test test-sanitize bench clean fuzz fuzz-build reproduce repro-dataset
+.PHONY: all deps build demo test test-sanitize bench bench-dataset clean fuzz fuzz-build reproduce repro-dataset
 
 all: build
 
@@ -66,6 +66,14 @@ fuzz: fuzz-build
 
 bench: build
 	$(BUILD)/bin/graspforge bench
+
+# Issue 15's dataset benchmark alone (also part of `make bench`; docs/testing.md): datasets/boxes-100 end
+# to end, the pace an object and its stage split. BENCH_OBJECTS=N the first N boxes only (100: all),
+# BENCH_THREADS the recipe's --threads (2: the target's 2 cores).
+BENCH_OBJECTS ?= 100
+BENCH_THREADS ?= 2
+bench-dataset: build
+	GF_BENCH_OBJECTS=$(BENCH_OBJECTS) $(BUILD)/bin/graspforge bench --threads $(BENCH_THREADS) dataset
 
 # `make reproduce` (docs/reproduce.md): the paper's Table III end to end. The five YCB boxes on the
 # BigBIRD-like rig (600 views an object, the sugar box held out) -> GPNet and SRNet trained with
