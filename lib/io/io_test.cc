@@ -4,7 +4,9 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <algorithm>
 #include <opencv2/imgcodecs.hpp>
+#include <random>
 
 #include "core/error.h"
 #include "core/transform.h"
@@ -13,6 +15,7 @@
 #include "io/cloud_io.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/png_writer.h"
 #include "io/sim_file.h"
 #include "io/symmetries.h"
 #include "testing/grasp_files.h"
@@ -519,4 +522,74 @@ TEST(SimFile, ReadsOutcomesInGraspOrderAndNamesTheFileOfABadOne) {
   j = good;
   j["results"][1]["reason"] = 3;
   bad("reason.json", j, "reason");
+}
+
+// EncodePngFast is our own deflate (literals and runs of the previous byte, dynamic Huffman codes): every
+// image decodes (libpng through OpenCV) to exactly its pixels, whatever the type, size, memory layout or
+// content: random bytes (literals only, spread over many blocks), all zeros and a constant (runs only),
+// a frame-like mix of both, a view into a larger image (rows not contiguous), 1 x 1 and one column.
+TEST(PngFast, DecodesToExactlyThePixels) {
+  cv::RNG rng(7);
+  auto random = [&](int rows, int cols, int type) {
+    cv::Mat m(rows, cols, type);
+    rng.fill(m, cv::RNG::UNIFORM, 0, type == CV_16UC1 ? 65536 : 256);
+    return m;
+  };
+  cv::Mat frame = cv::Mat::zeros(480, 640, CV_8UC3);
+  random(200, 300, CV_8UC3).copyTo(frame(cv::Rect(200, 100, 300, 200)));
+  frame(cv::Rect(0, 400, 640, 80)).setTo(cv::Scalar(90, 100, 110));
+  cv::Mat depth = cv::Mat::zeros(480, 640, CV_16UC1);
+  rng.fill(depth(cv::Rect(100, 50, 400, 300)), cv::RNG::NORMAL, 800, 20);
+  const std::vector<std::pair<std::string, cv::Mat>> images = {
+      {"random colour", random(480, 640, CV_8UC3)},
+      {"random depth", random(480, 640, CV_16UC1)},
+      {"random grey", random(123, 77, CV_8UC1)},
+      {"zeros", cv::Mat::zeros(480, 640, CV_8UC3)},
+      {"constant", cv::Mat(480, 640, CV_8UC1, cv::Scalar(255))},
+      {"constant depth", cv::Mat(64, 64, CV_16UC1, cv::Scalar(0x1234))},
+      {"frame", frame},
+      {"depth frame", depth},
+      {"view", frame(cv::Rect(3, 5, 301, 397))},
+      {"1x1", cv::Mat(1, 1, CV_8UC3, cv::Scalar(1, 2, 3))},
+      {"one column", random(300, 1, CV_16UC1)}};
+  for (const auto& [name, image] : images) {
+    const std::string png = EncodePngFast(image);
+    const cv::Mat decoded = cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8U, const_cast<char*>(png.data())),
+                                         cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(decoded.empty()) << name;
+    ASSERT_EQ(decoded.type(), image.type()) << name;
+    ASSERT_EQ(decoded.size(), image.size()) << name;
+    EXPECT_EQ(cv::norm(decoded, image, cv::NORM_INF), 0) << name;
+  }
+}
+
+// Filtered bytes of Fibonacci frequencies (the k-th value F(k) times) make an unlimited Huffman code
+// about 25 bits deep; deflate allows 15, so the encoder's length limit is what keeps this decodable.
+TEST(PngFast, SkewedBytesStayWithinDeflatesCodeLengths) {
+  std::vector<uint8_t> filtered;
+  uint64_t a = 1, b = 1;
+  for (int k = 0; k < 26; ++k) {
+    filtered.insert(filtered.end(), a, static_cast<uint8_t>(7 * k + 1));
+    const uint64_t c = a + b;
+    a = b, b = c;
+  }
+  std::shuffle(filtered.begin(), filtered.end(), std::mt19937(3));
+  // Grey pixels whose Sub-filtered bytes are exactly those: each row the running sum of its bytes.
+  const int cols = 1000, rows = static_cast<int>(filtered.size() / cols);
+  cv::Mat grey(rows, cols, CV_8UC1);
+  for (int y = 0; y < rows; ++y) {
+    uint8_t sum = 0;
+    for (int x = 0; x < cols; ++x) grey.at<uint8_t>(y, x) = sum = static_cast<uint8_t>(sum + filtered[size_t(y) * cols + x]);
+  }
+  const std::string png = EncodePngFast(grey);
+  const cv::Mat decoded =
+      cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8U, const_cast<char*>(png.data())), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(decoded.empty());
+  EXPECT_EQ(cv::norm(decoded, grey, cv::NORM_INF), 0);
+}
+
+// Runs cost one symbol each: a 640 x 480 colour frame of zeros is a few kB (zlib's level 1 with Z_RLE
+// wrote 1,758 bytes), not the ~115 kB of one literal a byte.
+TEST(PngFast, RunsOfZerosAreCheap) {
+  EXPECT_LT(EncodePngFast(cv::Mat::zeros(480, 640, CV_8UC3)).size(), 4000u);
 }

@@ -1,7 +1,8 @@
 // Fast lossless PNG encoding for the frames of a capture (render, import bigbird). A capture is
 // hundreds of frames; OpenCV's encoder tries every PNG filter on every row, which costs twice the whole
-// render. One filter (Sub) with zlib level 1 and run-length matching is as small within ~10% at half
-// the time.
+// render. One filter (Sub) with run-length matching (what zlib's level 1 with Z_RLE does) is as small
+// within ~10% at half the time; our own deflate of exactly those symbols (png_writer.cc) finds the runs
+// of the frames' background eight bytes at a time, where zlib walks them byte by byte.
 #pragma once
 
 #include <filesystem>
