@@ -563,29 +563,18 @@ TEST(PngFast, DecodesToExactlyThePixels) {
   }
 }
 
-// Filtered bytes of Fibonacci frequencies (the k-th value F(k) times) make an unlimited Huffman code
-// about 25 bits deep; deflate allows 15, so the encoder's length limit is what keeps this decodable.
+// Depth noise about one value (Sub-filtered: small differences, a few very frequent bytes and a long
+// tail of rare ones) makes unlimited Huffman codes 16-17 bits deep in some blocks; deflate allows 15,
+// so the encoder's length limit is what keeps this decodable (without it libpng reports "invalid
+// literal/lengths set").
 TEST(PngFast, SkewedBytesStayWithinDeflatesCodeLengths) {
-  std::vector<uint8_t> filtered;
-  uint64_t a = 1, b = 1;
-  for (int k = 0; k < 26; ++k) {
-    filtered.insert(filtered.end(), a, static_cast<uint8_t>(7 * k + 1));
-    const uint64_t c = a + b;
-    a = b, b = c;
-  }
-  std::shuffle(filtered.begin(), filtered.end(), std::mt19937(3));
-  // Grey pixels whose Sub-filtered bytes are exactly those: each row the running sum of its bytes.
-  const int cols = 1000, rows = static_cast<int>(filtered.size() / cols);
-  cv::Mat grey(rows, cols, CV_8UC1);
-  for (int y = 0; y < rows; ++y) {
-    uint8_t sum = 0;
-    for (int x = 0; x < cols; ++x) grey.at<uint8_t>(y, x) = sum = static_cast<uint8_t>(sum + filtered[size_t(y) * cols + x]);
-  }
-  const std::string png = EncodePngFast(grey);
+  cv::Mat depth(480, 640, CV_16UC1);
+  cv::RNG(11).fill(depth, cv::RNG::NORMAL, 800, 30);
+  const std::string png = EncodePngFast(depth);
   const cv::Mat decoded =
       cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8U, const_cast<char*>(png.data())), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(decoded.empty());
-  EXPECT_EQ(cv::norm(decoded, grey, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(decoded, depth, cv::NORM_INF), 0);
 }
 
 // Runs cost one symbol each: a 640 x 480 colour frame of zeros is a few kB (zlib's level 1 with Z_RLE
