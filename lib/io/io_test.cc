@@ -251,6 +251,21 @@ TEST(PlyHeader, DeclaredCountsBeyondTheFileAreInputErrors) {
   }
 }
 
+// A count beyond uint64_t's range (found by fuzz_cloud: 1.9e56 vertices) is named as declared; printing
+// it went through a cast that was undefined behaviour (UBSan's float-cast-overflow) and gave a wrong size.
+TEST(PlyHeader, AHugeDeclaredCountIsNamedAsDeclared) {
+  const fs::path dir = TempDir("plyhuge");
+  WriteText(dir / "cloud.ply", "ply\nformat ascii 1.0\nelement vertex 1" + std::string(56, '8') +
+                                   "\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n");
+  try {
+    ReadCloud(dir / "cloud.ply");
+    ADD_FAILURE() << "loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 1.13e+57 bytes, but 6 bytes follow"), std::string::npos)
+        << e.what();
+  }
+}
+
 // The check must not refuse what it guards: a binary cloud exactly as long as its header declares (as
 // PCL writes cloud.ply: 7 floats a point) reads back, and one byte less is refused. (The first version
 // counted a byte per point on top of its properties and refused every cloud.ply fuse wrote.)

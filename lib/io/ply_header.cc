@@ -1,6 +1,7 @@
 #include "io/ply_header.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdint>
 #include <fstream>
 #include <sstream>
@@ -22,6 +23,15 @@ int BinarySize(const std::string& type) {
     return 4;
   if (type == "double" || type == "float64") return 8;
   return 0;
+}
+
+// A declared size as text. Counts are read as doubles (a header may declare 1e56 vertices); casting one
+// beyond uint64_t's range to print it was undefined behaviour (found by fuzz_cloud).
+std::string ByteCount(double bytes) {
+  if (bytes < 1e18) return std::to_string(static_cast<uint64_t>(bytes));
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", bytes);
+  return text;
 }
 
 }  // namespace
@@ -68,9 +78,8 @@ void CheckPlyHeader(const fs::path& file) {
   in.seekg(0, std::ios::end);
   const double body = static_cast<double>(in.tellg() - header_end);
   if (least_bytes > body)
-    throw InputError(file, "PLY header declares elements of at least " + std::to_string(static_cast<uint64_t>(least_bytes)) +
-                               " bytes, but " + std::to_string(static_cast<uint64_t>(body)) +
-                               " bytes follow it (truncated file?)");
+    throw InputError(file, "PLY header declares elements of at least " + ByteCount(least_bytes) + " bytes, but " +
+                               ByteCount(body) + " bytes follow it (truncated file?)");
 }
 
 }  // namespace gf
