@@ -2,15 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <set>
-#include <sstream>
 
 #include "core/error.h"
-#include "core/json_io.h"
 #include "core/random.h"
 #include "core/rng_streams.h"
 #include "io/capture.h"
