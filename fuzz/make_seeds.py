@@ -271,6 +271,11 @@ put("mesh_ply", "flat.ply", head.replace("vertex 8", "vertex 4").replace("face 6
 bply = (head.replace("ascii", "binary_little_endian").encode()
         + b"".join(struct.pack("<3f", *v) for v in V)
         + b"".join(struct.pack("<B4i", 4, *q) for q in Q))
+# An element declared twice: assimp sized the faces by the first and wrote the second's past them (found
+# by mesh_ply; valgrind saw the writes inside libassimp): the cube's faces declared as one, then as six.
+face = "element face 6\nproperty list uchar int vertex_indices\n"
+put("mesh_ply", "element_declared_twice.ply", head.replace(face, face.replace("6", "1") + face) + ply[len(head):]
+    + "4 0 2 3 1\n")
 put("mesh_ply", "binary.ply", bply)
 put("mesh_ply", "binary_cut.ply", bply[:200])
 obj = "".join("v %g %g %g\n" % v for v in V) + "".join("f %d %d %d %d\n" % tuple(i + 1 for i in q) for q in Q)

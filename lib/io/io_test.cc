@@ -266,6 +266,30 @@ TEST(PlyHeader, AHugeDeclaredCountIsNamedAsDeclared) {
   }
 }
 
+// An element declared twice: assimp sizes the array by the first declaration and writes the second's
+// entries past it (a heap overflow inside libassimp, found by fuzz_mesh_ply; valgrind shows the invalid
+// writes, and the sanitizers cannot, assimp being uninstrumented). Both readers refuse it, naming it.
+TEST(PlyHeader, AnElementDeclaredTwiceIsAnInputError) {
+  const fs::path dir = TempDir("plydup");
+  const std::string vertex = "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string face = "element face 1\nproperty list uchar int vertex_indices\n";
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  WriteText(dir / "faces.ply", "ply\nformat ascii 1.0\n" + vertex + face + face + "end_header\n" + body);
+  WriteText(dir / "vertices.ply", "ply\nformat ascii 1.0\n" + vertex + face + vertex + "end_header\n" + body);
+  for (const char* name : {"faces.ply", "vertices.ply"}) {
+    for (int reader = 0; reader < 2; ++reader) {
+      try {
+        if (reader == 0) ReadCloud(dir / name);
+        else LoadMesh(dir / name);
+        ADD_FAILURE() << name << " loaded";
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("declares element"), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+
 // The check must not refuse what it guards: a binary cloud exactly as long as its header declares (as
 // PCL writes cloud.ply: 7 floats a point) reads back, and one byte less is refused. (The first version
 // counted a byte per point on top of its properties and refused every cloud.ply fuse wrote.)

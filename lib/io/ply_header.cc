@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdint>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -44,6 +45,7 @@ void CheckPlyHeader(const fs::path& file) {
   double least_bytes = 0;  // what the declared elements need at the least
   double count = 0;        // of the current element
   double entry_bytes = 0;  // the least one entry of the current element takes
+  std::set<std::string> element_names;
   // Each entry takes at least a byte, whatever its properties (assimp loops over them all).
   const auto close_element = [&] { least_bytes += count * std::max(1.0, entry_bytes); };
   // Header lines are short; a "header" longer than this is not one (and assimp would read it all).
@@ -65,6 +67,10 @@ void CheckPlyHeader(const fs::path& file) {
       words >> name >> count;
       entry_bytes = 0;
       if (!words || count < 0) throw InputError(file, "PLY header: bad element line '" + line + "'");
+      // assimp sizes an element's array by the first declaration of its name and writes every entry of
+      // the later ones into it: a heap overflow inside libassimp (found by fuzz_mesh_ply under valgrind).
+      if (!element_names.insert(name).second)
+        throw InputError(file, "PLY header declares element '" + name + "' twice");
     } else if (word == "property") {
       words >> word;
       // A list needs at least its count, a scalar its value; ASCII at least a digit and a separator.
