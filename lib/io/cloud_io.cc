@@ -30,6 +30,11 @@ const char* const kPlyNames[3] = {"nx", "ny", "nz"};
 OrientedCloud ReadCloud(const fs::path& file) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw InputError(file, "missing point cloud");
+  // A cloud is always a PLY, so anything else is refused before PCL reads it: on an empty file PCL's
+  // parser branches on an uninitialised value (valgrind, in the test fuzz_seeds_valgrind.cloud).
+  if (!HasPlyMagic(file))
+    throw InputError(file, fs::file_size(file, ec) == 0 ? "empty point cloud file"
+                                                        : "not a PLY point cloud (its first line is not 'ply')");
   CheckPlyHeader(file);
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);  // the library never prints
   pcl::PCLPointCloud2 blob;

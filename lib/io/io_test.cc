@@ -290,6 +290,24 @@ TEST(PlyHeader, AnElementDeclaredTwiceIsAnInputError) {
   }
 }
 
+// A cloud that is not a PLY is refused before PCL reads it: on an empty file PCL's parser branched on an
+// uninitialised value (valgrind, fuzz_seeds_valgrind.cloud), and garbage was "unreadable".
+TEST(PlyHeader, ACloudFileThatIsNotAPlyIsNamedSo) {
+  const fs::path dir = TempDir("plymagic");
+  WriteText(dir / "empty.ply", "");
+  WriteText(dir / "garbage.ply", "solid cube\nfacet normal 0 0 1\n");
+  for (const auto& [name, reason] : {std::pair{"empty.ply", "empty point cloud file"},
+                                     std::pair{"garbage.ply", "first line is not 'ply'"}}) {
+    try {
+      ReadCloud(dir / name);
+      ADD_FAILURE() << name << " loaded";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(reason), std::string::npos) << e.what();
+    }
+  }
+}
+
 // The check must not refuse what it guards: a binary cloud exactly as long as its header declares (as
 // PCL writes cloud.ply: 7 floats a point) reads back, and one byte less is refused. (The first version
 // counted a byte per point on top of its properties and refused every cloud.ply fuse wrote.)

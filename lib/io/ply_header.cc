@@ -37,6 +37,12 @@ std::string ByteCount(double bytes) {
 
 }  // namespace
 
+bool HasPlyMagic(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  return std::getline(in, line) && line.rfind("ply", 0) == 0;
+}
+
 void CheckPlyHeader(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::string line;

@@ -7,6 +7,9 @@
 
 namespace gf {
 
+/// Whether the file's first line starts with "ply", the magic every PLY file begins with.
+bool HasPlyMagic(const std::filesystem::path& file);
+
 /// Nothing for a file that does not start with "ply". @throws InputError naming the file when the
 /// header has no end_header, or declares more elements than the bytes after it can hold.
 void CheckPlyHeader(const std::filesystem::path& file);
