@@ -71,11 +71,10 @@ endforeach()
 # lib/testing is not a stage: test and benchmark fixtures, after the stages whose targets it uses.
 add_subdirectory(lib/testing)
 
-# libFuzzer harnesses: only in the sanitized clang build folder that `make fuzz` configures.
-option(GF_FUZZ "build the fuzz/ harnesses (needs clang; see make fuzz)" OFF)
-if(GF_FUZZ)
-  add_subdirectory(fuzz)
-endif()
+# libFuzzer harnesses in the sanitized clang build folder that `make fuzz` configures; in every other
+# build the same harnesses as seed replayers, with a test each (fuzz/CMakeLists.txt).
+option(GF_FUZZ "build the fuzz/ harnesses for libFuzzer (needs clang; see make fuzz)" OFF)
+add_subdirectory(fuzz)
 
 add_subdirectory(tools)
 add_subdirectory(bench)

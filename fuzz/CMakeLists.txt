@@ -1,18 +1,47 @@
 # libFuzzer harnesses (fuzz/README.md), configured by `make fuzz` in their own build folder with clang and
 # -fsanitize=fuzzer-no-link,address,undefined on our libraries; each harness adds the fuzzer's main.
 # Only the stages the harnesses read with are built (GF_STAGES in the Makefile).
+# In every other build (GF_FUZZ off) each harness gets replay_main.cc instead, as bin/replay_<name>, and
+# the test fuzz_seeds.<name> replays its committed seeds; the readers of uninstrumented libraries
+# (assimp's meshes, PCL's clouds) are replayed under valgrind as well, where it is installed.
 set(GF_FUZZ_TARGETS "")
+if(NOT TARGET gf_io)
+  return()
+endif()
+find_program(GF_VALGRIND valgrind)
+# valgrind cannot run a sanitized binary (the sanitizers' shadow memory), nor is it needed there.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(GF_VALGRIND "")
+endif()
 function(graspforge_fuzzer name source)
-  add_executable(${name} ${source})
+  string(REGEX REPLACE "^fuzz_" "" seeds ${name})
+  foreach(lib ${ARGN})
+    if(lib MATCHES "^gf_" AND NOT TARGET ${lib})
+      return()  # a stage this build leaves out (GF_STAGES)
+    endif()
+  endforeach()
+  if(GF_FUZZ)
+    add_executable(${name} ${source})
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  else()
+    set(name replay_${seeds})
+    add_executable(${name} ${source} replay_main.cc)
+    add_test(NAME fuzz_seeds.${seeds} COMMAND ${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${seeds})
+    if(GF_VALGRIND AND seeds MATCHES "^(mesh_|cloud)")
+      add_test(NAME fuzz_seeds_valgrind.${seeds}
+               COMMAND ${GF_VALGRIND} -q --error-exitcode=99 $<TARGET_FILE:${name}>
+                       ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${seeds})
+    endif()
+  endif()
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${ARGN})
-  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   set(GF_FUZZ_TARGETS ${GF_FUZZ_TARGETS} ${name} PARENT_SCOPE)
 endfunction()
 
 foreach(ext ply obj stl)
   graspforge_fuzzer(fuzz_mesh_${ext} fuzz_mesh.cc gf_io)
-  target_compile_definitions(fuzz_mesh_${ext} PRIVATE GF_FUZZ_MESH_EXT=".${ext}")
+  list(GET GF_FUZZ_TARGETS -1 mesh_target)
+  target_compile_definitions(${mesh_target} PRIVATE GF_FUZZ_MESH_EXT=".${ext}")
 endforeach()
 graspforge_fuzzer(fuzz_capture fuzz_capture.cc gf_io)
 graspforge_fuzzer(fuzz_grasps fuzz_grasps.cc gf_io)
@@ -33,4 +62,6 @@ endif()
 if(TARGET gf_objects)
   graspforge_fuzzer(fuzz_object_spec fuzz_object_spec.cc gf_objects)
 endif()
-add_custom_target(fuzz_all DEPENDS ${GF_FUZZ_TARGETS})
+if(GF_FUZZ)
+  add_custom_target(fuzz_all DEPENDS ${GF_FUZZ_TARGETS})
+endif()
