@@ -25,10 +25,11 @@
 
 namespace gf {
 namespace {
-// The library never prints (STYLE.md): PCL's ICP warns on stderr when a candidate finds too few
-// correspondences, which the candidate's score already accounts for.
+// The library never prints (STYLE.md): PCL's ICP reports at its error level (so L_ERROR still
+// printed it) when a candidate finds too few correspondences, which the candidate's score already
+// accounts for; L_ALWAYS silences PCL's console whole.
 const bool kPclQuiet = [] {
-  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   return true;
 }();
 }  // namespace

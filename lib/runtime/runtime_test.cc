@@ -439,6 +439,19 @@ using testing::SyntheticView;
 
 // Snapping and srnet+orient: refine_test.cc.
 
+// The library never prints: ICP from a start where no point has a correspondence is what a coarse
+// reconstruction gives, and PCL printed "Not enough correspondences found" for each (thousands of lines
+// on evaluate's stderr); the returned transform is the start, which the candidates' scores judge.
+TEST(Align, IcpWithoutCorrespondencesPrintsNothing) {
+  const Eigen::MatrixX3d target = SampleMeshSurface(LObjectMesh(), 500, 1);
+  const Eigen::MatrixX3d source = target.rowwise() + Eigen::RowVector3d(1.0, 0, 0);
+  ::testing::internal::CaptureStderr();
+  const Eigen::Isometry3d T = RefineByIcp(source, target, Eigen::Isometry3d::Identity(), 30, 0.01);
+  const std::string printed = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(printed, "");
+  EXPECT_TRUE(T.matrix().allFinite());
+}
+
 TEST(Align, RegistersDemoLikeViewsWithGlobalInitialisation) {
   const int kViews = std::getenv("GF_ALIGN_VIEWS") ? std::atoi(std::getenv("GF_ALIGN_VIEWS")) : 8;
   const TriMesh mesh = LObjectMesh();
