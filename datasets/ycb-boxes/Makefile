@@ -42,11 +42,14 @@ mass = $$(python3 -c "import json;print(json.load(open('$(OUT)/objects/$(1).json
 
 all: validate
 
-objects: $(OUT)/objects/.done
-$(OUT)/objects/.done: objects.yaml $(GRASPFORGE)
+# One run of `graspforge objects` makes every mesh and its .json (a grouped target, no stamp file): with
+# a stamp, a recipe killed after the meshes were written and before the touch never made the stamp again,
+# since `.SECONDARY:` (pipeline.mk) lets make leave a missing prerequisite of an up-to-date file alone
+# (recipe_kill under the sanitizers, where the slower objects stage put the kill there).
+OBJECT_FILES := $(foreach o,$(OBJECTS),$(OUT)/objects/$(o).ply $(OUT)/objects/$(o).json)
+objects: $(OBJECT_FILES)
+$(OBJECT_FILES) &: objects.yaml $(GRASPFORGE)
 	$(GF) objects --spec objects.yaml --out $(OUT)/objects $(FLAGS)
-	touch $@
-$(OUT)/objects/%.ply: $(OUT)/objects/.done ;
 
 captures: $(foreach o,$(OBJECTS),$(OUT)/$(o)/capture/capture.json)
 $(OUT)/%/capture/capture.json: $(OUT)/objects/%.ply $(GRASPFORGE)
