@@ -228,6 +228,23 @@ TEST(MeshIo, EveryPrefixOfAValidMeshLoadsOrIsAnInputError) {
   }
 }
 
+// Both PLY readers, the cloud's (PCL) and the mesh's (assimp), refuse `file` with an InputError naming it
+// and saying `reason`.
+namespace {
+void ExpectBothReadersRefuse(const fs::path& file, const std::string& reason) {
+  for (int reader = 0; reader < 2; ++reader) {
+    try {
+      if (reader == 0) ReadCloud(file);
+      else LoadMesh(file);
+      ADD_FAILURE() << file << " loaded by the " << (reader == 0 ? "cloud" : "mesh") << " reader";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(file.filename().string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(reason), std::string::npos) << e.what();
+    }
+  }
+}
+}  // namespace
+
 // Found by fuzz/ (cloud, mesh_ply): a PLY header declaring 4e9 points made PCL allocate 96 GB (out of
 // memory), one cut before end_header made assimp's reader loop forever (the prefixes above).
 TEST(PlyHeader, DeclaredCountsBeyondTheFileAreInputErrors) {
@@ -237,18 +254,7 @@ TEST(PlyHeader, DeclaredCountsBeyondTheFileAreInputErrors) {
   WriteText(dir / "cloud.ply", head + "0 0 0 0 0 1\n");
   WriteText(dir / "mesh.ply", head + "element face 1\nproperty list uchar int vertex_indices\n0 0 0 0 0 1\n3 0 0 0\n");
   WriteText(dir / "header_cut.ply", head.substr(0, head.size() - 5));
-  for (const char* name : {"cloud.ply", "mesh.ply", "header_cut.ply"}) {
-    for (int reader = 0; reader < 2; ++reader) {
-      try {
-        if (reader == 0) ReadCloud(dir / name);
-        else LoadMesh(dir / name);
-        ADD_FAILURE() << name << " loaded";
-      } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("PLY header"), std::string::npos) << e.what();
-      }
-    }
-  }
+  for (const char* name : {"cloud.ply", "mesh.ply", "header_cut.ply"}) ExpectBothReadersRefuse(dir / name, "PLY header");
 }
 
 // A count beyond uint64_t's range (found by fuzz_cloud: 1.9e56 vertices) is named as declared; printing
@@ -276,18 +282,7 @@ TEST(PlyHeader, AnElementDeclaredTwiceIsAnInputError) {
   const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
   WriteText(dir / "faces.ply", "ply\nformat ascii 1.0\n" + vertex + face + face + "end_header\n" + body);
   WriteText(dir / "vertices.ply", "ply\nformat ascii 1.0\n" + vertex + face + vertex + "end_header\n" + body);
-  for (const char* name : {"faces.ply", "vertices.ply"}) {
-    for (int reader = 0; reader < 2; ++reader) {
-      try {
-        if (reader == 0) ReadCloud(dir / name);
-        else LoadMesh(dir / name);
-        ADD_FAILURE() << name << " loaded";
-      } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("declares element"), std::string::npos) << e.what();
-      }
-    }
-  }
+  for (const char* name : {"faces.ply", "vertices.ply"}) ExpectBothReadersRefuse(dir / name, "declares element");
 }
 
 // A cloud that is not a PLY is refused before PCL reads it: on an empty file PCL's parser branched on an
