@@ -285,6 +285,16 @@ TEST(PlyHeader, AnElementDeclaredTwiceIsAnInputError) {
   for (const char* name : {"faces.ply", "vertices.ply"}) ExpectBothReadersRefuse(dir / name, "declares element");
 }
 
+// A NUL byte in an ASCII PLY: assimp then took a long number for a face's list count and allocated by
+// it (16.9 GB for the 323-byte input fuzz_mesh_ply found, now the seed nul_before_long_number.ply).
+TEST(PlyHeader, AnAsciiPlyWithANulByteIsAnInputError) {
+  const fs::path dir = TempDir("plynul");
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                           "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  WriteText(dir / "nul.ply", head + "0 0 0\n1 0 0\n0 1 0" + std::string(1, '\0') + "\n3 0 1 2\n");
+  ExpectBothReadersRefuse(dir / "nul.ply", "NUL byte at offset " + std::to_string(head.size() + 17));
+}
+
 // A cloud that is not a PLY is refused before PCL reads it: on an empty file PCL's parser branched on an
 // uninitialised value (valgrind, fuzz_seeds_valgrind.cloud), and garbage was "unreadable".
 TEST(PlyHeader, ACloudFileThatIsNotAPlyIsNamedSo) {

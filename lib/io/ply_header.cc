@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -33,6 +34,22 @@ std::string ByteCount(double bytes) {
   char text[32];
   std::snprintf(text, sizeof text, "%.3g", bytes);
   return text;
+}
+
+// A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
+// took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
+// fuzz_mesh_ply). The file is scanned once, in blocks.
+void CheckNoNulByte(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string block(1 << 16, '\0');
+  for (uint64_t offset = 0; in; offset += static_cast<uint64_t>(in.gcount())) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    const auto* nul = static_cast<const char*>(std::memchr(block.data(), 0, static_cast<size_t>(in.gcount())));
+    if (nul)
+      throw InputError(file, "ASCII PLY holds a NUL byte at offset " +
+                                 std::to_string(offset + static_cast<uint64_t>(nul - block.data())) +
+                                 " (not a text file)");
+  }
 }
 
 }  // namespace
@@ -87,6 +104,7 @@ void CheckPlyHeader(const fs::path& file) {
   close_element();
   if (!ended) throw InputError(file, "PLY header has no end_header (truncated file?)");
   const auto header_end = in.tellg();
+  if (!binary) CheckNoNulByte(file);
   in.seekg(0, std::ios::end);
   const double body = static_cast<double>(in.tellg() - header_end);
   if (least_bytes > body)
