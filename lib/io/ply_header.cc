@@ -38,9 +38,10 @@ std::string ByteCount(double bytes) {
 
 // A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
 // took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
-// fuzz_mesh_ply). The file is scanned once, in blocks.
-void CheckNoNulByte(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
+// fuzz_mesh_ply). The header check's own stream is scanned from the start, in blocks.
+void CheckNoNulByte(const fs::path& file, std::ifstream& in) {
+  in.clear();
+  in.seekg(0);
   std::string block(1 << 16, '\0');
   for (uint64_t offset = 0; in; offset += static_cast<uint64_t>(in.gcount())) {
     in.read(block.data(), static_cast<std::streamsize>(block.size()));
@@ -104,12 +105,12 @@ void CheckPlyHeader(const fs::path& file) {
   close_element();
   if (!ended) throw InputError(file, "PLY header has no end_header (truncated file?)");
   const auto header_end = in.tellg();
-  if (!binary) CheckNoNulByte(file);
   in.seekg(0, std::ios::end);
   const double body = static_cast<double>(in.tellg() - header_end);
   if (least_bytes > body)
     throw InputError(file, "PLY header declares elements of at least " + ByteCount(least_bytes) + " bytes, but " +
                                ByteCount(body) + " bytes follow it (truncated file?)");
+  if (!binary) CheckNoNulByte(file, in);  // after the cheap size check: it reads the whole file
 }
 
 }  // namespace gf
