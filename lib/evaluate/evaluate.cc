@@ -16,6 +16,7 @@
 #include "core/transform.h"
 #include "io/manifest.h"
 #include "io/mesh_io.h"
+#include "io/png_writer.h"
 #include "io/symmetries.h"
 #include "runtime/registration.h"
 #include "runtime/sample_inputs.h"
@@ -191,9 +192,7 @@ std::string ChartPng(const std::vector<std::pair<std::string, Rate>>& bars) {
     cv::line(img, {xl, ym - 5}, {xl, ym + 5}, {0, 0, 0}, 1);
     cv::line(img, {xh, ym - 5}, {xh, ym + 5}, {0, 0, 0}, 1);
   }
-  std::vector<uchar> png;
-  cv::imencode(".png", img, png);
-  return std::string(png.begin(), png.end());
+  return EncodePngFast(img);
 }
 
 // Table III's columns: the objects in order of first appearance, those of the first split listed

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/transform.h"
+#include "io/png_writer.h"
 
 namespace fs = std::filesystem;
 
@@ -210,11 +211,8 @@ cv::Mat ReadColorImage(const fs::path& file, const PinholeCamera& camera) {
 }
 
 void WritePng(const fs::path& file, const cv::Mat& image) {
-  WriteAtomic(file, [&](const fs::path& tmp) {
-    // Fast zlib level: captures are large and written often; files stay lossless.
-    if (!cv::imwrite(tmp.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1}))
-      throw Error(file.string() + ": cannot write PNG");
-  });
+  // One encoder for every PNG we write: libpng's took a fifth of segment's CPU on its masks alone.
+  WritePngFast(file, image);
 }
 
 void CheckRgbMatchesDepth(const Capture& capture, const CaptureFrame& f, const cv::Mat& depth) {

@@ -77,7 +77,8 @@ cv::Mat ReadColorImage(const std::filesystem::path& file, const PinholeCamera& c
 /// @throws InputError.
 cv::Mat ReadImageFile(const std::filesystem::path& file, int imread_flags, const std::string& what);
 
-/// Writes a PNG atomically. @throws Error when OpenCV cannot encode it.
+/// Writes a PNG atomically with EncodePngFast (io/png_writer.h): CV_8UC1, CV_8UC3 or CV_16UC1.
+/// @throws Error for other pixel types or when the file cannot be written.
 void WritePng(const std::filesystem::path& file, const cv::Mat& image);
 
 /// Reads only the header of a PNG and returns its size; for other formats decodes the image.

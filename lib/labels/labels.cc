@@ -25,6 +25,7 @@
 #include "gripper/gripper_drawing.h"
 #include "io/capture.h"
 #include "io/grasp_file.h"
+#include "io/png_writer.h"
 #include "io/symmetries.h"
 #include "labels/labels_internal.h"
 
@@ -524,9 +525,6 @@ size_t LabelFrame(const LabelsJob& job, size_t i, const FramePaths& paths, const
   const CropSource src = ReadCropSource(paths.rgb, paths.depth, paths.mask, K);
   const Eigen::Isometry3d T_src_obj = job.capture.T_cam_obj(f);
   const uint64_t object_id = HashString(job.object);
-  // OpenCV's default PNG settings (SUB filter, fastest zlib level, RLE) are several times faster than
-  // any explicit compression level, which switches libpng to trying every filter on every row.
-  const std::vector<int> png;
   const int per_frame = 1 + o.augment;
   size_t redraws = 0;
   for (int k = 0; k < per_frame; ++k) {
@@ -543,9 +541,11 @@ size_t LabelFrame(const LabelsJob& job, size_t i, const FramePaths& paths, const
     const std::string id = job.object + "_" + f.camera + idbuf;
     const std::string rel_g = "images/gray/" + id + ".png", rel_z = "images/depth/" + id + ".png",
                       rel_m = "images/mask/" + id + ".png";
-    if (!cv::imwrite((job.root / rel_g).string(), g, png) || !cv::imwrite((job.root / rel_z).string(), z, png) ||
-        !cv::imwrite((job.root / rel_m).string(), m, png))
-      throw Error((job.root / rel_g).string() + ": cannot write PNG");
+    // Five samples a frame, three images each: libpng + zlib were half of this stage's CPU, and the
+    // crops' flat backgrounds are what our encoder's eight-byte run search is fast on (png_writer.h).
+    WritePngFast(job.root / rel_g, g);
+    WritePngFast(job.root / rel_z, z);
+    WritePngFast(job.root / rel_m, m);
     Eigen::Isometry3d T_cam_src = Eigen::Isometry3d::Identity();
     T_cam_src.linear() = d.view.R_sample_source;
     const Eigen::Isometry3d T_cam_obj = T_cam_src * T_src_obj;
