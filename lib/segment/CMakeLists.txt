@@ -1,4 +1,4 @@
-find_package(PCL 1.10 REQUIRED COMPONENTS common sample_consensus segmentation)
+find_package(PCL 1.10 REQUIRED COMPONENTS common sample_consensus)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 graspforge_library(gf_segment segment.cc)
 target_link_libraries(gf_segment PUBLIC gf_core gf_io PRIVATE ${PCL_LIBRARIES} opencv_imgproc opencv_imgcodecs)

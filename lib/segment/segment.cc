@@ -1,11 +1,9 @@
 #include "segment/segment.h"
 
-#include <pcl/ModelCoefficients.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
-#include <pcl/segmentation/sac_segmentation.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
 
 #include <atomic>
 #include <cmath>
@@ -66,21 +64,25 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& seed_points, const 
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   cloud->reserve(seed_points.size());
   for (const auto& p : seed_points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  pcl::SACSegmentation<pcl::PointXYZ> sac;  // fixed internal seed: deterministic
-  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
-  sac.setMethodType(pcl::SAC_RANSAC);
-  sac.setAxis(Eigen::Vector3f::UnitZ());
-  sac.setEpsAngle(o.plane_max_tilt_deg * M_PI / 180.0);
-  sac.setDistanceThreshold(o.plane_ransac_m);
-  sac.setMaxIterations(100);
-  sac.setOptimizeCoefficients(true);
-  sac.setInputCloud(cloud);
-  pcl::PointIndices inliers;
-  pcl::ModelCoefficients coeffs;
-  sac.segment(inliers, coeffs);
-  if (inliers.indices.size() < kMinPoints || coeffs.values.size() != 4) return plane;
-  Eigen::Vector3d n(coeffs.values[0], coeffs.values[1], coeffs.values[2]);
-  double d = coeffs.values[3];
+  // What pcl::SACSegmentation does for this model (RANSAC, then the inliers' least-squares plane and
+  // its inliers), called directly: libpcl_segmentation costs every graspforge process 0.06 s to load.
+  // random = false (the model; the RANSAC always): PCL's fixed seeds, so the fit is deterministic.
+  using Model = pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>;
+  const Model::Ptr model(new Model(cloud, /*random=*/false));
+  model->setAxis(Eigen::Vector3f::UnitZ());
+  model->setEpsAngle(o.plane_max_tilt_deg * M_PI / 180.0);
+  pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, o.plane_ransac_m);
+  ransac.setMaxIterations(100);
+  if (!ransac.computeModel()) return plane;
+  pcl::Indices inliers;
+  ransac.getInliers(inliers);
+  Eigen::VectorXf coarse, refined;
+  ransac.getModelCoefficients(coarse);
+  model->optimizeModelCoefficients(inliers, coarse, refined);
+  model->selectWithinDistance(refined, o.plane_ransac_m, inliers);
+  if (inliers.size() < kMinPoints || refined.size() != 4) return plane;
+  Eigen::Vector3d n(refined[0], refined[1], refined[2]);
+  double d = refined[3];
   const double norm = n.norm();
   if (!(norm > 0) || !std::isfinite(d)) return plane;
   n /= norm;
@@ -94,7 +96,7 @@ TablePlane FitTablePlane(const std::vector<Eigen::Vector3f>& seed_points, const 
   plane.normal = n;
   plane.offset = d;
   plane.fitted = true;
-  plane.inliers = inliers.indices.size();
+  plane.inliers = inliers.size();
   return plane;
 }
 
