@@ -78,11 +78,13 @@ bench: build
 
 # Issue 15's dataset benchmark alone (also part of `make bench`; docs/testing.md): datasets/boxes-100 end
 # to end, the pace an object and its stage split. BENCH_OBJECTS=N the first N boxes only (100: all),
-# BENCH_THREADS the recipe's --threads (2: the target's 2 cores).
+# BENCH_JOBS objects at once (make -j), BENCH_THREADS the recipe's --threads: 2 x 1 fills the target's
+# 2 cores.
 BENCH_OBJECTS ?= 100
-BENCH_THREADS ?= 2
+BENCH_JOBS ?= 2
+BENCH_THREADS ?= 1
 bench-dataset: build
-	GF_BENCH_OBJECTS=$(BENCH_OBJECTS) $(BUILD)/bin/graspforge bench --threads $(BENCH_THREADS) dataset
+	GF_BENCH_OBJECTS=$(BENCH_OBJECTS) GF_BENCH_JOBS=$(BENCH_JOBS) $(BUILD)/bin/graspforge bench --threads $(BENCH_THREADS) dataset
 
 # `make reproduce` (docs/reproduce.md): the paper's Table III end to end. The five YCB boxes on the
 # BigBIRD-like rig (600 views an object, the sugar box held out) -> GPNet and SRNet trained with

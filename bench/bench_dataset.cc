@@ -1,9 +1,9 @@
 // Issue 15's target: a 100-object procedural dataset end to end on 2 cores in <= 10 minutes, i.e. 6 s
 // an object. Runs the datasets/boxes-100 recipe (objects, then per box render, segment, fuse, mesh,
-// grasps, sim, exemplar, labels; then labels merge and validate-labels) as `make` runs it, one stage
-// at a time with --threads of this bench, each graspforge command timed by GNU time (the recipe's GF
-// variable, so the recipe's own command lines are the ones measured). Prints the whole run's time, the
-// pace an object and where it goes, stage by stage, in wall and CPU seconds.
+// grasps, sim, exemplar, labels; then labels merge and validate-labels) as `make -jJOBS` runs it
+// (GF_BENCH_JOBS, default 2), with --threads of this bench, each graspforge command timed by GNU time
+// (the recipe's GF variable, so the recipe's own command lines are the ones measured). Prints the
+// whole run's time, the pace an object and where it goes, stage by stage, in wall and CPU seconds.
 // GF_BENCH_OBJECTS=N runs the first N boxes only (the pace and the 100-object projection still hold
 // for the stages an object repeats); --quick: 2 boxes, 8 views, the tests' small planner settings.
 #include <sys/resource.h>
@@ -51,6 +51,10 @@ bool BenchDataset(const BenchContext& c) {
   const fs::path dir(c.work_dir);
   int objects = c.quick ? 2 : kDatasetObjects;
   if (const char* env = std::getenv("GF_BENCH_OBJECTS")) objects = std::max(1, std::min(kDatasetObjects, std::atoi(env)));
+  // make -jJOBS: a user with 2 cores runs two objects' chains side by side, each stage on one thread,
+  // which keeps both cores busy through every stage's serial parts (loading, writing, process start).
+  int jobs = 2;
+  if (const char* env = std::getenv("GF_BENCH_JOBS")) jobs = std::max(1, std::atoi(env));
   if (::access("/usr/bin/time", X_OK) != 0) {
     std::printf("  /usr/bin/time (GNU time, scripts/install-deps.sh) is missing: no stage split\n");
     return false;
@@ -65,7 +69,7 @@ bool BenchDataset(const BenchContext& c) {
   const std::string gf = GraspforgeBinary().string();
   // One line a command: wall, user, system seconds, then the command line (the stage is its 2nd word).
   const std::string timed_gf = "/usr/bin/time -a -o " + Quoted(times.string()) + " -f 'gfstage %e %U %S %C' " + gf;
-  std::string cmd = "env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -C " +
+  std::string cmd = "env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -j" + std::to_string(jobs) + " -C " +
                     Quoted((SourceDir() / "datasets/boxes-100").string()) + " GRASPFORGE=" + Quoted(gf) +
                     " OUT=" + Quoted((dir / "out").string()) + " THREADS=" + std::to_string(c.threads) +
                     " PROGRESS=0 OBJECTS=" + Quoted(names) + " TEST_OBJECTS=" + Quoted(names.substr(names.rfind(' ') + 1)) +
@@ -99,7 +103,8 @@ bool BenchDataset(const BenchContext& c) {
     t.cpu_s += user + sys;
   }
   ReportFigure("objects", objects, "");
-  ReportFigure("threads (0 = all cores)", c.threads, "");
+  ReportFigure("make jobs (objects at once)", jobs, "");
+  ReportFigure("threads a stage (0 = all cores)", c.threads, "");
   ReportFigure("dataset time (wall)", run.seconds, "s");
   ReportFigure("dataset CPU time, all processes", cpu_s, "s");
   double object_wall = 0, object_cpu = 0;
@@ -120,7 +125,7 @@ bool BenchDataset(const BenchContext& c) {
   ReportFigure("per-object stages, an object (CPU)", object_cpu, "s");
   // What 2 otherwise idle cores would take at best: every CPU-second of the chain spread on both.
   ReportFigure("an object on 2 idle cores, CPU / 2 (lower bound)", object_cpu / 2, "s");
-  ReportFigure("100 objects projected (wall)", kDatasetObjects * object_wall + once_wall, "s");
+  ReportFigure("100 objects projected (wall)", (run.seconds - once_wall) / objects * kDatasetObjects + once_wall, "s");
   return ReportFigure("pace an object (wall, whole run / objects)", run.seconds / objects, "s", "<=",
                       kTargetSecondsPerObject);
 }
