@@ -9,7 +9,7 @@ PACKAGES=(
   # libraries (see README: each for what it does best)
   libeigen3-dev libpcl-dev libcgal-dev libassimp-dev libopencv-dev libbullet-dev libbullet-extras-dev
   libnlopt-cxx-dev libembree-dev libqhull-dev libtbb-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
-  libyaml-cpp-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libyaml-cpp-dev libpng-dev libdeflate-dev libgtest-dev libgmock-dev libbenchmark-dev
   # HDF5 (C++ API): ACRONYM export and BigBIRD import
   libhdf5-dev
   # training scripts (Debian's PyTorch; OpenBLAS so small matrices are not 10x slower) and the

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/transform.h"
+#include "io/png_reader.h"
 #include "io/png_writer.h"
 
 namespace fs = std::filesystem;
@@ -166,7 +167,14 @@ cv::Mat ReadImageFile(const fs::path& file, int imread_flags, const std::string&
   const std::string unreadable = what.empty() ? "unreadable image" : "unreadable " + what + " image";
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file, unreadable + ": cannot open");
-  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Read in one call, by the file's size (istreambuf_iterator's byte at a time was 2% of fuse).
+  std::error_code ec;
+  const uintmax_t size = fs::file_size(file, ec);
+  if (ec || !fs::is_regular_file(file, ec)) throw InputError(file, unreadable + ": not a regular file");
+  std::vector<unsigned char> bytes(size);
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size)) ||
+      in.peek() != std::char_traits<char>::eof())
+    throw InputError(file, unreadable + ": cannot read");
   // imdecode asserts on no bytes (a cv::Exception, not an empty Mat).
   if (bytes.empty()) throw InputError(file, unreadable + ": empty file");
   // imdecode picks its decoder by the bytes, and some of Debian's (GDCM's DICOM reader) abort the process on
@@ -177,6 +185,8 @@ cv::Mat ReadImageFile(const fs::path& file, int imread_flags, const std::string&
   if (png)
     if (const std::string defect = PngDefect(bytes); !defect.empty()) throw InputError(file, unreadable + ": " + defect);
   cv::Mat m;
+  const std::string_view view(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  if (png && DecodePngFast(view, imread_flags, &m)) return m;
   try {
     m = cv::imdecode(bytes, imread_flags);
   } catch (const cv::Exception& e) {  // a decoder's own assertion on bytes it cannot take

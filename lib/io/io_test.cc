@@ -6,6 +6,7 @@
 #include <sstream>
 #include <algorithm>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "core/error.h"
@@ -15,6 +16,7 @@
 #include "io/cloud_io.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
+#include "io/png_reader.h"
 #include "io/png_writer.h"
 #include "io/sim_file.h"
 #include "io/symmetries.h"
@@ -637,6 +639,84 @@ TEST(PngFast, SkewedBytesStayWithinDeflatesCodeLengths) {
       cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8U, const_cast<char*>(png.data())), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(decoded.empty());
   EXPECT_EQ(cv::norm(decoded, depth, cv::NORM_INF), 0);
+}
+
+// DecodePngFast gives OpenCV's pixels for every PNG on its path, whoever wrote it: our encoder (Sub
+// only) and libpng at every zlib level and strategy, whose adaptive filtering uses all five row filters
+// (None, Sub, Up, Average, Paeth), several IDAT chunks included; and declines, leaving `out` alone,
+// whatever is off its path (interlaced, a palette, 16-bit colour, a flag that converts).
+TEST(PngFastDecode, GivesOpenCvsPixelsAndDeclinesTheRest) {
+  cv::RNG rng(5);
+  cv::Mat colour(97, 131, CV_8UC3), grey(61, 173, CV_8UC1), depth(120, 90, CV_16UC1);
+  rng.fill(colour, cv::RNG::NORMAL, 128, 40);
+  cv::GaussianBlur(colour, colour, {5, 5}, 2);  // smooth: Up, Average and Paeth win rows
+  rng.fill(grey, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(depth, cv::RNG::NORMAL, 900, 25);
+  depth(cv::Rect(0, 0, 40, 60)).setTo(0);
+  auto bytes_of = [](const std::vector<uchar>& v) { return std::string(v.begin(), v.end()); };
+  auto same = [](const cv::Mat& a, const cv::Mat& b) {
+    return a.type() == b.type() && a.size() == b.size() && cv::norm(a, b, cv::NORM_INF) == 0;
+  };
+  int checked = 0;
+  for (const cv::Mat& image : {colour, grey, depth}) {
+    std::vector<std::string> files = {EncodePngFast(image)};
+    for (int level : {1, 6, 9})
+      for (int strategy : {cv::IMWRITE_PNG_STRATEGY_DEFAULT, cv::IMWRITE_PNG_STRATEGY_FILTERED}) {
+        std::vector<uchar> v;
+        ASSERT_TRUE(cv::imencode(".png", image, v, {cv::IMWRITE_PNG_COMPRESSION, level, cv::IMWRITE_PNG_STRATEGY, strategy}));
+        files.push_back(bytes_of(v));
+      }
+    for (const std::string& png : files)
+      for (int flags : {cv::IMREAD_UNCHANGED, cv::IMREAD_GRAYSCALE, cv::IMREAD_COLOR, cv::IMREAD_ANYDEPTH}) {
+        const cv::Mat expected = cv::imdecode(cv::Mat(1, int(png.size()), CV_8U, const_cast<char*>(png.data())), flags);
+        cv::Mat fast;
+        const bool on_path = (image.type() == CV_8UC3 && (flags == cv::IMREAD_COLOR || flags == cv::IMREAD_UNCHANGED)) ||
+                             (image.type() == CV_8UC1 && flags != cv::IMREAD_COLOR) ||
+                             (image.type() == CV_16UC1 && (flags == cv::IMREAD_UNCHANGED || flags == cv::IMREAD_ANYDEPTH));
+        ASSERT_EQ(DecodePngFast(png, flags, &fast), on_path) << image.type() << " flags " << flags;
+        if (!on_path) {
+          EXPECT_TRUE(fast.empty());
+          continue;
+        }
+        EXPECT_TRUE(same(fast, expected)) << image.type() << " flags " << flags;
+        ++checked;
+      }
+  }
+  EXPECT_EQ(checked, 7 * (2 + 3 + 2));
+  // libpng splits IDAT at 8 kB: the random grey image's level-1 file has several chunks.
+  {
+    cv::Mat big(400, 400, CV_8UC1);
+    rng.fill(big, cv::RNG::UNIFORM, 0, 256);
+    std::vector<uchar> v;
+    cv::imencode(".png", big, v);
+    const std::string png = bytes_of(v);
+    size_t idats = 0;
+    for (size_t at = png.find("IDAT"); at != std::string::npos; at = png.find("IDAT", at + 4)) ++idats;
+    ASSERT_GT(idats, 1u);
+    cv::Mat fast;
+    ASSERT_TRUE(DecodePngFast(png, cv::IMREAD_UNCHANGED, &fast));
+    EXPECT_TRUE(same(fast, big));
+  }
+  // Off the path: 16-bit colour, 1-bit grey (OpenCV's bilevel PNG), interlace (the IHDR byte flipped;
+  // CRCs are the caller's check, not this function's).
+  cv::Mat deep(10, 10, CV_16UC3, cv::Scalar(1, 2, 3)), out;
+  std::vector<uchar> v;
+  cv::imencode(".png", deep, v);
+  EXPECT_FALSE(DecodePngFast(bytes_of(v), cv::IMREAD_UNCHANGED, &out));
+  cv::imencode(".png", cv::Mat(10, 10, CV_8UC1, cv::Scalar(255)), v, {cv::IMWRITE_PNG_BILEVEL, 1});
+  EXPECT_FALSE(DecodePngFast(bytes_of(v), cv::IMREAD_UNCHANGED, &out));
+  std::string interlaced = EncodePngFast(grey);
+  interlaced[28] = 1;
+  EXPECT_FALSE(DecodePngFast(interlaced, cv::IMREAD_UNCHANGED, &out));
+  EXPECT_TRUE(out.empty());
+  // A file cut inside its IDAT chunk, and one whose IDAT inflates to less than the image (its first
+  // row given as the whole image's height), are declined too, for OpenCV to report.
+  const std::string whole = EncodePngFast(depth);
+  EXPECT_FALSE(DecodePngFast(whole.substr(0, whole.size() / 2), cv::IMREAD_UNCHANGED, &out));
+  std::string taller = whole;
+  taller[22] = 1;  // height 120 -> 376 (0x178): the stream holds 120 rows
+  EXPECT_FALSE(DecodePngFast(taller, cv::IMREAD_UNCHANGED, &out));
+  EXPECT_TRUE(out.empty());
 }
 
 // Runs cost one symbol each: a 640 x 480 colour frame of zeros is a few kB (zlib's level 1 with Z_RLE
