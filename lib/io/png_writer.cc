@@ -1,6 +1,6 @@
 #include "io/png_writer.h"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <algorithm>
 #include <array>
@@ -302,7 +302,8 @@ void Deflate(const uint8_t* data, size_t n, std::string* out) {
     }
     bw.Flush();
   }
-  const uint32_t adler = static_cast<uint32_t>(adler32(adler32(0, nullptr, 0), data, static_cast<uInt>(n)));
+  // libdeflate's checksums are vectorised; zlib's adler32 alone was 5% of render.
+  const uint32_t adler = libdeflate_adler32(1, data, n);
   const char a[4] = {char(adler >> 24), char(adler >> 16), char(adler >> 8), char(adler)};
   out->append(a, 4);
 }
@@ -319,8 +320,7 @@ void FinishChunk(std::string* out, size_t start, const char type[4]) {
   const uint32_t length = static_cast<uint32_t>(out->size() - start - 8);
   for (int k = 0; k < 4; ++k) (*out)[start + k] = static_cast<char>(length >> (24 - 8 * k));
   std::memcpy(&(*out)[start + 4], type, 4);
-  const auto* bytes = reinterpret_cast<const Bytef*>(out->data() + start + 4);
-  PutU32(out, static_cast<uint32_t>(crc32(crc32(0, nullptr, 0), bytes, static_cast<uInt>(length + 4))));
+  PutU32(out, libdeflate_crc32(0, out->data() + start + 4, length + 4));
 }
 
 }  // namespace
