@@ -3,7 +3,7 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(fmt REQUIRED)
 graspforge_library(gf_evaluate evaluate.cc)
-target_link_libraries(gf_evaluate PUBLIC gf_runtime gf_sim PRIVATE opencv_imgproc opencv_imgcodecs fmt::fmt)
+target_link_libraries(gf_evaluate PUBLIC gf_runtime gf_sim PRIVATE opencv_imgproc fmt::fmt)
 graspforge_commands(cmd_evaluate.cc)
 
 graspforge_test(evaluate_test evaluate_test.cc)

@@ -4,7 +4,7 @@ find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 graspforge_library(gf_interop acronym.cc bigbird.cc bop.cc)
 target_link_libraries(gf_interop PUBLIC gf_core gf_io gf_gripper
-                      PRIVATE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} opencv_imgproc opencv_imgcodecs)
+                      PRIVATE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} opencv_imgproc)
 target_include_directories(gf_interop SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(gf_interop PRIVATE ${HDF5_DEFINITIONS})
 graspforge_commands(cmd_export.cc cmd_import.cc)

@@ -12,7 +12,7 @@
 #include <iterator>
 #include <map>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ constants only
 #include <opencv2/imgproc.hpp>
 #include <regex>
 #include <set>
@@ -22,6 +22,7 @@
 #include "core/parallel.h"
 #include "core/transform.h"
 #include "io/capture.h"
+#include "io/image_decode.h"
 #include "io/png_writer.h"
 
 namespace fs = std::filesystem;
@@ -406,7 +407,7 @@ cv::Mat ReadMask(const fs::path& file) {
     }
     return digits ? v : -1;
   };
-  if (bytes.size() < 2 || bytes[0] != 'P' || bytes[1] != '4') return cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  if (bytes.size() < 2 || bytes[0] != 'P' || bytes[1] != '4') return DecodeWithOpenCv(bytes, cv::IMREAD_GRAYSCALE);
   at = 2;
   const long w = number(), h = number();
   if (w <= 0 || h <= 0 || at >= bytes.size() || !std::isspace(static_cast<unsigned char>(bytes[at]))) return {};
@@ -434,7 +435,11 @@ FrameInput ReadFrame(const fs::path& dir, const Sensor& s, const std::string& na
   FrameInput in;
   in.raw = H5In(dir / (name + ".h5")).Uint16Image("depth", s.depth_K.height, s.depth_K.width);
   const fs::path jpg = dir / (name + ".jpg");
-  in.rgb = cv::imread(jpg.string(), ReducedColourFlag(rgb_scale));
+  {
+    std::ifstream file(jpg, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    if (!bytes.empty()) in.rgb = DecodeWithOpenCv(bytes, ReducedColourFlag(rgb_scale));
+  }
   in.rgb_scale = rgb_scale;
   if (in.rgb.empty()) throw InputError(jpg, "cannot be read as an image");
   // The DCT-scaled decode is ceil(size / scale) (and a PNG or other non-JPEG file under .jpg, which

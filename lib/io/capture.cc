@@ -1,17 +1,18 @@
 #include "io/capture.h"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <algorithm>
 #include <fstream>
 #include <iterator>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ constants only
 #include <vector>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/transform.h"
+#include "io/image_decode.h"
 #include "io/png_reader.h"
 #include "io/png_writer.h"
 
@@ -152,7 +153,7 @@ std::string PngDefect(const std::vector<unsigned char>& bytes) {
     if (length > bytes.size() || at + 12 + size_t(length) > bytes.size())
       return "truncated PNG (its " + type + " chunk at byte " + std::to_string(at) + " runs past the end, byte " +
              std::to_string(bytes.size()) + ")";
-    const uLong crc = crc32(crc32(0L, Z_NULL, 0), &bytes[at + 4], 4 + length);
+    const uint32_t crc = libdeflate_crc32(0, &bytes[at + 4], 4 + size_t(length));
     if (crc != BigEndian32(&bytes[at + 8 + length]))
       return "corrupt PNG (CRC mismatch in its " + type + " chunk at byte " + std::to_string(at) + ")";
     if (type == "IEND") return "";
@@ -187,11 +188,9 @@ cv::Mat ReadImageFile(const fs::path& file, int imread_flags, const std::string&
   cv::Mat m;
   const std::string_view view(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   if (png && DecodePngFast(view, imread_flags, &m)) return m;
-  try {
-    m = cv::imdecode(bytes, imread_flags);
-  } catch (const cv::Exception& e) {  // a decoder's own assertion on bytes it cannot take
-    throw InputError(file, unreadable + ": " + e.err);
-  }
+  std::string opencv_error;  // a decoder's own assertion on bytes it cannot take
+  m = DecodeWithOpenCv(view, imread_flags, &opencv_error);
+  if (!opencv_error.empty()) throw InputError(file, unreadable + ": " + opencv_error);
   if (m.empty()) throw InputError(file, unreadable);
   return m;
 }

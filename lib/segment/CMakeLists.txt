@@ -1,7 +1,7 @@
 find_package(PCL 1.10 REQUIRED COMPONENTS common sample_consensus)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 graspforge_library(gf_segment segment.cc)
-target_link_libraries(gf_segment PUBLIC gf_core gf_io PRIVATE ${PCL_LIBRARIES} opencv_imgproc opencv_imgcodecs)
+target_link_libraries(gf_segment PUBLIC gf_core gf_io PRIVATE ${PCL_LIBRARIES} opencv_imgproc)
 target_include_directories(gf_segment SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 graspforge_commands(cmd_segment.cc)
 graspforge_test(segment_test segment_test.cc)
