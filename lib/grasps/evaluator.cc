@@ -554,7 +554,7 @@ bool GraspEvaluator::Collides(const Eigen::Isometry3d& T_obj_grasp, double openi
   return c;
 }
 
-GraspQuality GraspEvaluator::Quality(const std::array<PadContact, 2>& contacts) const {
+GraspQuality GraspEvaluator::Quality(const std::array<PadContact, 2>& contacts, bool with_volume) const {
   const Impl& m = *impl_;
   std::vector<Wrench> all;
   for (const auto& c : contacts) {
@@ -562,7 +562,7 @@ GraspQuality GraspEvaluator::Quality(const std::array<PadContact, 2>& contacts) 
                                 m.options.cone_edges, m.options.torsion_m);
     all.insert(all.end(), w.begin(), w.end());
   }
-  const WrenchQuality wq = EvaluateWrenches(all);
+  const WrenchQuality wq = EvaluateWrenches(all, with_volume);
   GraspQuality q;
   q.force_closure = wq.force_closure;
   q.epsilon = wq.epsilon;
@@ -616,7 +616,7 @@ GraspCandidate GraspEvaluator::Evaluate(const Eigen::Isometry3d& T_obj_tool) con
     c.failure = "approach_collision";
     return c;
   }
-  c.quality = Quality(c.contacts);
+  c.quality = Quality(c.contacts, /*with_volume=*/false);
   return c;
 }
 

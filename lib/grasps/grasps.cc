@@ -398,6 +398,12 @@ void AddRefined(const GraspEvaluator& eval, const std::vector<GraspCandidate>& s
 // ---------------------------------------------------------------------------------------------
 // 3. Robust epsilon
 
+// The hull volume of the grasps a plan keeps: the search's candidates are evaluated without it.
+void AddHullVolumes(const GraspEvaluator& eval, std::vector<GraspCandidate>* grasps) {
+  for (GraspCandidate& g : *grasps)
+    if (g.ok()) g.quality.volume = eval.Quality(g.contacts).volume;
+}
+
 /// Each grasp's robust epsilon: its mean epsilon over robust_samples pose perturbations (colliding
 /// ones count 0), or its epsilon when there are none; then sorts by it (epsilon on ties).
 void RankByRobustEpsilon(const GraspEvaluator& eval, const GraspPlanOptions& opts, uint64_t seed, int threads,
@@ -521,6 +527,7 @@ GraspPlanResult PlanGraspsNearTargets(const TriMesh& mesh, const GripperModel& g
     keep_in_region(&pool);
     std::vector<GraspCandidate> kept = Suppress(pool, size_t(opts.target.count), false, opts);
     RankByRobustEpsilon(eval, opts, target_seed, threads, &kept);
+    AddHullVolumes(eval, &kept);
     counts.candidates += kept.size() * size_t(opts.robust_samples);
     result.candidates += counts.candidates;
     result.sampled += counts.sampled;
@@ -596,6 +603,7 @@ GraspPlanResult PlanGrasps(const TriMesh& mesh, const GripperModel& gripper, con
              &result);
   std::vector<GraspCandidate> kept = Suppress(pool, size_t(opts.count), true, opts);
   RankByRobustEpsilon(eval, opts, seed, threads, &kept);
+  AddHullVolumes(eval, &kept);
   result.candidates += kept.size() * size_t(opts.robust_samples);
   result.grasps = std::move(kept);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -172,8 +172,8 @@ class GraspEvaluator {
   double RayCast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min, double t_max,
                  Eigen::Vector3d* normal = nullptr) const;
   const GraspObjectInfo& object() const;
-  /// Quality of two contacts (exposed for tests).
-  GraspQuality Quality(const std::array<PadContact, 2>& contacts) const;
+  /// Quality of two contacts (exposed for tests); Evaluate leaves out the hull volume (EvaluateWrenches).
+  GraspQuality Quality(const std::array<PadContact, 2>& contacts, bool with_volume = true) const;
 
  private:
   struct Impl;

@@ -38,8 +38,10 @@ bool RunHull(const std::vector<double>& points, int n, const char* flags, double
       // Outward normal n, hyperplane n.x + offset = 0: the origin's distance inside is -offset.
       min_dist = std::min(min_dist, -facet->offset);
     }
-    qh_getarea(qh, qh->facet_list);
-    *volume = qh->totvol;
+    if (volume) {
+      qh_getarea(qh, qh->facet_list);
+      *volume = qh->totvol;
+    }
     *epsilon = std::max(0.0, min_dist);
   }
   qh_freeqhull(qh, !qh_ALL);
@@ -78,7 +80,7 @@ bool ConvexHull3(const Eigen::MatrixX3d& V, std::vector<Eigen::Vector4d>* planes
   return exitcode == 0 && !planes->empty();
 }
 
-WrenchQuality EvaluateWrenches(const std::vector<Wrench>& wrenches) {
+WrenchQuality EvaluateWrenches(const std::vector<Wrench>& wrenches, bool with_volume) {
   WrenchQuality q;
   const int n = static_cast<int>(wrenches.size());
   if (n < 7) return q;
@@ -95,7 +97,8 @@ WrenchQuality EvaluateWrenches(const std::vector<Wrench>& wrenches) {
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < 6; ++k) pts[6 * i + k] = G(k, i);
   double eps = 0, vol = 0;
-  if (!RunHull(pts, n, "qhull Q0 Qt", &eps, &vol) && !RunHull(pts, n, "qhull QJ", &eps, &vol)) return q;
+  double* volume = with_volume ? &vol : nullptr;
+  if (!RunHull(pts, n, "qhull Q0 Qt", &eps, volume) && !RunHull(pts, n, "qhull QJ", &eps, volume)) return q;
   q.epsilon = eps;
   q.volume = vol;
   q.force_closure = eps > 1e-9;
