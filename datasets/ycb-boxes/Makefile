@@ -34,9 +34,11 @@ STEP_DEG ?=
 RENDER_FLAGS = $(if $(STEPS),--steps $(STEPS)) $(if $(STEP_DEG),--set turntable_step_deg=$(STEP_DEG))
 FLAGS = --seed $(SEED) --threads $(THREADS) --quiet
 GF = $(GRASPFORGE)
-# The object's published mass, from the objects stage's <name>.json (next to the mesh it was made from).
+# The object's published mass, from the objects stage's <name>.json (next to the mesh it was made from):
+# its top-level "mass_kg" line (WriteJsonFile indents a level by one space), by sed. A Python start for
+# it cost more than some stages it fed (pyenv's python3 shim: 0.28 CPU-s a call, two calls an object).
 MASS_DEP = $(OUT)/objects/%.ply
-mass = $$(python3 -c "import json;print(json.load(open('$(OUT)/objects/$(1).json'))['mass_kg'])")
+mass = $$(sed -n 's/^ "mass_kg": *\([0-9.eE+-]*\).*/\1/p' $(OUT)/objects/$(1).json)
 
 .PHONY: all objects captures
 
