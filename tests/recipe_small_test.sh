@@ -62,27 +62,33 @@ folders)
 kill)
   objects=sugar  # one object (the held-out one) keeps nine runs of the recipe short
   clean=$work/clean
+  clean_start=$(date +%s%N)
   small_make "$clean" || { echo "FAIL: clean make"; tail -20 "$clean.log"; exit 1; }
+  clean_s=$(( ($(date +%s%N) - clean_start) / 1000000 ))  # in ms
   # Moments to kill at: "<file name pattern> <seconds after it appears>" (a stage's temporaries, so the
-  # kill lands inside render, segment, fuse, labels, merge and validate-labels), or "start <seconds>".
-  moments=(".capture.partial-* 0.3" ".mask.partial-* 0.1" "segment.options.yaml 0.2" ".labels.partial-* 0.5"
-           ".dataset.partial-* 0" "dataset/manifest.jsonl 0.5" "start 1.5" "start 4")
+  # kill lands inside render, segment, fuse, labels, merge and validate-labels), or "start <fraction>"
+  # of the clean run's time. Labels, merge and validate-labels of this small recipe take a few tenths
+  # of a second, so those kills follow their files at once: fixed delays stopped landing as the
+  # stages got faster.
+  moments=(".capture.partial-* 0.3" ".mask.partial-* 0.1" "segment.options.yaml 0.2" ".labels.partial-* 0"
+           ".dataset.partial-* 0" "dataset/manifest.jsonl 0" "start 0.3" "start 0.7")
   kills=0 left_before=0 failed=0 i=0
   for m in "${moments[@]}"; do
     i=$((i + 1))
     out=$work/killed-$i
     read -r pattern delay <<<"$m"
+    if [ "$pattern" = start ]; then delay=$(awk -v f="$delay" -v ms="$clean_s" 'BEGIN { printf "%.2f", f * ms / 1000 }'); fi
     # A session of its own: kill -9 of the group is make and every graspforge it runs, as a killed job.
     setsid bash -c "$(declare -f small_make); small_make '$out'" &
     group=$!
     found=0 test=-name
     case $pattern in */*) test=-path pattern="*/$pattern" ;; esac
-    for _ in $(seq 3000); do  # up to 60 s; often, as labels merge's staging folder lives ~0.1 s
+    for _ in $(seq 6000); do  # up to 60 s; often, as labels merge's staging folder lives ~0.1 s
       if [ "$pattern" = start ] || [ -n "$(find "$out" $test "$pattern" -print -quit 2>/dev/null)" ]; then
         found=1; break
       fi
       kill -0 "$group" 2>/dev/null || break
-      sleep 0.02
+      sleep 0.01
     done
     sleep "$delay"
     if [ $found = 1 ] && kill -0 "$group" 2>/dev/null; then
