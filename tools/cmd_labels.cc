@@ -63,6 +63,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   CLI::App* merge = app->add_subcommand("merge", "join label folders (one object each) into one dataset");
   merge->add_option("--out", f->merge_out, "dataset folder to write")->required();
   merge->add_option("labels", f->merge_inputs, "label folders (or merged datasets)")->required();
+  merge->add_option("--threads", common->threads, "worker threads (0 = all cores)");
 
   CLI::App* check = app->add_subcommand(
       "check", "measure a labels folder or dataset: label algebra, depth on the surface, tool-point pixels");
@@ -74,7 +75,7 @@ std::function<int()> Setup(CLI::App* app, CommonFlags* common) {
   return [=]() -> int {
     if (merge->parsed()) {
       std::vector<std::filesystem::path> inputs(f->merge_inputs.begin(), f->merge_inputs.end());
-      const MergeResult r = MergeLabels(inputs, f->merge_out);
+      const MergeResult r = MergeLabels(inputs, f->merge_out, common->threads);
       std::printf("labels merge: %zu objects, %zu samples (train %zu, val %zu, test %zu) -> %s\n",
                   r.objects.size(), r.samples, r.train, r.val, r.test, f->merge_out.c_str());
       return 0;

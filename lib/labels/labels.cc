@@ -663,14 +663,15 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
   return result;
 }
 
-MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out_dir) {
+MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out_dir, int threads) {
   if (inputs.empty()) throw UsageError("labels merge: no inputs");
   MergeResult result;
   StagingDir staging(out_dir);
   const fs::path root = staging.path();
+  // 1. Each input's folder and object name, in order (a repeated name is an error before any copy).
   std::set<std::string> names, ids;
-  std::vector<LabelSample> manifest;
-  nlohmann::json objects = nlohmann::json::array();
+  std::vector<fs::path> dirs;
+  std::vector<std::string> object_names;
   for (const auto& in : inputs) {
     const fs::path dir = fs::is_regular_file(in) ? in.parent_path() : in;
     std::error_code ec;
@@ -684,19 +685,35 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
       throw InputError(dir, "not a labels folder (no labels.json) nor a merged dataset (no dataset.json)");
     }
     if (!names.insert(name).second) throw InputError(dir, "a second input named '" + name + "'");
-    const auto samples = ReadLabelManifest(dir / "manifest.jsonl");
-    const fs::path dest = root / "objects" / name;
-    fs::create_directories(dest.parent_path());
+    dirs.push_back(dir);
+    object_names.push_back(name);
+  }
+  fs::create_directories(root / "objects");
+  // 2. Read each manifest and link each folder in, in parallel: a 100-object dataset is 324,000 image
+  // files, and the links and manifest parsing were all of a merge's 15 s.
+  std::vector<std::vector<LabelSample>> samples_of(dirs.size());
+  ParallelFor(dirs.size(), threads, [&](size_t k) {
+    const fs::path& dir = dirs[k];
+    samples_of[k] = ReadLabelManifest(dir / "manifest.jsonl");
+    const fs::path dest = root / "objects" / object_names[k];
     // Hard links keep a merged dataset free on disk; across file systems fall back to copies.
+    std::error_code ec;
     fs::copy(dir, dest, fs::copy_options::recursive | fs::copy_options::create_hard_links, ec);
     if (ec) {
       fs::remove_all(dest);
       fs::copy(dir, dest, fs::copy_options::recursive);
     }
-    RelocateLabelsSummaries(dir, dest, staging.target() / "objects" / name);
+    RelocateLabelsSummaries(dir, dest, staging.target() / "objects" / object_names[k]);
+  });
+  // 3. One manifest, in the inputs' order.
+  std::vector<LabelSample> manifest;
+  nlohmann::json objects = nlohmann::json::array();
+  for (size_t k = 0; k < dirs.size(); ++k) {
+    const std::string& name = object_names[k];
     const std::string prefix = "objects/" + name + "/";
-    for (auto s : samples) {
-      if (!ids.insert(s.id).second) throw InputError(dir / "manifest.jsonl", "sample id '" + s.id + "' appears twice");
+    for (auto& s : samples_of[k]) {
+      if (!ids.insert(s.id).second)
+        throw InputError(dirs[k] / "manifest.jsonl", "sample id '" + s.id + "' appears twice");
       for (std::string* path : {&s.gray, &s.depth, &s.mask, &s.srnet_target, &s.mesh})
         if (!path->empty()) *path = prefix + *path;
       (s.split == "train" ? result.train : s.split == "val" ? result.val : result.test)++;
@@ -704,7 +721,7 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
       manifest.push_back(std::move(s));
     }
     result.objects.push_back(name);
-    objects.push_back({{"name", name}, {"folder", prefix}, {"samples", samples.size()}});
+    objects.push_back({{"name", name}, {"folder", prefix}, {"samples", samples_of[k].size()}});
   }
   WriteManifest(root / "manifest.jsonl", manifest);
   WriteJsonFile(root / "dataset.json",

@@ -114,7 +114,8 @@ struct MergeResult {
 /// Joins label folders (or merged datasets) into one dataset: each input goes (hard-linked when
 /// possible) under `<out>/objects/<name>/` and one manifest lists every sample with its paths
 /// rewritten. @throws InputError for a missing or malformed input, or two inputs of the same name.
-MergeResult MergeLabels(const std::vector<std::filesystem::path>& inputs, const std::filesystem::path& out_dir);
+MergeResult MergeLabels(const std::vector<std::filesystem::path>& inputs, const std::filesystem::path& out_dir,
+                        int threads = 0);
 
 
 /// The figures of the acceptance checks, over every sample of a manifest.
