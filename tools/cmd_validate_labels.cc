@@ -32,8 +32,8 @@ fs::path FindMeshIn(const fs::path& dir, const std::string& object) {
 }
 
 /// The manifest's samples, T_robot_cam from --robot-cam given to those that carry none.
-std::vector<LabelSample> ReadSamples(const Flags& f, const fs::path& manifest) {
-  std::vector<LabelSample> samples = ReadLabelManifest(manifest);
+std::vector<LabelSample> ReadSamples(const Flags& f, const fs::path& manifest, int threads) {
+  std::vector<LabelSample> samples = ReadLabelManifest(manifest, threads);
   if (f.robot_cam.empty()) return samples;
   const nlohmann::json j = ReadJsonFile(f.robot_cam);
   Eigen::Isometry3d T_robot_cam;
@@ -134,7 +134,7 @@ int Run(const Flags& f, const CommonFlags& common) {
   fs::path manifest(f.labels);
   std::error_code ec;
   if (fs::is_directory(manifest, ec)) manifest /= "manifest.jsonl";
-  std::vector<LabelSample> samples = ReadSamples(f, manifest);
+  std::vector<LabelSample> samples = ReadSamples(f, manifest, common.threads);
   std::map<std::string, SimObject> objects;
   std::map<std::string, GripperModel> grippers;
   LoadObjectsAndGrippers(&samples, f, opts, user_load, manifest, &objects, &grippers);

@@ -1,5 +1,6 @@
 #include "io/manifest.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -7,6 +8,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/transform.h"
 
 namespace gf {
@@ -117,17 +119,46 @@ nlohmann::json LabelSampleToJson(const LabelSample& s) {
   return j;
 }
 
-std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file) {
-  const auto lines = ReadManifest(file);
-  std::vector<LabelSample> out;
-  out.reserve(lines.size());
-  for (size_t i = 0; i < lines.size(); ++i) {
-    try {
-      out.push_back(LabelSampleFromJson(lines[i], file.parent_path()));
-    } catch (const ValueError& e) {
-      throw InputError(file, "sample " + std::to_string(i + 1) + " (" + lines[i].at("id").dump() + "): " + e.what());
-    }
+std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file, int threads) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file, "missing manifest");
+  std::vector<std::string> lines;
+  std::vector<size_t> line_numbers;
+  std::string line;
+  for (size_t n = 1; std::getline(in, line); ++n) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    lines.push_back(std::move(line));
+    line_numbers.push_back(n);
   }
+  // Each line's error kept where it arose, so that the one reported does not depend on the threads:
+  // ReadManifest's (not JSON, no id) before LabelSampleFromJson's, the first line of each.
+  std::vector<LabelSample> out(lines.size());
+  std::vector<std::string> not_a_sample(lines.size()), bad_sample(lines.size());
+  constexpr size_t kChunk = 256;
+  ParallelFor((lines.size() + kChunk - 1) / kChunk, threads, [&](size_t c) {
+    for (size_t i = c * kChunk; i < std::min(lines.size(), (c + 1) * kChunk); ++i) {
+      const std::string at = "line " + std::to_string(line_numbers[i]);
+      nlohmann::json j;
+      try {
+        j = nlohmann::json::parse(lines[i]);
+      } catch (const nlohmann::json::exception&) {
+        not_a_sample[i] = at + " is not JSON";
+        continue;
+      }
+      if (!j.is_object() || !j.contains("id")) {
+        not_a_sample[i] = at + " is not a sample (no id)";
+        continue;
+      }
+      try {
+        out[i] = LabelSampleFromJson(j, file.parent_path());
+      } catch (const ValueError& e) {
+        bad_sample[i] = "sample " + std::to_string(i + 1) + " (" + j.at("id").dump() + "): " + e.what();
+      }
+    }
+  });
+  for (const auto* errors : {&not_a_sample, &bad_sample})
+    for (const std::string& why : *errors)
+      if (!why.empty()) throw InputError(file, why);
   if (out.empty()) throw InputError(file, "no samples");
   return out;
 }

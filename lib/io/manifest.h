@@ -62,10 +62,12 @@ LabelSample LabelSampleFromJson(const nlohmann::json& j, const std::filesystem::
 /// The manifest line of `s` (absent optional keys are not written; `extra` is merged in).
 nlohmann::json LabelSampleToJson(const LabelSample& s);
 
-/// Reads and types every sample of a manifest. @throws InputError naming the file and line for a
-/// missing file, a malformed line, a missing key or a pose that is not rigid, or when it holds no
-/// sample.
-std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file);
+/// Reads and types every sample of a manifest, its lines parsed on `threads` threads (0 = all cores; a
+/// 100-object dataset's 108,000 lines took validate-labels 9 s on one). @throws InputError naming the
+/// file and line for a missing file, a malformed line, a missing key or a pose that is not rigid (the
+/// first such line, whatever the threads; lines that are not JSON before the others), or when it
+/// holds no sample.
+std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file, int threads = 1);
 
 /// Writes the samples, one line each (LabelSampleToJson), atomically.
 void WriteManifest(const std::filesystem::path& file, const std::vector<LabelSample>& samples);
