@@ -52,7 +52,8 @@ bool BenchDataset(const BenchContext& c) {
   int objects = c.quick ? 2 : kDatasetObjects;
   if (const char* env = std::getenv("GF_BENCH_OBJECTS")) objects = std::max(1, std::min(kDatasetObjects, std::atoi(env)));
   // make -jJOBS: a user with 2 cores runs two objects' chains side by side, each stage on one thread,
-  // which keeps both cores busy through every stage's serial parts (loading, writing, process start).
+  // which keeps both cores busy through every stage's serial parts (loading, writing, process start);
+  // labels merge and validate-labels, alone at the end, on every core (DATASET_THREADS=0).
   int jobs = 2;
   if (const char* env = std::getenv("GF_BENCH_JOBS")) jobs = std::max(1, std::atoi(env));
   if (::access("/usr/bin/time", X_OK) != 0) {
@@ -71,7 +72,7 @@ bool BenchDataset(const BenchContext& c) {
   const std::string timed_gf = "/usr/bin/time -a -o " + Quoted(times.string()) + " -f 'gfstage %e %U %S %C' " + gf;
   std::string cmd = "env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -j" + std::to_string(jobs) + " -C " +
                     Quoted((SourceDir() / "datasets/boxes-100").string()) + " GRASPFORGE=" + Quoted(gf) +
-                    " OUT=" + Quoted((dir / "out").string()) + " THREADS=" + std::to_string(c.threads) +
+                    " OUT=" + Quoted((dir / "out").string()) + " THREADS=" + std::to_string(c.threads) + " DATASET_THREADS=0" +
                     " PROGRESS=0 OBJECTS=" + Quoted(names) + " TEST_OBJECTS=" + Quoted(names.substr(names.rfind(' ') + 1)) +
                     " GF=" + Quoted(timed_gf);
   if (c.quick)

@@ -62,13 +62,19 @@ $(OUT)/%/labels/manifest.jsonl: $(OUT)/%/exemplar.json $(OUT)/%/mesh.ply $(GRASP
 # One object's chain, for batch drivers (one cluster task per object).
 $(addprefix object-,$(OBJECTS)): object-%: $(OUT)/%/labels/manifest.jsonl
 
+# labels merge and validate-labels run once, alone, after every object: DATASET_THREADS threads (default
+# THREADS). Under `make -jN THREADS=1` (N objects at once, a thread each), DATASET_THREADS=0 gives them
+# every core. DATASET_FLAGS is FLAGS with that thread count.
+DATASET_THREADS ?= $(THREADS)
+DATASET_FLAGS = --seed $(SEED) --threads $(DATASET_THREADS) --quiet
+
 dataset: $(OUT)/dataset/manifest.jsonl
 $(OUT)/dataset/manifest.jsonl: $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels/manifest.jsonl) $(GRASPFORGE)
-	$(GF) labels merge --out $(OUT)/dataset $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels)
+	$(GF) labels merge --threads $(DATASET_THREADS) --out $(OUT)/dataset $(foreach o,$(OBJECTS),$(OUT)/$(o)/labels)
 
 validate: $(OUT)/dataset/validate_labels.json
 $(OUT)/dataset/validate_labels.json: $(OUT)/dataset/manifest.jsonl $(GRASPFORGE)
-	$(GF) validate-labels --labels $(OUT)/dataset --out $@ $(FLAGS)
+	$(GF) validate-labels --labels $(OUT)/dataset --out $@ $(DATASET_FLAGS)
 
 # The dataset at a glance (graspforge report, docs/formats.md), not part of the default goal: `make report`.
 report: $(OUT)/report/index.html
