@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <fstream>
 #include <vector>
 
 #include "core/atomic_file.h"
@@ -377,6 +378,14 @@ std::string EncodePngFast(const cv::Mat& image) {
 
 void WritePngFast(const std::filesystem::path& file, const cv::Mat& image) {
   WriteFileAtomic(file, EncodePngFast(image));
+}
+
+void WritePngStaged(const std::filesystem::path& file, const cv::Mat& image) {
+  const std::string bytes = EncodePngFast(image);
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) throw Error(file.string() + ": cannot write PNG");
 }
 
 }  // namespace gf

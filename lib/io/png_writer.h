@@ -17,4 +17,9 @@ std::string EncodePngFast(const cv::Mat& image);
 /// EncodePngFast, written atomically.
 void WritePngFast(const std::filesystem::path& file, const cv::Mat& image);
 
+/// EncodePngFast, written straight to `file`, which lies inside a StagingDir (core/atomic_file.h): the
+/// folder is committed whole, so a file of its own needs no temporary and rename (four system calls of
+/// the 4,100 files a box's render, segment and labels write). @throws Error when it cannot be written.
+void WritePngStaged(const std::filesystem::path& file, const cv::Mat& image);
+
 }  // namespace gf

@@ -543,9 +543,9 @@ size_t LabelFrame(const LabelsJob& job, size_t i, const FramePaths& paths, const
                       rel_m = "images/mask/" + id + ".png";
     // Five samples a frame, three images each: libpng + zlib were half of this stage's CPU, and the
     // crops' flat backgrounds are what our encoder's eight-byte run search is fast on (png_writer.h).
-    WritePngFast(job.root / rel_g, g);
-    WritePngFast(job.root / rel_z, z);
-    WritePngFast(job.root / rel_m, m);
+    WritePngStaged(job.root / rel_g, g);
+    WritePngStaged(job.root / rel_z, z);
+    WritePngStaged(job.root / rel_m, m);
     Eigen::Isometry3d T_cam_src = Eigen::Isometry3d::Identity();
     T_cam_src.linear() = d.view.R_sample_source;
     const Eigen::Isometry3d T_cam_obj = T_cam_src * T_src_obj;

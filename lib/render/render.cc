@@ -524,9 +524,9 @@ RenderResult RenderCapture(const TriMesh& mesh_obj, const Rig& rig_in, const Ren
     const double n = static_cast<double>(img.depth.total());
     valid[i] = cv::countNonZero(img.depth) / n;
     object[i] = cv::countNonZero(img.mask_true) / n;
-    WritePngFast(dir / f.depth, img.depth);
-    if (options.write_rgb) WritePngFast(dir / f.rgb, img.rgb);
-    WritePngFast(dir / truth_masks[i].get<std::string>(), img.mask_true);
+    WritePngStaged(dir / f.depth, img.depth);  // dir is the staging folder
+    if (options.write_rgb) WritePngStaged(dir / f.rgb, img.rgb);
+    WritePngStaged(dir / truth_masks[i].get<std::string>(), img.mask_true);
     Report(progress, ++done, jobs.size(), "render");
   });
   SaveMesh(dir / "truth" / "mesh.ply", mesh_obj);

@@ -16,6 +16,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "io/png_writer.h"
 
 namespace fs = std::filesystem;
 
@@ -411,7 +412,7 @@ SegmentResult SegmentCapture(const fs::path& dir_or_file, const SegmentOptions& 
     const cv::Mat depth = ReadDepthImage(depth_file, cam.intrinsics);
     CheckRgbMatchesDepth(capture, f, depth);
     FrameSegmentation seg = SegmentDepth(depth, capture.depth_scale, cam, options);
-    WritePng(staging.path() / names[i], seg.mask);
+    WritePngStaged(staging.path() / names[i], seg.mask);
     seg.mask.release();
     if (!seg.warning.empty()) seg.warning = depth_file.string() + ": " + seg.warning;
     results[i] = std::move(seg);
