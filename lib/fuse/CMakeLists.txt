@@ -1,4 +1,4 @@
-find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree search filters features registration)
+find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree search filters features registration)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 graspforge_library(gf_fuse fuse.cc pose_refine.cc)
 target_link_libraries(gf_fuse PUBLIC gf_core gf_io PRIVATE ${PCL_LIBRARIES} opencv_imgproc)
