@@ -8,7 +8,6 @@
 #include <cmath>
 #include <map>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
 #include "core/json_io.h"
