@@ -43,6 +43,8 @@ GF_PLUGIN_EXPORT int gf_pclio_read_cloud(const char* file, std::vector<std::arra
   if (!has("x") || !has("y") || !has("z")) return *why = "PLY has no x, y, z vertex properties", 1;
   if (!has("normal_x") || !has("normal_y") || !has("normal_z"))
     return *why = "point cloud has no normals (nx, ny, nz)", 1;
+  // fromPCLPointCloud2 takes &cloud[0] of the empty cloud (UBSan; fuzz seed cloud/no_points.ply).
+  if (size_t(blob.width) * blob.height == 0) return *why = "point cloud holds no points", 1;
   pcl::PointCloud<pcl::PointNormal> cloud;
   pcl::fromPCLPointCloud2(blob, cloud);
   points->clear();
@@ -61,11 +63,13 @@ GF_PLUGIN_EXPORT int gf_pclio_read_polygons(const char* file, std::vector<std::a
   bool has_x = false;
   for (const auto& f : mesh.cloud.fields) has_x = has_x || f.name == "x";
   if (!has_x) return *why = "PLY has no x, y, z vertex properties", 1;
-  pcl::PointCloud<pcl::PointXYZ> points;
-  pcl::fromPCLPointCloud2(mesh.cloud, points);
   vertices->clear();
-  vertices->reserve(points.size());
-  for (const auto& p : points) vertices->push_back({p.x, p.y, p.z});
+  if (size_t(mesh.cloud.width) * mesh.cloud.height > 0) {  // fromPCLPointCloud2 indexes an empty cloud
+    pcl::PointCloud<pcl::PointXYZ> points;
+    pcl::fromPCLPointCloud2(mesh.cloud, points);
+    vertices->reserve(points.size());
+    for (const auto& p : points) vertices->push_back({p.x, p.y, p.z});
+  }
   polygons->clear();
   polygons->reserve(mesh.polygons.size());
   for (const auto& poly : mesh.polygons) polygons->emplace_back(poly.vertices.begin(), poly.vertices.end());
