@@ -316,6 +316,8 @@ put("cloud", "no_normals.ply", cloud([], pts))
 put("cloud", "nan_point.ply", good.replace("0.03 0.03 0", "nan 0.03 0"))
 put("cloud", "zero_normal.ply", good.replace("0 0 1\n", "0 0 0\n", 1))
 put("cloud", "huge_count.ply", good.replace("element vertex 16", "element vertex 4000000000"))
+put("mesh_ply", "magic_case.ply", "Ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+    "proeprty float zer\n0 0 0\n1 0 0\n0 1 0\n")  # assimp looped for ever (fuzz_mesh_ply)
 # No vertices: PCL's fromPCLPointCloud2 indexes the empty cloud (UBSan, found by fuzz_cloud)
 put("cloud", "no_points.ply", cloud(["nx", "ny", "nz"], []))
 print("seeds in", out)

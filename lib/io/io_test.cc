@@ -287,6 +287,16 @@ TEST(PlyHeader, AnElementDeclaredTwiceIsAnInputError) {
   for (const char* name : {"faces.ply", "vertices.ply"}) ExpectBothReadersRefuse(dir / name, "declares element");
 }
 
+// The magic in another case: assimp takes "Ply" for "ply", then looped for ever on a header without
+// end_header (a 235-byte input fuzz_mesh_ply found, now the seed magic_case.ply).
+TEST(PlyHeader, TheMagicInAnotherCaseIsAnInputError) {
+  const fs::path dir = TempDir("plycase");
+  const std::string rest = "format ascii 1.0\nelement vertex 3\nproperty float x\nproeprty float zer\n0 0 0\n1 0 0\n";
+  WriteText(dir / "upper.ply", "PLY\n" + rest);
+  WriteText(dir / "title.ply", "Ply\n" + rest);
+  for (const char* name : {"upper.ply", "title.ply"}) ExpectBothReadersRefuse(dir / name, "not 'ply'");
+}
+
 // A NUL byte in an ASCII PLY: assimp then took a long number for a face's list count and allocated by
 // it (16.9 GB for the 323-byte input fuzz_mesh_ply found, now the seed nul_before_long_number.ply).
 TEST(PlyHeader, AnAsciiPlyWithANulByteIsAnInputError) {

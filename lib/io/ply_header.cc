@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdint>
 #include <cstring>
+#include <cctype>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -64,7 +65,15 @@ bool HasPlyMagic(const fs::path& file) {
 void CheckPlyHeader(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return;
+  if (!std::getline(in, line)) return;
+  if (line.rfind("ply", 0) != 0) {
+    // assimp takes the magic in any case ("Ply", "PLY") and then looped for ever on a header without
+    // end_header (fuzz_mesh_ply, 2026-12-24; the seed magic_case.ply); the format says "ply".
+    if (line.size() >= 3 && std::tolower(static_cast<unsigned char>(line[0])) == 'p' &&
+        std::tolower(static_cast<unsigned char>(line[1])) == 'l' && std::tolower(static_cast<unsigned char>(line[2])) == 'y')
+      throw InputError(file, "its first line is '" + line.substr(0, 16) + "', not 'ply'");
+    return;
+  }
   bool binary = false, ended = false;
   double least_bytes = 0;  // what the declared elements need at the least
   double count = 0;        // of the current element
