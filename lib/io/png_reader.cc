@@ -30,13 +30,11 @@ uint8_t Paeth(int a, int b, int c) {
 // PNG's five row filters undone (PNG spec, section 9), `raw` rows (a filter byte, then `rowbytes`) into
 // `out`'s contiguous rows. False for an unknown filter type.
 bool Unfilter(const unsigned char* raw, int rows, size_t rowbytes, size_t bpp, unsigned char* out) {
-  static const std::vector<unsigned char> zeros(1 << 16, 0);
-  std::vector<unsigned char> zero_row;
-  if (rowbytes > zeros.size()) zero_row.assign(rowbytes, 0);
+  const std::vector<unsigned char> zero_row(rowbytes, 0);  // the row above the first
   for (int y = 0; y < rows; ++y) {
     const unsigned char filter = raw[y * (rowbytes + 1)];
     const unsigned char* src = raw + y * (rowbytes + 1) + 1;
-    const unsigned char* prev = y ? out + (y - 1) * rowbytes : rowbytes > zeros.size() ? zero_row.data() : zeros.data();
+    const unsigned char* prev = y ? out + (y - 1) * rowbytes : zero_row.data();
     unsigned char* dst = out + y * rowbytes;
     switch (filter) {
       case 0: std::memcpy(dst, src, rowbytes); break;
