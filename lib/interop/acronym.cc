@@ -1,7 +1,5 @@
 #include "interop/acronym.h"
 
-#include <H5Cpp.h>
-
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -11,6 +9,7 @@
 #include "core/json_io.h"
 #include "core/mesh.h"
 #include "gripper/gripper.h"
+#include "interop/hdf5.h"
 #include "io/grasp_file.h"
 #include "io/mesh_io.h"
 #include "io/sim_file.h"
@@ -32,66 +31,29 @@ struct AcronymFile {
   double gripper_configuration = 0;  ///< the open finger position (m), as ACRONYM's [0.04] for the Panda
 };
 
-// HDF5 writing, as ACRONYM's files store it (h5py defaults): float64 and int64 arrays row-major,
-// scalars as scalar dataspaces, strings variable-length. HDF5 stamps every object header with its
-// creation time by default; without the stamps the same export gives the same bytes.
-H5::DSetCreatPropList Untimed() {
-  H5::DSetCreatPropList p;
-  H5Pset_obj_track_times(p.getId(), false);
-  return p;
-}
-void CreateGroup(H5::H5File& f, const char* name) {
-  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
-  H5Pset_obj_track_times(gcpl, false);
-  const hid_t g = H5Gcreate2(f.getId(), name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
-  H5Pclose(gcpl);
-  if (g < 0) throw H5::GroupIException("CreateGroup", std::string("cannot create group ") + name);
-  H5Gclose(g);
-}
-void WriteDoubles(H5::H5File& f, const std::string& key, const std::vector<hsize_t>& dims, const double* data) {
-  const H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  f.createDataSet(key, H5::PredType::IEEE_F64LE, space, Untimed()).write(data, H5::PredType::NATIVE_DOUBLE);
-}
-void WriteScalar(H5::H5File& f, const std::string& key, double x) {
-  f.createDataSet(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR), Untimed())
-      .write(&x, H5::PredType::NATIVE_DOUBLE);
-}
-void WriteString(H5::H5File& f, const std::string& key, const std::string& s) {
-  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-  type.setCset(H5T_CSET_UTF8);
-  f.createDataSet(key, type, H5::DataSpace(H5S_SCALAR), Untimed()).write(s, type);
-}
-
+// As ACRONYM's files store it (h5py defaults, interop/hdf5.h).
 void WriteAcronymHdf5(const fs::path& file, const AcronymFile& a) {
-  H5::Exception::dontPrint();
-  try {
-    H5::H5File f(file.string(), H5F_ACC_TRUNC);
-    for (const char* g : {"grasps", "grasps/qualities", "grasps/qualities/flex", "object", "gripper"})
-      CreateGroup(f, g);
-    const hsize_t n = a.T_mesh_acronym.size();
-    std::vector<double> T(16 * n);
-    for (hsize_t i = 0; i < n; ++i)
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) T[16 * i + 4 * r + c] = a.T_mesh_acronym[i](r, c);
-    WriteDoubles(f, "grasps/transforms", {n, 4, 4}, T.data());
-    const hsize_t dims[1] = {n};
-    f.createDataSet("grasps/qualities/flex/object_in_gripper", H5::PredType::STD_I64LE, H5::DataSpace(1, dims),
-                    Untimed())
-        .write(a.object_in_gripper.data(), H5::PredType::NATIVE_INT64);
-    WriteString(f, "object/file", a.object_file);
-    WriteScalar(f, "object/scale", a.scale);
-    WriteScalar(f, "object/mass", a.mass_kg);
-    WriteScalar(f, "object/density", a.density_kg_m3);
-    WriteScalar(f, "object/friction", a.friction);
-    WriteScalar(f, "object/volume", a.volume_m3);
-    WriteDoubles(f, "object/com", {3}, a.com.data());
-    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> inertia = a.inertia;
-    WriteDoubles(f, "object/inertia", {3, 3}, inertia.data());
-    WriteString(f, "gripper/type", a.gripper_type);
-    WriteDoubles(f, "gripper/configuration", {1}, &a.gripper_configuration);
-  } catch (const H5::Exception& e) {
-    throw WorkError(file.string() + ": HDF5: " + e.getDetailMsg());
-  }
+  Hdf5Writer f(file);
+  for (const char* g : {"grasps", "grasps/qualities", "grasps/qualities/flex", "object", "gripper"}) f.Group(g);
+  const uint64_t n = a.T_mesh_acronym.size();
+  std::vector<double> T(16 * n);
+  for (uint64_t i = 0; i < n; ++i)
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) T[16 * i + 4 * r + c] = a.T_mesh_acronym[i](r, c);
+  f.Doubles("grasps/transforms", {n, 4, 4}, T.data());
+  f.Int64s("grasps/qualities/flex/object_in_gripper", {n}, a.object_in_gripper.data());
+  f.String("object/file", a.object_file);
+  f.Doubles("object/scale", {}, &a.scale);
+  f.Doubles("object/mass", {}, &a.mass_kg);
+  f.Doubles("object/density", {}, &a.density_kg_m3);
+  f.Doubles("object/friction", {}, &a.friction);
+  f.Doubles("object/volume", {}, &a.volume_m3);
+  f.Doubles("object/com", {3}, a.com.data());
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> inertia = a.inertia;
+  f.Doubles("object/inertia", {3, 3}, inertia.data());
+  f.String("gripper/type", a.gripper_type);
+  f.Doubles("gripper/configuration", {1}, &a.gripper_configuration);
+  f.Close();
 }
 
 }  // namespace

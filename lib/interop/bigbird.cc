@@ -1,7 +1,5 @@
 #include "interop/bigbird.h"
 
-#include <H5Cpp.h>
-
 #include <Eigen/Eigenvalues>
 #include <array>
 #include <cctype>
@@ -21,6 +19,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/transform.h"
+#include "interop/hdf5.h"
 #include "io/capture.h"
 #include "io/image_decode.h"
 #include "io/png_writer.h"
@@ -30,87 +29,39 @@ namespace fs = std::filesystem;
 namespace gf {
 namespace {
 
-// One HDF5 file read strictly: every key must exist with the expected class and shape, so that a bad
-// file is an InputError naming the file and the key. The C++ API reads row-major, as the files are.
+// BigBIRD's arrays in the types the importer uses, each checked as it is read.
 class H5In {
  public:
-  explicit H5In(const fs::path& file) : path_(file) {
-    H5::Exception::dontPrint();
-    std::error_code ec;
-    if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such file");
-    try {
-      file_.openFile(file.string(), H5F_ACC_RDONLY);
-    } catch (const H5::Exception& e) {
-      throw InputError(file, "not an HDF5 file (" + e.getDetailMsg() + ")");
-    }
-  }
-  bool Has(const std::string& key) const {
-    try {
-      return file_.nameExists(key);
-    } catch (const H5::Exception&) {
-      return false;
-    }
-  }
+  explicit H5In(const fs::path& file) : file_(file) {}
+  bool Has(const std::string& key) const { return file_.Has(key); }
   /// A float array whose shape, size-1 dimensions dropped, is rows x cols (cols 1: a vector).
   Eigen::MatrixXd Doubles(const std::string& key, int rows, int cols) const {
-    H5::DataSet ds = Open(key);
-    if (ds.getTypeClass() != H5T_FLOAT) throw InputError(path_, key + ": not a float array");
-    const std::vector<hsize_t> dims = Dims(ds, key);
-    std::vector<hsize_t> want;
-    if (rows > 1) want.push_back(rows);
-    if (cols > 1) want.push_back(cols);
-    if (dims != want) throw InputError(path_, key + ": shape " + Shape(dims) + ", expected " + Shape(want));
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(rows, cols);
-    ds.read(m.data(), H5::PredType::NATIVE_DOUBLE);
-    if (!m.allFinite()) throw InputError(path_, key + ": NaN or infinite values");
+    std::vector<uint64_t> dims;
+    if (rows > 1) dims.push_back(rows);
+    if (cols > 1) dims.push_back(cols);
+    const std::vector<double> v = file_.Doubles(key, dims);
+    Eigen::MatrixXd m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        v.data(), rows, cols);
+    if (!m.allFinite()) throw InputError(file_.path(), key + ": NaN or infinite values");
     return m;
   }
   Eigen::Isometry3d Rigid(const std::string& key) const {
     const Eigen::Matrix4d M = Doubles(key, 4, 4);
     std::string why;
-    if (!IsRigid(M, 1e-5, &why)) throw InputError(path_, key + ": not a rigid transform (" + why + ")");
+    if (!IsRigid(M, 1e-5, &why)) throw InputError(file_.path(), key + ": not a rigid transform (" + why + ")");
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.matrix() = M;
     return NearestRigid(T.linear(), T.translation());
   }
   /// A uint16 image of rows x cols.
   cv::Mat Uint16Image(const std::string& key, int rows, int cols) const {
-    H5::DataSet ds = Open(key);
-    if (ds.getTypeClass() != H5T_INTEGER || ds.getIntType().getSize() != 2 || ds.getIntType().getSign() != H5T_SGN_NONE)
-      throw InputError(path_, key + ": not a uint16 array");
-    const std::vector<hsize_t> dims = Dims(ds, key);
-    const std::vector<hsize_t> want{hsize_t(rows), hsize_t(cols)};
-    if (dims != want) throw InputError(path_, key + ": shape " + Shape(dims) + ", expected " + Shape(want));
     cv::Mat m(rows, cols, CV_16U);
-    ds.read(m.data, H5::PredType::NATIVE_UINT16);
+    file_.Uint16s(key, {uint64_t(rows), uint64_t(cols)}, m.ptr<uint16_t>());
     return m;
   }
 
  private:
-  H5::DataSet Open(const std::string& key) const {
-    if (!Has(key)) throw InputError(path_, "no key '" + key + "'");
-    try {
-      return file_.openDataSet(key);
-    } catch (const H5::Exception& e) {
-      throw InputError(path_, key + ": " + e.getDetailMsg());
-    }
-  }
-  std::vector<hsize_t> Dims(const H5::DataSet& ds, const std::string& key) const {
-    const H5::DataSpace space = ds.getSpace();
-    std::vector<hsize_t> d(space.getSimpleExtentNdims());
-    if (!d.empty()) space.getSimpleExtentDims(d.data());
-    std::vector<hsize_t> kept;
-    for (hsize_t x : d)
-      if (x != 1) kept.push_back(x);
-    return kept;
-  }
-  static std::string Shape(const std::vector<hsize_t>& d) {
-    std::string s = "(";
-    for (size_t i = 0; i < d.size(); ++i) s += (i ? ", " : "") + std::to_string(d[i]);
-    return s + ")";
-  }
-  fs::path path_;
-  H5::H5File file_;
+  Hdf5Reader file_;
 };
 
 struct Sensor {
