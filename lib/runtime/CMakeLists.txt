@@ -2,7 +2,15 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree search features registration sample_consensus filters)
 graspforge_library(gf_runtime weights.cc align.cc refine.cc runtime.cc sample_inputs.cc registration.cc gpd.cc)
 target_link_libraries(gf_runtime PUBLIC gf_core gf_io gf_gripper opencv_core
-                      PRIVATE opencv_dnn opencv_imgproc ${PCL_LIBRARIES})
+                      PRIVATE opencv_imgproc ${PCL_LIBRARIES} ${CMAKE_DL_LIBS})
+# OpenCV DNN as a plugin beside the executables, dlopened by the commands that run a network
+# (dnn_plugin_abi.h): linked into graspforge, libopencv_dnn and protobuf cost every process 0.008 s.
+add_library(gf_dnn MODULE dnn_plugin.cc)
+target_include_directories(gf_dnn PRIVATE ${PROJECT_SOURCE_DIR}/lib)
+target_link_libraries(gf_dnn PRIVATE opencv_core opencv_dnn)
+target_include_directories(gf_dnn SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+set_target_properties(gf_dnn PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_dependencies(gf_runtime gf_dnn)
 target_include_directories(gf_runtime SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 graspforge_test(runtime_test runtime_test.cc)
 graspforge_test(refine_test refine_test.cc)

@@ -2,13 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/random.h"
 #include "core/rng_streams.h"
 #include "io/capture.h"
+#include "io/plugin.h"
+#include "runtime/dnn_plugin_abi.h"
 
 namespace fs = std::filesystem;
 
@@ -62,9 +63,16 @@ std::vector<float> PrepareInput(const RgbdImage& im, const NetInputSpec& spec) {
 
 // ---------------------------------------------------------------------------------------------------
 
+// The plugin's function `fn`, with the type its declaration in dnn_plugin_abi.h gives it (decltype
+// does not use the declaration, which nothing in gf_runtime defines).
+#define GF_DNN(fn) reinterpret_cast<decltype(&fn)>(PluginSymbol("libgf_dnn.so", #fn, "running a network"))
+
 struct OnnxNet::Impl {
   NetContract contract;
-  mutable cv::dnn::Net net;
+  void* net = nullptr;  // a cv::dnn::Net in libgf_dnn.so
+  ~Impl() {
+    if (net) GF_DNN(gf_dnn_free)(net);
+  }
 };
 
 OnnxNet::OnnxNet(const fs::path& contract_json) : impl_(std::make_unique<Impl>()) {
@@ -98,14 +106,9 @@ OnnxNet::OnnxNet(const fs::path& contract_json) : impl_(std::make_unique<Impl>()
   if (n != c.output_size)
     mismatch("output '" + c.output_name + "' has " + std::to_string(n) + " values, the contract says " +
              std::to_string(c.output_size));
-  try {
-    impl_->net = cv::dnn::readNetFromONNX(c.onnx_file.string());
-    impl_->net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-    impl_->net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-  } catch (const cv::Exception& e) {
-    throw InputError(c.onnx_file, std::string("OpenCV cannot load the model: ") + e.err);
-  }
-  if (impl_->net.empty()) throw InputError(c.onnx_file, "OpenCV loaded an empty network");
+  std::string why;
+  impl_->net = GF_DNN(gf_dnn_load)(c.onnx_file.c_str(), &why);
+  if (!impl_->net) throw InputError(c.onnx_file, why);
   // One run on zeros: OpenCV only reports shape errors at forward time.
   std::vector<std::vector<float>> zeros;
   for (const auto& spec : c.inputs) zeros.emplace_back(size_t(spec.height) * spec.width, 0.0f);
@@ -130,28 +133,23 @@ Eigen::VectorXf OnnxNet::Run(const std::vector<std::vector<float>>& inputs, cons
   if (inputs.size() != c.inputs.size())
     throw InputError(c.contract_file, "expects " + std::to_string(c.inputs.size()) + " inputs, got " +
                                           std::to_string(inputs.size()));
-  cv::Mat output;
-  try {
-    // Every input is set on every call: OpenCV would silently reuse an earlier blob otherwise.
-    std::vector<cv::Mat> blobs;
-    for (size_t k = 0; k < inputs.size(); ++k) {
-      const auto& spec = c.inputs[k];
-      if (inputs[k].size() != size_t(spec.height) * spec.width)
-        throw InputError(c.contract_file, "input " + spec.name + " needs " +
-                                              std::to_string(size_t(spec.height) * spec.width) + " values, got " +
-                                              std::to_string(inputs[k].size()));
-      const int shape[4] = {1, 1, spec.height, spec.width};
-      blobs.emplace_back(4, shape, CV_32F, const_cast<float*>(inputs[k].data()));
-      impl_->net.setInput(blobs.back(), spec.name);
-    }
-    output = impl_->net.forward(c.output_name);
-  } catch (const cv::Exception& e) {
-    throw WorkError(c.onnx_file.string() + ": OpenCV DNN failed: " + e.err);
+  std::vector<GfDnnInput> blobs;
+  for (size_t k = 0; k < inputs.size(); ++k) {
+    const auto& spec = c.inputs[k];
+    if (inputs[k].size() != size_t(spec.height) * spec.width)
+      throw InputError(c.contract_file, "input " + spec.name + " needs " +
+                                            std::to_string(size_t(spec.height) * spec.width) + " values, got " +
+                                            std::to_string(inputs[k].size()));
+    blobs.push_back({spec.name, spec.height, spec.width, inputs[k].data()});
   }
-  if (int(output.total()) != c.output_size)
-    throw InputError(c.contract_file, "the model's output has " + std::to_string(output.total()) +
+  std::vector<float> output;
+  std::string why;
+  if (GF_DNN(gf_dnn_forward)(impl_->net, &blobs, c.output_name.c_str(), &output, &why))
+    throw WorkError(c.onnx_file.string() + ": OpenCV DNN failed: " + why);
+  if (int(output.size()) != c.output_size)
+    throw InputError(c.contract_file, "the model's output has " + std::to_string(output.size()) +
                                           " values, the contract says " + std::to_string(c.output_size));
-  Eigen::VectorXf y = Eigen::Map<const Eigen::VectorXf>(output.ptr<float>(), c.output_size);
+  Eigen::VectorXf y = Eigen::Map<const Eigen::VectorXf>(output.data(), c.output_size);
   if (!y.allFinite()) throw NetworkOutputError(source, "the " + c.model + " output is not finite");
   return y;
 }
