@@ -163,9 +163,20 @@ std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file, in
   return out;
 }
 
-void WriteManifest(const std::filesystem::path& file, const std::vector<LabelSample>& samples) {
+void WriteManifest(const std::filesystem::path& file, const std::vector<LabelSample>& samples, int threads) {
+  // Chunks of lines on the threads, joined in order: a merged dataset's manifest is 108,000 lines,
+  // and on one thread their JSON was a fifth of a merge.
+  constexpr size_t kChunk = 256;
+  std::vector<std::string> chunks((samples.size() + kChunk - 1) / kChunk);
+  ParallelFor(chunks.size(), threads, [&](size_t c) {
+    for (size_t i = c * kChunk; i < std::min(samples.size(), (c + 1) * kChunk); ++i)
+      chunks[c] += LabelSampleToJson(samples[i]).dump() + "\n";
+  });
+  size_t bytes = 0;
+  for (const auto& chunk : chunks) bytes += chunk.size();
   std::string text;
-  for (const auto& s : samples) text += LabelSampleToJson(s).dump() + "\n";
+  text.reserve(bytes);
+  for (const auto& chunk : chunks) text += chunk;
   WriteFileAtomic(file, text);
 }
 

@@ -69,8 +69,8 @@ nlohmann::json LabelSampleToJson(const LabelSample& s);
 /// holds no sample.
 std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file, int threads = 1);
 
-/// Writes the samples, one line each (LabelSampleToJson), atomically.
-void WriteManifest(const std::filesystem::path& file, const std::vector<LabelSample>& samples);
+/// Writes the samples, one line each (LabelSampleToJson), atomically; the same bytes for any `threads`.
+void WriteManifest(const std::filesystem::path& file, const std::vector<LabelSample>& samples, int threads = 1);
 
 /// The images of a sample, for the stages that need them. @throws ValueError naming the
 /// missing key (gray, depth, mask, depth_scale or intrinsics).

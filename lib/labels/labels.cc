@@ -651,7 +651,7 @@ LabelsResult MakeLabels(const fs::path& capture_dir, const fs::path& exemplar_fi
     result.samples += n;
     result.redraws += redraws[i];
   }
-  WriteManifest(root / "manifest.jsonl", manifest);
+  WriteManifest(root / "manifest.jsonl", manifest, threads);
   if (!sheet.tiles.empty()) WriteContactSheet(root / "contact_sheet.png", sheet, o.contact_sheet_columns);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   WriteLabelsSummary(root / "labels.json", out_dir / "labels.json", result, exemplar, capture.dir, exemplar_file,
@@ -706,6 +706,9 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
   });
   // 3. One manifest, in the inputs' order.
   std::vector<LabelSample> manifest;
+  size_t total = 0;
+  for (const auto& samples : samples_of) total += samples.size();
+  manifest.reserve(total);
   nlohmann::json objects = nlohmann::json::array();
   for (size_t k = 0; k < dirs.size(); ++k) {
     const std::string& name = object_names[k];
@@ -722,7 +725,7 @@ MergeResult MergeLabels(const std::vector<fs::path>& inputs, const fs::path& out
     result.objects.push_back(name);
     objects.push_back({{"name", name}, {"folder", prefix}, {"samples", samples_of[k].size()}});
   }
-  WriteManifest(root / "manifest.jsonl", manifest);
+  WriteManifest(root / "manifest.jsonl", manifest, threads);
   WriteJsonFile(root / "dataset.json",
                 {{"objects", objects},
                  {"samples", result.samples},
