@@ -2,9 +2,12 @@
 // simulator (lib/sim) and reports the success rate per object; since all labels of an object derive
 // from one exemplar, any disagreement between them is reported as a label bug (exit 1).
 #include <cstdio>
+#include <exception>
+#include <set>
 
 #include "cli.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/stored_path.h"
 #include "core/json_io.h"
 #include "core/transform.h"
@@ -63,25 +66,48 @@ fs::path MeshFileOf(const LabelSample& s, const Flags& f, const MeshLoadOptions&
   throw InputError(manifest, "sample " + s.id + " names no mesh: give --mesh or --meshes");
 }
 
-/// One SimObject per object and one gripper per name (--gripper replacing the samples' own).
+/// One SimObject per object and one gripper per name (--gripper replacing the samples' own). The
+/// objects are loaded on the threads (a 100-object dataset's meshes and hulls were a seventh of the
+/// command); an error is the first object's, in the samples' order, whatever the threads.
 void LoadObjectsAndGrippers(std::vector<LabelSample>* samples, const Flags& f, const ValidateLabelsOptions& opts,
-                            const MeshLoadOptions& user_load, const fs::path& manifest,
+                            const MeshLoadOptions& user_load, const fs::path& manifest, int threads,
                             std::map<std::string, SimObject>* objects, std::map<std::string, GripperModel>* grippers) {
+  struct ToLoad {
+    std::string object;
+    fs::path mesh_file;
+    MeshLoadOptions load;
+  };
+  std::vector<ToLoad> to_load;
+  std::set<std::string> seen;
   for (auto& s : *samples) {
     if (!f.gripper.empty()) s.gripper = f.gripper;
     if (!grippers->count(s.gripper))
       (*grippers)[s.gripper] = LoadGripper(FindGripperFile(s.gripper.empty() ? "robotiq_2f85" : s.gripper));
-    if (objects->count(s.object)) continue;
-    MeshLoadOptions load;
-    const fs::path mesh_file = MeshFileOf(s, f, user_load, manifest, &load);
-    SimObjectOptions oo = opts.sim.object;
-    // The mass evaluate simulates too: the mesh stage's mesh.json, unless --mass says otherwise.
-    if (!(oo.mass_kg > 0)) oo.mass_kg = PipelineMass(mesh_file);
+    if (!seen.insert(s.object).second) continue;
+    ToLoad t{s.object, {}, {}};
+    t.mesh_file = MeshFileOf(s, f, user_load, manifest, &t.load);
+    to_load.push_back(std::move(t));
+  }
+  std::vector<SimObject> loaded(to_load.size());
+  std::vector<std::exception_ptr> errors(to_load.size());
+  ParallelFor(to_load.size(), threads, [&](size_t k) {
+    const ToLoad& t = to_load[k];
     try {
-      (*objects)[s.object] = MakeSimObject(LoadMesh(mesh_file, load), oo);
-    } catch (const ValueError& e) {
-      throw InputError(mesh_file, e.what());
+      SimObjectOptions oo = opts.sim.object;
+      // The mass evaluate simulates too: the mesh stage's mesh.json, unless --mass says otherwise.
+      if (!(oo.mass_kg > 0)) oo.mass_kg = PipelineMass(t.mesh_file);
+      try {
+        loaded[k] = MakeSimObject(LoadMesh(t.mesh_file, t.load), oo);
+      } catch (const ValueError& e) {
+        throw InputError(t.mesh_file, e.what());
+      }
+    } catch (...) {
+      errors[k] = std::current_exception();
     }
+  });
+  for (size_t k = 0; k < to_load.size(); ++k) {
+    if (errors[k]) std::rethrow_exception(errors[k]);
+    (*objects)[to_load[k].object] = std::move(loaded[k]);
   }
 }
 
@@ -137,7 +163,7 @@ int Run(const Flags& f, const CommonFlags& common) {
   std::vector<LabelSample> samples = ReadSamples(f, manifest, common.threads);
   std::map<std::string, SimObject> objects;
   std::map<std::string, GripperModel> grippers;
-  LoadObjectsAndGrippers(&samples, f, opts, user_load, manifest, &objects, &grippers);
+  LoadObjectsAndGrippers(&samples, f, opts, user_load, manifest, common.threads, &objects, &grippers);
   const ValidateLabelsResult r =
       ValidateLabels(samples, objects, grippers, opts, common.seed, common.threads, MakeProgressBar(common.quiet));
 
