@@ -2,7 +2,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree search features registration sample_consensus filters)
 graspforge_library(gf_runtime weights.cc align.cc refine.cc runtime.cc sample_inputs.cc registration.cc gpd.cc)
 target_link_libraries(gf_runtime PUBLIC gf_core gf_io gf_gripper opencv_core
-                      PRIVATE opencv_imgproc ${PCL_LIBRARIES} ${CMAKE_DL_LIBS})
+                      PRIVATE opencv_imgproc pcl_common FLANN::FLANN ${CMAKE_DL_LIBS})
 # OpenCV DNN as a plugin beside the executables, dlopened by the commands that run a network
 # (dnn_plugin_abi.h): linked into graspforge, libopencv_dnn and protobuf cost every process 0.008 s.
 add_library(gf_dnn MODULE dnn_plugin.cc)
