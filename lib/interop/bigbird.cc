@@ -488,9 +488,9 @@ void ImportFrame(const fs::path& dir, const fs::path& staging, const Job& job, c
   FrameInput in = ReadFrame(dir, s, name, o.rgb_decode_scale);
   if (o.discontinuity_raw > 0) FilterDiscontinuities(&in.raw, o.discontinuity_window, o.discontinuity_raw);
   const FrameOutput out = ConvertFrame(in, s, o);
-  WritePngFast(staging / "depth" / (name + ".png"), out.depth);
-  WritePngFast(staging / "mask" / (name + ".png"), out.mask);
-  WritePngFast(staging / "rgb" / (name + ".png"), out.rgb);
+  WritePngStaged(staging / "depth" / (name + ".png"), out.depth);  // staging: a StagingDir
+  WritePngStaged(staging / "mask" / (name + ".png"), out.mask);
+  WritePngStaged(staging / "rgb" / (name + ".png"), out.rgb);
 }
 
 // Every frame, in parallel; the first error (in time) is rethrown once all have ended.
