@@ -15,6 +15,7 @@
 #include "io/capture.h"
 #include "io/cloud_io.h"
 #include "io/grasp_file.h"
+#include "io/manifest.h"
 #include "io/mesh_io.h"
 #include "io/png_reader.h"
 #include "io/png_writer.h"
@@ -733,4 +734,34 @@ TEST(PngFastDecode, GivesOpenCvsPixelsAndDeclinesTheRest) {
 // wrote 1,758 bytes), not the ~115 kB of one literal a byte.
 TEST(PngFast, RunsOfZerosAreCheap) {
   EXPECT_LT(EncodePngFast(cv::Mat::zeros(480, 640, CV_8UC3)).size(), 4000u);
+}
+
+// labels merge writes a merged dataset's manifest on its threads, in chunks of lines: the file must be
+// the same bytes, lines in the samples' order, whatever the threads (more samples than one chunk).
+TEST(Manifest, WrittenTheSameOnAnyThreadCountInTheSamplesOrder) {
+  std::vector<gf::LabelSample> samples(1000);
+  for (size_t i = 0; i < samples.size(); ++i) {
+    gf::LabelSample& s = samples[i];
+    s.id = "obj_" + std::to_string(i % 7) + "/view_" + std::to_string(i);
+    s.object = "obj_" + std::to_string(i % 7);
+    s.split = i % 10 == 0 ? "val" : "train";
+    s.T_cam_obj.translation() = Eigen::Vector3d(0.001 * i, -0.002 * i, 0.5);
+    s.T_cam_grasp = s.T_cam_obj * Eigen::AngleAxisd(0.01 * i, Eigen::Vector3d::UnitZ());
+  }
+  const auto dir = gf::testing::TempDir("manifest_threads");
+  std::vector<std::string> bytes;
+  for (int threads : {1, 2, 3}) {
+    const auto file = dir / ("m" + std::to_string(threads) + ".jsonl");
+    gf::WriteManifest(file, samples, threads);
+    std::ifstream in(file, std::ios::binary);
+    bytes.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  EXPECT_EQ(bytes[0], bytes[1]);
+  EXPECT_EQ(bytes[0], bytes[2]);
+  const std::vector<gf::LabelSample> back = gf::ReadLabelManifest(dir / "m2.jsonl", 2);
+  ASSERT_EQ(back.size(), samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) {
+    EXPECT_EQ(back[i].id, samples[i].id);
+    EXPECT_TRUE(back[i].T_cam_grasp.isApprox(samples[i].T_cam_grasp, 1e-12)) << i;
+  }
 }
