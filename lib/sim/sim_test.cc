@@ -332,3 +332,36 @@ TEST(Sim, ValidateLabels) {
 
 }  // namespace
 }  // namespace gf
+
+namespace gf {
+namespace {
+
+// validate-labels loads its objects' meshes on its threads; the error it reports is the first bad
+// object's in the manifest's order, not the first to fail in time: here the second object's mesh is
+// missing (fails at once) and the first's is a dense flat mesh (fails only once read).
+TEST(Sim, ValidateLabelsNamesTheFirstBadObjectsMeshWhateverTheThreads) {
+  const fs::path dir = fs::path(GF_BINARY_DIR) / "sim_test_labels_order";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  TriMesh flat = testing::MakeBox({0.05, 0.12, 0.10}, 60);
+  flat.V.col(2).setZero();
+  SaveMesh(dir / "first.ply", flat);
+  std::ofstream out(dir / "manifest.jsonl");
+  const Eigen::Isometry3d T = Eigen::Translation3d(0, 0, 0.5) * Eigen::Isometry3d::Identity();
+  for (const char* object : {"first", "second"})
+    out << nlohmann::json{{"id", object}, {"object", object}, {"T_cam_obj", TransformToJson(T)},
+                          {"T_cam_grasp", TransformToJson(T)}, {"mesh", std::string(object) + ".ply"}}
+               .dump()
+        << "\n";
+  out.close();
+  for (int run = 0; run < 3; ++run) {
+    const testing::CliResult r =
+        testing::RunGraspforge("validate-labels --quiet --threads 2 --labels " + dir.string());
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("first.ply"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("second.ply"), std::string::npos) << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace gf
