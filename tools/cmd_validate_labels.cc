@@ -68,7 +68,8 @@ fs::path MeshFileOf(const LabelSample& s, const Flags& f, const MeshLoadOptions&
 
 /// One SimObject per object and one gripper per name (--gripper replacing the samples' own). The
 /// objects are loaded on the threads (a 100-object dataset's meshes and hulls were a seventh of the
-/// command); an error is the first object's, in the samples' order, whatever the threads.
+/// command), after every sample's mesh file is resolved; a load error is the first object's, in the
+/// samples' order, whatever the threads.
 void LoadObjectsAndGrippers(std::vector<LabelSample>* samples, const Flags& f, const ValidateLabelsOptions& opts,
                             const MeshLoadOptions& user_load, const fs::path& manifest, int threads,
                             std::map<std::string, SimObject>* objects, std::map<std::string, GripperModel>* grippers) {
