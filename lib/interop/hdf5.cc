@@ -13,10 +13,7 @@ namespace {
 
 constexpr const char* kPlugin = "libgf_hdf5.so";
 
-// The plugin's function `fn`, with the type its declaration in hdf5_plugin_abi.h gives it (decltype
-// does not use the declaration, which nothing in gf_interop defines).
-#define GF_HDF5(fn) \
-  reinterpret_cast<decltype(&fn)>(PluginSymbol(kPlugin, #fn, "reading and writing HDF5"))
+#define GF_HDF5(fn) GF_PLUGIN_FN(kPlugin, fn, "reading and writing HDF5")
 
 uint64_t Count(const std::vector<uint64_t>& dims) {
   return std::accumulate(dims.begin(), dims.end(), uint64_t(1), std::multiplies<uint64_t>());

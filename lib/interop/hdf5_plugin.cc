@@ -48,7 +48,7 @@ H5::DSetCreatPropList Untimed() {
 
 }  // namespace
 
-GF_HDF5_ABI void* gf_hdf5_open(const char* file, int write, std::string* why) {
+GF_PLUGIN_EXPORT void* gf_hdf5_open(const char* file, int write, std::string* why) {
   H5::Exception::dontPrint();  // the library never prints: errors are ours to report
   try {
     return new H5::H5File(file, write ? H5F_ACC_TRUNC : H5F_ACC_RDONLY);
@@ -58,13 +58,13 @@ GF_HDF5_ABI void* gf_hdf5_open(const char* file, int write, std::string* why) {
   }
 }
 
-GF_HDF5_ABI int gf_hdf5_close(void* file, std::string* why) {
+GF_PLUGIN_EXPORT int gf_hdf5_close(void* file, std::string* why) {
   const int rc = Guard(why, "", [&] { File(file)->close(); });
   delete File(file);
   return rc;
 }
 
-GF_HDF5_ABI int gf_hdf5_has(void* file, const char* key) {
+GF_PLUGIN_EXPORT int gf_hdf5_has(void* file, const char* key) {
   try {
     return File(file)->nameExists(key) ? 1 : 0;
   } catch (const H5::Exception&) {
@@ -72,7 +72,7 @@ GF_HDF5_ABI int gf_hdf5_has(void* file, const char* key) {
   }
 }
 
-GF_HDF5_ABI int gf_hdf5_read(void* file, const char* key, char kind, const std::vector<uint64_t>* dims, void* out,
+GF_PLUGIN_EXPORT int gf_hdf5_read(void* file, const char* key, char kind, const std::vector<uint64_t>* dims, void* out,
                              std::string* why) {
   const std::string k = key;
   if (!gf_hdf5_has(file, key)) return *why = "no key '" + k + "'", 1;
@@ -91,7 +91,7 @@ GF_HDF5_ABI int gf_hdf5_read(void* file, const char* key, char kind, const std::
   }
 }
 
-GF_HDF5_ABI int gf_hdf5_write_group(void* file, const char* name, std::string* why) {
+GF_PLUGIN_EXPORT int gf_hdf5_write_group(void* file, const char* name, std::string* why) {
   const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
   H5Pset_obj_track_times(gcpl, false);
   const hid_t g = H5Gcreate2(File(file)->getId(), name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
@@ -101,7 +101,7 @@ GF_HDF5_ABI int gf_hdf5_write_group(void* file, const char* name, std::string* w
   return 0;
 }
 
-GF_HDF5_ABI int gf_hdf5_write(void* file, const char* key, char kind, const std::vector<uint64_t>* dims,
+GF_PLUGIN_EXPORT int gf_hdf5_write(void* file, const char* key, char kind, const std::vector<uint64_t>* dims,
                               const void* data, std::string* why) {
   return Guard(why, "", [&] {
     const std::vector<hsize_t> d(dims->begin(), dims->end());
@@ -113,7 +113,7 @@ GF_HDF5_ABI int gf_hdf5_write(void* file, const char* key, char kind, const std:
   });
 }
 
-GF_HDF5_ABI int gf_hdf5_write_string(void* file, const char* key, const std::string* value, std::string* why) {
+GF_PLUGIN_EXPORT int gf_hdf5_write_string(void* file, const char* key, const std::string* value, std::string* why) {
   return Guard(why, "", [&] {
     H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
     type.setCset(H5T_CSET_UTF8);

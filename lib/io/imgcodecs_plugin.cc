@@ -9,10 +9,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
+#include "io/plugin.h"
+
 // 0: decoded into *out; 1: OpenCV gave an empty image; 2: OpenCV threw, its message in `error`.
-extern "C" __attribute__((visibility("default"))) int gf_imgcodecs_decode(const unsigned char* bytes, size_t size,
-                                                                         int imread_flags, cv::Mat* out, char* error,
-                                                                         size_t error_size) {
+GF_PLUGIN_EXPORT int gf_imgcodecs_decode(const unsigned char* bytes, size_t size, int imread_flags, cv::Mat* out,
+                                         char* error, size_t error_size) {
   try {
     const cv::Mat wrapped(1, static_cast<int>(size), CV_8U, const_cast<unsigned char*>(bytes));
     *out = cv::imdecode(wrapped, imread_flags);

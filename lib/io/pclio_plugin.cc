@@ -14,7 +14,8 @@
 #include <string>
 #include <vector>
 
-#define GF_PLUGIN_EXPORT extern "C" __attribute__((visibility("default")))
+#include "io/plugin.h"
+
 
 namespace {
 // PCL names normals normal_x..., most other tools (Open3D, MeshLab, CloudCompare) nx...: files carry

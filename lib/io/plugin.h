@@ -4,6 +4,16 @@
 // object: libopencv_imgcodecs cost each 0.11 s, libpcl_io (with VTK) 0.044 s.
 #pragma once
 
+/// A plugin's function: C linkage, visible to dlsym. Its declaration, shared by the plugin and its
+/// caller (a `*_plugin_abi.h`), carries this too.
+#define GF_PLUGIN_EXPORT extern "C" __attribute__((visibility("default")))
+
+/// Function `fn` of plugin `library`, with the type of its declaration: a signature changed on one
+/// side fails to compile instead of being called through the wrong type. decltype does not use the
+/// declaration, so nothing on the caller's side needs to define it.
+#define GF_PLUGIN_FN(library, fn, needed_for) \
+  reinterpret_cast<decltype(&fn)>(::gf::PluginSymbol(library, #fn, needed_for))
+
 namespace gf {
 
 /// `symbol` of plugin `library` (a file name such as "libgf_pclio.so"), looked for beside the

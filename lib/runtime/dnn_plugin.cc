@@ -5,7 +5,7 @@
 
 #include "runtime/dnn_plugin_abi.h"
 
-GF_DNN_ABI void* gf_dnn_load(const char* onnx_file, std::string* why) {
+GF_PLUGIN_EXPORT void* gf_dnn_load(const char* onnx_file, std::string* why) {
   try {
     cv::dnn::Net net = cv::dnn::readNetFromONNX(onnx_file);
     if (net.empty()) return *why = "OpenCV loaded an empty network", nullptr;
@@ -17,9 +17,9 @@ GF_DNN_ABI void* gf_dnn_load(const char* onnx_file, std::string* why) {
   }
 }
 
-GF_DNN_ABI void gf_dnn_free(void* net) { delete static_cast<cv::dnn::Net*>(net); }
+GF_PLUGIN_EXPORT void gf_dnn_free(void* net) { delete static_cast<cv::dnn::Net*>(net); }
 
-GF_DNN_ABI int gf_dnn_forward(void* net, const std::vector<GfDnnInput>* inputs, const char* output,
+GF_PLUGIN_EXPORT int gf_dnn_forward(void* net, const std::vector<GfDnnInput>* inputs, const char* output,
                               std::vector<float>* out, std::string* why) {
   auto& n = *static_cast<cv::dnn::Net*>(net);
   try {

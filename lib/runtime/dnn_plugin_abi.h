@@ -7,7 +7,8 @@
 #include <string>
 #include <vector>
 
-#define GF_DNN_ABI extern "C" __attribute__((visibility("default")))
+#include "io/plugin.h"
+
 
 /// One network input: a 1 x 1 x height x width float blob.
 struct GfDnnInput {
@@ -18,8 +19,8 @@ struct GfDnnInput {
 
 /// An ONNX model loaded by OpenCV DNN for its own backend on the CPU (a cv::dnn::Net), or null with
 /// `why` (OpenCV's error, or that the network it loaded is empty).
-GF_DNN_ABI void* gf_dnn_load(const char* onnx_file, std::string* why);
-GF_DNN_ABI void gf_dnn_free(void* net);
+GF_PLUGIN_EXPORT void* gf_dnn_load(const char* onnx_file, std::string* why);
+GF_PLUGIN_EXPORT void gf_dnn_free(void* net);
 /// Sets every input, runs the network to output `output` and copies it into `out`; 0, or 1 with `why`.
-GF_DNN_ABI int gf_dnn_forward(void* net, const std::vector<GfDnnInput>* inputs, const char* output,
+GF_PLUGIN_EXPORT int gf_dnn_forward(void* net, const std::vector<GfDnnInput>* inputs, const char* output,
                               std::vector<float>* out, std::string* why);

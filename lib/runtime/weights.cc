@@ -63,9 +63,7 @@ std::vector<float> PrepareInput(const RgbdImage& im, const NetInputSpec& spec) {
 
 // ---------------------------------------------------------------------------------------------------
 
-// The plugin's function `fn`, with the type its declaration in dnn_plugin_abi.h gives it (decltype
-// does not use the declaration, which nothing in gf_runtime defines).
-#define GF_DNN(fn) reinterpret_cast<decltype(&fn)>(PluginSymbol("libgf_dnn.so", #fn, "running a network"))
+#define GF_DNN(fn) GF_PLUGIN_FN("libgf_dnn.so", fn, "running a network")
 
 struct OnnxNet::Impl {
   NetContract contract;
