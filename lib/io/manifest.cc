@@ -13,23 +13,47 @@
 
 namespace gf {
 
-std::vector<nlohmann::json> ReadManifest(const std::filesystem::path& file) {
+namespace {
+
+// A manifest's non-blank lines and their line numbers (from 1).
+struct ManifestLines {
+  std::vector<std::string> text;
+  std::vector<size_t> number;
+};
+
+ManifestLines ReadManifestLines(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw InputError(file, "missing manifest");
-  std::vector<nlohmann::json> out;
+  ManifestLines lines;
   std::string line;
-  size_t n = 0;
-  while (std::getline(in, line)) {
-    ++n;
+  for (size_t n = 1; std::getline(in, line); ++n) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    try {
-      out.push_back(nlohmann::json::parse(line));
-    } catch (const nlohmann::json::exception&) {
-      throw InputError(file, "line " + std::to_string(n) + " is not JSON");
-    }
-    if (!out.back().is_object() || !out.back().contains("id"))
-      throw InputError(file, "line " + std::to_string(n) + " is not a sample (no id)");
+    lines.text.push_back(std::move(line));
+    lines.number.push_back(n);
   }
+  return lines;
+}
+
+// Line `number` as a sample's JSON into `j`; what is wrong with it otherwise (empty: nothing).
+std::string ParseSampleLine(const std::string& text, size_t number, nlohmann::json* j) {
+  const std::string at = "line " + std::to_string(number);
+  try {
+    *j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception&) {
+    return at + " is not JSON";
+  }
+  if (!j->is_object() || !j->contains("id")) return at + " is not a sample (no id)";
+  return {};
+}
+
+}  // namespace
+
+std::vector<nlohmann::json> ReadManifest(const std::filesystem::path& file) {
+  const ManifestLines lines = ReadManifestLines(file);
+  std::vector<nlohmann::json> out(lines.text.size());
+  for (size_t i = 0; i < out.size(); ++i)
+    if (std::string why = ParseSampleLine(lines.text[i], lines.number[i], &out[i]); !why.empty())
+      throw InputError(file, why);
   return out;
 }
 
@@ -120,35 +144,18 @@ nlohmann::json LabelSampleToJson(const LabelSample& s) {
 }
 
 std::vector<LabelSample> ReadLabelManifest(const std::filesystem::path& file, int threads) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file, "missing manifest");
-  std::vector<std::string> lines;
-  std::vector<size_t> line_numbers;
-  std::string line;
-  for (size_t n = 1; std::getline(in, line); ++n) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    lines.push_back(std::move(line));
-    line_numbers.push_back(n);
-  }
+  const ManifestLines lines = ReadManifestLines(file);
+  const size_t n = lines.text.size();
   // Each line's error kept where it arose, so that the one reported does not depend on the threads:
   // ReadManifest's (not JSON, no id) before LabelSampleFromJson's, the first line of each.
-  std::vector<LabelSample> out(lines.size());
-  std::vector<std::string> not_a_sample(lines.size()), bad_sample(lines.size());
+  std::vector<LabelSample> out(n);
+  std::vector<std::string> not_a_sample(n), bad_sample(n);
   constexpr size_t kChunk = 256;
-  ParallelFor((lines.size() + kChunk - 1) / kChunk, threads, [&](size_t c) {
-    for (size_t i = c * kChunk; i < std::min(lines.size(), (c + 1) * kChunk); ++i) {
-      const std::string at = "line " + std::to_string(line_numbers[i]);
+  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c) {
+    for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
       nlohmann::json j;
-      try {
-        j = nlohmann::json::parse(lines[i]);
-      } catch (const nlohmann::json::exception&) {
-        not_a_sample[i] = at + " is not JSON";
-        continue;
-      }
-      if (!j.is_object() || !j.contains("id")) {
-        not_a_sample[i] = at + " is not a sample (no id)";
-        continue;
-      }
+      not_a_sample[i] = ParseSampleLine(lines.text[i], lines.number[i], &j);
+      if (!not_a_sample[i].empty()) continue;
       try {
         out[i] = LabelSampleFromJson(j, file.parent_path());
       } catch (const ValueError& e) {
