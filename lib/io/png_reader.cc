@@ -30,13 +30,12 @@ uint8_t Paeth(int a, int b, int c) {
 // Sub undone on one row: each byte plus the byte kBpp before it. The running sums stay in registers:
 // read back from `dst`, every byte waited on the store before it (store-to-load forwarding, about 5
 // cycles a byte: 95% of this decoder's time on our own, Sub-filtered, frames).
+// A row is whole pixels (below 8 bits a sample, bpp is 1), so rowbytes is a multiple of kBpp.
 template <size_t kBpp>
 void UnfilterSub(const unsigned char* src, size_t rowbytes, unsigned char* dst) {
   unsigned char sum[kBpp] = {};
-  size_t i = 0;
-  for (; i + kBpp <= rowbytes; i += kBpp)
+  for (size_t i = 0; i + kBpp <= rowbytes; i += kBpp)
     for (size_t c = 0; c < kBpp; ++c) dst[i + c] = sum[c] = static_cast<unsigned char>(sum[c] + src[i + c]);
-  for (size_t c = 0; i < rowbytes; ++i, ++c) dst[i] = static_cast<unsigned char>(sum[c] + src[i]);
 }
 
 void UnfilterSub(const unsigned char* src, size_t rowbytes, size_t bpp, unsigned char* dst) {
