@@ -7,19 +7,16 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "io/plugin.h"
+#include "io/pclio_plugin_abi.h"
 
 namespace fs = std::filesystem;
 
 namespace gf {
 
 namespace {
-// PCL's PLY reader and writer, from libgf_pclio.so (pclio_plugin.cc; io/plugin.h).
+// PCL's PLY reader and writer, from libgf_pclio.so (pclio_plugin_abi.h).
 using Points6 = std::vector<std::array<float, 6>>;
-template <typename Fn>
-Fn Pcl(const char* symbol) {
-  return reinterpret_cast<Fn>(PluginSymbol("libgf_pclio.so", symbol, "reading and writing PLY clouds (PCL)"));
-}
+#define GF_PCL(fn) GF_PLUGIN_FN("libgf_pclio.so", fn, "reading and writing PLY clouds (PCL)")
 }  // namespace
 
 OrientedCloud ReadCloud(const fs::path& file) {
@@ -31,7 +28,7 @@ OrientedCloud ReadCloud(const fs::path& file) {
     throw InputError(file, fs::file_size(file, ec) == 0 ? "empty point cloud file"
                                                         : "not a PLY point cloud (its first line is not 'ply')");
   CheckPlyHeader(file);
-  static const auto read = Pcl<int (*)(const char*, Points6*, std::string*)>("gf_pclio_read_cloud");
+  static const auto read = GF_PCL(gf_pclio_read_cloud);
   Points6 cloud;
   std::string why;
   if (read(file.c_str(), &cloud, &why) != 0) throw InputError(file, why);
@@ -53,8 +50,7 @@ OrientedCloud ReadCloud(const fs::path& file) {
 }
 
 void ReadPlyPolygonsWithPcl(const fs::path& file, Eigen::MatrixX3d* vertices, std::vector<std::vector<int>>* polygons) {
-  using ReadFn = int (*)(const char*, std::vector<std::array<float, 3>>*, std::vector<std::vector<int>>*, std::string*);
-  static const auto read = Pcl<ReadFn>("gf_pclio_read_polygons");
+  static const auto read = GF_PCL(gf_pclio_read_polygons);
   std::vector<std::array<float, 3>> points;
   std::string why;
   if (read(file.c_str(), &points, polygons, &why) != 0) throw InputError(file, why);
@@ -64,7 +60,7 @@ void ReadPlyPolygonsWithPcl(const fs::path& file, Eigen::MatrixX3d* vertices, st
 }
 
 void WriteCloud(const fs::path& file, const OrientedCloud& cloud) {
-  static const auto write = Pcl<int (*)(const char*, const Points6*, std::string*)>("gf_pclio_write_cloud");
+  static const auto write = GF_PCL(gf_pclio_write_cloud);
   Points6 points(static_cast<size_t>(cloud.size()));
   for (Eigen::Index i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f x = cloud.points.row(i).transpose().cast<float>();

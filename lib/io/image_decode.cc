@@ -1,13 +1,12 @@
 #include "io/image_decode.h"
 
-#include "io/plugin.h"
+#include "io/imgcodecs_plugin_abi.h"
 
 namespace gf {
 
 cv::Mat DecodeWithOpenCv(std::string_view bytes, int imread_flags, std::string* error) {
-  using DecodeFn = int (*)(const unsigned char*, size_t, int, cv::Mat*, char*, size_t);
-  static const auto decode = reinterpret_cast<DecodeFn>(
-      PluginSymbol("libgf_imgcodecs.so", "gf_imgcodecs_decode", "decoding this image (OpenCV's codecs)"));
+  static const auto decode =
+      GF_PLUGIN_FN("libgf_imgcodecs.so", gf_imgcodecs_decode, "decoding this image (OpenCV's codecs)");
   cv::Mat out;
   char message[512] = {0};
   const int code = decode(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), imread_flags, &out,

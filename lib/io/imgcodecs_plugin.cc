@@ -9,7 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
-#include "io/plugin.h"
+#include "io/imgcodecs_plugin_abi.h"
 
 // 0: decoded into *out; 1: OpenCV gave an empty image; 2: OpenCV threw, its message in `error`.
 GF_PLUGIN_EXPORT int gf_imgcodecs_decode(const unsigned char* bytes, size_t size, int imread_flags, cv::Mat* out,

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "io/plugin.h"
+#include "io/pclio_plugin_abi.h"
 
 
 namespace {
