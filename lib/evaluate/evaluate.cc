@@ -11,6 +11,7 @@
 #include "core/grasp_frame.h"
 #include "core/json_io.h"
 #include "core/parallel.h"
+#include "core/random.h"
 #include "core/statistics.h"
 #include "core/stored_path.h"
 #include "core/transform.h"
@@ -115,6 +116,7 @@ struct PhysicsTrial {
   TrialResult result;
   bool no_grasp = false;  ///< the system proposed nothing: a failure without a simulation
   int pose_deg = 0;       ///< the sample's turntable angle, rounded: the object's pose on the table
+  uint64_t trial_id = 0;  ///< the physics perturbation's stream: the sample's, whichever system
 };
 
 int PoseDeg(const LabelSample& s) { return int(((std::lround(s.turntable_or_zero()) % 360) + 360) % 360); }
@@ -287,6 +289,7 @@ void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, 
       PhysicsTrial tr{key, s.object, object, Eigen::Isometry3d::Identity(), ev->rows.size() - 1, {}};
       tr.no_grasp = true;
       tr.pose_deg = PoseDeg(s);
+      tr.trial_id = HashString(s.id);
       tr.result.reason = failure;
       ev->trials.push_back(tr);
     }
@@ -327,7 +330,7 @@ void EvaluateSystem(const LabelSample& s, const InferInputs& in, size_t object, 
   if (o.physics)
     ev->trials.push_back(
         {key, s.object, object, in.T_cam_obj_true->inverse() * res.T_cam_grasp, ev->rows.size() - 1, {}, false,
-         PoseDeg(s)});
+         PoseDeg(s), HashString(s.id)});
 }
 
 // The symmetries sample `s` states (its manifest `symmetries`), expanded once per distinct set; null
@@ -362,14 +365,18 @@ Evaluation InferAll(const std::vector<LabelSample>& samples, const fs::path& man
   return ev;
 }
 
-// Physics after inference: the trials run in parallel, each from Rng(seed, {its index}).
+// Physics after inference: the trials run in parallel. Every system's trial on one view draws the same
+// perturbation (Rng(seed, {the sample id's hash})): the systems are compared on common random
+// numbers, so that a refinement that leaves a grasp where it is gets its proposal's outcome, a
+// difference between two systems is a difference between their grasps, and a system's outcomes do not
+// change with the systems evaluated beside it (a trial's index did).
 void RunTrials(const InferInputs& shared, const SimOptions& sim, const ProgressFn& progress, int threads,
                Evaluation* ev) {
   std::atomic<size_t> simulated{0};
   ParallelFor(ev->trials.size(), threads, [&](size_t i) {
     PhysicsTrial& tr = ev->trials[i];
     if (tr.no_grasp) return;
-    tr.result = SimulateGrasp(ev->scene.objects[tr.sim_object], tr.T_obj_grasp, shared.gripper, sim, shared.seed, i);
+    tr.result = SimulateGrasp(ev->scene.objects[tr.sim_object], tr.T_obj_grasp, shared.gripper, sim, shared.seed, tr.trial_id);
     Report(progress, ++simulated, ev->trials.size(), "physics");
   });
 }
@@ -391,6 +398,7 @@ PhysicsTally TallyTrials(const std::vector<PhysicsTrial>& trials, nlohmann::json
       if (!tr.result.success) ++oc->reasons[tr.result.reason];
     }
     (*rows)[tr.row]["success"] = tr.result.success;
+    if (!tr.no_grasp) (*rows)[tr.row]["lifted_m"] = tr.result.lifted_m;
     if (!tr.result.success) (*rows)[tr.row]["failure"] = tr.result.reason;
   }
   return tally;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <map>
+#include <memory>
 
 #include <filesystem>
 #include <fstream>
@@ -41,27 +42,32 @@ TEST(Evaluate, WilsonIntervals) {
   EXPECT_EQ(WilsonRate(0, 0).trials, 0);
 }
 
-// Evaluate on a small labels set written here (a standing box, 16 views all around): the exemplar executed in
-// physics lifts every time, the Naive proposal alone (20 cm above the table) never closes on anything,
-// and snapping it onto the visible cloud brings it down onto the box; trials are the same for any
-// thread count.
-TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
-  const fs::path dir = testing::TempDir("evaluate");
+// A small labels set written here: a standing box (6 x 4 x 12 cm) seen from 45 deg at `views`
+// turntable angles all around, its exemplar top-down across the 4 cm side.
+struct BoxViews {
+  fs::path dir;
+  Eigen::Isometry3d T_obj_exemplar = Eigen::Isometry3d::Identity();
+  TriMesh library;
+  InferInputs shared;
+};
+
+std::unique_ptr<BoxViews> WriteBoxViews(const std::string& name, int views) {
+  auto b = std::make_unique<BoxViews>();
+  const fs::path& dir = b->dir = testing::TempDir(name);
   fs::create_directories(dir / "images");
-  constexpr int kViews = 16;
   const Eigen::Vector3d size(0.06, 0.04, 0.12);
   const TriMesh box = testing::MakeBox(size);
   SaveMesh(dir / "mesh.ply", box);
   std::ofstream(dir / "mesh.json") << R"({"mass_kg": 0.3})";
   // Top-down, closing across the 4 cm side: tool z = -z_obj, y = y_obj.
-  Eigen::Isometry3d T_obj_exemplar = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d& T_obj_exemplar = b->T_obj_exemplar;
   T_obj_exemplar.linear() << -1, 0, 0, 0, 1, 0, 0, 0, -1;
   T_obj_exemplar.translation() = Eigen::Vector3d(0, 0, size.z() - 0.012);
   const Eigen::MatrixX3d dense = SampleMeshSurface(box, 150000, 3);
   {
     std::ofstream manifest(dir / "manifest.jsonl");
-    for (int k = 0; k < kViews; ++k) {
-      const double turntable = 20 + 360.0 / kViews * k;
+    for (int k = 0; k < views; ++k) {
+      const double turntable = 20 + 360.0 / views * k;
       const SyntheticView v = RenderSyntheticView(box, dense, 45, turntable, 0.0005, k);
       const std::string id = "box_" + std::to_string(k);
       cv::imwrite((dir / "images" / (id + "_gray.png")).string(), v.image.gray);
@@ -77,11 +83,21 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
       manifest << s.dump() << "\n";
     }
   }
-  InferInputs shared;
-  shared.gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
-  const TriMesh library = LoadMesh(dir / "mesh.ply");
-  shared.library_mesh = &library;
-  shared.T_obj_exemplar = T_obj_exemplar;
+  b->shared.gripper = LoadGripper(FindGripperFile("robotiq_2f85"));
+  b->library = LoadMesh(dir / "mesh.ply");
+  b->shared.library_mesh = &b->library;
+  b->shared.T_obj_exemplar = T_obj_exemplar;
+  return b;
+}
+
+// Evaluate on the box's views (16 all around): the exemplar executed in physics lifts every time, the
+// Naive proposal alone (20 cm above the table) never closes on anything, and snapping it onto the
+// visible cloud brings it down onto the box; trials are the same for any thread count.
+TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
+  constexpr int kViews = 16;
+  const std::unique_ptr<BoxViews> views = WriteBoxViews("evaluate", kViews);
+  const fs::path& dir = views->dir;
+  const InferInputs& shared = views->shared;
   EvaluateOptions o;
   o.proposals = {"library", "naive"};
   o.refines = {"none", "visible"};
@@ -163,6 +179,31 @@ TEST(Evaluate, PhysicsSuccessRatesOfProposalsAndRefinements) {
   o.physics = true;
   EXPECT_THROW(EvaluateManifest(dir / "manifest.jsonl", shared, o, {}, 1), InputError);
   fs::remove_all(dir);
+}
+
+// Every system's trial on a view meets the same physics perturbation (common random numbers): a
+// system's outcomes do not change with the systems evaluated beside it. (Trials were drawn by their
+// index in the run: adding a system changed every other system's perturbations.)
+TEST(Evaluate, TrialsOfOneViewShareTheirPerturbationWhicheverSystemsRun) {
+  const std::unique_ptr<BoxViews> views = WriteBoxViews("evaluate_paired", 4);
+  const fs::path manifest = views->dir / "manifest.jsonl";
+  EvaluateOptions alone;
+  alone.proposals = {"library"};
+  alone.refines = {"none"};
+  alone.infer.library_pose = LibraryPose::kTruth;
+  EvaluateOptions beside = alone;
+  beside.proposals = {"naive", "library"};
+  beside.refines = {"visible", "none", "library"};
+  const EvaluateResult a = EvaluateManifest(manifest, views->shared, alone, {}, 1);
+  const EvaluateResult b = EvaluateManifest(manifest, views->shared, beside, {}, 2);
+  std::map<std::string, nlohmann::json> lifted_a, lifted_b;  // per "id proposal refine"
+  for (const auto* r : {&a, &b})
+    for (const auto& row : r->report.at("results"))
+      (r == &a ? lifted_a : lifted_b)[row.at("id").get<std::string>() + " " + row.at("proposal").get<std::string>() +
+                                      " " + row.at("refine").get<std::string>()] = row.at("lifted_m");
+  ASSERT_EQ(lifted_a.size(), 4u);
+  for (const auto& [k, lifted] : lifted_a) EXPECT_EQ(lifted, lifted_b.at(k)) << k;
+  fs::remove_all(views->dir);
 }
 
 }  // namespace
