@@ -21,6 +21,7 @@ void SnapOptions::Serialize(OptionsVisitor* v) {
   v->Visit("contact_normal_min", &contact_normal_min, "center: a contact point's outward normal . pad direction", InRange(0, 1));
   v->Visit("edge_probe_m", &edge_probe_m, "center: an edge counts as a side when the camera saw empty space this far beyond it (m)", Above(0));
   v->Visit("min_width_m", &min_width_m, "center: contacts closer than this are one surface (m)", AtLeast(0));
+  v->Visit("measured_first", &measured_first, "center, srnet refinements: a side's contact from the visible cloud where it shows one");
   v->Visit("palm_clearance_m", &palm_clearance_m, "center: a grasp deeper than this short of the palm moves back (m)", AtLeast(0));
   v->Visit("orient_yaw_range_deg", &orient_yaw_range_deg, "srnet+orient: yaws in [-range, range] about the approach axis (deg)", AtLeast(0));
   v->Visit("orient_yaw_steps", &orient_yaw_steps, "srnet+orient: number of yaws", AtLeast(1));
@@ -200,14 +201,25 @@ Eigen::Isometry3d Shift(const Eigen::Isometry3d& T, const Eigen::Vector3d& d_too
 // further over the object) with the palm still clear is left as it is; a shallower one moves in until
 // the grasp point is on the surface, one too deep for the palm moves back to it. 0 when no surface
 // lies between the pads.
-double DepthStep(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
-                 const SnapOptions& o, const Contacts& c) {
+ToolSelection BetweenPads(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
+                          const SnapOptions& o, const Contacts& c) {
   const double y_lo = c.observed ? c.y_left + o.contact_band_m : -gr.stroke_max_m / 2;
   const double y_hi = c.observed ? c.y_right - o.contact_band_m : gr.stroke_max_m / 2;
   const double hx = gr.pad_width_m / 2 + o.region_slack_m;
   const double z_palm = -gr.pad_length_m / 2 - gr.finger_length_m;
-  const ToolSelection between = SelectInToolBox(T_tool_cam, cloud_cam, Eigen::Vector3d(-hx, y_lo, z_palm),
-                                                Eigen::Vector3d(hx, y_hi, 1.5 * gr.pad_length_m));
+  return SelectInToolBox(T_tool_cam, cloud_cam, Eigen::Vector3d(-hx, y_lo, z_palm),
+                         Eigen::Vector3d(hx, y_hi, 1.5 * gr.pad_length_m));
+}
+
+bool HasPointsBetweenPads(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
+                          const SnapOptions& o, const Contacts& c) {
+  return !BetweenPads(T_tool_cam, cloud_cam, gr, o, c).index.empty();
+}
+
+double DepthStep(const Eigen::Isometry3d& T_tool_cam, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
+                 const SnapOptions& o, const Contacts& c) {
+  const double z_palm = -gr.pad_length_m / 2 - gr.finger_length_m;
+  const ToolSelection between = BetweenPads(T_tool_cam, cloud_cam, gr, o, c);
   if (between.index.empty()) return 0;
   double z_surface = std::numeric_limits<double>::infinity();
   for (const auto& p : between.p_tool) z_surface = std::min(z_surface, p.z());
@@ -230,9 +242,43 @@ SnapResult SnapNearest(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX
   return r;
 }
 
+// The measured part of a cloud that is measured and predicted (the visible cloud beside the
+// reconstruction's hidden points), and how its normals are oriented (toward the camera).
+struct MeasuredPart {
+  const Eigen::MatrixX3d* cloud_cam = nullptr;
+  NormalSource normals;
+};
+
+// Each side's contact from the measured cloud where it shows one, else from the whole cloud. A
+// reconstruction that is too large or slightly misplaced puts points beyond a face the camera saw:
+// centring on them moved correct grasps by centimetres (Library + SRNet on the demo boxes, 5 of 200
+// views, 30-47 mm). A measurement beats a prediction; the prediction only stands in for a side the
+// camera did not see.
+Contacts MeasuredFirst(const Contacts& whole, const Contacts& seen, bool seen_any, const SnapOptions& o) {
+  if (!seen_any) return whole;
+  Contacts c = whole;
+  const bool seen_side[2] = {int(seen.left.size()) >= o.min_side_points, int(seen.right.size()) >= o.min_side_points};
+  if (seen_side[0]) {
+    c.y_left = seen.y_left;
+    c.left = seen.left;
+  }
+  if (seen_side[1]) {
+    c.y_right = seen.y_right;
+    c.right = seen.right;
+  }
+  if (seen_side[0] && seen_side[1]) {
+    c.antipodal = seen.antipodal;
+    c.coverage = seen.coverage;
+  }
+  c.observed = int(c.left.size()) >= o.min_side_points && int(c.right.size()) >= o.min_side_points &&
+               c.y_right - c.y_left >= o.min_width_m;
+  return c;
+}
+
 // Centring on observed contacts, then depth, then centring again in the region the depth step moved to.
 SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
-                      const SnapOptions& o, const NormalSource& normals, const RgbdImage* image) {
+                      const SnapOptions& o, const NormalSource& normals, const RgbdImage* image,
+                      const MeasuredPart* measured = nullptr) {
   Eigen::Isometry3d T = T_cam_tool;
   bool centred = false, any_region = false;
   double width = 0;
@@ -242,14 +288,25 @@ SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3
     if (region.index.empty()) continue;
     any_region = true;
     const EdgeCheck edge_check{image, T};
-    const Contacts c = FindContacts(region, ToolNormals(region, cloud_cam, T_tool_cam, normals), gr.pad_width_m, o, &edge_check);
+    Contacts c = FindContacts(region, ToolNormals(region, cloud_cam, T_tool_cam, normals), gr.pad_width_m, o, &edge_check);
+    if (measured) {
+      const ToolSelection seen = BetweenFingers(T_tool_cam, *measured->cloud_cam, gr, o);
+      const Contacts seen_c = FindContacts(seen, ToolNormals(seen, *measured->cloud_cam, T_tool_cam, measured->normals),
+                                           gr.pad_width_m, o, &edge_check);
+      c = MeasuredFirst(c, seen_c, !seen.index.empty(), o);
+    }
     Eigen::Vector3d d_tool = Eigen::Vector3d::Zero();
     if (c.observed) {
       d_tool.y() = 0.5 * (c.y_left + c.y_right);
       width = c.y_right - c.y_left;
       centred = true;
     }
-    if (pass == 0) d_tool.z() = DepthStep(T_tool_cam, cloud_cam, gr, o, c);
+    // The depth step, too, on the measured surface where the camera saw one between the pads: a
+    // reconstruction's points nearer the palm retracted correct grasps by 44 mm (demo gelatin box).
+    if (pass == 0) {
+      const bool on_measured = measured && HasPointsBetweenPads(T_tool_cam, *measured->cloud_cam, gr, o, c);
+      d_tool.z() = DepthStep(T_tool_cam, on_measured ? *measured->cloud_cam : cloud_cam, gr, o, c);
+    }
     T = Shift(T, d_tool);
   }
   if (!any_region) return SnapNearest(T_cam_tool, cloud_cam, gr);
@@ -262,10 +319,11 @@ SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3
 }
 
 SnapResult Snap(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud_cam, const GripperModel& gr,
-                const SnapOptions& o, const NormalSource& normals, const RgbdImage* image = nullptr) {
+                const SnapOptions& o, const NormalSource& normals, const RgbdImage* image = nullptr,
+                const MeasuredPart* measured = nullptr) {
   if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
   if (o.method == SnapMethod::kNearest) return SnapNearest(T_cam_tool, cloud_cam, gr);
-  return SnapCenter(T_cam_tool, cloud_cam, gr, o, normals, image);
+  return SnapCenter(T_cam_tool, cloud_cam, gr, o, normals, image, o.measured_first ? measured : nullptr);
 }
 
 // True when a point of `cloud_cam` lies inside a gripper box, the jaws `opening_m` apart.
@@ -316,14 +374,30 @@ SnapResult SnapGrasp(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3
   return Snap(T_cam_grasp, cloud_cam, gripper, o, normals, image);
 }
 
+SnapResult SnapGraspMeasuredFirst(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& measured_cam,
+                                  const Eigen::MatrixX3d& predicted_cam, const GripperModel& gripper,
+                                  const SnapOptions& o, const RgbdImage* image) {
+  Eigen::MatrixX3d cloud_cam(predicted_cam.rows() + measured_cam.rows(), 3);
+  cloud_cam << predicted_cam, measured_cam;
+  if (cloud_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
+  NormalSource normals;
+  normals.centroid_cam = cloud_cam.colwise().mean().transpose();
+  MeasuredPart measured{&measured_cam, {}};
+  measured.normals.viewpoint_cam = Eigen::Vector3d::Zero();  // seen from the camera's origin
+  return Snap(T_cam_grasp, cloud_cam, gripper, o, normals, image, &measured);
+}
+
 SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& recon_cam,
                              const Eigen::MatrixX3d& recon_normals_cam, const Eigen::MatrixX3d& visible_cam,
-                             const GripperModel& gr, const SnapOptions& o) {
+                             const GripperModel& gr, const SnapOptions& o, bool measured_first) {
   if (recon_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
   NormalSource normals;
   normals.normals_cam = &recon_normals_cam;
+  MeasuredPart measured_part{&visible_cam, {}};
+  measured_part.normals.viewpoint_cam = Eigen::Vector3d::Zero();
+  const MeasuredPart* measured = measured_first ? &measured_part : nullptr;
   // Step 1: the plain snap, and how good it already is.
-  const SnapResult snapped = Snap(T_cam_grasp, recon_cam, gr, o, normals);
+  const SnapResult snapped = Snap(T_cam_grasp, recon_cam, gr, o, normals, nullptr, measured);
   const Placement here = Assess(snapped.T_cam_grasp, recon_cam, visible_cam, gr, o, normals, false);
   SnapResult kept = snapped;
   kept.how = "orient kept";
@@ -349,7 +423,7 @@ SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::
       const Eigen::Vector3d g_cam = T * g_tool;
       T.linear() = snapped.T_cam_grasp.linear() * dR;
       T.translation() = g_cam - T.linear() * g_tool;
-      const SnapResult cand = Snap(T, recon_cam, gr, o, normals);
+      const SnapResult cand = Snap(T, recon_cam, gr, o, normals, nullptr, measured);
       const double angle = RotationAngle(cand.T_cam_grasp.linear(), snapped.T_cam_grasp.linear());
       const Placement pl = Assess(cand.T_cam_grasp, recon_cam, visible_cam, gr, o, normals, true);
       if (!pl.free || !pl.contacts.observed) continue;

@@ -52,6 +52,10 @@ struct SnapOptions {
   /// space this far beyond it (a depth reading behind the probe by as much) (m), > 0.
   double edge_probe_m = 0.005;
   double min_width_m = 0.004;     ///< center: contacts closer than this are one surface, not two (m), >= 0
+  /// center, on a cloud that is part measured, part predicted (SnapGraspMeasuredFirst, the srnet
+  /// refinements): a side's contact comes from the measured points where they show one (false: from
+  /// the two clouds as one, as before; docs/runtime.md has both measured).
+  bool measured_first = true;
   /// center: a grasp whose surface lies closer than this to the palm's face moves back (m), >= 0.
   double palm_clearance_m = 0.005;
   // srnet+orient: rotations about the approach axis and tilts, adopted only when clearly better.
@@ -92,15 +96,25 @@ SnapResult SnapGrasp(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3
                      const std::optional<Eigen::Vector3d>& viewpoint_cam = std::nullopt,
                      const RgbdImage* image = nullptr);
 
+/// SnapGrasp onto a cloud that is part measured, part predicted: `measured_cam` (the visible cloud,
+/// seen from the camera's origin) and `predicted_cam` (a reconstruction's points the camera could not
+/// see). With `method = "center"` each side's contact comes from the measured points where they show
+/// one; the prediction stands in only for a side the camera did not see. The depth step and the
+/// paper's nearest-point snap use both.
+SnapResult SnapGraspMeasuredFirst(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& measured_cam,
+                                  const Eigen::MatrixX3d& predicted_cam, const GripperModel& gripper,
+                                  const SnapOptions& options, const RgbdImage* image = nullptr);
+
 /// srnet+orient (the paper's future work, made safe): snaps, then searches rotations about the approach
 /// axis and small tilts for a more antipodal placement of the pads on the reconstruction
 /// (`recon_cam`, outward unit normals `recon_normals_cam`). A rotation is adopted only when it is
 /// collision-free against the reconstruction and the visible cloud (`visible_cam`) and its score beats
 /// the snapped grasp's by `orient_min_gain`; a collision-free snapped grasp with an antipodal score of
-/// `orient_keep_antipodal` is kept as it is.
+/// `orient_keep_antipodal` is kept as it is. `measured_first`: each snap takes a side's contact from
+/// `visible_cam` where it shows one (SnapGraspMeasuredFirst; `recon_cam` then holds the visible cloud too).
 SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& recon_cam,
                              const Eigen::MatrixX3d& recon_normals_cam, const Eigen::MatrixX3d& visible_cam,
-                             const GripperModel& gripper, const SnapOptions& options);
+                             const GripperModel& gripper, const SnapOptions& options, bool measured_first = false);
 
 /// The Naive proposal: `height_m` above the table at the visible centroid (projected on the table) with a
 /// uniform +-offset_m offset in the table plane, approach straight down, jaws closing across the minor

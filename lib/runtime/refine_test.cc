@@ -85,7 +85,9 @@ TEST(Snap, CorrectGraspIsLeftWhereItIs) {
         EXPECT_LE(d_tool.norm(), method == "center" ? 0.001 : 0.002) << method << " " << turntable << " " << r->how;
         EXPECT_LE(RotationAngle(r->T_cam_grasp.linear(), T_cam_grasp.linear()), 1e-12);
       }
-      if (method == "center") EXPECT_EQ(whole.how, "center");
+      if (method == "center") {
+        EXPECT_EQ(whole.how, "center");
+      }
     }
   }
 }
@@ -121,6 +123,80 @@ TEST(Snap, HiddenFarSideDoesNotPullTheGraspOffTheObject) {
                                  Transformed(above.T_cam_obj, s.dense.topRows(20000)), g, SnapOptions{});
   EXPECT_EQ(c.how, "center");
   EXPECT_LE((c.T_cam_grasp.translation() - T_true.translation()).norm(), 0.0015);
+}
+
+// srnet refinements snap onto the visible cloud and the reconstruction's hidden points together. A
+// reconstruction a little too large or misplaced put points beyond a face the camera saw, and centring
+// on them moved correct grasps by centimetres; measured contacts must win, and the reconstruction may
+// only stand in for a side the camera did not see.
+TEST(Snap, AReconstructionOnlyStandsInForASideTheCameraDidNotSee) {
+  const Scene& s = TheScene();
+  const GripperModel g = Gripper();
+  // Both sides observed (from 45 deg: the near face, and the top face's far edge over the hidden one).
+  const SyntheticView v = RenderSyntheticView(s.mesh, s.dense, 45, 90, 0.0005, 6);
+  const Eigen::MatrixX3d visible = VisibleCloud(v.image);
+  const Eigen::Isometry3d T_true = v.T_cam_obj * TopGrasp(g);
+  // A reconstruction 20% too wide across the closing axis and 12 mm off along it.
+  Eigen::Affine3d A_obj_bad = Eigen::Affine3d::Identity();
+  A_obj_bad.translate(Eigen::Vector3d(0, 0.012, 0)).scale(Eigen::Vector3d(1, 1.2, 1));
+  const Eigen::MatrixX3d bad_cam = Transformed(v.T_cam_obj, (A_obj_bad * s.dense.topRows(20000).transpose()).transpose());
+  const SnapResult first = SnapGraspMeasuredFirst(T_true, visible, bad_cam, g, SnapOptions{}, &v.image);
+  EXPECT_EQ(first.how, "center");
+  EXPECT_LE((first.T_cam_grasp.translation() - T_true.translation()).norm(), 0.0015);
+  // The two clouds as one, as before: the grasp follows the reconstruction's far face.
+  Eigen::MatrixX3d both(bad_cam.rows() + visible.rows(), 3);
+  both << bad_cam, visible;
+  const SnapResult merged = SnapGrasp(T_true, both, g, SnapOptions{}, std::nullopt, &v.image);
+  EXPECT_GE((merged.T_cam_grasp.translation() - T_true.translation()).norm(), 0.005);
+  // A reconstruction 36% too tall: its top face 43 mm above the measured one, where the palm would
+  // touch it, must not pull the grasp back (a retraction of 44 mm on the demo gelatin box).
+  Eigen::Affine3d A_obj_tall = Eigen::Affine3d::Identity();
+  A_obj_tall.scale(Eigen::Vector3d(1, 1, 1.36));
+  const Eigen::MatrixX3d tall_cam = Transformed(v.T_cam_obj, (A_obj_tall * s.dense.topRows(20000).transpose()).transpose());
+  const SnapResult depth_first = SnapGraspMeasuredFirst(T_true, visible, tall_cam, g, SnapOptions{}, &v.image);
+  EXPECT_LE((depth_first.T_cam_grasp.translation() - T_true.translation()).norm(), 0.0015);
+  Eigen::MatrixX3d both_tall(tall_cam.rows() + visible.rows(), 3);
+  both_tall << tall_cam, visible;
+  const SnapResult merged_tall = SnapGrasp(T_true, both_tall, g, SnapOptions{}, std::nullopt, &v.image);
+  EXPECT_GE((merged_tall.T_cam_grasp.translation() - T_true.translation()).norm(), 0.005);
+
+  // Level with the box the camera sees the -y face only; a correct reconstruction supplies the far
+  // face, and a grasp 8 mm off across the box is centred again (the visible cloud alone cannot).
+  const SyntheticView level = RenderSyntheticView(s.mesh, s.dense, 5, 90, 0.0005, 7);
+  const Eigen::MatrixX3d seen = VisibleCloud(level.image);
+  const Eigen::Isometry3d T_level = level.T_cam_obj * TopGrasp(g);
+  const Eigen::Isometry3d T_off = T_level * Eigen::Translation3d(0, 0.008, 0);
+  const Eigen::MatrixX3d recon_cam = Transformed(level.T_cam_obj, s.dense.topRows(20000));
+  const SnapResult alone = SnapGrasp(T_off, seen, g, SnapOptions{}, Eigen::Vector3d::Zero(), &level.image);
+  EXPECT_EQ(alone.how, "center depth");
+  const SnapResult helped = SnapGraspMeasuredFirst(T_off, seen, recon_cam, g, SnapOptions{}, &level.image);
+  EXPECT_EQ(helped.how, "center");
+  EXPECT_LE((helped.T_cam_grasp.translation() - T_level.translation()).norm(), 0.0015);
+}
+
+// What of a reconstruction the camera could not have seen, or saw. A label crop holds no depth outside the
+// object's mask: a point beside or above the silhouette lies where the camera saw no object and must
+// not pass as hidden (it did: only the depth test was applied).
+TEST(Snap, HiddenPointsAreWhereTheCameraSawNeitherEmptySpaceNorAnotherThing) {
+  const Scene& s = TheScene();
+  SyntheticView v = RenderSyntheticView(s.mesh, s.dense, 45, 30, 0.0005, 8);
+  v.image.depth.setTo(0, v.image.mask < 128);  // as in a label crop
+  const Eigen::MatrixX3d recon_cam = Transformed(v.T_cam_obj, s.dense.topRows(20000));
+  const Eigen::MatrixX3d hidden = HiddenPoints(recon_cam, v.image, 0.006, 2);
+  // A correct reconstruction loses nothing: its points lie on or behind what the camera measured.
+  EXPECT_EQ(hidden.rows(), 20000);
+  // 2 cm in front of the face the camera saw, toward the camera: empty space.
+  const Eigen::Vector3d on_face_cam = VisibleCloud(v.image).row(0).transpose();
+  const Eigen::MatrixX3d in_front = (on_face_cam * (1 - 0.02 / on_face_cam.norm())).transpose();
+  EXPECT_EQ(HiddenPoints(in_front, v.image, 0.006, 2).rows(), 0);
+  // 3 cm above the top face's centre: outside the mask, where the camera saw no object.
+  const Eigen::Vector3d above_cam = v.T_cam_obj * Eigen::Vector3d(0, 0, kBox.z() + 0.03);
+  const Eigen::MatrixX3d above = above_cam.transpose();
+  EXPECT_EQ(HiddenPoints(above, v.image, 0.006, 2).rows(), 0);
+  EXPECT_EQ(HiddenPoints(above, v.image, 0.006, 1000).rows(), 1);  // within the margin: no depth, kept
+  // The box's centre lies behind the face the camera saw: hidden.
+  const Eigen::MatrixX3d centre = (v.T_cam_obj * Eigen::Vector3d(0, 0, kBox.z() / 2)).transpose();
+  EXPECT_EQ(HiddenPoints(centre, v.image, 0.006, 2).rows(), 1);
 }
 
 TEST(Snap, GraspPointEndsOnTheSurface) {

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/error.h"
 #include "core/grasp_frame.h"
 #include "core/random.h"
@@ -27,6 +29,8 @@ void InferOptions::Serialize(OptionsVisitor* v) {
                kLibraryPoseNames);
   v->Visit("visible_stride", &visible_stride, "pixel stride of the visible cloud", AtLeast(1));
   v->Visit("srnet_with_visible", &srnet_with_visible, "srnet refinements snap onto the aligned reconstruction together with the visible cloud");
+  v->Visit("carve_mask_margin_px", &carve_mask_margin_px,
+           "srnet_with_visible: reconstruction points on pixels this far outside the object's mask are dropped (px)", AtLeast(0));
   v->Visit("gpnet_recentre_depth", &gpnet_recentre_depth,
            "GPNet with an absolute depth input: move the object to the training mean depth and the proposal back");
   v->Visit("align", &align, "alignment of object-frame clouds to the visible cloud");
@@ -49,16 +53,15 @@ Eigen::Isometry3d PoseFromLabel12(const Eigen::VectorXf& y, const std::string& s
   return NearestRigid(R, Eigen::Vector3d(y[0], y[1], y[2]));
 }
 
-namespace {
-
-Eigen::MatrixX3d Transformed(const Eigen::Isometry3d& T, const Eigen::MatrixX3d& p) {
-  return ((T.linear() * p.transpose()).colwise() + T.translation()).transpose();
-}
-
-// The points of `cloud_cam` the camera could not have seen: behind the measured depth (more than
-// `margin_m`) or outside the image. A point in front of a depth reading lies in space the camera saw
-// empty, so a reconstruction's point there is wrong, whatever the mask says.
-Eigen::MatrixX3d HiddenPoints(const Eigen::MatrixX3d& cloud_cam, const RgbdImage& image, double margin_m) {
+// Label crops hold no depth outside the mask: without the mask test every reconstruction point beside
+// or above the object's silhouette passed as hidden, and a reconstruction a little too large pulled
+// grasps off boxes (docs/runtime.md).
+Eigen::MatrixX3d HiddenPoints(const Eigen::MatrixX3d& cloud_cam, const RgbdImage& image, double margin_m,
+                              int mask_margin_px) {
+  cv::Mat near_object = image.mask >= 128;
+  if (mask_margin_px > 0)
+    cv::dilate(near_object, near_object,
+               cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * mask_margin_px + 1, 2 * mask_margin_px + 1)));
   std::vector<Eigen::Index> keep;
   for (Eigen::Index i = 0; i < cloud_cam.rows(); ++i) {
     const Eigen::Vector3d p = cloud_cam.row(i).transpose();
@@ -68,12 +71,19 @@ Eigen::MatrixX3d HiddenPoints(const Eigen::MatrixX3d& cloud_cam, const RgbdImage
       keep.push_back(i);
       continue;
     }
+    if (!near_object.at<uint8_t>(px->y(), px->x())) continue;
     const uint16_t d = image.depth.at<uint16_t>(px->y(), px->x());
     if (d == 0 || p.z() >= d * image.depth_scale - margin_m) keep.push_back(i);
   }
   Eigen::MatrixX3d out(Eigen::Index(keep.size()), 3);
   for (size_t k = 0; k < keep.size(); ++k) out.row(Eigen::Index(k)) = cloud_cam.row(keep[k]);
   return out;
+}
+
+namespace {
+
+Eigen::MatrixX3d Transformed(const Eigen::Isometry3d& T, const Eigen::MatrixX3d& p) {
+  return ((T.linear() * p.transpose()).colwise() + T.translation()).transpose();
 }
 
 class StageTimer {
@@ -249,7 +259,7 @@ Eigen::MatrixX3d SnapCloud(InferRun& run) {
   if (!run.o.srnet_with_visible) return run.SrnetCloudCam();
   // The measured points where the camera saw the object, the reconstruction where it did not.
   const Eigen::MatrixX3d hidden = run.time("carve", [&] {
-    return HiddenPoints(run.SrnetCloudCam(), run.in.image, run.o.align.free_space_margin_m);
+    return HiddenPoints(run.SrnetCloudCam(), run.in.image, run.o.align.free_space_margin_m, run.o.carve_mask_margin_px);
   });
   Eigen::MatrixX3d cloud_cam(hidden.rows() + run.visible.rows(), 3);
   cloud_cam << hidden, run.visible;
@@ -261,7 +271,16 @@ SnapResult Snap(InferRun& run, const Eigen::Isometry3d& T_cam_proposal, const Ei
   if (o.refine == Refine::kSrnetOrient) {
     const Eigen::MatrixX3d normals_cam = run.time("normals", [&] { return EstimateNormals(cloud_cam); });
     return run.time("snap", [&] {
-      return SnapGraspOriented(T_cam_proposal, cloud_cam, normals_cam, run.visible, run.in.gripper, o.snap);
+      return SnapGraspOriented(T_cam_proposal, cloud_cam, normals_cam, run.visible, run.in.gripper, o.snap,
+                               o.srnet_with_visible);
+    });
+  }
+  if (run.RefinesBySrnet() && o.srnet_with_visible) {
+    // SnapCloud put the reconstruction's hidden points first, the visible cloud after them.
+    const Eigen::Index hidden = cloud_cam.rows() - run.visible.rows();
+    return run.time("snap", [&] {
+      return SnapGraspMeasuredFirst(T_cam_proposal, run.visible, cloud_cam.topRows(hidden), run.in.gripper, o.snap,
+                                    &run.in.image);
     });
   }
   // The visible cloud was seen from the camera's origin: its normals face it.

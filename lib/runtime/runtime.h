@@ -56,6 +56,10 @@ struct InferOptions {
   /// measured surface where the camera saw the object, the reconstruction only where it did not (the
   /// paper snaps onto the reconstruction alone: false).
   bool srnet_with_visible = true;
+  /// srnet_with_visible: a reconstruction point on a pixel more than this outside the object's mask lies
+  /// where the camera saw no object and is dropped; the margin allows for a mask's error at its edge
+  /// (px), >= 0.
+  int carve_mask_margin_px = 2;
   /// GPNet weights whose depth input is absolute (depth_reference "none" or no key in the contract):
   /// shift the object's depth so that its visible median depth is the training set's mean (the input's
   /// offset), and the proposal back by the same shift along the optical axis: as if the camera stood at
@@ -120,6 +124,14 @@ InferResult RunInfer(const InferInputs& inputs, const InferOptions& options);
 /// `n` points uniform on the mesh surface (area weighted), from Rng(seed): the points of
 /// SampleMeshSurfaceWithNormals (registration.h).
 Eigen::MatrixX3d SampleMeshSurface(const TriMesh& mesh, int n, uint64_t seed);
+
+/// The points of `cloud_cam` (a reconstruction placed in the camera) the camera could not have seen:
+/// behind the measured depth by more than `margin_m`, on a pixel of the object's mask without a depth
+/// reading, or outside the image. A point in front of a depth reading lies in space the camera saw
+/// empty, and one on a pixel more than `mask_margin_px` outside the object's mask in space it saw
+/// without the object: neither is kept.
+Eigen::MatrixX3d HiddenPoints(const Eigen::MatrixX3d& cloud_cam, const RgbdImage& image, double margin_m,
+                              int mask_margin_px);
 
 /// The nearest rigid transform of a GPNet 12-vector [t, R row-major]. @throws InputError(source) when
 /// not finite or the 3x3 is degenerate.
