@@ -6,10 +6,12 @@
 Rows in the paper's order (then any other system the reports hold), columns per object (the reports'
 order: the test object first) and total, each "ours [95% Wilson interval] (paper)". Below the table, each
 ordering of issue 13's "Done when", measured on these reports: holds, does not hold, or not measured (a
-system missing). Standard library only.
+system missing), with the paired comparison of the two systems' trials view by view (sign test).
+Standard library only.
 """
 import argparse
 import json
+import math
 import os
 import sys
 
@@ -33,10 +35,15 @@ KEEP = 0.97  # library proposals keep this share of Library + None under every r
 
 
 def load(paths):
-    rows, objects = {}, []
+    """The reports' Table III rows by system, their objects, and each trial's outcome by (system, sample)."""
+    rows, objects, trials = {}, [], {}
     for p in paths:
         with open(p) as f:
-            t = json.load(f)["table3"]
+            report = json.load(f)
+        t = report["table3"]
+        for res in report.get("results", []):
+            if "success" in res:
+                trials[(res["proposal"] + " + " + res["refine"], res["id"])] = bool(res["success"])
         for o in t["objects"]:
             if o not in objects:
                 objects.append(o)
@@ -44,7 +51,26 @@ def load(paths):
             if r["key"] in rows:
                 raise SystemExit(f"error: {p}: system '{r['key']}' is in two reports")
             rows[r["key"]] = r
-    return rows, objects
+    return rows, objects, trials
+
+
+def sign_test_p(wins, losses):
+    """Two-sided exact sign test on the discordant views: the chance of a split at least this uneven if
+    neither system were better."""
+    n, k = wins + losses, min(wins, losses)
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2 ** n
+    return min(1.0, 2 * tail)
+
+
+def paired(trials, a, b):
+    """Views both systems ran: a lifted and b did not, b lifted and a did not. evaluate draws every
+    system's physics on a view from the same stream, so the two trials differ only by their grasps."""
+    ids = [i for (k, i) in trials if k == a and (b, i) in trials]
+    wins = sum(trials[(a, i)] and not trials[(b, i)] for i in ids)
+    losses = sum(trials[(b, i)] and not trials[(a, i)] for i in ids)
+    return len(ids), wins, losses
 
 
 def cell(rate, paper):
@@ -72,7 +98,8 @@ def table(rows, objects):
     return out
 
 
-def orderings(rows, objects):
+def orderings(rows, objects, trials=None):
+    trials = trials or {}
     def total(k):
         return rows[k]["total"]["rate"] if k in rows else None
 
@@ -85,7 +112,10 @@ def orderings(rows, objects):
             return f"- not measured: {name} ({', '.join(fmt(k) for k in keys)})"
         (lo0, hi0), (lo1, hi1) = (rows[k]["total"]["ci95"] for k in keys)
         overlap = "; the 95% intervals overlap" if lo0 <= hi1 and lo1 <= hi0 else ""
-        return f"- {'holds' if ok(*vals) else 'does not hold'}: {name} ({', '.join(fmt(k) for k in keys)}{overlap})"
+        n, w, l = paired(trials, keys[1], keys[0])
+        pair = (f"; paired on {n} views: {keys[1]} alone lifts {w}, {keys[0]} alone {l}, sign test p = "
+                f"{sign_test_p(w, l):.2g}") if n else ""
+        return f"- {'holds' if ok(*vals) else 'does not hold'}: {name} ({', '.join(fmt(k) for k in keys)}{overlap}{pair})"
 
     out = [
         check("GPNet + None < GPNet + Visible", ["gpnet + none", "gpnet + visible"], lambda a, b: a < b),
@@ -118,10 +148,14 @@ def main():
     ap.add_argument("reports", nargs="+", help="report.json files of graspforge evaluate")
     ap.add_argument("--out", help="write the markdown here (default: stdout)")
     args = ap.parse_args()
-    rows, objects = load(args.reports)
+    rows, objects, trials = load(args.reports)
     md = ["## Table III: grasp success in physics (%, [95% Wilson interval], (the paper's))", ""]
     md += table(rows, objects)
-    md += ["", "## Issue 13's orderings", ""] + orderings(rows, objects)
+    md += ["", "## Issue 13's orderings", "",
+           "Each with the totals, whether their 95% intervals overlap and, where the reports hold both systems'",
+           "trials, the paired comparison: the views on which only one of the two lifted (the same view's",
+           "trials share their physics perturbation) and the two-sided sign test on them.", ""]
+    md += orderings(rows, objects, trials)
     md += ["", "Reports: " + ", ".join(os.path.relpath(p, os.path.dirname(os.path.abspath(args.out)))
                                         if args.out else p for p in args.reports)]
     text = "\n".join(md) + "\n"
