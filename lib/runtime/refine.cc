@@ -393,8 +393,16 @@ SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::
   if (recon_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
   NormalSource normals;
   normals.normals_cam = &recon_normals_cam;
+  // The visible cloud's normals once, turned toward the camera: each of the rotations below snaps
+  // again, and estimating them in every closing region made srnet+orient six times slower.
+  Eigen::MatrixX3d visible_normals_cam;
   MeasuredPart measured_part{&visible_cam, {}};
-  measured_part.normals.viewpoint_cam = Eigen::Vector3d::Zero();
+  if (measured_first && visible_cam.rows() > 0) {
+    visible_normals_cam = EstimateNormals(visible_cam);
+    for (Eigen::Index i = 0; i < visible_cam.rows(); ++i)
+      if (visible_normals_cam.row(i).dot(visible_cam.row(i)) > 0) visible_normals_cam.row(i) *= -1;
+    measured_part.normals.normals_cam = &visible_normals_cam;
+  }
   const MeasuredPart* measured = measured_first ? &measured_part : nullptr;
   // Step 1: the plain snap, and how good it already is.
   const SnapResult snapped = Snap(T_cam_grasp, recon_cam, gr, o, normals, nullptr, measured);
