@@ -254,8 +254,7 @@ struct MeasuredPart {
 // centring on them moved correct grasps by centimetres (Library + SRNet on the demo boxes, 5 of 200
 // views, 30-47 mm). A measurement beats a prediction; the prediction only stands in for a side the
 // camera did not see.
-Contacts MeasuredFirst(const Contacts& whole, const Contacts& seen, bool seen_any, const SnapOptions& o) {
-  if (!seen_any) return whole;
+Contacts MeasuredFirst(const Contacts& whole, const Contacts& seen, const SnapOptions& o) {
   Contacts c = whole;
   const bool seen_side[2] = {int(seen.left.size()) >= o.min_side_points, int(seen.right.size()) >= o.min_side_points};
   if (seen_side[0]) {
@@ -293,7 +292,7 @@ SnapResult SnapCenter(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3
       const ToolSelection seen = BetweenFingers(T_tool_cam, *measured->cloud_cam, gr, o);
       const Contacts seen_c = FindContacts(seen, ToolNormals(seen, *measured->cloud_cam, T_tool_cam, measured->normals),
                                            gr.pad_width_m, o, &edge_check);
-      c = MeasuredFirst(c, seen_c, !seen.index.empty(), o);
+      c = MeasuredFirst(c, seen_c, o);
     }
     Eigen::Vector3d d_tool = Eigen::Vector3d::Zero();
     if (c.observed) {
