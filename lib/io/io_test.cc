@@ -288,6 +288,23 @@ TEST(PlyHeader, AnElementDeclaredTwiceIsAnInputError) {
   for (const char* name : {"faces.ply", "vertices.ply"}) ExpectBothReadersRefuse(dir / name, "declares element");
 }
 
+// A list property on the vertex element: PCL's PLY reader aborted the process on its assertion in
+// vertexListPropertyContentCallback (a 530-byte input fuzz_mesh_ply found in a 20-minute run, now the
+// seed vertex_list.ply).
+TEST(PlyHeader, AListPropertyOnTheVertexElementIsAnInputError) {
+  const fs::path dir = TempDir("plyvertexlist");
+  const std::string vertex = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string list = "property list uchar int vertex_indices\n";
+  WriteText(dir / "ascii.ply", "ply\nformat ascii 1.0\n" + vertex + list + "end_header\n0 0 0 1 0\n1 0 0 1 1\n0 1 0 1 2\n");
+  std::string binary = "ply\nformat binary_little_endian 1.0\n" + vertex + list + "end_header\n";
+  for (int i = 0; i < 3; ++i) {
+    binary += std::string(12, '\0');  // x, y, z
+    binary += std::string(1, '\1') + std::string(4, '\0');  // a list of one int
+  }
+  WriteText(dir / "binary.ply", binary);
+  for (const char* name : {"ascii.ply", "binary.ply"}) ExpectBothReadersRefuse(dir / name, "list property on element 'vertex'");
+}
+
 // The magic in another case: assimp takes "Ply" for "ply", then looped for ever on a header without
 // end_header (a 235-byte input fuzz_mesh_ply found, now the seed magic_case.ply).
 TEST(PlyHeader, TheMagicInAnotherCaseIsAnInputError) {

@@ -79,6 +79,7 @@ void CheckPlyHeader(const fs::path& file) {
   double count = 0;        // of the current element
   double entry_bytes = 0;  // the least one entry of the current element takes
   std::set<std::string> element_names;
+  std::string element;  // the current element's name
   // Each entry takes at least a byte, whatever its properties (assimp loops over them all).
   const auto close_element = [&] { least_bytes += count * std::max(1.0, entry_bytes); };
   // Header lines are short; a "header" longer than this is not one (and assimp would read it all).
@@ -104,10 +105,18 @@ void CheckPlyHeader(const fs::path& file) {
       // the later ones into it: a heap overflow inside libassimp (found by fuzz_mesh_ply under valgrind).
       if (!element_names.insert(name).second)
         throw InputError(file, "PLY header declares element '" + name + "' twice");
+      element = name;
     } else if (word == "property") {
       words >> word;
       // A list needs at least its count, a scalar its value; ASCII at least a digit and a separator.
-      if (word == "list") words >> word;
+      if (word == "list") {
+        // PCL's PLY reader aborts on a list property of the vertex element (an assertion in
+        // vertexListPropertyContentCallback; found by fuzz_mesh_ply, 2026-12-24, the seed
+        // vertex_list.ply); meshes and clouds carry lists on their faces only.
+        if (element == "vertex")
+          throw InputError(file, "PLY header declares a list property on element 'vertex' (lists belong to faces)");
+        words >> word;
+      }
       entry_bytes += binary ? std::max(1, BinarySize(word)) : 2;
     }
   }
