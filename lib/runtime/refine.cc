@@ -149,6 +149,7 @@ Contacts FindContacts(const ToolSelection& region, const std::vector<Eigen::Vect
   c.y_left = y_min;
   c.y_right = y_max;
   std::vector<size_t> face[2], edge[2];  // region entries
+  size_t facing_other[2] = {0, 0};       // points in a side's band that face the other pad
   for (size_t k = 0; k < region.index.size(); ++k) {
     const double y = region.p_tool[k].y(), ny = n_tool[k].y();
     // A face toward the palm, not toward either pad (a face's blended normals at its edge face both).
@@ -160,6 +161,7 @@ Contacts FindContacts(const ToolSelection& region, const std::vector<Eigen::Vect
       if (!at_side[side]) continue;
       if (facing[side]) face[side].push_back(k);
       else if (palm_facing) edge[side].push_back(k);
+      else if (facing[1 - side]) ++facing_other[side];
     }
   }
   double anti = 0;
@@ -172,6 +174,11 @@ Contacts FindContacts(const ToolSelection& region, const std::vector<Eigen::Vect
       for (size_t k : edge[side]) mean += region.p_tool[k] / double(edge[side].size());
       if (SeenEmptyBeyond(*edges, mean, side, o)) pts.insert(pts.end(), edge[side].begin(), edge[side].end());
     }
+    // A band whose points mostly face the other pad is the other contact's face, thick in the depth
+    // noise: a few of its noisy normals (or its rim's, blended toward the palm) face this pad too. Taken
+    // for two contacts 4-5 mm apart, it centred correct grasps 26 mm off into a collision (the protocol's
+    // potted meat from the 5 deg camera; the demo box at 15 deg with 1.4 mm noise).
+    if (pts.size() < facing_other[side]) pts.clear();
     double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
     for (size_t k : pts) {
       (side ? c.right : c.left).push_back(region.index[k]);

@@ -125,6 +125,37 @@ TEST(Snap, HiddenFarSideDoesNotPullTheGraspOffTheObject) {
   EXPECT_LE((c.T_cam_grasp.translation() - T_true.translation()).norm(), 0.0015);
 }
 
+// From a low camera the closing region can hold one face only, seen obliquely: in the depth noise it is
+// a band 4-5 mm thick, and a few of its noisy normals (or its rim's, blended toward the palm) face the
+// other pad. Taken for two contacts, it centred a correct grasp 20 mm off across the box (26 mm into a
+// collision on the protocol's potted meat, 5 deg camera, 1.4 mm noise: the Carmine's at 0.7 m).
+TEST(Snap, ANoisyFaceIsOneContactNotTwo) {
+  const Scene& s = TheScene();
+  const GripperModel g = Gripper();
+  for (const double elevation : {5.0, 15.0})
+    for (double turntable = 0; turntable < 360; turntable += 10) {
+      const SyntheticView v = RenderSyntheticView(s.mesh, s.dense, elevation, turntable, 0.0014, 7);
+      const Eigen::Isometry3d T_cam_grasp = v.T_cam_obj * TopGrasp(g);
+      const SnapResult r = SnapGrasp(T_cam_grasp, VisibleCloud(v.image), g, SnapOptions{}, Eigen::Vector3d::Zero(), &v.image);
+      if (r.how != "center") continue;
+      // Along the closing axis; the depth step may move it along the approach.
+      const Eigen::Vector3d d_tool = T_cam_grasp.linear().transpose() * (r.T_cam_grasp.translation() - T_cam_grasp.translation());
+      EXPECT_LE(std::abs(d_tool.y()), 0.0015) << elevation << " deg, turntable " << turntable << ", width " << r.width_m;
+    }
+  // In the same noise, two contacts the camera did see (the near face and the top face's far edge, from
+  // 45 deg) still centre a grasp 12 mm off. (From 70 deg of turntable the far edge is not confirmed in
+  // this noise, with or without the rule above: the grasp then stays where it was put.)
+  for (const double turntable : {90.0, 110.0, 250.0, 270.0, 290.0}) {
+    const SyntheticView v = RenderSyntheticView(s.mesh, s.dense, 45, turntable, 0.0014, 8);
+    const Eigen::Isometry3d T_true = v.T_cam_obj * TopGrasp(g);
+    const SnapResult r = SnapGrasp(T_true * Eigen::Translation3d(0, 0.012, 0), VisibleCloud(v.image), g, SnapOptions{},
+                                   Eigen::Vector3d::Zero(), &v.image);
+    const Eigen::Vector3d d_tool = T_true.linear().transpose() * (r.T_cam_grasp.translation() - T_true.translation());
+    EXPECT_EQ(r.how, "center") << turntable;
+    EXPECT_LE(std::abs(d_tool.y()), 0.002) << turntable;
+  }
+}
+
 // srnet refinements snap onto the visible cloud and the reconstruction's hidden points together. A
 // reconstruction a little too large or misplaced put points beyond a face the camera saw, and centring
 // on them moved correct grasps by centimetres; measured contacts must win, and the reconstruction may
