@@ -27,8 +27,13 @@ demo: build
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# The whole CTest suite under ASan + UBSan (docs/testing.md), gcc, in its own folder: its tests run its own
-# binaries (every script test is given this folder's bin/graspforge). Any report fails the test that made it.
+# The whole CTest suite under ASan + UBSan (docs/testing.md), clang, in its own folder: its tests run its
+# own binaries (every script test is given this folder's bin/graspforge). Any report fails the test that
+# made it. clang, not gcc: the same sanitizers, and the sanitized build from nothing is 2.4 times quicker
+# (the three heaviest CGAL/PCL files: 117 s against gcc's 283 s), which decides whether CI's fresh clone
+# fits its time when the compiler cache is cold. Executables are linked without PIE: a sanitized PIE
+# binary applied 3.2 million relocations at every start (0.45 s against 0.25 s), and the suite starts
+# them thousands of times.
 SAN_BUILD ?= build-sanitize
 # EIGEN_MALLOC_ALREADY_ALIGNED=1: under -fsanitize=address Eigen switches to its own aligned malloc (an
 # offset byte before each block), but Debian's PCL was built without it and frees our clouds' points with
@@ -41,9 +46,11 @@ SAN_ENV := ASAN_OPTIONS=halt_on_error=1:abort_on_error=0:detect_leaks=1:check_in
   LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizer/lsan.supp:print_suppressions=0
 
 # The folder is reconfigured when this Makefile changes, so that a change of the flags above reaches a
-# folder configured before it.
+# folder configured before it (from a fresh cache: CMake keeps the compiler a folder was first given).
 $(SAN_BUILD)/build.ninja: Makefile
+	rm -f $(SAN_BUILD)/CMakeCache.txt
 	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) \
+	  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_EXE_LINKER_FLAGS=-no-pie \
 	  "-DCMAKE_C_FLAGS=$(SAN_FLAGS)" "-DCMAKE_CXX_FLAGS=$(SAN_FLAGS)"
 	touch $@
 
