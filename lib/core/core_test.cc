@@ -370,6 +370,16 @@ TEST(Options, YamlRoundTripAndStrictKeys) {
   EXPECT_THROW(ReadOptionsYamlText("inner: {raduis_m: 3}\n", "f.yaml", &x), InputError);
   EXPECT_THROW(ReadOptionsYamlText("count: many\n", "f.yaml", &x), InputError);
   EXPECT_THROW(ReadOptionsYamlText("point: [1, 2]\n", "f.yaml", &x), InputError);
+  // Keys that are lists, maps or null name no option (fuzz_rig: `? -`, which threw yaml-cpp's own
+  // exception); in a group too.
+  for (const std::string bad : {"? -\n", "? [count]\n: 3\n", "? {count: 1}\n: 3\n", "? \n: 3\n", "inner: {? [a]: 1}\n"}) {
+    try {
+      ReadOptionsYamlText(bad, "f.yaml", &x);
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("f.yaml: a key"), std::string::npos) << e.what();
+    }
+  }
   try {
     ReadOptionsYamlText("cuont: 3\n", "f.yaml", &x);
     FAIL() << "a misspelled key was accepted";

@@ -256,14 +256,19 @@ std::set<std::string> GroupPaths(const std::function<void(OptionsVisitor*)>& ser
 }
 
 // Flattens a YAML map into dotted paths, descending only into maps that are option groups, so a
-// misspelt group name shows up as one unknown key.
+// misspelt group name shows up as one unknown key. A key that is a list or a map (YAML's `? - a`) names
+// no option: converting it threw yaml-cpp's own exception out of every options reader (fuzz_rig, 3
+// bytes).
 void Flatten(const YAML::Node& node, const std::string& prefix, const std::set<std::string>& groups,
-             std::map<std::string, YAML::Node>* out) {
+             const std::string& context, std::map<std::string, YAML::Node>* out) {
   for (const auto& kv : node) {
-    const std::string path = prefix.empty() ? kv.first.as<std::string>()
-                                            : prefix + "." + kv.first.as<std::string>();
+    if (!kv.first.IsScalar())
+      throw InputError(context, "a key " + std::string(prefix.empty() ? "" : "in '" + prefix + "' ") +
+                                    "is a " + (kv.first.IsSequence() ? "list" : kv.first.IsMap() ? "map" : "null") +
+                                    ", not an option name");
+    const std::string path = prefix.empty() ? kv.first.Scalar() : prefix + "." + kv.first.Scalar();
     if (kv.second.IsMap() && groups.count(path)) {
-      Flatten(kv.second, path, groups, out);
+      Flatten(kv.second, path, groups, context, out);
     } else {
       (*out)[path] = kv.second;
     }
@@ -296,7 +301,7 @@ void ReadYamlNode(const YAML::Node& root, const std::string& context,
   if (root.IsNull()) return;  // an empty file sets nothing
   if (!root.IsMap()) throw InputError(context, "options must be a YAML map of key: value");
   std::map<std::string, YAML::Node> values;
-  Flatten(root, "", GroupPaths(serialize), &values);
+  Flatten(root, "", GroupPaths(serialize), context, &values);
   if (auto why = ApplyValues(values, serialize); !why.empty()) throw InputError(context, why);
 }
 
