@@ -305,6 +305,25 @@ TEST(PlyHeader, AListPropertyOnTheVertexElementIsAnInputError) {
   for (const char* name : {"ascii.ply", "binary.ply"}) ExpectBothReadersRefuse(dir / name, "list property on element 'vertex'");
 }
 
+// A header line that is no PLY keyword: with garbled ones ("elem\x85nt vertex 8", "proper") assimp took a
+// 29-digit body number for a list's size and allocated 21 GB (`graspforge render` took 68 s and 20.5 GB
+// before exit 3; fuzz_mesh_ply in CI's run, now the seed garbled_keywords.ply). A property before any
+// element is refused too.
+TEST(PlyHeader, ALineThatIsNoPlyKeywordIsAnInputError) {
+  const fs::path dir = TempDir("plykeyword");
+  const std::string body = "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 4\nproperty list uchar int vertex_indices\nend_header\n"
+                           "0 0 0\n0.1 0 0\n0 0.1 0\n0 0 0.1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  WriteText(dir / "good.ply", "ply\nformat ascii 1.0\ncomment made by hand\nobj_info test\n" + body);
+  EXPECT_EQ(LoadMesh(dir / "good.ply").num_faces(), 4);
+  WriteText(dir / "garbled.ply", "ply\nformat ascii 1.0\nelem\x85nt vertex 8\n" + body);
+  WriteText(dir / "cut.ply", "ply\nformat ascii 1.0\nproper\n" + body);
+  WriteText(dir / "orphan.ply", "ply\nformat ascii 1.0\nproperty float x\n" + body);
+  ExpectBothReadersRefuse(dir / "garbled.ply", "line 3 is not a PLY header line: 'elem\\x85nt vertex 8'");
+  ExpectBothReadersRefuse(dir / "cut.ply", "line 3 is not a PLY header line: 'proper'");
+  ExpectBothReadersRefuse(dir / "orphan.ply", "line 3 declares a property before any element");
+}
+
 // The magic in another case: assimp takes "Ply" for "ply", then looped for ever on a header without
 // end_header (a 235-byte input fuzz_mesh_ply found, now the seed magic_case.ply).
 TEST(PlyHeader, TheMagicInAnotherCaseIsAnInputError) {

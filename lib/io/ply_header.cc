@@ -40,6 +40,21 @@ std::string ByteCount(double bytes) {
 // A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
 // took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
 // fuzz_mesh_ply). The header check's own stream is scanned from the start, in blocks.
+// A header line as a one-line message can show it: bytes outside printable ASCII as \xNN.
+std::string Printable(const std::string& text) {
+  std::string out;
+  for (const unsigned char c : text) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += char(c);
+    } else {
+      char hex[5];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    }
+  }
+  return out;
+}
+
 void CheckNoNulByte(const fs::path& file, std::ifstream& in) {
   in.clear();
   in.seekg(0);
@@ -92,6 +107,15 @@ void CheckPlyHeader(const fs::path& file) {
       ended = true;
       break;
     }
+    // The format's header holds these keywords only. assimp reads past others, and with a garbled one
+    // ("elem\x85nt vertex 8", "proper") it took a 29-digit body number for a list's size and
+    // allocated 21 GB (fuzz_mesh_ply in CI's run, 2026-12-24; the seed garbled_keywords.ply).
+    static const std::set<std::string> kKeywords = {"format", "element", "property", "comment", "obj_info"};
+    if (!word.empty() && !kKeywords.count(word))
+      throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " is not a PLY header line: '" +
+                                 Printable(line.substr(0, 40)) + "'");
+    if (word == "property" && element.empty())
+      throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " declares a property before any element");
     if (word == "format") {
       words >> word;
       binary = word != "ascii";
