@@ -324,6 +324,29 @@ TEST(PlyHeader, ALineThatIsNoPlyKeywordIsAnInputError) {
   ExpectBothReadersRefuse(dir / "orphan.ply", "line 3 declares a property before any element");
 }
 
+// An ASCII face's list size is what assimp allocates by: a 14-digit one on a clean header took 18 GB
+// (fuzz_mesh_ply, now the seed long_list_size.ply). A size its count type cannot hold, one the bytes
+// left cannot hold, or one that is not a whole number is refused.
+TEST(PlyHeader, AnAsciiListSizeBeyondItsTypeOrTheFileIsAnInputError) {
+  const fs::path dir = TempDir("plylistsize");
+  const std::string header = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                             "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n"
+                             "0 0 0\n0.1 0 0\n0 0.1 0\n0 0 0.1\n";
+  WriteText(dir / "good.ply", header + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  EXPECT_EQ(LoadMesh(dir / "good.ply").num_faces(), 4);
+  WriteText(dir / "uchar.ply", header + "3 0 2 1\n300 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  WriteText(dir / "long.ply", header + "3 0 2 1\n49999999999999 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  WriteText(dir / "fraction.ply", header + "3 0 2 1\n2.5 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  ExpectBothReadersRefuse(dir / "uchar.ply", "list size of '300' (a uchar");
+  ExpectBothReadersRefuse(dir / "long.ply", "list size of '49999999999999'");
+  ExpectBothReadersRefuse(dir / "fraction.ply", "list size of '2.5'");
+  // An int count may be large, but not larger than what follows it.
+  std::string big = header;
+  big.replace(big.find("list uchar"), 10, "list int");
+  WriteText(dir / "int.ply", big + "3 0 2 1\n200 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  ExpectBothReadersRefuse(dir / "int.ply", "list size of '200' (a int");
+}
+
 // The magic in another case: assimp takes "Ply" for "ply", then looped for ever on a header without
 // end_header (a 235-byte input fuzz_mesh_ply found, now the seed magic_case.ply).
 TEST(PlyHeader, TheMagicInAnotherCaseIsAnInputError) {

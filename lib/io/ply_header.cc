@@ -1,6 +1,7 @@
 #include "io/ply_header.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdint>
 #include <cstring>
@@ -9,6 +10,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 
@@ -40,6 +42,50 @@ std::string ByteCount(double bytes) {
 // A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
 // took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
 // fuzz_mesh_ply). The header check's own stream is scanned from the start, in blocks.
+// The largest list size a PLY count type holds.
+double CountTypeMax(const std::string& type) {
+  switch (BinarySize(type)) {
+    case 1: return type == "char" || type == "int8" ? 127 : 255;
+    case 2: return type == "short" || type == "int16" ? 32767 : 65535;
+    default: return 4294967295.0;
+  }
+}
+
+struct PlyElement {
+  double count = 0;
+  std::vector<std::string> list_count_types;  ///< per property: the list's count type, "" for a scalar
+};
+
+// An ASCII body's list sizes, walked value by value in the header's order: each must be a whole number
+// its count type holds and that the bytes left could hold (each value takes at least two). assimp
+// allocates a face's indices by the size as read: a 14-digit size on a clean header took 18 GB
+// (fuzz_mesh_ply, 2026-12-24, the seed long_list_size.ply). Stops quietly where the values run out:
+// the readers name a short body themselves.
+void CheckAsciiListSizes(const fs::path& file, std::ifstream& in, const std::vector<PlyElement>& elements) {
+  in.clear();
+  const auto body_start = in.tellg();
+  in.seekg(0, std::ios::end);
+  const double body_end = static_cast<double>(in.tellg());
+  in.seekg(body_start);
+  std::string value;
+  for (const auto& e : elements)
+    for (double i = 0; i < e.count; ++i)
+      for (const auto& count_type : e.list_count_types) {
+        if (!(in >> value)) return;
+        if (count_type.empty()) continue;
+        char* end = nullptr;
+        const double size = std::strtod(value.c_str(), &end);
+        // Where the stream is costs a system call: asked only of a size large enough to matter.
+        const double left = size > 64 ? body_end - static_cast<double>(in.tellg()) : 1e300;
+        if (*end != '\0' || !(size >= 0) || size != std::floor(size) || size > CountTypeMax(count_type) ||
+            size * 2 > left + 1)
+          throw InputError(file, "ASCII PLY body holds a list size of '" + value.substr(0, 24) + "' (a " + count_type +
+                                     ", " + ByteCount(std::max(0.0, left)) + " bytes left)");
+        for (double k = 0; k < size; ++k)
+          if (!(in >> value)) return;
+      }
+}
+
 // A header line as a one-line message can show it: bytes outside printable ASCII as \xNN.
 std::string Printable(const std::string& text) {
   std::string out;
@@ -95,6 +141,7 @@ void CheckPlyHeader(const fs::path& file) {
   double entry_bytes = 0;  // the least one entry of the current element takes
   std::set<std::string> element_names;
   std::string element;  // the current element's name
+  std::vector<PlyElement> elements;
   // Each entry takes at least a byte, whatever its properties (assimp loops over them all).
   const auto close_element = [&] { least_bytes += count * std::max(1.0, entry_bytes); };
   // Header lines are short; a "header" longer than this is not one (and assimp would read it all).
@@ -130,8 +177,10 @@ void CheckPlyHeader(const fs::path& file) {
       if (!element_names.insert(name).second)
         throw InputError(file, "PLY header declares element '" + name + "' twice");
       element = name;
+      elements.push_back({count, {}});
     } else if (word == "property") {
       words >> word;
+      elements.back().list_count_types.push_back("");
       // A list needs at least its count, a scalar its value; ASCII at least a digit and a separator.
       if (word == "list") {
         // PCL's PLY reader aborts on a list property of the vertex element (an assertion in
@@ -140,6 +189,7 @@ void CheckPlyHeader(const fs::path& file) {
         if (element == "vertex")
           throw InputError(file, "PLY header declares a list property on element 'vertex' (lists belong to faces)");
         words >> word;
+        elements.back().list_count_types.back() = word;
       }
       entry_bytes += binary ? std::max(1, BinarySize(word)) : 2;
     }
@@ -152,7 +202,12 @@ void CheckPlyHeader(const fs::path& file) {
   if (least_bytes > body)
     throw InputError(file, "PLY header declares elements of at least " + ByteCount(least_bytes) + " bytes, but " +
                                ByteCount(body) + " bytes follow it (truncated file?)");
-  if (!binary) CheckNoNulByte(file, in);  // after the cheap size check: it reads the whole file
+  if (!binary) {
+    CheckNoNulByte(file, in);  // after the cheap size check: it reads the whole file
+    in.clear();
+    in.seekg(header_end);
+    CheckAsciiListSizes(file, in, elements);
+  }
 }
 
 }  // namespace gf
