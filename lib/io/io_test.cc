@@ -322,6 +322,12 @@ TEST(PlyHeader, ALineThatIsNoPlyKeywordIsAnInputError) {
   ExpectBothReadersRefuse(dir / "garbled.ply", "line 3 is not a PLY header line: 'elem\\x85nt vertex 8'");
   ExpectBothReadersRefuse(dir / "cut.ply", "line 3 is not a PLY header line: 'proper'");
   ExpectBothReadersRefuse(dir / "orphan.ply", "line 3 declares a property before any element");
+  // assimp read the digits beginning `111...1vertex` as the element's count (80 GB; the seed
+  // element_name_digits.ply).
+  std::string digits = "ply\nformat ascii 1.0\n" + body;
+  digits.replace(digits.find("element vertex"), 14, "element 111111111111111111111vertex");
+  WriteText(dir / "digits.ply", digits);
+  ExpectBothReadersRefuse(dir / "digits.ply", "element name '111111111111111111111ver' does not begin with a letter");
 }
 
 // An ASCII face's list size is what assimp allocates by: a 14-digit one on a clean header took 18 GB
@@ -344,7 +350,7 @@ TEST(PlyHeader, AnAsciiListSizeBeyondItsTypeOrTheFileIsAnInputError) {
   std::string big = header;
   big.replace(big.find("list uchar"), 10, "list int");
   WriteText(dir / "int.ply", big + "3 0 2 1\n200 0 1 3\n3 0 3 2\n3 1 2 3\n");
-  ExpectBothReadersRefuse(dir / "int.ply", "list size of '200' (a int");
+  ExpectBothReadersRefuse(dir / "int.ply", "list size of '200' (a int, 3 values left on its line)");
 }
 
 // The magic in another case: assimp takes "Ply" for "ply", then looped for ever on a header without

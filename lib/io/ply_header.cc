@@ -56,36 +56,6 @@ struct PlyElement {
   std::vector<std::string> list_count_types;  ///< per property: the list's count type, "" for a scalar
 };
 
-// An ASCII body's list sizes, walked value by value in the header's order: each must be a whole number
-// its count type holds and that the bytes left could hold (each value takes at least two). assimp
-// allocates a face's indices by the size as read: a 14-digit size on a clean header took 18 GB
-// (fuzz_mesh_ply, 2026-12-24, the seed long_list_size.ply). Stops quietly where the values run out:
-// the readers name a short body themselves.
-void CheckAsciiListSizes(const fs::path& file, std::ifstream& in, const std::vector<PlyElement>& elements) {
-  in.clear();
-  const auto body_start = in.tellg();
-  in.seekg(0, std::ios::end);
-  const double body_end = static_cast<double>(in.tellg());
-  in.seekg(body_start);
-  std::string value;
-  for (const auto& e : elements)
-    for (double i = 0; i < e.count; ++i)
-      for (const auto& count_type : e.list_count_types) {
-        if (!(in >> value)) return;
-        if (count_type.empty()) continue;
-        char* end = nullptr;
-        const double size = std::strtod(value.c_str(), &end);
-        // Where the stream is costs a system call: asked only of a size large enough to matter.
-        const double left = size > 64 ? body_end - static_cast<double>(in.tellg()) : 1e300;
-        if (*end != '\0' || !(size >= 0) || size != std::floor(size) || size > CountTypeMax(count_type) ||
-            size * 2 > left + 1)
-          throw InputError(file, "ASCII PLY body holds a list size of '" + value.substr(0, 24) + "' (a " + count_type +
-                                     ", " + ByteCount(std::max(0.0, left)) + " bytes left)");
-        for (double k = 0; k < size; ++k)
-          if (!(in >> value)) return;
-      }
-}
-
 // A header line as a one-line message can show it: bytes outside printable ASCII as \xNN.
 std::string Printable(const std::string& text) {
   std::string out;
@@ -99,6 +69,35 @@ std::string Printable(const std::string& text) {
     }
   }
   return out;
+}
+
+// An ASCII body's list sizes, entry by entry in the header's order, an entry a line as assimp reads
+// them: each must be a whole number its count type holds, and no more than the values left on its line.
+// assimp allocates a face's indices by the size as read: a 14-digit size on a clean header took 18 GB
+// (fuzz_mesh_ply, 2026-12-24, the seed long_list_size.ply). Stops quietly where the lines run out: the
+// readers name a short body themselves.
+void CheckAsciiListSizes(const fs::path& file, std::ifstream& in, const std::vector<PlyElement>& elements) {
+  std::string line, value;
+  for (const auto& e : elements)
+    for (double i = 0; i < e.count; ++i) {
+      if (!std::getline(in, line)) return;
+      std::istringstream values(line);
+      std::vector<std::string> tokens;
+      while (values >> value) tokens.push_back(value);
+      size_t next = 0;
+      for (const auto& count_type : e.list_count_types) {
+        if (next >= tokens.size()) break;
+        const std::string& token = tokens[next++];
+        if (count_type.empty()) continue;
+        char* end = nullptr;
+        const double size = std::strtod(token.c_str(), &end);
+        const double left = double(tokens.size() - next);
+        if (*end != '\0' || !(size >= 0) || size != std::floor(size) || size > CountTypeMax(count_type) || size > left)
+          throw InputError(file, "ASCII PLY body holds a list size of '" + Printable(token.substr(0, 24)) + "' (a " +
+                                     count_type + ", " + std::to_string(tokens.size() - next) + " values left on its line)");
+        next += size_t(size);
+      }
+    }
 }
 
 void CheckNoNulByte(const fs::path& file, std::ifstream& in) {
@@ -171,7 +170,11 @@ void CheckPlyHeader(const fs::path& file) {
       std::string name;
       words >> name >> count;
       entry_bytes = 0;
-      if (!words || count < 0) throw InputError(file, "PLY header: bad element line '" + line + "'");
+      if (!words || count < 0) throw InputError(file, "PLY header: bad element line '" + Printable(line.substr(0, 40)) + "'");
+      // A name is a word: assimp read the digits that began `111...1vertex` as the count and allocated
+      // 80 GB by it (fuzz_mesh_ply, 2026-12-24, the seed element_name_digits.ply).
+      if (!(std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_'))
+        throw InputError(file, "PLY header: element name '" + Printable(name.substr(0, 24)) + "' does not begin with a letter");
       // assimp sizes an element's array by the first declaration of its name and writes every entry of
       // the later ones into it: a heap overflow inside libassimp (found by fuzz_mesh_ply under valgrind).
       if (!element_names.insert(name).second)
