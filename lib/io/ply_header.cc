@@ -39,9 +39,6 @@ std::string ByteCount(double bytes) {
   return text;
 }
 
-// A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
-// took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
-// fuzz_mesh_ply). The header check's own stream is scanned from the start, in blocks.
 // The largest list size a PLY count type holds.
 double CountTypeMax(const std::string& type) {
   switch (BinarySize(type)) {
@@ -52,6 +49,7 @@ double CountTypeMax(const std::string& type) {
 }
 
 struct PlyElement {
+  std::string name;
   double count = 0;
   std::vector<std::string> list_count_types;  ///< per property: the list's count type, "" for a scalar
 };
@@ -100,6 +98,9 @@ void CheckAsciiListSizes(const fs::path& file, std::ifstream& in, const std::vec
     }
 }
 
+// A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
+// took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
+// fuzz_mesh_ply). The header check's own stream is scanned from the start, in blocks.
 void CheckNoNulByte(const fs::path& file, std::ifstream& in) {
   in.clear();
   in.seekg(0);
@@ -139,8 +140,7 @@ void CheckPlyHeader(const fs::path& file) {
   double count = 0;        // of the current element
   double entry_bytes = 0;  // the least one entry of the current element takes
   std::set<std::string> element_names;
-  std::string element;  // the current element's name
-  std::vector<PlyElement> elements;
+  std::vector<PlyElement> elements;  // as declared; the last is the current one
   // Each entry takes at least a byte, whatever its properties (assimp loops over them all).
   const auto close_element = [&] { least_bytes += count * std::max(1.0, entry_bytes); };
   // Header lines are short; a "header" longer than this is not one (and assimp would read it all).
@@ -160,7 +160,7 @@ void CheckPlyHeader(const fs::path& file) {
     if (!word.empty() && !kKeywords.count(word))
       throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " is not a PLY header line: '" +
                                  Printable(line.substr(0, 40)) + "'");
-    if (word == "property" && element.empty())
+    if (word == "property" && elements.empty())
       throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " declares a property before any element");
     if (word == "format") {
       words >> word;
@@ -179,8 +179,7 @@ void CheckPlyHeader(const fs::path& file) {
       // the later ones into it: a heap overflow inside libassimp (found by fuzz_mesh_ply under valgrind).
       if (!element_names.insert(name).second)
         throw InputError(file, "PLY header declares element '" + name + "' twice");
-      element = name;
-      elements.push_back({count, {}});
+      elements.push_back({name, count, {}});
     } else if (word == "property") {
       words >> word;
       elements.back().list_count_types.push_back("");
@@ -189,7 +188,7 @@ void CheckPlyHeader(const fs::path& file) {
         // PCL's PLY reader aborts on a list property of the vertex element (an assertion in
         // vertexListPropertyContentCallback; found by fuzz_mesh_ply, 2026-12-24, the seed
         // vertex_list.ply); meshes and clouds carry lists on their faces only.
-        if (element == "vertex")
+        if (elements.back().name == "vertex")
           throw InputError(file, "PLY header declares a list property on element 'vertex' (lists belong to faces)");
         words >> word;
         elements.back().list_count_types.back() = word;
