@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
 #include <algorithm>
+#include <array>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -351,6 +353,61 @@ TEST(PlyHeader, AnAsciiListSizeBeyondItsTypeOrTheFileIsAnInputError) {
   big.replace(big.find("list uchar"), 10, "list int");
   WriteText(dir / "int.ply", big + "3 0 2 1\n200 0 1 3\n3 0 3 2\n3 1 2 3\n");
   ExpectBothReadersRefuse(dir / "int.ply", "list size of '200' (a int, 3 values left on its line)");
+}
+
+// A binary face's list size is what assimp resizes the list by before it reads the items: a uint size
+// of 2^29 in a 230-byte file took 25 s and 4.2 GB, 2^32 - 16 needs 34 GB (the seed binary_list_size.ply).
+// A size beyond the bytes left is refused, in either byte order, and a signed size below zero.
+TEST(PlyHeader, ABinaryListSizeBeyondTheFileIsAnInputError) {
+  const fs::path dir = TempDir("plybinlist");
+  const auto write = [&](const std::string& name, const std::string& order, const std::string& count_type,
+                         const std::string& size_bytes) {
+    std::string ply = "ply\nformat " + order + " 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                      "property float z\nelement face 4\nproperty list " + count_type + " int vertex_indices\nend_header\n";
+    const auto append = [&ply](auto value) { ply.append(reinterpret_cast<const char*>(&value), sizeof value); };
+    const float vertices[4][3] = {{0, 0, 0}, {0.1f, 0, 0}, {0, 0.1f, 0}, {0, 0, 0.1f}};  // this host's order
+    for (const auto& v : vertices)
+      for (const float x : v) append(x);
+    for (const auto& face : {std::array<int32_t, 3>{0, 2, 1}, {0, 1, 3}, {0, 3, 2}}) {  // a tetrahedron
+      ply += order == "binary_big_endian" ? std::string("\0\0\0\x03", 4) : std::string("\x03\0\0\0", 4);
+      for (const int32_t index : face) append(index);
+    }
+    ply += size_bytes;  // the last face's: what the cases below vary
+    for (const int32_t index : {1, 2, 3}) append(index);
+    WriteText(dir / name, ply);
+  };
+  write("good.ply", "binary_little_endian", "uint", std::string("\x03\0\0\0", 4));
+  EXPECT_EQ(LoadMesh(dir / "good.ply").num_faces(), 4);
+  write("huge.ply", "binary_little_endian", "uint", "\xf0\xff\xff\xff");
+  write("big_endian.ply", "binary_big_endian", "uint", std::string("\x20\0\0\0", 4));
+  write("four.ply", "binary_little_endian", "uint", std::string("\x04\0\0\0", 4));
+  write("negative.ply", "binary_little_endian", "int", "\xff\xff\xff\xff");
+  ExpectBothReadersRefuse(dir / "huge.ply", "list size of 4294967280 (a uint, element 'face' entry 3), but 12 bytes follow");
+  ExpectBothReadersRefuse(dir / "big_endian.ply", "list size of 536870912 (a uint");
+  ExpectBothReadersRefuse(dir / "four.ply", "list size of 4 (a uint");
+  ExpectBothReadersRefuse(dir / "negative.ply", "list size of 1 below zero (a int");
+}
+
+// The header's words are the format's: a format, property type or list count type it does not define
+// is refused (assimp reads any other format word as binary, and sizes values by their types).
+TEST(PlyHeader, AFormatOrTypeTheFormatDoesNotDefineIsAnInputError) {
+  const fs::path dir = TempDir("plytypes");
+  const std::string vertex = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string rest = "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  WriteText(dir / "format.ply", "ply\nformat binary_middle_endian 1.0\n" + vertex + rest);
+  std::string type = "ply\nformat ascii 1.0\n" + vertex + rest;
+  type.replace(type.find("float y"), 5, "flaot");
+  WriteText(dir / "type.ply", type);
+  std::string count = "ply\nformat ascii 1.0\n" + vertex + rest;
+  count.replace(count.find("list uchar"), 10, "list float");
+  WriteText(dir / "count.ply", count);
+  std::string element = "ply\nformat ascii 1.0\n" + vertex + rest;
+  element.replace(element.find("vertex 3"), 8, "vertex 3x");
+  WriteText(dir / "element.ply", element);
+  ExpectBothReadersRefuse(dir / "format.ply", "unknown format 'binary_middle_endian'");
+  ExpectBothReadersRefuse(dir / "type.ply", "line 5: unknown property type 'flaot'");
+  ExpectBothReadersRefuse(dir / "count.ply", "a list's count type must be a whole-number type, not 'float'");
+  ExpectBothReadersRefuse(dir / "element.ply", "bad element line 'element vertex 3x'");
 }
 
 // The magic in another case: assimp takes "Ply" for "ply", then looped for ever on a header without

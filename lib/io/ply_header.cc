@@ -48,10 +48,16 @@ double CountTypeMax(const std::string& type) {
   }
 }
 
+// Whether a PLY type is one a list's count may have (a whole number).
+bool IsCountType(const std::string& type) {
+  return BinarySize(type) > 0 && type.find("float") == std::string::npos && type != "double";
+}
+
 struct PlyElement {
   std::string name;
   double count = 0;
   std::vector<std::string> list_count_types;  ///< per property: the list's count type, "" for a scalar
+  std::vector<int> value_bytes;                ///< per property: a scalar's or a list item's binary size
 };
 
 // A header line as a one-line message can show it: bytes outside printable ASCII as \xNN.
@@ -98,6 +104,88 @@ void CheckAsciiListSizes(const fs::path& file, std::ifstream& in, const std::vec
     }
 }
 
+// A binary body read in blocks: a 2-million-face mesh is walked list by list without a seek each.
+class BlockReader {
+ public:
+  explicit BlockReader(std::ifstream& in) : in_(in), block_(1 << 16) {}
+  /// False where the file ends first.
+  bool Read(unsigned char* out, size_t n) {
+    for (; n > 0; --n) {
+      if (at_ == size_ && !Fill()) return false;
+      *out++ = block_[at_++];
+    }
+    return true;
+  }
+  bool Skip(double n) {
+    while (n > 0) {
+      if (at_ == size_ && !Fill()) return false;
+      const double step = std::min(n, double(size_ - at_));
+      at_ += size_t(step);
+      n -= step;
+    }
+    return true;
+  }
+
+ private:
+  bool Fill() {
+    in_.read(reinterpret_cast<char*>(block_.data()), static_cast<std::streamsize>(block_.size()));
+    size_ = static_cast<size_t>(in_.gcount());
+    at_ = 0;
+    return size_ > 0;
+  }
+  std::ifstream& in_;
+  std::vector<unsigned char> block_;
+  size_t at_ = 0, size_ = 0;
+};
+
+// A binary body's list sizes, entry by entry: each must fit in the bytes left. assimp resizes a list by
+// its size as read before it reads the items: a uint size of 2^29 in a 230-byte file took 25 s and 4.2
+// GB, 2^32 - 16 needs 34 GB (found reading the reader after the ASCII finding above, now the seed
+// binary_list_size.ply). Stops quietly where the file ends: the readers name a short body themselves.
+void CheckBinaryListSizes(const fs::path& file, std::ifstream& in, const std::vector<PlyElement>& elements,
+                          bool big_endian, double body_bytes) {
+  BlockReader body(in);
+  double at = 0;  // bytes of the body read so far
+  for (const auto& e : elements) {
+    const bool has_list =
+        std::any_of(e.list_count_types.begin(), e.list_count_types.end(), [](const auto& t) { return !t.empty(); });
+    if (!has_list) {
+      double entry = 0;
+      for (const int bytes : e.value_bytes) entry += bytes;
+      if (!body.Skip(entry * e.count)) return;
+      at += entry * e.count;
+      continue;
+    }
+    for (double i = 0; i < e.count; ++i)
+      for (size_t p = 0; p < e.value_bytes.size(); ++p) {
+        const std::string& count_type = e.list_count_types[p];
+        if (count_type.empty()) {
+          if (!body.Skip(e.value_bytes[p])) return;
+          at += e.value_bytes[p];
+          continue;
+        }
+        const int n = BinarySize(count_type);
+        unsigned char bytes[4] = {0, 0, 0, 0};
+        if (!body.Read(bytes, size_t(n))) return;
+        at += n;
+        if (big_endian) std::reverse(bytes, bytes + n);
+        uint32_t raw = 0;
+        for (int k = n - 1; k >= 0; --k) raw = (raw << 8) | bytes[k];
+        double size = raw;
+        const bool is_signed = count_type == "char" || count_type == "int8" || count_type == "short" ||
+                               count_type == "int16" || count_type == "int" || count_type == "int32";
+        if (is_signed && (raw >> (8 * n - 1)) & 1u) size -= std::ldexp(1.0, 8 * n);
+        const double left = body_bytes - at;
+        if (size < 0 || size * e.value_bytes[p] > left)
+          throw InputError(file, "binary PLY body holds a list size of " + ByteCount(std::abs(size)) +
+                                     (size < 0 ? " below zero" : "") + " (a " + count_type + ", element '" + e.name +
+                                     "' entry " + ByteCount(i) + "), but " + ByteCount(left) + " bytes follow it");
+        if (!body.Skip(size * e.value_bytes[p])) return;
+        at += size * e.value_bytes[p];
+      }
+  }
+}
+
 // A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
 // took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
 // fuzz_mesh_ply). The header check's own stream is scanned from the start, in blocks.
@@ -135,7 +223,7 @@ void CheckPlyHeader(const fs::path& file) {
       throw InputError(file, "its first line is '" + line.substr(0, 16) + "', not 'ply'");
     return;
   }
-  bool binary = false, ended = false;
+  bool binary = false, big_endian = false, ended = false;
   double least_bytes = 0;  // what the declared elements need at the least
   double count = 0;        // of the current element
   double entry_bytes = 0;  // the least one entry of the current element takes
@@ -164,13 +252,20 @@ void CheckPlyHeader(const fs::path& file) {
       throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " declares a property before any element");
     if (word == "format") {
       words >> word;
+      // assimp takes any other word for binary and reads the body by it.
+      if (word != "ascii" && word != "binary_little_endian" && word != "binary_big_endian")
+        throw InputError(file, "PLY header: unknown format '" + Printable(word.substr(0, 24)) + "'");
       binary = word != "ascii";
+      big_endian = word == "binary_big_endian";
     } else if (word == "element") {
       close_element();
-      std::string name;
-      words >> name >> count;
+      std::string name, count_text;
+      words >> name >> count_text;
       entry_bytes = 0;
-      if (!words || count < 0) throw InputError(file, "PLY header: bad element line '" + Printable(line.substr(0, 40)) + "'");
+      // A count is a whole number in decimal digits, as assimp reads it.
+      if (!words || count_text.find_first_not_of("0123456789") != std::string::npos)
+        throw InputError(file, "PLY header: bad element line '" + Printable(line.substr(0, 40)) + "'");
+      count = std::strtod(count_text.c_str(), nullptr);
       // A name is a word: assimp read the digits that began `111...1vertex` as the count and allocated
       // 80 GB by it (fuzz_mesh_ply, 2026-12-24, the seed element_name_digits.ply).
       if (!(std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_'))
@@ -179,21 +274,31 @@ void CheckPlyHeader(const fs::path& file) {
       // the later ones into it: a heap overflow inside libassimp (found by fuzz_mesh_ply under valgrind).
       if (!element_names.insert(name).second)
         throw InputError(file, "PLY header declares element '" + name + "' twice");
-      elements.push_back({name, count, {}});
+      elements.push_back({name, count, {}, {}});
     } else if (word == "property") {
       words >> word;
-      elements.back().list_count_types.push_back("");
+      PlyElement& element = elements.back();
+      element.list_count_types.push_back("");
+      std::string value_type = word;
       // A list needs at least its count, a scalar its value; ASCII at least a digit and a separator.
       if (word == "list") {
         // PCL's PLY reader aborts on a list property of the vertex element (an assertion in
         // vertexListPropertyContentCallback; found by fuzz_mesh_ply, 2026-12-24, the seed
         // vertex_list.ply); meshes and clouds carry lists on their faces only.
-        if (elements.back().name == "vertex")
+        if (element.name == "vertex")
           throw InputError(file, "PLY header declares a list property on element 'vertex' (lists belong to faces)");
-        words >> word;
-        elements.back().list_count_types.back() = word;
+        words >> word >> value_type;
+        if (!IsCountType(word))
+          throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": a list's count type must be a "
+                                 "whole-number type, not '" + Printable(word.substr(0, 24)) + "'");
+        element.list_count_types.back() = word;
       }
-      entry_bytes += binary ? std::max(1, BinarySize(word)) : 2;
+      // The format's types only: the binary walk below and assimp size every value by its type.
+      if (BinarySize(value_type) == 0)
+        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": unknown property type '" +
+                                   Printable(value_type.substr(0, 24)) + "'");
+      element.value_bytes.push_back(BinarySize(value_type));
+      entry_bytes += binary ? BinarySize(word) : 2;
     }
   }
   close_element();
@@ -209,6 +314,10 @@ void CheckPlyHeader(const fs::path& file) {
     in.clear();
     in.seekg(header_end);
     CheckAsciiListSizes(file, in, elements);
+  } else {
+    in.clear();
+    in.seekg(header_end);
+    CheckBinaryListSizes(file, in, elements, big_endian, body);
   }
 }
 

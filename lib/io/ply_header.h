@@ -11,7 +11,8 @@ namespace gf {
 bool HasPlyMagic(const std::filesystem::path& file);
 
 /// Nothing for a file that does not start with "ply". @throws InputError naming the file when the
-/// header has no end_header, or declares more elements than the bytes after it can hold.
+/// header has no end_header, a line or type that is not the format's, or declares more elements than
+/// the bytes after it can hold; or when the body holds a list size beyond its type or the bytes left.
 void CheckPlyHeader(const std::filesystem::path& file);
 
 }  // namespace gf
