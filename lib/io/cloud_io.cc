@@ -24,10 +24,10 @@ OrientedCloud ReadCloud(const fs::path& file) {
   if (!fs::is_regular_file(file, ec)) throw InputError(file, "missing point cloud");
   // A cloud is always a PLY, so anything else is refused before PCL reads it: on an empty file PCL's
   // parser branches on an uninitialised value (valgrind, in the test fuzz_seeds_valgrind.cloud).
+  CheckPlyHeader(file);  // first: it names a misplaced or miscased magic
   if (!HasPlyMagic(file))
     throw InputError(file, fs::file_size(file, ec) == 0 ? "empty point cloud file"
                                                         : "not a PLY point cloud (its first line is not 'ply')");
-  CheckPlyHeader(file);
   static const auto read = GF_PCL(gf_pclio_read_cloud);
   Points6 cloud;
   std::string why;

@@ -410,14 +410,20 @@ TEST(PlyHeader, AFormatOrTypeTheFormatDoesNotDefineIsAnInputError) {
   ExpectBothReadersRefuse(dir / "element.ply", "bad element line 'element vertex 3x'");
 }
 
-// The magic in another case: assimp takes "Ply" for "ply", then looped for ever on a header without
-// end_header (a 235-byte input fuzz_mesh_ply found, now the seed magic_case.ply).
+// The magic in another case or after blank lines: assimp takes "Ply" for "ply", then looped for ever on
+// a header without end_header (235- and 335-byte inputs fuzz_mesh_ply found, now the seeds
+// magic_case.ply and magic_after_blank_line.ply).
 TEST(PlyHeader, TheMagicInAnotherCaseIsAnInputError) {
   const fs::path dir = TempDir("plycase");
   const std::string rest = "format ascii 1.0\nelement vertex 3\nproperty float x\nproeprty float zer\n0 0 0\n1 0 0\n";
   WriteText(dir / "upper.ply", "PLY\n" + rest);
   WriteText(dir / "title.ply", "Ply\n" + rest);
   for (const char* name : {"upper.ply", "title.ply"}) ExpectBothReadersRefuse(dir / name, "not 'ply'");
+  // After a blank line assimp takes it too, and looped as long (the seed magic_after_blank_line.ply).
+  WriteText(dir / "blank.ply", "\nply\n" + rest);
+  WriteText(dir / "spaces.ply", " \r\n\tPLY\n" + rest);
+  ExpectBothReadersRefuse(dir / "blank.ply", "its magic 'ply' follows 1 blank bytes");
+  ExpectBothReadersRefuse(dir / "spaces.ply", "its magic 'ply' follows 4 blank bytes");
 }
 
 // A NUL byte in an ASCII PLY: assimp then took a long number for a face's list count and allocated by

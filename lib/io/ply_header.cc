@@ -216,11 +216,22 @@ void CheckPlyHeader(const fs::path& file) {
   std::string line;
   if (!std::getline(in, line)) return;
   if (line.rfind("ply", 0) != 0) {
-    // assimp takes the magic in any case ("Ply", "PLY") and then looped for ever on a header without
-    // end_header (fuzz_mesh_ply, 2026-12-24; the seed magic_case.ply); the format says "ply".
-    if (line.size() >= 3 && std::tolower(static_cast<unsigned char>(line[0])) == 'p' &&
-        std::tolower(static_cast<unsigned char>(line[1])) == 'l' && std::tolower(static_cast<unsigned char>(line[2])) == 'y')
-      throw InputError(file, "its first line is '" + line.substr(0, 16) + "', not 'ply'");
+    // assimp takes the magic in any case ("Ply", "PLY") and after blank lines, and then looped for
+    // ever on a header without end_header (fuzz_mesh_ply, 2026-12-24; the seeds magic_case.ply and
+    // magic_after_blank_line.ply); the format begins with "ply".
+    in.clear();
+    in.seekg(0);
+    uint64_t blanks = 0;
+    int c = in.get();
+    for (; c == '\n' || c == '\r' || c == ' ' || c == '\t'; c = in.get()) ++blanks;
+    std::string magic(1, char(c));
+    for (int i = 0; i < 2 && c != EOF; ++i) magic += char(c = in.get());
+    const auto lower = [](char ch) { return char(std::tolower(static_cast<unsigned char>(ch))); };
+    if (magic.size() == 3 && lower(magic[0]) == 'p' && lower(magic[1]) == 'l' && lower(magic[2]) == 'y') {
+      if (blanks > 0)
+        throw InputError(file, "its magic 'ply' follows " + std::to_string(blanks) + " blank bytes; a PLY begins with it");
+      throw InputError(file, "its first line is '" + Printable(line.substr(0, 16)) + "', not 'ply'");
+    }
     return;
   }
   bool binary = false, big_endian = false, ended = false;
