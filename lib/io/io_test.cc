@@ -408,6 +408,14 @@ TEST(PlyHeader, AFormatOrTypeTheFormatDoesNotDefineIsAnInputError) {
   ExpectBothReadersRefuse(dir / "type.ply", "line 5: unknown property type 'flaot'");
   ExpectBothReadersRefuse(dir / "count.ply", "a list's count type must be a whole-number type, not 'float'");
   ExpectBothReadersRefuse(dir / "element.ply", "bad element line 'element vertex 3x'");
+  std::string unnamed = "ply\nformat ascii 1.0\n" + vertex + rest;
+  unnamed.replace(unnamed.find("float z"), 7, "float");
+  WriteText(dir / "unnamed.ply", unnamed);
+  ExpectBothReadersRefuse(dir / "unnamed.ply", "line 6: a property without a name");
+  WriteText(dir / "no_format.ply", "ply\n" + vertex + rest);
+  ExpectBothReadersRefuse(dir / "no_format.ply", "an element before its format line");
+  WriteText(dir / "two_formats.ply", "ply\nformat ascii 1.0\nformat binary_little_endian 1.0\n" + vertex + rest);
+  ExpectBothReadersRefuse(dir / "two_formats.ply", "line 3: a second format line, or one after an element");
 }
 
 // The magic in another case or after blank lines: assimp takes "Ply" for "ply", then looped for ever on

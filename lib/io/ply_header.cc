@@ -234,7 +234,7 @@ void CheckPlyHeader(const fs::path& file) {
     }
     return;
   }
-  bool binary = false, big_endian = false, ended = false;
+  bool formatted = false, binary = false, big_endian = false, ended = false;
   double least_bytes = 0;  // what the declared elements need at the least
   double count = 0;        // of the current element
   double entry_bytes = 0;  // the least one entry of the current element takes
@@ -262,6 +262,10 @@ void CheckPlyHeader(const fs::path& file) {
     if (word == "property" && elements.empty())
       throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " declares a property before any element");
     if (word == "format") {
+      // One format, before the elements: the byte sizes above and the walks below read the body by it.
+      if (formatted || !elements.empty())
+        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": a second format line, or one after an element");
+      formatted = true;
       words >> word;
       // assimp takes any other word for binary and reads the body by it.
       if (word != "ascii" && word != "binary_little_endian" && word != "binary_big_endian")
@@ -269,6 +273,7 @@ void CheckPlyHeader(const fs::path& file) {
       binary = word != "ascii";
       big_endian = word == "binary_big_endian";
     } else if (word == "element") {
+      if (!formatted) throw InputError(file, "PLY header declares an element before its format line");
       close_element();
       std::string name, count_text;
       words >> name >> count_text;
@@ -308,6 +313,8 @@ void CheckPlyHeader(const fs::path& file) {
       if (BinarySize(value_type) == 0)
         throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": unknown property type '" +
                                    Printable(value_type.substr(0, 24)) + "'");
+      if (std::string name; !(words >> name))
+        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": a property without a name");
       element.value_bytes.push_back(BinarySize(value_type));
       entry_bytes += binary ? BinarySize(word) : 2;
     }
