@@ -411,9 +411,19 @@ TEST(PlyHeader, AFormatOrTypeTheFormatDoesNotDefineIsAnInputError) {
   std::string unnamed = "ply\nformat ascii 1.0\n" + vertex + rest;
   unnamed.replace(unnamed.find("float z"), 7, "float");
   WriteText(dir / "unnamed.ply", unnamed);
-  ExpectBothReadersRefuse(dir / "unnamed.ply", "line 6: a property without a name");
+  ExpectBothReadersRefuse(dir / "unnamed.ply", "line 6 has 2 words, not 3: 'property float'");
   WriteText(dir / "no_format.ply", "ply\n" + vertex + rest);
   ExpectBothReadersRefuse(dir / "no_format.ply", "an element before its format line");
+  // assimp read a garbled property line otherwise than this check and allocated 12.9 GB by the first
+  // body bytes (the seed garbled_property_name.ply): such a line, or one of too many words, is refused.
+  std::string garbled = "ply\nformat ascii 1.0\n" + vertex + rest;
+  garbled.replace(garbled.find("float y"), 7, "float \x82\xf5operty float y");
+  WriteText(dir / "garbled.ply", garbled);
+  ExpectBothReadersRefuse(dir / "garbled.ply", "line 5 holds a byte that is not printable ASCII");
+  std::string words = "ply\nformat ascii 1.0\n" + vertex + rest;
+  words.replace(words.find("float y"), 7, "float y z");
+  WriteText(dir / "words.ply", words);
+  ExpectBothReadersRefuse(dir / "words.ply", "line 5 has 4 words, not 3: 'property float y z'");
   WriteText(dir / "two_formats.ply", "ply\nformat ascii 1.0\nformat binary_little_endian 1.0\n" + vertex + rest);
   ExpectBothReadersRefuse(dir / "two_formats.ply", "line 3: a second format line, or one after an element");
 }
