@@ -324,6 +324,16 @@ TEST(PlyHeader, ALineThatIsNoPlyKeywordIsAnInputError) {
   ExpectBothReadersRefuse(dir / "garbled.ply", "line 3 is not a PLY header line: 'elem\\x85nt vertex 8'");
   ExpectBothReadersRefuse(dir / "cut.ply", "line 3 is not a PLY header line: 'proper'");
   ExpectBothReadersRefuse(dir / "orphan.ply", "line 3 declares a property before any element");
+  // A keyword ends at a space, a tab or the line's end: assimp did not take `end_header\x0b` for the
+  // header's end and looped for ever (the seed end_header_vertical_tab.ply); nor an indented one.
+  std::string tab = "ply\nformat ascii 1.0\n" + body;
+  tab.replace(tab.find("end_header"), 10, "end_header\x0b");
+  WriteText(dir / "vertical_tab.ply", tab);
+  ExpectBothReadersRefuse(dir / "vertical_tab.ply", "line 9 is not a PLY header line: 'end_header\\x0b'");
+  std::string indent = "ply\nformat ascii 1.0\n" + body;
+  indent.replace(indent.find("element face"), 7, " element");
+  WriteText(dir / "indented.ply", indent);
+  ExpectBothReadersRefuse(dir / "indented.ply", "line 7 is not a PLY header line: ' element face 4'");
   // assimp read the digits beginning `111...1vertex` as the element's count (80 GB; the seed
   // element_name_digits.ply).
   std::string digits = "ply\nformat ascii 1.0\n" + body;

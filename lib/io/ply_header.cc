@@ -248,7 +248,18 @@ void CheckPlyHeader(const fs::path& file) {
     std::istringstream words(line);
     std::string word;
     words >> word;
+    // A keyword begins its line and ends at a space, a tab or the line's end, as assimp matches it:
+    // `end_header\x0b` was the end of the header to this check and not to assimp, which then looped
+    // for ever (fuzz_mesh_ply, 2026-12-24, the seed end_header_vertical_tab.ply).
+    const bool whole_word = !word.empty() && line.compare(0, word.size(), word) == 0 &&
+                            (line.size() == word.size() || line[word.size()] == ' ' || line[word.size()] == '\t');
+    if (!word.empty() && !whole_word)
+      throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " is not a PLY header line: '" +
+                                 Printable(line.substr(0, 40)) + "'");
     if (word == "end_header") {
+      if (line.find_first_not_of(" \t", word.size()) != std::string::npos)
+        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " is not a PLY header line: '" +
+                                   Printable(line.substr(0, 40)) + "'");
       ended = true;
       break;
     }
