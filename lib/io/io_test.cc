@@ -404,36 +404,30 @@ TEST(PlyHeader, AFormatOrTypeTheFormatDoesNotDefineIsAnInputError) {
   const fs::path dir = TempDir("plytypes");
   const std::string vertex = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
   const std::string rest = "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
-  WriteText(dir / "format.ply", "ply\nformat binary_middle_endian 1.0\n" + vertex + rest);
-  std::string type = "ply\nformat ascii 1.0\n" + vertex + rest;
-  type.replace(type.find("float y"), 5, "flaot");
-  WriteText(dir / "type.ply", type);
-  std::string count = "ply\nformat ascii 1.0\n" + vertex + rest;
-  count.replace(count.find("list uchar"), 10, "list float");
-  WriteText(dir / "count.ply", count);
-  std::string element = "ply\nformat ascii 1.0\n" + vertex + rest;
-  element.replace(element.find("vertex 3"), 8, "vertex 3x");
-  WriteText(dir / "element.ply", element);
-  ExpectBothReadersRefuse(dir / "format.ply", "unknown format 'binary_middle_endian'");
-  ExpectBothReadersRefuse(dir / "type.ply", "line 5: unknown property type 'flaot'");
-  ExpectBothReadersRefuse(dir / "count.ply", "a list's count type must be a whole-number type, not 'float'");
-  ExpectBothReadersRefuse(dir / "element.ply", "bad element line 'element vertex 3x'");
-  std::string unnamed = "ply\nformat ascii 1.0\n" + vertex + rest;
-  unnamed.replace(unnamed.find("float z"), 7, "float");
-  WriteText(dir / "unnamed.ply", unnamed);
-  ExpectBothReadersRefuse(dir / "unnamed.ply", "line 6 has 2 words, not 3: 'property float'");
-  WriteText(dir / "no_format.ply", "ply\n" + vertex + rest);
-  ExpectBothReadersRefuse(dir / "no_format.ply", "an element before its format line");
-  // assimp read a garbled property line otherwise than this check and allocated 12.9 GB by the first
-  // body bytes (the seed garbled_property_name.ply): such a line, or one of too many words, is refused.
-  std::string garbled = "ply\nformat ascii 1.0\n" + vertex + rest;
-  garbled.replace(garbled.find("float y"), 7, "float \x82\xf5operty float y");
-  WriteText(dir / "garbled.ply", garbled);
-  ExpectBothReadersRefuse(dir / "garbled.ply", "line 5 holds a byte that is not printable ASCII");
-  std::string words = "ply\nformat ascii 1.0\n" + vertex + rest;
-  words.replace(words.find("float y"), 7, "float y z");
-  WriteText(dir / "words.ply", words);
-  ExpectBothReadersRefuse(dir / "words.ply", "line 5 has 4 words, not 3: 'property float y z'");
+  const std::string good = "ply\nformat ascii 1.0\n" + vertex + rest;
+  // Each case: the good file with one piece of its header replaced, and what the readers must say.
+  // The garbled property line is the seed garbled_property_name.ply's kind: assimp read it otherwise
+  // than this check and allocated 12.9 GB by the first body bytes.
+  struct Case {
+    const char* name;
+    std::string from, to, reason;
+  };
+  const Case cases[] = {
+      {"format.ply", "format ascii", "format binary_middle_endian", "unknown format 'binary_middle_endian'"},
+      {"type.ply", "float y", "flaot y", "line 5: unknown property type 'flaot'"},
+      {"count.ply", "list uchar", "list float", "a list's count type must be a whole-number type, not 'float'"},
+      {"element.ply", "vertex 3", "vertex 3x", "bad element line 'element vertex 3x'"},
+      {"unnamed.ply", "float z", "float", "line 6 has 2 words, not 3: 'property float'"},
+      {"no_format.ply", "format ascii 1.0\n", "", "an element before its format line"},
+      {"garbled.ply", "float y", "float \x82\xf5operty float y", "line 5 holds a byte that is not printable ASCII"},
+      {"words.ply", "float y", "float y z", "line 5 has 4 words, not 3: 'property float y z'"},
+  };
+  for (const auto& c : cases) {
+    std::string text = good;
+    text.replace(text.find(c.from), c.from.size(), c.to);
+    WriteText(dir / c.name, text);
+    ExpectBothReadersRefuse(dir / c.name, c.reason);
+  }
   WriteText(dir / "two_formats.ply", "ply\nformat ascii 1.0\nformat binary_little_endian 1.0\n" + vertex + rest);
   ExpectBothReadersRefuse(dir / "two_formats.ply", "line 3: a second format line, or one after an element");
 }
