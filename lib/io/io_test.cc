@@ -175,6 +175,36 @@ TEST(MeshIo, BinaryPlyWhoseDataStartsWithALineEndByteLoads) {
   EXPECT_NEAR(pyramid.SignedVolume(), 0.1 * 0.1 * 0.1 / 3, 1e-9);
 }
 
+// An element whose name assimp does not know (here `extra`, before the faces): Debian's assimp read its
+// count as 0 and the rest of the body from the wrong place. The ASCII tetrahedron came out as 2 triangles
+// (silently), the binary one took a face's list size from the extra element's bytes (the seed
+// unknown_element.ply: 8.6 GB). Such files are read by PCL's PLY reader, in both encodings.
+TEST(MeshIo, AnElementAssimpDoesNotKnowIsReadAsDeclared) {
+  const fs::path dir = TempDir("ply_unknown_element");
+  const std::string header = "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                             "element extra 2\nproperty float w\nelement face 4\n"
+                             "property list uint int vertex_indices\nend_header\n";
+  WriteText(dir / "ascii.ply", "ply\nformat ascii 1.0\n" + header +
+                                   "0 0 0\n0.1 0 0\n0 0.1 0\n0 0 0.1\n5\n6\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  std::string binary = "ply\nformat binary_little_endian 1.0\n" + header;
+  const auto append = [&binary](auto value) { binary.append(reinterpret_cast<const char*>(&value), sizeof value); };
+  const float vertices[4][3] = {{0, 0, 0}, {0.1f, 0, 0}, {0, 0.1f, 0}, {0, 0, 0.1f}};
+  for (const auto& v : vertices)
+    for (const float x : v) append(x);
+  for (int i = 0; i < 2; ++i) append(uint32_t{1} << 24);  // the extra element: as a list size, 16M
+  for (const auto& face : {std::array<int32_t, 3>{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}}) {
+    append(uint32_t{3});
+    for (const int32_t index : face) append(index);
+  }
+  WriteText(dir / "binary.ply", binary);
+  for (const char* name : {"ascii.ply", "binary.ply"}) {
+    const TriMesh tet = LoadMesh(dir / name);
+    EXPECT_EQ(tet.num_faces(), 4) << name;
+    EXPECT_EQ(tet.num_vertices(), 4) << name;
+    EXPECT_NEAR(tet.SignedVolume(), 0.1 * 0.1 * 0.1 / 6, 1e-9) << name;
+  }
+}
+
 TEST(MeshIo, BadMeshesAreInputErrorsNamingTheFile) {
   const fs::path dir = TempDir("bad");
   WriteText(dir / "empty.obj", "");
@@ -421,6 +451,9 @@ TEST(PlyHeader, AFormatOrTypeTheFormatDoesNotDefineIsAnInputError) {
       {"no_format.ply", "format ascii 1.0\n", "", "an element before its format line"},
       {"garbled.ply", "float y", "float \x82\xf5operty float y", "line 5 holds a byte that is not printable ASCII"},
       {"words.ply", "float y", "float y z", "line 5 has 4 words, not 3: 'property float y z'"},
+      // assimp took `element \tvertex 3` for an element of no entries (the seed element_tab.ply).
+      {"tab.ply", "element vertex", "element \tvertex", "line 3: its words must be separated by single spaces"},
+      {"spaces.ply", "float x", "float  x", "line 4: its words must be separated by single spaces"},
   };
   for (const auto& c : cases) {
     std::string text = good;

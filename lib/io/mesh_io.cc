@@ -13,6 +13,9 @@
 #include <iterator>
 #include <memory>
 #include <optional>
+#include <set>
+#include <sstream>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -96,14 +99,24 @@ void CollectNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& pa
 
 // Debian 12's assimp (5.2) skips a '\n' byte that follows a binary PLY's end_header even when it is
 // data (assimp issue #5341, fixed upstream only in 2025) and reads every face shifted: such files
-// (1 in 256 binary PLYs) are read by PCL's PLY reader instead.
+// (1 in 256 binary PLYs) are read by PCL's PLY reader instead. So are files with an element whose name
+// assimp does not know: it reads such an element's count as 0 and the rest of the body from the wrong
+// offset (a tetrahedron with `element extra 2` before its faces came out as 2 triangles in ASCII; in
+// binary a face's list size came from the extra element's bytes, 8.6 GB; found from fuzz_mesh_ply's
+// `element fa 8`, 2026-12-24, the seed unknown_element.ply).
 bool AssimpMisreadsPly(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::string line;
   if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return false;
+  static const std::set<std::string> kAssimpElements = {"vertex", "face", "tristrips", "edge", "material", "TextureFile"};
   bool binary = false;
   for (int lines = 0; lines < 100000 && std::getline(in, line); ++lines) {
     if (line.rfind("format", 0) == 0) binary = line.find("ascii") == std::string::npos;
+    if (line.rfind("element ", 0) == 0) {
+      std::istringstream words(line.substr(8));
+      std::string name;
+      if (words >> name && !kAssimpElements.count(name)) return true;
+    }
     if (line.rfind("end_header", 0) == 0) return binary && line.back() != '\r' && in.peek() == '\n';
   }
   return false;

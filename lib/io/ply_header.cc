@@ -276,6 +276,14 @@ void CheckPlyHeader(const fs::path& file) {
     // into an hour's run; the seed garbled_property_name.ply). Comments may hold anything but NUL.
     if (word == "format" || word == "element" || word == "property") {
       const auto bad = std::find_if(line.begin(), line.end(), [](unsigned char c) { return (c < 0x20 && c != '\t') || c >= 0x7f; });
+      // assimp splits these lines at single spaces: `element \tvertex 8` was an element of 0 entries to
+      // it and of 8 to this check, so the two read the body at different offsets and assimp allocated
+      // 4.4 GB by a list size it took from the wrong bytes (fuzz_mesh_ply, 2026-12-24, the seed
+      // element_tab.ply).
+      std::string trimmed = line.substr(0, line.find_last_not_of(' ') + 1);
+      if (trimmed.find('\t') != std::string::npos || trimmed.find("  ") != std::string::npos)
+        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": its words must be separated by single spaces: '" +
+                                   Printable(line.substr(0, 40)) + "'");
       if (bad != line.end())
         throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " holds a byte that is not printable ASCII: '" +
                                    Printable(line.substr(0, 40)) + "'");
