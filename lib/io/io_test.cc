@@ -393,6 +393,12 @@ TEST(PlyHeader, AnAsciiListSizeBeyondItsTypeOrTheFileIsAnInputError) {
   big.replace(big.find("list uchar"), 10, "list int");
   WriteText(dir / "int.ply", big + "3 0 2 1\n200 0 1 3\n3 0 3 2\n3 1 2 3\n");
   ExpectBothReadersRefuse(dir / "int.ply", "list size of '200' (a int, 3 values left on its line)");
+  // A blank line among the entries: assimp skips it, so it and the walk disagreed on which lines are
+  // faces, and a long vertex value became a list size (the seed blank_body_line.ply).
+  std::string blank = header + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  blank.insert(blank.find("0.1 0 0\n"), "\n");
+  WriteText(dir / "blank.ply", blank);
+  ExpectBothReadersRefuse(dir / "blank.ply", "blank line where element 'vertex' entry 1 should be");
 }
 
 // A binary face's list size is what assimp resizes the list by before it reads the items: a uint size

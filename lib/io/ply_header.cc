@@ -88,6 +88,12 @@ void CheckAsciiListSizes(const fs::path& file, std::ifstream& in, const std::vec
       std::istringstream values(line);
       std::vector<std::string> tokens;
       while (values >> value) tokens.push_back(value);
+      // assimp skips a blank line, this walk would take it for an entry: the two then disagree on which
+      // line is a face, and a 98-digit vertex value became a face's list size (11.5 GB; fuzz_mesh_ply,
+      // 2026-12-24, the seed blank_body_line.ply). No writer puts one between entries.
+      if (tokens.empty())
+        throw InputError(file, "ASCII PLY body holds a blank line where element '" + e.name + "' entry " +
+                                   ByteCount(i) + " should be");
       size_t next = 0;
       for (const auto& count_type : e.list_count_types) {
         if (next >= tokens.size()) break;
