@@ -495,6 +495,17 @@ TEST(PlyHeader, AnAsciiPlyWithANulByteIsAnInputError) {
                            "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
   WriteText(dir / "nul.ply", head + "0 0 0\n1 0 0\n0 1 0" + std::string(1, '\0') + "\n3 0 1 2\n");
   ExpectBothReadersRefuse(dir / "nul.ply", "NUL byte at offset " + std::to_string(head.size() + 17));
+  // Nor another control byte or one past ASCII in the body: assimp splits values at spaces and tabs
+  // only, and the list-size walk must read the values it reads. A header comment may hold UTF-8.
+  WriteText(dir / "vtab.ply", head + "0 0 0\n1 0 0\n0 1 0\n3\x0b" "0 1 2\n");
+  ExpectBothReadersRefuse(dir / "vtab.ply", "body holds the byte 0x0b at offset " + std::to_string(head.size() + 19));
+  WriteText(dir / "utf8.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 \xc2\xb2\n");
+  ExpectBothReadersRefuse(dir / "utf8.ply", "body holds the byte 0xc2");
+  WriteText(dir / "comment.ply", "ply\nformat ascii 1.0\ncomment scanned by J\xc3\xbcrgen\nelement vertex 4\n"
+                                 "property float x\nproperty float y\nproperty float z\nelement face 4\n"
+                                 "property list uchar int vertex_indices\nend_header\n0 0 0\n0.1 0 0\n0 0.1 0\n"
+                                 "0 0 0.1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  EXPECT_EQ(LoadMesh(dir / "comment.ply").num_faces(), 4);
 }
 
 // A cloud that is not a PLY is refused before PCL reads it: on an empty file PCL's parser branched on an

@@ -194,18 +194,30 @@ void CheckBinaryListSizes(const fs::path& file, std::ifstream& in, const std::ve
 
 // A NUL byte is never part of an ASCII PLY, and assimp's ASCII reader, given one before a long number,
 // took that number for a face's list count and allocated by it: 16.9 GB for a 323-byte file (found by
-// fuzz_mesh_ply). The header check's own stream is scanned from the start, in blocks.
-void CheckNoNulByte(const fs::path& file, std::ifstream& in) {
+// fuzz_mesh_ply). Nor is any other control byte but tab and line ends, or a byte past ASCII, part of an
+// ASCII body (numbers and spaces): assimp splits values at spaces and tabs only, this check's walk at
+// any whitespace, and the two must agree on which value is a list's size. The header check's own
+// stream is scanned from the start, in blocks.
+void CheckAsciiBytes(const fs::path& file, std::ifstream& in, uint64_t body_start) {
   in.clear();
   in.seekg(0);
   std::string block(1 << 16, '\0');
   for (uint64_t offset = 0; in; offset += static_cast<uint64_t>(in.gcount())) {
     in.read(block.data(), static_cast<std::streamsize>(block.size()));
-    const auto* nul = static_cast<const char*>(std::memchr(block.data(), 0, static_cast<size_t>(in.gcount())));
+    const size_t n = static_cast<size_t>(in.gcount());
+    const auto* nul = static_cast<const char*>(std::memchr(block.data(), 0, n));
     if (nul)
       throw InputError(file, "ASCII PLY holds a NUL byte at offset " +
                                  std::to_string(offset + static_cast<uint64_t>(nul - block.data())) +
                                  " (not a text file)");
+    for (size_t k = offset + n <= body_start ? n : 0; k < n; ++k) {
+      const auto c = static_cast<unsigned char>(block[k]);
+      if (offset + k < body_start || c == '\t' || c == '\n' || c == '\r' || (c >= 0x20 && c < 0x7f)) continue;
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02x", c);
+      throw InputError(file, "ASCII PLY body holds the byte " + std::string(hex) + " at offset " +
+                                 std::to_string(offset + k) + " (not a number, a space or a line end)");
+    }
   }
 }
 
@@ -368,7 +380,7 @@ void CheckPlyHeader(const fs::path& file) {
     throw InputError(file, "PLY header declares elements of at least " + ByteCount(least_bytes) + " bytes, but " +
                                ByteCount(body) + " bytes follow it (truncated file?)");
   if (!binary) {
-    CheckNoNulByte(file, in);  // after the cheap size check: it reads the whole file
+    CheckAsciiBytes(file, in, static_cast<uint64_t>(header_end));  // after the cheap size check: it reads the whole file
     in.clear();
     in.seekg(header_end);
     CheckAsciiListSizes(file, in, elements);
