@@ -399,6 +399,10 @@ TEST(PlyHeader, AnAsciiListSizeBeyondItsTypeOrTheFileIsAnInputError) {
   blank.insert(blank.find("0.1 0 0\n"), "\n");
   WriteText(dir / "blank.ply", blank);
   ExpectBothReadersRefuse(dir / "blank.ply", "blank line where element 'vertex' entry 1 should be");
+  // A body that ends early: assimp parsed its last line again as every entry left, and took a long
+  // vertex value for a face's list size (2.8 GB; the seed body_ends_early.ply).
+  WriteText(dir / "short.ply", header + "3 0 2 1\n");
+  ExpectBothReadersRefuse(dir / "short.ply", "body ends where element 'face' entry 1 should be (truncated file?)");
 }
 
 // A binary face's list size is what assimp resizes the list by before it reads the items: a uint size
@@ -432,6 +436,10 @@ TEST(PlyHeader, ABinaryListSizeBeyondTheFileIsAnInputError) {
   ExpectBothReadersRefuse(dir / "big_endian.ply", "list size of 536870912 (a uint");
   ExpectBothReadersRefuse(dir / "four.ply", "list size of 4 (a uint");
   ExpectBothReadersRefuse(dir / "negative.ply", "list size of 1 below zero (a int");
+  // A body that ends inside its last face is refused as in ASCII.
+  fs::copy_file(dir / "good.ply", dir / "cut.ply");
+  fs::resize_file(dir / "cut.ply", fs::file_size(dir / "good.ply") - 14);  // inside its list size
+  ExpectBothReadersRefuse(dir / "cut.ply", "binary PLY body ends inside element 'face' entry 3 (truncated file?)");
 }
 
 // The header's words are the format's: a format, property type or list count type it does not define

@@ -78,13 +78,17 @@ std::string Printable(const std::string& text) {
 // An ASCII body's list sizes, entry by entry in the header's order, an entry a line as assimp reads
 // them: each must be a whole number its count type holds, and no more than the values left on its line.
 // assimp allocates a face's indices by the size as read: a 14-digit size on a clean header took 18 GB
-// (fuzz_mesh_ply, 2026-12-24, the seed long_list_size.ply). Stops quietly where the lines run out: the
-// readers name a short body themselves.
+// (fuzz_mesh_ply, 2026-12-24, the seed long_list_size.ply).
 void CheckAsciiListSizes(const fs::path& file, std::ifstream& in, const std::vector<PlyElement>& elements) {
   std::string line, value;
   for (const auto& e : elements)
     for (double i = 0; i < e.count; ++i) {
-      if (!std::getline(in, line)) return;
+      // assimp does not stop where the lines run out: it parses its last line again as every entry
+      // left, and took a 103-digit vertex value for a face's list size (2.8 GB; fuzz_mesh_ply,
+      // 2026-12-24, the seed body_ends_early.ply).
+      if (!std::getline(in, line))
+        throw InputError(file, "ASCII PLY body ends where element '" + e.name + "' entry " + ByteCount(i) +
+                                   " should be (truncated file?)");
       std::istringstream values(line);
       std::vector<std::string> tokens;
       while (values >> value) tokens.push_back(value);
@@ -147,18 +151,22 @@ class BlockReader {
 // A binary body's list sizes, entry by entry: each must fit in the bytes left. assimp resizes a list by
 // its size as read before it reads the items: a uint size of 2^29 in a 230-byte file took 25 s and 4.2
 // GB, 2^32 - 16 needs 34 GB (found reading the reader after the ASCII finding above, now the seed
-// binary_list_size.ply). Stops quietly where the file ends: the readers name a short body themselves.
+// binary_list_size.ply). A body that ends before its last entry is refused too, as in ASCII.
 void CheckBinaryListSizes(const fs::path& file, std::ifstream& in, const std::vector<PlyElement>& elements,
                           bool big_endian, double body_bytes) {
   BlockReader body(in);
   double at = 0;  // bytes of the body read so far
+  const auto ends = [&](const PlyElement& e, double i) {
+    return InputError(file, "binary PLY body ends inside element '" + e.name + "' entry " + ByteCount(i) +
+                                " (truncated file?)");
+  };
   for (const auto& e : elements) {
     const bool has_list =
         std::any_of(e.list_count_types.begin(), e.list_count_types.end(), [](const auto& t) { return !t.empty(); });
     if (!has_list) {
       double entry = 0;
       for (const int bytes : e.value_bytes) entry += bytes;
-      if (!body.Skip(entry * e.count)) return;
+      if (!body.Skip(entry * e.count)) throw ends(e, std::floor((body_bytes - at) / std::max(entry, 1.0)));
       at += entry * e.count;
       continue;
     }
@@ -166,13 +174,13 @@ void CheckBinaryListSizes(const fs::path& file, std::ifstream& in, const std::ve
       for (size_t p = 0; p < e.value_bytes.size(); ++p) {
         const std::string& count_type = e.list_count_types[p];
         if (count_type.empty()) {
-          if (!body.Skip(e.value_bytes[p])) return;
+          if (!body.Skip(e.value_bytes[p])) throw ends(e, i);
           at += e.value_bytes[p];
           continue;
         }
         const int n = BinarySize(count_type);
         unsigned char bytes[4] = {0, 0, 0, 0};
-        if (!body.Read(bytes, size_t(n))) return;
+        if (!body.Read(bytes, size_t(n))) throw ends(e, i);
         at += n;
         if (big_endian) std::reverse(bytes, bytes + n);
         uint32_t raw = 0;
@@ -186,7 +194,7 @@ void CheckBinaryListSizes(const fs::path& file, std::ifstream& in, const std::ve
           throw InputError(file, "binary PLY body holds a list size of " + ByteCount(std::abs(size)) +
                                      (size < 0 ? " below zero" : "") + " (a " + count_type + ", element '" + e.name +
                                      "' entry " + ByteCount(i) + "), but " + ByteCount(left) + " bytes follow it");
-        if (!body.Skip(size * e.value_bytes[p])) return;
+        if (!body.Skip(size * e.value_bytes[p])) throw ends(e, i);
         at += size * e.value_bytes[p];
       }
   }
