@@ -491,8 +491,19 @@ TEST(PlyHeader, TheMagicInAnotherCaseIsAnInputError) {
   // After a blank line assimp takes it too, and looped as long (the seed magic_after_blank_line.ply).
   WriteText(dir / "blank.ply", "\nply\n" + rest);
   WriteText(dir / "spaces.ply", " \r\n\tPLY\n" + rest);
-  ExpectBothReadersRefuse(dir / "blank.ply", "its magic 'ply' follows 1 blank bytes");
-  ExpectBothReadersRefuse(dir / "spaces.ply", "its magic 'ply' follows 4 blank bytes");
+  ExpectBothReadersRefuse(dir / "blank.ply", "its magic 'ply' follows 1 blank or NUL bytes");
+  ExpectBothReadersRefuse(dir / "spaces.ply", "its magic 'ply' follows 4 blank or NUL bytes");
+  // After NUL bytes likewise (the seed magic_after_nul_bytes.ply); and a mesh file named .ply must
+  // begin as one, whatever else it holds (assimp picks its PLY reader by the name).
+  WriteText(dir / "nul.ply", std::string(8, '\0') + "ply\n" + rest);
+  ExpectBothReadersRefuse(dir / "nul.ply", "its magic 'ply' follows 8 blank or NUL bytes");
+  WriteText(dir / "other.ply", "solid x\n" + rest);
+  try {
+    LoadMesh(dir / "other.ply");
+    ADD_FAILURE() << "other.ply loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a PLY mesh (its first line is not 'ply')"), std::string::npos) << e.what();
+  }
 }
 
 // A NUL byte in an ASCII PLY: assimp then took a long number for a face's list count and allocated by

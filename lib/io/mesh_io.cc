@@ -5,7 +5,9 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <cstdio>
@@ -254,6 +256,11 @@ TriMesh LoadMesh(const fs::path& file, const MeshLoadOptions& options, MeshLoadR
   if (!fs::is_regular_file(file, ec)) throw InputError(file, "no such mesh file");
   if (fs::file_size(file, ec) == 0) throw InputError(file, "mesh file is empty");
   CheckPlyHeader(file);
+  // assimp picks its PLY reader by the extension and then trusts whatever the file holds; only a file
+  // that begins as a PLY gets the header check above.
+  std::string extension = file.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+  if (extension == ".ply" && !HasPlyMagic(file)) throw InputError(file, "not a PLY mesh (its first line is not 'ply')");
 
   const Collected c = AssimpMisreadsPly(file) ? CollectPlyWithPcl(file) : CollectWithAssimp(file);
   if (c.faces_read == 0) throw InputError(file, "holds no triangles");

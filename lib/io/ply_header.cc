@@ -249,13 +249,15 @@ void CheckPlyHeader(const fs::path& file) {
     in.seekg(0);
     uint64_t blanks = 0;
     int c = in.get();
-    for (; c == '\n' || c == '\r' || c == ' ' || c == '\t'; c = in.get()) ++blanks;
+    // NUL bytes too: assimp finds the magic after them (fuzz_mesh_ply, 2026-12-24, the seed
+    // magic_after_nul_bytes.ply, which looped for ever as the others did).
+    for (; c == '\n' || c == '\r' || c == ' ' || c == '\t' || c == '\0'; c = in.get()) ++blanks;
     std::string magic(1, char(c));
     for (int i = 0; i < 2 && c != EOF; ++i) magic += char(c = in.get());
     const auto lower = [](char ch) { return char(std::tolower(static_cast<unsigned char>(ch))); };
     if (magic.size() == 3 && lower(magic[0]) == 'p' && lower(magic[1]) == 'l' && lower(magic[2]) == 'y') {
       if (blanks > 0)
-        throw InputError(file, "its magic 'ply' follows " + std::to_string(blanks) + " blank bytes; a PLY begins with it");
+        throw InputError(file, "its magic 'ply' follows " + std::to_string(blanks) + " blank or NUL bytes; a PLY begins with it");
       throw InputError(file, "its first line is '" + Printable(line.substr(0, 16)) + "', not 'ply'");
     }
     return;
