@@ -276,18 +276,21 @@ void CheckPlyHeader(const fs::path& file) {
     std::istringstream words(line);
     std::string word;
     words >> word;
+    const auto refuse = [&](const std::string& what) {
+      return InputError(file, "PLY header line " + std::to_string(lines + 2) + what);
+    };
+    const std::string shown = "'" + Printable(line.substr(0, 40)) + "'";
+    const auto not_header = [&] { return refuse(" is not a PLY header line: " + shown); };
     // A keyword begins its line and ends at a space, a tab or the line's end, as assimp matches it:
     // `end_header\x0b` was the end of the header to this check and not to assimp, which then looped
     // for ever (fuzz_mesh_ply, 2026-12-24, the seed end_header_vertical_tab.ply).
     const bool whole_word = !word.empty() && line.compare(0, word.size(), word) == 0 &&
                             (line.size() == word.size() || line[word.size()] == ' ' || line[word.size()] == '\t');
     if (!word.empty() && !whole_word)
-      throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " is not a PLY header line: '" +
-                                 Printable(line.substr(0, 40)) + "'");
+      throw not_header();
     if (word == "end_header") {
       if (line.find_first_not_of(" \t", word.size()) != std::string::npos)
-        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " is not a PLY header line: '" +
-                                   Printable(line.substr(0, 40)) + "'");
+        throw not_header();
       ended = true;
       break;
     }
@@ -296,39 +299,34 @@ void CheckPlyHeader(const fs::path& file) {
     // allocated 21 GB (fuzz_mesh_ply in CI's run, 2026-12-24; the seed garbled_keywords.ply).
     static const std::set<std::string> kKeywords = {"format", "element", "property", "comment", "obj_info"};
     if (!word.empty() && !kKeywords.count(word))
-      throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " is not a PLY header line: '" +
-                                 Printable(line.substr(0, 40)) + "'");
+      throw not_header();
     // A format, element or property line is printable ASCII words, as many as its kind has: assimp read
     // `property float \x82\xf5\x8f\x8doperty float z` otherwise than this check, took the first body
     // bytes for a face's list size and allocated 12.9 GB (fuzz_mesh_ply, 2026-12-24, 108,251 executions
     // into an hour's run; the seed garbled_property_name.ply). Comments may hold anything but NUL.
     if (word == "format" || word == "element" || word == "property") {
-      const auto bad = std::find_if(line.begin(), line.end(), [](unsigned char c) { return (c < 0x20 && c != '\t') || c >= 0x7f; });
       // assimp splits these lines at single spaces: `element \tvertex 8` was an element of 0 entries to
       // it and of 8 to this check, so the two read the body at different offsets and assimp allocated
       // 4.4 GB by a list size it took from the wrong bytes (fuzz_mesh_ply, 2026-12-24, the seed
       // element_tab.ply).
       std::string trimmed = line.substr(0, line.find_last_not_of(' ') + 1);
       if (trimmed.find('\t') != std::string::npos || trimmed.find("  ") != std::string::npos)
-        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": its words must be separated by single spaces: '" +
-                                   Printable(line.substr(0, 40)) + "'");
-      if (bad != line.end())
-        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " holds a byte that is not printable ASCII: '" +
-                                   Printable(line.substr(0, 40)) + "'");
+        throw refuse(": its words must be separated by single spaces: " + shown);
+      if (std::any_of(line.begin(), line.end(), [](unsigned char c) { return c < 0x20 || c >= 0x7f; }))
+        throw refuse(" holds a byte that is not printable ASCII: " + shown);
       std::istringstream all(line);
       std::vector<std::string> parts;
       for (std::string part; all >> part;) parts.push_back(part);
       const size_t expected = word != "property" ? 3 : parts.size() > 1 && parts[1] == "list" ? 5 : 3;
       if (parts.size() != expected)
-        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " has " + std::to_string(parts.size()) +
-                                   " words, not " + std::to_string(expected) + ": '" + Printable(line.substr(0, 40)) + "'");
+        throw refuse(" has " + std::to_string(parts.size()) + " words, not " + std::to_string(expected) + ": " + shown);
     }
     if (word == "property" && elements.empty())
-      throw InputError(file, "PLY header line " + std::to_string(lines + 2) + " declares a property before any element");
+      throw refuse(" declares a property before any element");
     if (word == "format") {
       // One format, before the elements: the byte sizes above and the walks below read the body by it.
       if (formatted || !elements.empty())
-        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": a second format line, or one after an element");
+        throw refuse(": a second format line, or one after an element");
       formatted = true;
       words >> word;
       // assimp takes any other word for binary and reads the body by it.
@@ -369,14 +367,12 @@ void CheckPlyHeader(const fs::path& file) {
           throw InputError(file, "PLY header declares a list property on element 'vertex' (lists belong to faces)");
         words >> word >> value_type;
         if (!IsCountType(word))
-          throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": a list's count type must be a "
-                                 "whole-number type, not '" + Printable(word.substr(0, 24)) + "'");
+          throw refuse(": a list's count type must be a whole-number type, not '" + Printable(word.substr(0, 24)) + "'");
         element.list_count_types.back() = word;
       }
       // The format's types only: the binary walk below and assimp size every value by its type.
       if (BinarySize(value_type) == 0)
-        throw InputError(file, "PLY header line " + std::to_string(lines + 2) + ": unknown property type '" +
-                                   Printable(value_type.substr(0, 24)) + "'");
+        throw refuse(": unknown property type '" + Printable(value_type.substr(0, 24)) + "'");
       element.value_bytes.push_back(BinarySize(value_type));
       entry_bytes += binary ? BinarySize(word) : 2;
     }
