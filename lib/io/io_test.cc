@@ -468,6 +468,9 @@ TEST(PlyHeader, AFormatOrTypeTheFormatDoesNotDefineIsAnInputError) {
       // assimp took `element \tvertex 3` for an element of no entries (the seed element_tab.ply).
       {"tab.ply", "element vertex", "element \tvertex", "line 3: its words must be separated by single spaces"},
       {"spaces.ply", "float x", "float  x", "line 4: its words must be separated by single spaces"},
+      // assimp read the properties after a comment as another element's (the seed
+      // comment_among_properties.ply: 8 GB).
+      {"comment.ply", "property float y", "comment extra 2\nproperty float y", "line 6: a property after a comment line"},
   };
   for (const auto& c : cases) {
     std::string text = good;

@@ -262,7 +262,7 @@ void CheckPlyHeader(const fs::path& file) {
     }
     return;
   }
-  bool formatted = false, binary = false, big_endian = false, ended = false;
+  bool formatted = false, binary = false, big_endian = false, ended = false, after_comment = false;
   double least_bytes = 0;  // what the declared elements need at the least
   double count = 0;        // of the current element
   double entry_bytes = 0;  // the least one entry of the current element takes
@@ -323,6 +323,13 @@ void CheckPlyHeader(const fs::path& file) {
     }
     if (word == "property" && elements.empty())
       throw refuse(" declares a property before any element");
+    // assimp ends an element's properties at a comment and reads the properties after it as another
+    // element's: `comment extra 2` among the vertex's properties moved every face 4 bytes a vertex and
+    // a face's list size came from vertex bytes (8 GB; fuzz_mesh_ply, 2026-12-24, the seed
+    // comment_among_properties.ply).
+    if (word == "property" && after_comment)
+      throw refuse(": a property after a comment line (the element's properties must come together)");
+    after_comment = word == "comment" || word == "obj_info";
     if (word == "format") {
       // One format, before the elements: the byte sizes above and the walks below read the body by it.
       if (formatted || !elements.empty())
