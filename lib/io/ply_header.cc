@@ -218,9 +218,10 @@ void CheckAsciiBytes(const fs::path& file, std::ifstream& in, uint64_t body_star
       throw InputError(file, "ASCII PLY holds a NUL byte at offset " +
                                  std::to_string(offset + static_cast<uint64_t>(nul - block.data())) +
                                  " (not a text file)");
-    for (size_t k = offset + n <= body_start ? n : 0; k < n; ++k) {
+    const size_t first = body_start > offset ? static_cast<size_t>(std::min<uint64_t>(body_start - offset, n)) : 0;
+    for (size_t k = first; k < n; ++k) {
       const auto c = static_cast<unsigned char>(block[k]);
-      if (offset + k < body_start || c == '\t' || c == '\n' || c == '\r' || (c >= 0x20 && c < 0x7f)) continue;
+      if (c == '\t' || c == '\n' || c == '\r' || (c >= 0x20 && c < 0x7f)) continue;
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%02x", c);
       throw InputError(file, "ASCII PLY body holds the byte " + std::string(hex) + " at offset " +
