@@ -72,6 +72,11 @@ json_variants("capture", capture, {
     "string_width": lambda j: j["cameras"][0].update(width="32"),
     "negative_size": lambda j: j["cameras"][0].update(width=-32),
     "huge_size": lambda j: j["cameras"][0].update(width=2**31 - 1, height=2**31 - 1),
+    # A float beyond int's range reached nlohmann's get<int> (undefined behaviour; found by fuzz_capture
+    # in an hour's run), and an integer beyond it wrapped to a valid size (now both rejected).
+    "float_size": lambda j: j["cameras"][0].update(height=7.8e33),
+    "fractional_size": lambda j: j["cameras"][0].update(width=32.5),
+    "wrapping_size": lambda j: j["cameras"][0].update(width=2**32 + 32),
     "twice_camera": lambda j: j["cameras"].append(copy.deepcopy(j["cameras"][0])),
 })
 
@@ -168,6 +173,8 @@ for name in ["gpnet", "srnet"]:
             "all_strings": lambda j: json.dumps({k: str(v) for k, v in j.items()}),
             "all_negative": lambda j: json.dumps({k: (-1 if isinstance(v, (int, float)) else v) for k, v in j.items()}),
             "all_inf": lambda j: json.dumps({k: v for k, v in j.items()}).replace(": 0", ": 1e999"),
+            # A mask threshold of 2.2e89 reached nlohmann's get<int> (fuzz_weights, an hour's run).
+            "float_mask_threshold": lambda j: j["inputs"][-1].update(mask_threshold=2.2e89),
         })
     put("weights", name + "_valid.json", json.dumps(contract, indent=1))
     if name == "srnet":
@@ -178,6 +185,9 @@ for name in ["gpnet", "srnet"]:
         j["mlp"]["layers"] = [3, 0, 3]
         j["output"]["size"] = 3
         put("weights", "mlp_zero_width.json", json.dumps(j))
+        j = copy.deepcopy(contract)
+        j["mlp"]["layers"] = [3, 1e40, 3]
+        put("weights", "float_mlp_width.json", json.dumps(j))
 
 # ONNX graph signatures (ReadOnnxSignature): protobuf written field by field, a graph with two image
 # inputs, one initializer listed as an input too (old exporters do that) and a 12-vector output.

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/json_io.h"
 
 namespace gf {
 
@@ -36,9 +37,11 @@ PinholeCamera CameraFromJson(const nlohmann::json& j) {
     c.fy = j.at("fy").get<double>();
     c.cx = j.at("cx").get<double>();
     c.cy = j.at("cy").get<double>();
-    c.width = j.at("width").get<int>();
-    c.height = j.at("height").get<int>();
+    c.width = JsonInt(j, "width");
+    c.height = JsonInt(j, "height");
   } catch (const nlohmann::json::exception& e) {
+    throw ValueError(std::string("bad intrinsics: ") + e.what());
+  } catch (const ValueError& e) {
     throw ValueError(std::string("bad intrinsics: ") + e.what());
   }
   if (auto why = c.Check(); !why.empty()) throw ValueError("bad intrinsics: " + why);

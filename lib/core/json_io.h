@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 namespace gf {
 
@@ -11,6 +12,16 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& file);
 
 /// Pretty-printed (indent 1) JSON, written atomically.
 void WriteJsonFile(const std::filesystem::path& file, const nlohmann::json& j);
+
+/// `j[key]` as an int: a JSON number with a whole value within int's range (640 and 640.0 alike).
+/// nlohmann's get<int> casts a float as it is, which is undefined behaviour out of range (a capture's
+/// height of 7.8e33 did it, fuzz/README.md). @throws nlohmann's out_of_range when the key is missing,
+/// ValueError naming the key otherwise.
+int JsonInt(const nlohmann::json& j, const char* key);
+/// The same, `fallback` when `j` has no `key`.
+int JsonIntOr(const nlohmann::json& j, const char* key, int fallback);
+/// `j[key]` as a list of ints, each as JsonInt's.
+std::vector<int> JsonInts(const nlohmann::json& j, const char* key);
 
 /// Throws InputError(file, "<what>: <message>") for nlohmann exceptions raised by `fn`, so a missing
 /// key or wrong type in a user file gets a one-line error naming that file.

@@ -605,6 +605,57 @@ TEST(Capture, RejectsNonRigidPoseAndUnknownCamera) {
   EXPECT_THROW(ReadCapture(dir), InputError);
 }
 
+// Found by fuzz_capture (an hour's run, 2026-12-24): a height of 7.8e33 reached nlohmann's get<int>,
+// whose cast of a float out of int's range is undefined behaviour (UBSan). A whole number written as a
+// float still loads.
+TEST(Capture, AnImageSizeThatIsNoWholeIntIsAnInputError) {
+  const fs::path dir = TempDir("capture_size");
+  Capture c;
+  c.dir = dir;
+  CaptureCamera cam;
+  cam.id = "cam0";
+  cam.T_table_cam = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
+  c.cameras.push_back(cam);
+  c.frames.push_back({"cam0", 0.0, "", "depth/x.png", ""});
+  for (const std::string height : {"7777777777777777777777777777777724", "7.8e33", "-1e300", "24.5", "4294967320",
+                                   "\"24\"", "null"}) {
+    SCOPED_TRACE(height);
+    nlohmann::json j = CaptureToJson(c);
+    std::string text = j.dump();
+    const std::string key = "\"height\":" + j["cameras"][0]["height"].dump();
+    ASSERT_NE(text.find(key), std::string::npos);
+    text.replace(text.find(key), key.size(), "\"height\":" + height);
+    WriteText(dir / "capture.json", text);
+    try {
+      ReadCapture(dir);
+      ADD_FAILURE() << "loaded";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("capture.json"), std::string::npos) << what;
+      EXPECT_NE(what.find("height"), std::string::npos) << what;
+    }
+  }
+  nlohmann::json j = CaptureToJson(c);
+  j["cameras"][0]["height"] = double(j["cameras"][0]["height"].get<int>());
+  WriteText(dir / "capture.json", j.dump());
+  EXPECT_EQ(ReadCapture(dir).cameras.at(0).intrinsics.height, c.cameras[0].intrinsics.height);
+}
+
+TEST(JsonInt, TakesWholeNumbersInIntsRangeOnly) {
+  const nlohmann::json j = nlohmann::json::parse(R"({"a": 7, "b": 7.0, "c": 7.5, "d": 1e40, "e": 2147483648,
+      "f": -2147483648, "g": 18446744073709551615, "h": "7", "l": [1, 2.0, 3], "m": [1, 1e20]})");
+  EXPECT_EQ(JsonInt(j, "a"), 7);
+  EXPECT_EQ(JsonInt(j, "b"), 7);
+  EXPECT_EQ(JsonInt(j, "f"), -2147483647 - 1);
+  for (const char* bad : {"c", "d", "e", "g", "h"}) EXPECT_THROW(JsonInt(j, bad), ValueError) << bad;
+  EXPECT_THROW(JsonInt(j, "missing"), nlohmann::json::exception);
+  EXPECT_EQ(JsonIntOr(j, "missing", 5), 5);
+  EXPECT_THROW(JsonIntOr(j, "d", 5), ValueError);
+  EXPECT_EQ(JsonInts(j, "l"), (std::vector<int>{1, 2, 3}));
+  EXPECT_THROW(JsonInts(j, "m"), ValueError);
+  EXPECT_THROW(JsonInts(j, "a"), ValueError);
+}
+
 // A frame's own T_cam_obj (a BOP scene) overrides the turntable formula, round-trips, and places the
 // table where that pose implies; a non-rigid or NaN one is an InputError naming the file and frame.
 TEST(Capture, FramePoseOverridesTheTurntable) {

@@ -22,7 +22,7 @@ constexpr int kMaxMlpWidth = 4096;
 // crop_margin are required, the depth encoding defaults as labels' does.
 CropOptions ReadCrop(const nlohmann::json& j) {
   CropOptions c;
-  c.size = j.at("size").get<int>();
+  c.size = JsonInt(j, "size");
   c.margin = j.at("crop_margin").get<double>();
   c.depth_scale = j.value("depth_scale", c.depth_scale);
   c.depth_discontinuity_m = j.value("depth_discontinuity_m", c.depth_discontinuity_m);
@@ -55,7 +55,7 @@ NetContract ReadNetContract(const fs::path& json_file) {
   NetContract c = WithJsonErrors(json_file, [&] {
     NetContract c;
     c.contract_file = json_file;
-    if (j.at("graspforge_weights").get<int>() != 1)
+    if (JsonInt(j, "graspforge_weights") != 1)
       throw ValueError("unsupported graspforge_weights version");
     c.model = j.at("model").get<std::string>();
     c.arch = j.value("arch", "");
@@ -64,12 +64,12 @@ NetContract ReadNetContract(const fs::path& json_file) {
       NetInputSpec s;
       s.name = ji.at("name").get<std::string>();
       s.source = ji.at("source").get<std::string>();
-      s.height = ji.at("height").get<int>();
-      s.width = ji.at("width").get<int>();
+      s.height = JsonInt(ji, "height");
+      s.width = JsonInt(ji, "width");
       s.offset = ji.at("offset").get<double>();
       s.divisor = ji.at("divisor").get<double>();
       s.background = ji.value("background", 0.0);
-      s.mask_threshold = ji.value("mask_threshold", 128);
+      s.mask_threshold = JsonIntOr(ji, "mask_threshold", 128);
       s.depth_reference = ji.value("depth_reference", "none");
       if (s.depth_reference != "none" && s.depth_reference != "visible_median")
         throw ValueError("input " + s.name + ": depth_reference must be none or visible_median");
@@ -87,10 +87,10 @@ NetContract ReadNetContract(const fs::path& json_file) {
     if (c.inputs.empty()) throw ValueError("no inputs");
     const auto& jo = j.at("output");
     c.output_name = jo.at("name").get<std::string>();
-    c.output_size = jo.at("size").get<int>();
+    c.output_size = JsonInt(jo, "size");
     c.output_frame = jo.value("frame", "cam");
     c.translation_reference = jo.value("translation_reference", "none");
-    c.reference_mask_threshold = jo.value("reference_mask_threshold", 128);
+    c.reference_mask_threshold = JsonIntOr(jo, "reference_mask_threshold", 128);
     if (c.translation_reference != "none" && c.translation_reference != "visible_median_depth")
       throw ValueError("output.translation_reference must be none or visible_median_depth");
     if (c.translation_reference != "none" && c.model != "gpnet")
@@ -101,9 +101,9 @@ NetContract ReadNetContract(const fs::path& json_file) {
       throw ValueError("a gpnet output is the 12-vector, not " + std::to_string(c.output_size));
     if (c.model == "srnet") {
       const auto& jm = j.at("mlp");
-      c.mlp_layers = jm.at("layers").get<std::vector<int>>();
+      c.mlp_layers = JsonInts(jm, "layers");
       c.mlp_activation = jm.value("activation", "relu");
-      c.mlp_points = jm.value("points", 2048);
+      c.mlp_points = JsonIntOr(jm, "points", 2048);
       if (c.mlp_layers.size() < 2 || c.mlp_layers.front() != 3 || c.mlp_layers.back() != 3)
         throw ValueError("mlp.layers must go from 3 to 3");
       for (int w : c.mlp_layers)

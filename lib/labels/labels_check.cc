@@ -170,7 +170,7 @@ const nlohmann::json& Augmentation(const LabelSample& s, const fs::path& manifes
 
 // The unaugmented sample of each (object, camera, source frame): the source view of its augmentations.
 std::string SourceKey(const LabelSample& s) {
-  return s.object + "/" + s.camera + "/" + std::to_string(s.extra.value("source_frame", -1));
+  return s.object + "/" + s.camera + "/" + std::to_string(JsonIntOr(s.extra, "source_frame", -1));
 }
 std::map<std::string, size_t> SourceSamples(const std::vector<LabelSample>& samples) {
   std::map<std::string, size_t> source_of;

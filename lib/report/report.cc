@@ -73,7 +73,7 @@ std::string Cell(const nlohmann::json& v) {
 }
 
 std::string RatePercent(const nlohmann::json& rate) {
-  if (!rate.is_object() || rate.value("trials", 0) == 0) return "-";
+  if (!rate.is_object() || JsonIntOr(rate, "trials", 0) == 0) return "-";
   const auto ci = rate.value("ci95", std::vector<double>{0, 0});
   return Num(100 * rate.value("rate", 0.0), "%.1f") + " <small>[" + Num(100 * ci.at(0), "%.0f") + ", " +
          Num(100 * ci.at(1), "%.0f") + "]</small>";
