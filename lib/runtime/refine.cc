@@ -29,6 +29,7 @@ void SnapOptions::Serialize(OptionsVisitor* v) {
   v->Visit("orient_change_penalty", &orient_change_penalty, "srnet+orient: score penalty per radian of rotation change", AtLeast(0));
   v->Visit("orient_keep_antipodal", &orient_keep_antipodal, "srnet+orient: a collision-free snapped grasp this antipodal is kept", InRange(0, 1));
   v->Visit("orient_min_gain", &orient_min_gain, "srnet+orient: a rotation must beat the snapped grasp's score by this", AtLeast(0));
+  v->Visit("orient_seen_empty", &orient_seen_empty, "srnet+orient: a rotation may not put more gripper boxes than the snapped grasp where the camera did not see empty space");
   v->Visit("orient_clearance_m", &orient_clearance_m, "srnet+orient: jaw opening beyond the contacts in the collision test (m)", AtLeast(0));
 }
 
@@ -347,11 +348,39 @@ bool Collides(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& cloud
   return false;
 }
 
-// A placement's quality on the reconstruction: its contacts, and whether it is collision-free against
-// both clouds with the jaws just open around them.
+// The gripper's boxes, the jaws `opening_m` apart, that the camera did not see empty: a box counts when
+// the ray through one of its corners or its centre met the object `margin_m` or more in front of that
+// point (or left the image). The rest of each box lies where the camera saw past it to something farther
+// or saw no object at all.
+int UnseenBoxes(const Eigen::Isometry3d& T_cam_tool, const GripperModel& gr, double opening_m, const RgbdImage& image,
+                double margin_m) {
+  int unseen = 0;
+  for (const auto& b : GripperBoxes(gr, opening_m)) {
+    bool seen_empty = true;
+    for (int k = 0; k < 9 && seen_empty; ++k) {
+      const Eigen::Vector3d corner = k == 8 ? Eigen::Vector3d::Zero()
+                                            : Eigen::Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1);
+      const Eigen::Vector3d p_cam = T_cam_tool * (b.T_grasp_box * corner.cwiseProduct(b.half_extents_m));
+      const auto px = p_cam.z() > 0 ? image.camera.Pixel(p_cam) : std::nullopt;
+      if (!px) {
+        seen_empty = false;
+        break;
+      }
+      if (image.mask.at<uint8_t>(px->y(), px->x()) < 128) continue;  // the ray missed the object
+      const uint16_t d = image.depth.at<uint16_t>(px->y(), px->x());
+      seen_empty = d > 0 && d * image.depth_scale > p_cam.z() - margin_m;
+    }
+    unseen += seen_empty ? 0 : 1;
+  }
+  return unseen;
+}
+
+// A placement's quality on the reconstruction: its contacts, whether it is collision-free against
+// both clouds with the jaws just open around them, and that opening.
 struct Placement {
   Contacts contacts;
   bool free = false;
+  double opening_m = 0;
 };
 
 // `against_recon`: the reconstruction's points count as obstacles too (for a rotation to adopt); the
@@ -364,6 +393,7 @@ Placement Assess(const Eigen::Isometry3d& T_cam_tool, const Eigen::MatrixX3d& re
   const ToolSelection region = ClosingRegion(T_tool_cam, recon_cam, gr, o);
   p.contacts = FindContacts(region, ToolNormals(region, recon_cam, T_tool_cam, normals), gr.pad_width_m, o);
   const double opening = p.contacts.observed ? p.contacts.y_right - p.contacts.y_left + 2 * o.orient_clearance_m : gr.stroke_max_m;
+  p.opening_m = std::min(opening, gr.stroke_max_m);
   if (opening > gr.stroke_max_m) return p;
   p.free = !Collides(T_cam_tool, visible_cam, gr, opening) && !(against_recon && Collides(T_cam_tool, recon_cam, gr, opening));
   return p;
@@ -395,7 +425,8 @@ SnapResult SnapGraspMeasuredFirst(const Eigen::Isometry3d& T_cam_grasp, const Ei
 
 SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& recon_cam,
                              const Eigen::MatrixX3d& recon_normals_cam, const Eigen::MatrixX3d& visible_cam,
-                             const GripperModel& gr, const SnapOptions& o, bool measured_first) {
+                             const GripperModel& gr, const SnapOptions& o, bool measured_first,
+                             const RgbdImage* image) {
   if (recon_cam.rows() == 0) throw WorkError("snapping: the cloud is empty");
   NormalSource normals;
   normals.normals_cam = &recon_normals_cam;
@@ -418,6 +449,11 @@ SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::
   kept.antipodal = here.contacts.antipodal;
   if (here.free && here.contacts.Quality() >= o.orient_keep_antipodal) return kept;
   const double score_here = here.free ? here.contacts.Quality() : -1.0;
+  // A rotation may not put more of the gripper where only the reconstruction says there is room than
+  // the snapped grasp has there: a reconstruction aligned a quarter turn off made room for a jaw inside
+  // the box's hidden depth (docs/runtime.md).
+  const bool check_seen = o.orient_seen_empty && image;
+  const int unseen_here = check_seen ? UnseenBoxes(snapped.T_cam_grasp, gr, here.opening_m, *image, o.edge_probe_m) : 0;
 
   // Step 2: rotations about the grasp point, each snapped again and assessed.
   const Eigen::Vector3d g_tool = gr.grasp_point_m;
@@ -441,6 +477,7 @@ SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::
       const double angle = RotationAngle(cand.T_cam_grasp.linear(), snapped.T_cam_grasp.linear());
       const Placement pl = Assess(cand.T_cam_grasp, recon_cam, visible_cam, gr, o, normals, true);
       if (!pl.free || !pl.contacts.observed) continue;
+      if (check_seen && UnseenBoxes(cand.T_cam_grasp, gr, pl.opening_m, *image, o.edge_probe_m) > unseen_here) continue;
       const double score = pl.contacts.Quality() - o.orient_change_penalty * angle;
       if (score > best_score) {
         best_score = score;

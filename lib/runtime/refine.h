@@ -69,6 +69,11 @@ struct SnapOptions {
   /// A rotation replaces the snapped grasp only when its score beats the snapped grasp's by this, >= 0.
   double orient_min_gain = 0.3;
   double orient_clearance_m = 0.005;  ///< jaw opening beyond the contacts for the collision test (m), >= 0
+  /// With the depth image: a rotation is not adopted when more of the gripper's boxes (jaws just open
+  /// around the contacts) lie where the camera did not see empty space than the snapped grasp's, a box
+  /// counting as seen empty when the rays through its corners and centre met the object no nearer than
+  /// `edge_probe_m` in front of them, or missed it. Only the reconstruction vouches for such space.
+  bool orient_seen_empty = true;
 
   void Serialize(OptionsVisitor* v);
   std::string Check() const;
@@ -112,9 +117,12 @@ SnapResult SnapGraspMeasuredFirst(const Eigen::Isometry3d& T_cam_grasp, const Ei
 /// the snapped grasp's by `orient_min_gain`; a collision-free snapped grasp with an antipodal score of
 /// `orient_keep_antipodal` is kept as it is. `measured_first`: each snap takes a side's contact from
 /// `visible_cam` where it shows one (SnapGraspMeasuredFirst; `recon_cam` then holds the visible cloud too).
+/// `image` (the depth image the visible cloud came from): with `orient_seen_empty`, a rotation must not
+/// put more of the gripper in space the camera did not see empty than the snapped grasp does.
 SnapResult SnapGraspOriented(const Eigen::Isometry3d& T_cam_grasp, const Eigen::MatrixX3d& recon_cam,
                              const Eigen::MatrixX3d& recon_normals_cam, const Eigen::MatrixX3d& visible_cam,
-                             const GripperModel& gripper, const SnapOptions& options, bool measured_first = false);
+                             const GripperModel& gripper, const SnapOptions& options, bool measured_first = false,
+                             const RgbdImage* image = nullptr);
 
 /// The Naive proposal: `height_m` above the table at the visible centroid (projected on the table) with a
 /// uniform +-offset_m offset in the table plane, approach straight down, jaws closing across the minor

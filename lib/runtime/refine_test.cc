@@ -278,6 +278,41 @@ TEST(Snap, OrientKeepsAGoodGraspAndTurnsABadOneToTheFaces) {
   EXPECT_GE(std::max(std::abs(y_obj.x()), std::abs(y_obj.y())), std::cos(8 * M_PI / 180)) << y_obj.transpose();
 }
 
+// The protocol's failure of srnet+orient (docs/runtime.md): seen from near the table, the camera sees
+// the box from one side only, and a reconstruction aligned a quarter turn off says the box is 4 cm deep
+// along its 6 cm side. From a proposal turned 45 deg off the faces, orient then turns the jaws to close
+// across that 6 cm side with 5 cm between them: into the hidden part of the box. With the depth image
+// (`orient_seen_empty`) a rotation may not put more of the gripper where the camera saw no room than
+// the snapped grasp has there, and the jaws close across the 4 cm side, a grasp of the true box.
+TEST(Snap, OrientDoesNotTurnAJawIntoSpaceOnlyTheReconstructionVouchesFor) {
+  const Scene& s = TheScene();
+  const GripperModel g = Gripper();
+  for (const double turntable : {0.0, 90.0, 270.0}) {
+    SCOPED_TRACE(turntable);
+    const SyntheticView v = RenderSyntheticView(s.mesh, s.dense, 5, turntable, 0.0005, 7);
+    const Eigen::MatrixX3d visible = VisibleCloud(v.image);
+    const Eigen::Isometry3d T_obj_misaligned(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+    const Eigen::MatrixX3d predicted = Transformed(v.T_cam_obj * T_obj_misaligned, s.dense.topRows(8000));
+    Eigen::MatrixX3d recon(predicted.rows() + visible.rows(), 3);  // as the runtime's: predicted, then measured
+    recon << predicted, visible;
+    const Eigen::MatrixX3d normals = EstimateNormals(recon);
+    const Eigen::Isometry3d T_proposal =
+        v.T_cam_obj * TopGrasp(g) * Eigen::AngleAxisd(45 * M_PI / 180, Eigen::Vector3d::UnitZ());
+    SnapOptions off;
+    off.orient_seen_empty = false;
+    const SnapResult unchecked = SnapGraspOriented(T_proposal, recon, normals, visible, g, off, true, &v.image);
+    const SnapResult checked = SnapGraspOriented(T_proposal, recon, normals, visible, g, SnapOptions{}, true, &v.image);
+    const SnapResult no_image = SnapGraspOriented(T_proposal, recon, normals, visible, g, SnapOptions{}, true);
+    const auto y_obj = [&](const SnapResult& r) { return (v.T_cam_obj.inverse() * r.T_cam_grasp).linear().col(1).eval(); };
+    ASSERT_EQ(unchecked.how, "orient");
+    EXPECT_GE(std::abs(y_obj(unchecked).x()), 0.95) << y_obj(unchecked).transpose();  // into the box
+    EXPECT_LT(unchecked.width_m, kBox.x() - 0.005);  // jaws inside the true 6 cm side
+    EXPECT_TRUE(no_image.T_cam_grasp.isApprox(unchecked.T_cam_grasp, 1e-12));  // nothing to check against
+    ASSERT_EQ(checked.how, "orient");
+    EXPECT_GE(std::abs(y_obj(checked).y()), 0.95) << y_obj(checked).transpose();  // across the 4 cm side
+  }
+}
+
 TEST(Infer, NaNNaiveHeightNamesItself) {
   InferOptions o;
   EXPECT_EQ(o.Check(), "");

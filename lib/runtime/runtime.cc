@@ -272,7 +272,7 @@ SnapResult Snap(InferRun& run, const Eigen::Isometry3d& T_cam_proposal, const Ei
     const Eigen::MatrixX3d normals_cam = run.time("normals", [&] { return EstimateNormals(cloud_cam); });
     return run.time("snap", [&] {
       return SnapGraspOriented(T_cam_proposal, cloud_cam, normals_cam, run.visible, run.in.gripper, o.snap,
-                               o.srnet_with_visible);
+                               o.srnet_with_visible, &run.in.image);
     });
   }
   if (run.RefinesBySrnet() && o.srnet_with_visible) {
