@@ -8,7 +8,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build demo test test-sanitize bench bench-dataset clean fuzz fuzz-build reproduce repro-dataset
+.PHONY: all deps build demo test test-sanitize bench bench-dataset clean fuzz fuzz-build reproduce repro-dataset repro-extra
 
 all: build
 
@@ -103,6 +103,11 @@ bench-dataset: build
 # the evaluation (0 = all). DATASET: a labels dataset folder made before with RIG=bigbird_5x_carmine
 # (only read; OUT/data is then not made). TRAIN_FLAGS, EVAL_FLAGS: further flags of both trainings and of
 # the evaluations (a quick check of the chain: TRAIN_FLAGS="--max-steps 2" EVAL_FLAGS="--max-per-object 2").
+# EXTRA_BOXES=N (default 0: the paper's four training boxes): beyond the paper, the first N procedural
+# boxes of datasets/boxes-100 (sizes drawn across the YCB boxes' range) on the same rig, 40 turntable
+# steps of 9 deg (200 views each), in OUT/extra, added to both trainings; the protocol is unchanged
+# (docs/reproduce.md, "More training shapes"). At most 99: box_099, that recipe's held-out box, is
+# within 3 mm of the sugar box's size.
 OUT ?= reproduce-out
 THREADS ?= 0
 REPRO := $(abspath $(OUT))
@@ -111,6 +116,12 @@ REPRO_RIG ?= bigbird_5x_carmine
 TRAIN_FLAGS ?=
 EVAL_FLAGS ?=
 PYTHON ?= /usr/bin/python3
+EXTRA_BOXES ?= 0
+ifneq ($(filter-out $(shell seq 0 99),$(EXTRA_BOXES)),)
+$(error EXTRA_BOXES must be a whole number in [0, 99], not '$(EXTRA_BOXES)')
+endif
+EXTRA_OBJECTS := $(wordlist 1,$(EXTRA_BOXES),$(foreach i,$(shell seq -w 0 99),box_0$(i)))
+EXTRA_MANIFEST := $(if $(EXTRA_OBJECTS),$(REPRO)/extra/dataset/manifest.jsonl)
 GF_BIN := $(CURDIR)/$(BUILD)/bin/graspforge
 # Table III's systems in three evaluations (a single one would run every proposal x refinement, 20
 # systems where Table III has 13): the learned proposals and the library under every refinement, the Naive
@@ -125,6 +136,7 @@ WEIGHTS_gpd :=
 
 reproduce: build
 	$(MAKE) repro-dataset
+	$(if $(EXTRA_OBJECTS),$(MAKE) repro-extra)
 	$(MAKE) -j2 $(REPRO)/weights/gpnet.json $(REPRO)/weights/srnet.json
 	$(MAKE) $(REPRO)/table3.md
 	@echo "reproduce: $(REPRO)/table3.md"
@@ -138,15 +150,20 @@ repro-dataset:
 	test -f $(DATASET)/manifest.jsonl
 endif
 
+# The extra training boxes (EXTRA_BOXES): their own recipe run, every box a training object.
+repro-extra:
+	$(MAKE) -C datasets/boxes-100 GRASPFORGE=$(GF_BIN) OUT=$(REPRO)/extra THREADS=$(THREADS) RIG=$(REPRO_RIG) \
+	  OBJECTS="$(EXTRA_OBJECTS)" TEST_OBJECTS= STEPS=40 STEP_DEG=9
+
 # The protocol's views, in manifest order (scripts/protocol_subset.py): a file, so that the reports
 # name the exact samples evaluated.
 $(REPRO)/protocol.jsonl: $(DATASET)/manifest.jsonl scripts/protocol_subset.py
 	mkdir -p $(REPRO)
 	python3 scripts/protocol_subset.py --manifest $< --out $@
 
-$(REPRO)/weights/%.json: $(DATASET)/manifest.jsonl scripts/train_%.py
+$(REPRO)/weights/%.json: $(DATASET)/manifest.jsonl $(EXTRA_MANIFEST) scripts/train_%.py
 	mkdir -p $(REPRO)/weights
-	GRASPFORGE=$(GF_BIN) $(PYTHON) scripts/train_$*.py --labels $< --out $(REPRO)/weights --preset cpu \
+	GRASPFORGE=$(GF_BIN) $(PYTHON) scripts/train_$*.py --labels $< $(EXTRA_MANIFEST) --out $(REPRO)/weights --preset cpu \
 	  --quiet $(TRAIN_FLAGS) > $(REPRO)/weights/$*.train.log 2>&1 || { tail -20 $(REPRO)/weights/$*.train.log; exit 1; }
 	tail -1 $(REPRO)/weights/$*.train.log
 
