@@ -158,6 +158,10 @@ std::vector<Row> Rows() {
        3, "capture.json: not valid JSON: number overflow"},
       {"absurd intrinsic (cx 1e300)", [=](const fs::path& d) { return segment_with(d, "/cameras/0/cx"_json_pointer, "1e300"); },
        3, "capture.json: camera 'cam0': bad intrinsics: principal point"},
+      {"image size beyond int's range (height 7.8e33)", [=](const fs::path& d) { return segment_with(d, "/cameras/0/height"_json_pointer, "7.8e33"); },
+       3, "capture.json: camera 'cam0': bad intrinsics: 'height' must be a whole number within +-2^31, not 7.8e+33"},
+      {"fractional image size (width 32.5)", [=](const fs::path& d) { return segment_with(d, "/cameras/0/width"_json_pointer, "32.5"); },
+       3, "capture.json: camera 'cam0': bad intrinsics: 'width' must be a whole number within +-2^31, not 32.5"},
       {"NaN mass option", [=](const fs::path& d) {
          return "sim --mesh " + Q(in.mesh) + " --grasps " + Q(in.grasps) + " --out " + Q(d / "out.json") + " --mass nan";
        }, 2, "option 'object.mass_kg': not a valid value"},
