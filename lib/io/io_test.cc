@@ -565,14 +565,21 @@ TEST(PlyHeader, ABinaryCloudOfExactlyTheDeclaredSizeLoads) {
   EXPECT_THROW(ReadCloud(dir / "short.ply"), InputError);
 }
 
-TEST(Capture, RoundTripAndPoseComposition) {
-  const fs::path dir = TempDir("capture");
+// A capture in `dir` with one camera, cam0, 0.5 m off the turntable axis and looking at it; no frames.
+Capture OneCameraCapture(const fs::path& dir) {
   Capture c;
   c.dir = dir;
   CaptureCamera cam;
   cam.id = "cam0";
   cam.T_table_cam = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
   c.cameras.push_back(cam);
+  return c;
+}
+
+TEST(Capture, RoundTripAndPoseComposition) {
+  const fs::path dir = TempDir("capture");
+  Capture c = OneCameraCapture(dir);
+  const CaptureCamera& cam = c.cameras[0];
   c.frames.push_back({"cam0", 90.0, "rgb/cam0_000.png", "depth/cam0_000.png", ""});
   c.extra["rig"] = "test";
   WriteCapture(c);
@@ -610,12 +617,7 @@ TEST(Capture, RejectsNonRigidPoseAndUnknownCamera) {
 // float still loads.
 TEST(Capture, AnImageSizeThatIsNoWholeIntIsAnInputError) {
   const fs::path dir = TempDir("capture_size");
-  Capture c;
-  c.dir = dir;
-  CaptureCamera cam;
-  cam.id = "cam0";
-  cam.T_table_cam = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
-  c.cameras.push_back(cam);
+  Capture c = OneCameraCapture(dir);
   c.frames.push_back({"cam0", 0.0, "", "depth/x.png", ""});
   for (const std::string height : {"7777777777777777777777777777777724", "7.8e33", "-1e300", "24.5", "4294967320",
                                    "\"24\"", "null"}) {
@@ -660,12 +662,8 @@ TEST(JsonInt, TakesWholeNumbersInIntsRangeOnly) {
 // table where that pose implies; a non-rigid or NaN one is an InputError naming the file and frame.
 TEST(Capture, FramePoseOverridesTheTurntable) {
   const fs::path dir = TempDir("capture_frame_pose");
-  Capture c;
-  c.dir = dir;
-  CaptureCamera cam;
-  cam.id = "cam0";
-  cam.T_table_cam = LookAt({0.5, 0, 0.3}, {0, 0, 0.05}, Eigen::Vector3d::UnitZ());
-  c.cameras.push_back(cam);
+  Capture c = OneCameraCapture(dir);
+  const CaptureCamera cam = c.cameras[0];
   c.T_table_obj.translation() = Eigen::Vector3d(0.01, 0.02, 0);
   c.frames.push_back({"cam0", 30.0, "", "depth/a.png", ""});
   c.frames.push_back({"cam0", 30.0, "", "depth/b.png", ""});
