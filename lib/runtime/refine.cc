@@ -361,7 +361,7 @@ int UnseenBoxes(const Eigen::Isometry3d& T_cam_tool, const GripperModel& gr, dou
       const Eigen::Vector3d corner = k == 8 ? Eigen::Vector3d::Zero()
                                             : Eigen::Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1);
       const Eigen::Vector3d p_cam = T_cam_tool * (b.T_grasp_box * corner.cwiseProduct(b.half_extents_m));
-      const auto px = p_cam.z() > 0 ? image.camera.Pixel(p_cam) : std::nullopt;
+      const auto px = image.camera.Pixel(p_cam);  // none behind the camera or outside the image
       if (!px) {
         seen_empty = false;
         break;
