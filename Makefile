@@ -107,7 +107,8 @@ bench-dataset: build
 # boxes of datasets/boxes-100 (sizes drawn across the YCB boxes' range) on the same rig, 40 turntable
 # steps of 9 deg (200 views each), in OUT/extra, added to both trainings; the protocol is unchanged
 # (docs/reproduce.md, "More training shapes"). At most 99: box_099, that recipe's held-out box, is
-# within 3 mm of the sugar box's size.
+# within 3 mm of the sugar box's size. EXTRA_NETS: the trainings that get them (default both; `srnet`
+# alone keeps the paper's four-box GPNet and widens only the reconstruction's training shapes).
 OUT ?= reproduce-out
 THREADS ?= 0
 REPRO := $(abspath $(OUT))
@@ -119,6 +120,10 @@ PYTHON ?= /usr/bin/python3
 EXTRA_BOXES ?= 0
 ifneq ($(filter-out $(shell seq 0 99),$(EXTRA_BOXES)),)
 $(error EXTRA_BOXES must be a whole number in [0, 99], not '$(EXTRA_BOXES)')
+endif
+EXTRA_NETS ?= gpnet srnet
+ifneq ($(filter-out gpnet srnet,$(EXTRA_NETS)),)
+$(error EXTRA_NETS may name gpnet and srnet only, not '$(filter-out gpnet srnet,$(EXTRA_NETS))')
 endif
 EXTRA_OBJECTS := $(wordlist 1,$(EXTRA_BOXES),$(foreach i,$(shell seq -w 0 99),box_0$(i)))
 EXTRA_MANIFEST := $(if $(EXTRA_OBJECTS),$(REPRO)/extra/dataset/manifest.jsonl)
@@ -163,7 +168,7 @@ $(REPRO)/protocol.jsonl: $(DATASET)/manifest.jsonl scripts/protocol_subset.py
 
 $(REPRO)/weights/%.json: $(DATASET)/manifest.jsonl $(EXTRA_MANIFEST) scripts/train_%.py
 	mkdir -p $(REPRO)/weights
-	GRASPFORGE=$(GF_BIN) $(PYTHON) scripts/train_$*.py --labels $< $(EXTRA_MANIFEST) --out $(REPRO)/weights --preset cpu \
+	GRASPFORGE=$(GF_BIN) $(PYTHON) scripts/train_$*.py --labels $< $(if $(filter $*,$(EXTRA_NETS)),$(EXTRA_MANIFEST)) --out $(REPRO)/weights --preset cpu \
 	  --quiet $(TRAIN_FLAGS) > $(REPRO)/weights/$*.train.log 2>&1 || { tail -20 $(REPRO)/weights/$*.train.log; exit 1; }
 	tail -1 $(REPRO)/weights/$*.train.log
 
