@@ -6,7 +6,9 @@
 Rows in the paper's order (then any other system the reports hold), columns per object (the reports'
 order: the test object first) and total, each "ours [95% Wilson interval] (paper)". Below the table, each
 ordering of issue 13's "Done when", measured on these reports: holds, does not hold, or not measured (a
-system missing), with the paired comparison of the two systems' trials view by view (sign test).
+system missing), with the paired comparison of the two systems' trials view by view (sign test). A strict
+ordering (< or >) that holds by the totals while the sign test cannot tell the two systems apart
+(p >= 0.05) says "holds by the totals only, a tie by the paired test".
 Standard library only.
 """
 import argparse
@@ -32,6 +34,7 @@ ORDER = ["naive + visible", "gpd + none", "library + visible", "library + none",
          "gpnet + visible", "gpnet + srnet", "gpnet + library", "library + srnet", "gpnet + srnet+orient",
          "library + srnet+orient", "library + library"]
 KEEP = 0.97  # library proposals keep this share of Library + None under every refinement, on every object
+ALPHA = 0.05  # a strict ordering that the paired sign test cannot tell from a tie at this level is flagged
 
 
 def load(paths):
@@ -106,25 +109,32 @@ def orderings(rows, objects, trials=None):
     def fmt(k):
         return f"{k} {100 * total(k):.1f}" if total(k) is not None else f"{k} (not measured)"
 
-    def check(name, keys, ok):
+    def check(name, keys, ok, strict):
+        """`strict`: the ordering claims one system is better (< or >), which the totals alone can show by
+        a view or two; where the paired test cannot tell the two apart (p >= ALPHA) the line says so, so
+        that a tie is not read as a ranking. A non-strict ordering (<=, >=) is met by a tie."""
         vals = [total(k) for k in keys]
         if any(v is None for v in vals):
             return f"- not measured: {name} ({', '.join(fmt(k) for k in keys)})"
         (lo0, hi0), (lo1, hi1) = (rows[k]["total"]["ci95"] for k in keys)
         overlap = "; the 95% intervals overlap" if lo0 <= hi1 and lo1 <= hi0 else ""
         n, w, l = paired(trials, keys[1], keys[0])
+        p = sign_test_p(w, l)
         pair = (f"; paired on {n} views: {keys[1]} alone lifts {w}, {keys[0]} alone {l}, sign test p = "
-                f"{sign_test_p(w, l):.2g}") if n else ""
-        return f"- {'holds' if ok(*vals) else 'does not hold'}: {name} ({', '.join(fmt(k) for k in keys)}{overlap}{pair})"
+                f"{p:.2g}") if n else ""
+        verdict = "holds" if ok(*vals) else "does not hold"
+        if verdict == "holds" and strict and n and p >= ALPHA:
+            verdict = f"holds by the totals only, a tie by the paired test (p >= {ALPHA:g})"
+        return f"- {verdict}: {name} ({', '.join(fmt(k) for k in keys)}{overlap}{pair})"
 
     out = [
-        check("GPNet + None < GPNet + Visible", ["gpnet + none", "gpnet + visible"], lambda a, b: a < b),
-        check("GPNet + Visible < GPNet + SRNet", ["gpnet + visible", "gpnet + srnet"], lambda a, b: a < b),
-        check("GPNet + SRNet <= GPNet + Library", ["gpnet + srnet", "gpnet + library"], lambda a, b: a <= b),
-        check("full system above Naive + Visible", ["gpnet + srnet", "naive + visible"], lambda a, b: a > b),
-        check("full system above Naive + SRNet", ["gpnet + srnet", "naive + srnet"], lambda a, b: a > b),
-        check("srnet+orient >= srnet (GPNet)", ["gpnet + srnet+orient", "gpnet + srnet"], lambda a, b: a >= b),
-        check("srnet+orient >= srnet (Library)", ["library + srnet+orient", "library + srnet"], lambda a, b: a >= b),
+        check("GPNet + None < GPNet + Visible", ["gpnet + none", "gpnet + visible"], lambda a, b: a < b, True),
+        check("GPNet + Visible < GPNet + SRNet", ["gpnet + visible", "gpnet + srnet"], lambda a, b: a < b, True),
+        check("GPNet + SRNet <= GPNet + Library", ["gpnet + srnet", "gpnet + library"], lambda a, b: a <= b, False),
+        check("full system above Naive + Visible", ["gpnet + srnet", "naive + visible"], lambda a, b: a > b, True),
+        check("full system above Naive + SRNet", ["gpnet + srnet", "naive + srnet"], lambda a, b: a > b, True),
+        check("srnet+orient >= srnet (GPNet)", ["gpnet + srnet+orient", "gpnet + srnet"], lambda a, b: a >= b, False),
+        check("srnet+orient >= srnet (Library)", ["library + srnet+orient", "library + srnet"], lambda a, b: a >= b, False),
     ]
     base = rows.get("library + none")
     refined = [k for k in rows if k.startswith("library + ") and k != "library + none"]

@@ -42,10 +42,29 @@ class PairedTest(unittest.TestCase):
         self.assertEqual(table3.paired(trials, "gpnet + visible", "gpnet + none"), (5, 2, 1))
         lines = table3.orderings(rows, objects, trials)
         first = lines[0]
-        self.assertTrue(first.startswith("- holds: GPNet + None < GPNet + Visible"), first)
+        # Higher by the totals, but 2 views against 1 is no evidence that Visible is better.
+        self.assertTrue(first.startswith("- holds by the totals only, a tie by the paired test (p >= 0.05): "
+                                         "GPNet + None < GPNet + Visible"), first)
         self.assertIn("paired on 5 views: gpnet + visible alone lifts 2, gpnet + none alone 1, sign test p = 1", first)
-        # Without per-view results, no paired figure.
-        self.assertNotIn("paired", table3.orderings(rows, objects, {})[0])
+        # Without per-view results, no paired figure, and the totals are all there is.
+        alone = table3.orderings(rows, objects, {})[0]
+        self.assertNotIn("paired", alone)
+        self.assertTrue(alone.startswith("- holds: GPNet + None < GPNet + Visible"), alone)
+
+    def test_a_clear_win_holds_and_a_tie_meets_a_non_strict_ordering(self):
+        none = [False] * 20 + [True] * 20
+        visible = [True] * 40  # 20 views against 0: p = 2^-19
+        with tempfile.TemporaryDirectory() as d:
+            a = os.path.join(d, "a.json")
+            with open(a, "w") as f:
+                json.dump(report({"gpnet + none": none, "gpnet + visible": visible,
+                                  "gpnet + srnet": visible, "gpnet + library": visible}), f)
+            rows, objects, trials = table3.load([a])
+        lines = table3.orderings(rows, objects, trials)
+        self.assertTrue(lines[0].startswith("- holds: GPNet + None < GPNet + Visible"), lines[0])
+        # Visible and SRNet tie: the strict ordering does not hold, the non-strict one does, unflagged.
+        self.assertTrue(lines[1].startswith("- does not hold: GPNet + Visible < GPNet + SRNet"), lines[1])
+        self.assertTrue(lines[2].startswith("- holds: GPNet + SRNet <= GPNet + Library"), lines[2])
 
 
 if __name__ == "__main__":
