@@ -576,6 +576,18 @@ Capture OneCameraCapture(const fs::path& dir) {
   return c;
 }
 
+// ReadCapture(dir) refuses with an InputError whose message names capture.json and holds `reason`.
+void ExpectCaptureRefused(const fs::path& dir, const std::string& reason) {
+  try {
+    ReadCapture(dir);
+    ADD_FAILURE() << "loaded";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("capture.json"), std::string::npos) << what;
+    EXPECT_NE(what.find(reason), std::string::npos) << what;
+  }
+}
+
 TEST(Capture, RoundTripAndPoseComposition) {
   const fs::path dir = TempDir("capture");
   Capture c = OneCameraCapture(dir);
@@ -628,14 +640,7 @@ TEST(Capture, AnImageSizeThatIsNoWholeIntIsAnInputError) {
     ASSERT_NE(text.find(key), std::string::npos);
     text.replace(text.find(key), key.size(), "\"height\":" + height);
     WriteText(dir / "capture.json", text);
-    try {
-      ReadCapture(dir);
-      ADD_FAILURE() << "loaded";
-    } catch (const InputError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("capture.json"), std::string::npos) << what;
-      EXPECT_NE(what.find("height"), std::string::npos) << what;
-    }
+    ExpectCaptureRefused(dir, "height");
   }
   nlohmann::json j = CaptureToJson(c);
   j["cameras"][0]["height"] = double(j["cameras"][0]["height"].get<int>());
@@ -687,14 +692,7 @@ TEST(Capture, FramePoseOverridesTheTurntable) {
   nlohmann::json j = CaptureToJson(back);
   j["frames"][1]["T_cam_obj"][0][1] = 0.3;  // shear
   WriteText(dir / "capture.json", j.dump());
-  try {
-    ReadCapture(dir);
-    ADD_FAILURE() << "a sheared T_cam_obj was read";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("capture.json"), std::string::npos) << what;
-    EXPECT_NE(what.find("frame 1 (depth/b.png): T_cam_obj: not a rigid transform"), std::string::npos) << what;
-  }
+  ExpectCaptureRefused(dir, "frame 1 (depth/b.png): T_cam_obj: not a rigid transform");  // sheared
   j = CaptureToJson(back);
   j["frames"][1]["T_cam_obj"][2][3] = "nan";
   WriteText(dir / "capture.json", j.dump());
